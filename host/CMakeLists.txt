@@ -1,0 +1,8 @@
+add_library(ptp_host STATIC
+  camera.cpp
+  uts.cpp
+  mesh.cpp
+  default_scene.cpp
+  scene.cpp)
+target_include_directories(ptp_host PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(ptp_host PUBLIC ptp_models glm::glm OpenMeshCore)

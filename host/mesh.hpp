@@ -1,0 +1,61 @@
+#pragma once
+// Meshes as the host sees them before quantisation: world/file coordinates in double, triangles
+// only. Loading goes through OpenMesh (OBJ, PLY ascii/binary, OFF, STL); refinement and strips
+// prepare the ultimate triangulated surface (UTS, eq. 1 of the paper).
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <glm/vec3.hpp>
+
+namespace ptp::host {
+
+struct Mesh {
+  std::vector<glm::dvec3> positions;
+  std::vector<std::array<uint32_t, 3>> triangles;  // indices into positions
+};
+
+// What load_mesh kept and dropped, and why (counts, for the summary).
+struct LoadReport {
+  std::size_t vertices_read = 0;       // vertices in the file
+  std::size_t faces_read = 0;          // faces in the file (any valence)
+  std::size_t triangles = 0;           // triangles kept (after fan triangulation of polygons)
+  std::size_t dropped_degenerate = 0;  // zero-area or repeated-vertex triangles
+  std::size_t dropped_duplicate = 0;   // faces with the same vertex set as an earlier face
+  std::size_t dropped_invalid = 0;     // faces OpenMesh could not add (complex/non-manifold), or bad indices
+  std::size_t unreferenced_vertices = 0;  // vertices no kept triangle uses (removed)
+};
+
+// Loads a mesh file. Throws ptp::Error with a message naming the file and the problem on:
+// missing/unreadable file, unknown extension, parse failure or truncation, NaN/Inf coordinates,
+// no faces left. Never crashes on dirty input; see LoadReport for what was dropped.
+Mesh load_mesh(const std::string& path, LoadReport* report = nullptr);
+
+// Axis-aligned bounds and area.
+struct Bounds {
+  glm::dvec3 lo{0.0}, hi{0.0};
+  glm::dvec3 extent() const { return hi - lo; }
+  glm::dvec3 centre() const { return 0.5 * (lo + hi); }
+};
+Bounds bounds(const Mesh& m);
+double surface_area(const Mesh& m);
+double longest_edge(const Mesh& m);
+
+// Flat (in-plane) longest-edge bisection until every edge is <= l_max. Shared edges are split
+// once for both neighbours, so the mesh stays conforming (no T-junctions). Throws ptp::Error if
+// the result would exceed max_triangles.
+void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles = 200000000);
+
+// Standard triangle strips: strip s covers indices[begin[s] .. begin[s+1]); triangle i of a strip
+// is (v_i, v_{i+1}, v_{i+2}) with the winding of odd i reversed, so every decoded triangle keeps
+// the mesh's orientation. Every mesh triangle appears in exactly one strip.
+struct Strips {
+  std::vector<uint32_t> indices;
+  std::vector<std::size_t> begin;  // size = strip count + 1
+  std::size_t count() const { return begin.empty() ? 0 : begin.size() - 1; }
+};
+Strips stripify(const Mesh& m);
+
+}  // namespace ptp::host

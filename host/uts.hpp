@@ -1,0 +1,50 @@
+#pragma once
+// Ultimate triangulated surface (UTS): the parameters of eqs. (1), (15)-(19), the quantisation
+// of a mesh to the object grid, and the stream of grid strips the processor consumes.
+#include <cstdint>
+#include <vector>
+
+#include "host/camera.hpp"
+#include "host/mesh.hpp"
+
+namespace ptp::host {
+
+struct UtsParams {
+  double d_min = 0.0;    // D_min, world units (eq. 15 by default)
+  double gamma = 0.0;    // γ, radians (one pixel's angular size by default)
+  double l_max = 0.0;    // L_max = 2 D_min tan(γ/2) (eq. 1)
+  int m = 32;            // M, the vertex positioning coefficient (eq. 17)
+  double delta_l = 0.0;  // Δl = L_max / M (eq. 17)
+  double size = 0.0;     // l, the surface's largest linear size (eq. 15)
+  double n_vertex = 0.0; // log2(l / Δl) (eq. 16)
+  double n_offset = 0.0; // log2(L_max / Δl) = log2 M (eq. 18)
+  double n_t_estimate = 0.0;  // eq. (19): S_surface / S_T, equilateral triangles of side L_max
+};
+
+// γ of one pixel at the centre of the screen: 2 atan(p/2), p = 2 tan(fov/2) / W.
+double pixel_gamma(const CameraSpec& cam);
+// D_min by eq. (15): size / (2 tan(θ/2)), θ the smaller of the two fields of view.
+double dmin_eq15(double size, const CameraSpec& cam);
+// Fills l_max, delta_l, n_vertex, n_offset, n_t_estimate from d_min, gamma, m, size, area.
+UtsParams make_uts_params(double d_min, double gamma, int m, double size, double area);
+
+// The processor's input in decoded form: standard strips of grid vertices.
+struct GridStream {
+  std::vector<int32_t> xyz;      // 3 grid coordinates per strip vertex
+  std::vector<uint32_t> begin;   // first strip vertex of each strip, plus the end
+  ObjectTransform xf;            // grid → world
+  uint64_t triangles = 0;        // sum over strips of (vertices - 2)
+  double radius = 0.0;           // world radius about xf.origin holding every vertex
+  double quant_max_error = 0.0;  // max vertex displacement by quantisation, world units
+  double quant_rms_error = 0.0;
+  std::size_t strips() const { return begin.empty() ? 0 : begin.size() - 1; }
+};
+
+// Quantises a mesh's strips to the grid Δl about the mesh's bounding-box centre. Throws
+// ptp::Error when a coordinate does not fit the vertex format.
+GridStream quantize(const Mesh& mesh, const Strips& strips, double delta_l);
+
+// World position of a grid vertex.
+glm::dvec3 grid_to_world(const ObjectTransform& xf, const int32_t* v);
+
+}  // namespace ptp::host

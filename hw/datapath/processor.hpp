@@ -1,0 +1,179 @@
+#pragma once
+// One special processor (Fig. 3) as a function: a decoded triangle in, frame-buffer writes out.
+// The fast model calls process_triangle in a loop; the TLM model calls it behind its bus model;
+// the SystemC modules call the same stage functions of datapath.hpp one stage per module.
+#include <cstdint>
+#include <vector>
+
+#include "hw/datapath/datapath.hpp"
+
+namespace ptp::dp {
+
+// Every triangle entering the processor is accounted for:
+//   triangles_in = culled_near + culled_degenerate + triangles_unsplit + triangles_split
+// and triangles_processed (through stages 3-5) = triangles_unsplit + children of the splits.
+struct Counters {
+  uint64_t triangles_in = 0;
+  uint64_t culled_near = 0;        // some vertex has l < l_near (behind h, in its plane, or too near)
+  uint64_t culled_degenerate = 0;  // zero area on the grid (no normal): its split or write suppressed
+  uint64_t triangles_split = 0;    // input triangles the splitter split (k >= 1)
+  uint64_t split_limited = 0;      // ... of which k_max stopped the split before eq. (13) held
+  uint64_t split_children = 0;     // children the splits produced (4^k each)
+  uint64_t off_screen = 0;         // eq. (7) held but the ray is outside the screen
+  uint64_t hits = 0;               // eq. (7) held on screen: one frame-buffer write each
+  uint64_t t_saturations = 0;      // t exceeded format T (an overflow, stage "t")
+  uint64_t vertices_stage1 = 0;    // stage-1 evaluations (strip vertices + split grid vertices)
+  int max_depth = 0;               // deepest split seen
+
+  uint64_t triangles_unsplit() const {
+    return triangles_in - culled_near - culled_degenerate - triangles_split;
+  }
+  uint64_t triangles_processed() const { return triangles_unsplit() + split_children; }
+
+  void add(const Counters& o) {
+    triangles_in += o.triangles_in;
+    culled_near += o.culled_near;
+    culled_degenerate += o.culled_degenerate;
+    triangles_split += o.triangles_split;
+    split_limited += o.split_limited;
+    split_children += o.split_children;
+    off_screen += o.off_screen;
+    hits += o.hits;
+    t_saturations += o.t_saturations;
+    vertices_stage1 += o.vertices_stage1;
+    if (o.max_depth > max_depth) max_depth = o.max_depth;
+  }
+};
+
+// Scratch for the splitter's vertex grid (sized for K_MAX_LIMIT; one per thread).
+struct SplitScratch {
+  std::vector<VertexState> s;
+  std::vector<VertexIndex> idx;
+  SplitScratch() : s(grid_vertex_count(K_MAX_LIMIT)), idx(grid_vertex_count(K_MAX_LIMIT)) {}
+};
+
+// Stages 3-5 for one (child) triangle: fact, ray, t, address, write.
+// The normal code is formed from the cross product on the first write of a triangle (it is the
+// same for all its children).
+struct LazyNormal {
+  const Cross& cross;
+  uint32_t code = 0;
+  uint32_t get() {
+    if (!code) code = normal_code(cross);
+    return code;
+  }
+};
+
+template <class Sink>
+PTP_HOT void emit_triangle(const FrameRegs& g, const VertexState* s[3], const VertexIndex& ia,
+                           const VertexIndex& ib, const VertexIndex& ic, LazyNormal& normal,
+                           Counters& n, Sink& sink) {
+  if (!intersects(ia, ib, ic)) return;
+  const VertexIndex ray = ray_of(ia, ib, ic);
+  uint32_t addr;
+  if (!fb_address(g, ray, &addr)) { ++n.off_screen; return; }
+  const int m = nearest_vertex(*s[0], *s[1], *s[2]);
+  bool sat;
+  const uint32_t t = t_param(*s[m], g.t_shift, &sat);
+  if (sat) ++n.t_saturations;
+  ++n.hits;
+  sink(addr, fb_key(t, normal.get()));
+}
+
+// Sierpinski split to depth k (eqs. 13, 14): all grid vertices, then all 4^k children.
+template <class Sink>
+__attribute__((noinline)) void split_triangle(const FrameRegs& g, const VertexState& sa, const VertexState& sb,
+                                              const VertexState& sc, int k, LazyNormal& code,
+                                              SplitScratch& scratch, Counters& n, Sink& sink) {
+  ++n.triangles_split;
+  if (k > n.max_depth) n.max_depth = k;
+  const int nn = 1 << k;
+  for (int j = 0; j <= nn; ++j)
+    for (int i = 0; i + j <= nn; ++i) {
+      const int q = grid_vertex(i, j, k);
+      scratch.s[q] = child_vertex(sa, sb, sc, i, j, k);
+      scratch.idx[q] = ray_index(scratch.s[q]);
+    }
+  n.vertices_stage1 += uint64_t(grid_vertex_count(k));
+  n.split_children += uint64_t(child_count(k));
+  for (int j = 0; j < nn; ++j)
+    for (int i = 0; i + j < nn; ++i) {
+      const int p0 = grid_vertex(i, j, k), p1 = grid_vertex(i + 1, j, k), p2 = grid_vertex(i, j + 1, k);
+      const VertexState* up[3] = {&scratch.s[p0], &scratch.s[p1], &scratch.s[p2]};
+      emit_triangle(g, up, scratch.idx[p0], scratch.idx[p1], scratch.idx[p2], code, n, sink);
+      if (i + j + 1 < nn) {
+        const int p3 = grid_vertex(i + 1, j + 1, k);
+        const VertexState* dn[3] = {&scratch.s[p1], &scratch.s[p3], &scratch.s[p2]};
+        emit_triangle(g, dn, scratch.idx[p1], scratch.idx[p3], scratch.idx[p2], code, n, sink);
+      }
+    }
+}
+
+// The whole processor for one decoded triangle (a, b, c) in the winding of the mesh: grid
+// vertices v*, their stage-1 states s* and indices i* (computed once per strip vertex).
+template <class Sink>
+PTP_HOT void process_triangle(const FrameRegs& g, const int32_t* va, const int32_t* vb,
+                              const int32_t* vc, const VertexState& sa, const VertexState& sb,
+                              const VertexState& sc, const VertexIndex& ia, const VertexIndex& ib,
+                              const VertexIndex& ic, SplitScratch& scratch, Counters& n, Sink& sink) {
+  ++n.triangles_in;
+  const int64_t l_vm = min64(sa.l, min64(sb.l, sc.l));
+  if (l_vm < g.l_near) { ++n.culled_near; return; }
+  bool limited;
+  const int k = split_depth(delta_d_max(sa, sb, sc), l_vm, g.k_max, &limited);
+  if (k == 0) {
+    // The normal unit runs beside stages 3-4; its zero flag (degenerate triangle) only matters
+    // when a write would happen, so it is looked at only then.
+    if (!intersects(ia, ib, ic)) return;
+    const Cross cross = face_cross(va, vb, vc);
+    if (cross.zero()) { ++n.culled_degenerate; return; }
+    LazyNormal code{cross};
+    const VertexState* s[3] = {&sa, &sb, &sc};
+    emit_triangle(g, s, ia, ib, ic, code, n, sink);
+    return;
+  }
+  const Cross cross = face_cross(va, vb, vc);
+  if (cross.zero()) { ++n.culled_degenerate; return; }  // nothing to split
+  if (limited) ++n.split_limited;
+  LazyNormal code{cross};
+  split_triangle(g, sa, sb, sc, k, code, scratch, n, sink);
+}
+
+// Stage 1 plus the index computation for a strip vertex (what the decoder hands on per vertex).
+struct StripVertex {
+  const int32_t* v;
+  VertexState s;
+  VertexIndex idx;
+};
+PTP_HOT void load_vertex(const FrameRegs& g, const int32_t* v, StripVertex& out, Counters& n) {
+  out.v = v;
+  stage1(g, v, out.s);
+  // l <= 0 would make the division meaningless; such vertices cull their triangle anyway.
+  out.idx = out.s.l >= g.l_near ? ray_index(out.s) : VertexIndex{0, 0};
+  ++n.vertices_stage1;
+}
+
+// A standard strip of `count` grid vertices (xyz interleaved): triangle i is (v_i, v_i+1, v_i+2),
+// with the winding of odd i reversed so every triangle keeps the mesh's orientation.
+template <class Sink>
+inline void process_strip(const FrameRegs& g, const int32_t* xyz, uint32_t count,
+                          SplitScratch& scratch, Counters& n, Sink& sink) {
+  if (count < 3) return;
+  StripVertex buf[3];
+  StripVertex *a = &buf[0], *b = &buf[1], *c = &buf[2];
+  load_vertex(g, xyz, *a, n);
+  load_vertex(g, xyz + 3, *b, n);
+  for (uint32_t i = 2; i < count; ++i) {
+    load_vertex(g, xyz + 3 * i, *c, n);
+    if ((i & 1) == 0)  // triangle i-2 even: (a, b, c); odd: (b, a, c) keeps the winding
+      process_triangle(g, a->v, b->v, c->v, a->s, b->s, c->s, a->idx, b->idx, c->idx, scratch, n, sink);
+    else
+      process_triangle(g, b->v, a->v, c->v, b->s, a->s, c->s, b->idx, a->idx, c->idx, scratch, n, sink);
+    StripVertex* t = a;
+    a = b;
+    b = c;
+    c = t;
+  }
+}
+
+}  // namespace ptp::dp

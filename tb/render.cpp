@@ -1,0 +1,146 @@
+#include "tb/render.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <sstream>
+
+#include <glm/geometric.hpp>
+
+#include "models/fast/fast_model.hpp"
+#include "models/util/atomic_file.hpp"
+#include "models/util/error.hpp"
+#include "tb/image.hpp"
+
+namespace ptp {
+
+namespace {
+nlohmann::json vec(const glm::dvec3& v) { return {v.x, v.y, v.z}; }
+
+nlohmann::json formats_json() {
+  nlohmann::json f = nlohmann::json::array();
+  for (const dp::Format& x : dp::ALL_FORMATS)
+    f.push_back({{"name", x.name}, {"signed", x.is_signed}, {"int_bits", x.int_bits},
+                 {"frac_bits", x.frac_bits}, {"width", x.width()}});
+  return f;
+}
+}  // namespace
+
+RenderResult render(const RenderOptions& opt) {
+  const auto t0 = std::chrono::steady_clock::now();
+  if (opt.model != "fast") {
+    if (opt.model == "tlm" || opt.model == "cycle")
+      throw Error("--model " + opt.model + " is not built yet; only --model fast is available");
+    throw Error("unknown --model '" + opt.model + "' (choose fast, tlm or cycle)");
+  }
+  if (opt.threads < 0) throw Error("--threads must be >= 0 (0 = one per core)");
+  host::CameraSpec cam = opt.cam;
+  // Validate the camera before any heavy work.
+  host::make_frame(cam, host::ObjectTransform{}, host::FrameOptions{0.0, opt.k_max, 0.0});
+
+  host::PreparedScene sc = host::prepare_scene(opt.scene, cam);
+  host::place_default_camera(sc, cam);
+  if (opt.eye) cam.eye = *opt.eye;
+  if (opt.view) cam.view = *opt.view;
+  else if (opt.look_at) cam.view = *opt.look_at - cam.eye;
+  else if (opt.eye) cam.view = sc.bounds.centre() - cam.eye;
+
+  host::FrameOptions fo;
+  fo.near = opt.near >= 0 ? opt.near : sc.uts.d_min / 8.0;
+  fo.k_max = opt.k_max;
+  fo.object_radius = sc.stream.radius;
+  const host::Frame fr = host::make_frame(cam, sc.stream.xf, fo);
+
+  RenderResult rr;
+  rr.fb.reset(cam.width, cam.height, fr.S);
+  rr.fb.t_shift = fr.regs.t_shift;
+  rr.fb.delta_l = sc.stream.xf.delta_l;
+  fast::StripView view{sc.stream.xyz.data(), sc.stream.begin.data(), sc.stream.strips()};
+  const fast::Result res = fast::run(fr.regs, view, rr.fb, opt.threads);
+  const dp::Counters& c = res.counters;
+
+  nlohmann::json j;
+  j["model"] = opt.model;
+  j["scene"] = sc.name;
+  j["width"] = cam.width;
+  j["height"] = cam.height;
+  j["supersample"] = cam.n_sub;
+  j["supersample_per_axis"] = fr.S;
+  j["camera"] = {
+      {"world", {{"eye", vec(cam.eye)}, {"view", vec(fr.f_w)}, {"up", vec(fr.y_w)}, {"right", vec(fr.z_w)},
+                 {"fov_deg", cam.fov_deg}, {"fov_v_deg", fr.fov_v_deg}}},
+      {"object", {{"eye", vec(fr.h_o)}, {"view", vec(fr.f_o)}, {"up", vec(fr.y_o)}, {"right", vec(fr.z_o)},
+                  {"units", "grid (delta_l)"}}},
+      {"object_to_world", {{"origin", vec(sc.stream.xf.origin)}, {"delta_l", sc.stream.xf.delta_l},
+                           {"rotation", "identity"}}},
+      {"p_sub", fr.p_sub},
+      {"rays", "sample (col,row) of the W*S x H*S grid, row 0 at the top: direction = view + "
+               "(col+0.5-W*S/2)*p_sub*right + (H*S/2-row-0.5)*p_sub*up, from eye"}};
+  j["uts"] = {{"d_min", sc.uts.d_min},       {"gamma_rad", sc.uts.gamma},
+              {"l_max", sc.uts.l_max},       {"m", sc.uts.m},
+              {"delta_l", sc.uts.delta_l},   {"size", sc.uts.size},
+              {"n_vertex_eq16", sc.uts.n_vertex}, {"n_offset_eq18", sc.uts.n_offset},
+              {"area", sc.area},             {"n_t_eq19", sc.uts.n_t_estimate},
+              {"input_triangles", sc.input_triangles}, {"triangles", sc.stream.triangles},
+              {"longest_edge", sc.longest_edge}, {"strips", sc.stream.strips()},
+              {"quantisation_max_error", sc.stream.quant_max_error},
+              {"quantisation_rms_error", sc.stream.quant_rms_error},
+              {"prep_seconds", sc.prep_seconds}};
+  if (sc.from_file)
+    j["mesh_load"] = {{"vertices_read", sc.load.vertices_read}, {"faces_read", sc.load.faces_read},
+                      {"triangles", sc.load.triangles}, {"dropped_degenerate", sc.load.dropped_degenerate},
+                      {"dropped_duplicate", sc.load.dropped_duplicate}, {"dropped_invalid", sc.load.dropped_invalid},
+                      {"unreferenced_vertices", sc.load.unreferenced_vertices}};
+  j["fixed_point"] = {{"formats", formats_json()}, {"t_shift", fr.regs.t_shift}, {"k_max", fr.regs.k_max},
+                      {"l_near_raw", fr.regs.l_near}};
+  j["near"] = fo.near;
+  j["triangles_in"] = c.triangles_in;
+  j["triangles_processed"] = c.triangles_processed();
+  j["triangles_culled"] = {{"near", c.culled_near}, {"degenerate", c.culled_degenerate}};
+  j["triangles_split"] = c.triangles_split;
+  j["split_children"] = c.split_children;
+  j["split_limited"] = c.split_limited;
+  j["max_split_depth"] = c.max_depth;
+  j["vertices_stage1"] = c.vertices_stage1;
+  j["hits"] = c.hits;
+  j["off_screen"] = c.off_screen;
+  j["samples_written"] = rr.fb.samples_written();
+  j["samples_total"] = rr.fb.key.size();
+  j["overflow_count"] = c.t_saturations;
+  j["overflow_by_stage"] = {{"t", c.t_saturations}};
+  j["fb_sha256"] = fb_sha256(rr.fb);
+  j["model_seconds"] = res.seconds;
+  j["threads"] = res.threads;
+  j["triangles_per_second"] = res.seconds > 0 ? double(c.triangles_in) / res.seconds : 0.0;
+
+  if (!opt.png.empty()) {
+    write_png(shade(rr.fb, sc.stream.xf.rot, fr.f_w, fr.y_w, fr.z_w), opt.png);
+    j["png"] = opt.png;
+  }
+  if (!opt.fb.empty()) {
+    write_fb_file(rr.fb, opt.fb);
+    j["fb"] = opt.fb;
+  }
+  j["wall_seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (!opt.json.empty())
+    write_file_atomic(opt.json, [&](std::ostream& out) { out << j.dump(2) << "\n"; });
+  rr.summary = std::move(j);
+  return rr;
+}
+
+std::string format_summary(const nlohmann::json& j) {
+  std::ostringstream out;
+  std::function<void(const nlohmann::json&, const std::string&)> walk = [&](const nlohmann::json& v,
+                                                                             const std::string& key) {
+    if (v.is_object()) {
+      for (auto it = v.begin(); it != v.end(); ++it) walk(it.value(), key.empty() ? it.key() : key + "." + it.key());
+    } else if (v.is_array() && !v.empty() && v.front().is_object()) {
+      for (std::size_t i = 0; i < v.size(); ++i) walk(v[i], key + "[" + std::to_string(i) + "]");
+    } else {
+      out << key << ": " << (v.is_string() ? v.get<std::string>() : v.dump()) << "\n";
+    }
+  };
+  walk(j, "");
+  return out.str();
+}
+
+}  // namespace ptp
