@@ -91,7 +91,7 @@ TEST_CASE("exact ceiling division agrees with plain integer division", "[datapat
     int64_t want = plain_ceil_div(a, b1);
     if (want > INDEX_SAT) want = INDEX_SAT;
     if (want < -INDEX_SAT) want = -INDEX_SAT;
-    const int32_t got = ceil_div_sat(a, b1, 1.0 / double(b1));
+    const int32_t got = ceil_div_sat(a, b1);
     if (got != want) {
       INFO("a=" << a << " b=" << b1);
       REQUIRE(got == want);

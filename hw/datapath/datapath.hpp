@@ -59,35 +59,42 @@ inline VertexState stage1(const FrameRegs& g, const int32_t v[3]) {
 }
 
 // ---- Eqs. (4), (6): N = ceil((d + 0.5 l) / l) = ceil((2d + l) / 2l), l > 0 ---------------------
-// Exact integer ceiling division with saturation. The quotient is estimated with one double
-// multiply and then corrected with exact integer products, so the result is the exact integer
-// ceiling (tests/test_datapath.cpp checks it against plain integer division); in hardware this is
-// a 16-bit-quotient divider with an overflow (saturate) flag.
-PTP_HOT int32_t ceil_div_sat(int64_t a, int64_t b, double inv_b) {
-  // precondition: b > 0, |a| < 2^62, b < 2^47
+// Exact integer ceiling division with saturation to ±INDEX_SAT (both axes share the divisor 2l).
+// In hardware: a divider with a 16-bit quotient and a saturate flag. Here the quotient is
+// estimated in double (one reciprocal per vertex, one multiply per axis); the estimate's error is
+// below 2e-11, so whenever its fraction is farther than 1e-9 from an integer the ceiling is
+// certain, and otherwise exact integer products decide. The result is the exact integer ceiling
+// (tests/test_datapath.cpp checks 10^6 cases against plain integer division).
+PTP_HOT int64_t exact_ceil_near(int64_t q, int64_t a, int64_t b) {
+  while (q * b < a) ++q;         // q >= a/b
+  while ((q - 1) * b >= a) --q;  // q - 1 < a/b
+  return q;
+}
+
+// One quotient, given the reciprocal of b. precondition: b > 0, |a| < 2^62, b < 2^47
+PTP_HOT int32_t ceil_div_sat_inv(int64_t a, int64_t b, double inv_b) {
   constexpr double LIM = double(INDEX_SAT) + 2.0;
   constexpr double OFFSET = 65536.0;  // > LIM: makes the estimate positive, so trunc = floor
+  constexpr double EPS = 1e-9;        // far above the estimate's error
   double x = double(a) * inv_b;       // relative error < 4 * 2^-53: absolute < 2e-11 here
   x = x < -LIM ? -LIM : (x > LIM ? LIM : x);
   const double xo = x + OFFSET;       // exact to < 2e-11 + 2^-37
   const int64_t fl = int64_t(xo);
   const double fr = xo - double(fl);  // in [0, 1)
-  constexpr double EPS = 1e-9;        // far above the estimate's error
   int64_t q = fl - int64_t(OFFSET) + (fr > 0.0);
-  if (!(fr > EPS && fr < 1.0 - EPS) && x > -LIM && x < LIM) {
-    // x is within EPS of an integer: decide with exact integer products
-    while (q * b < a) ++q;         // q >= a/b
-    while ((q - 1) * b >= a) --q;  // q - 1 < a/b
-  }
+  if (__builtin_expect(!(fr > EPS && fr < 1.0 - EPS) && x > -LIM && x < LIM, 0))
+    q = exact_ceil_near(q, a, b);  // x is within EPS of an integer: exact products decide
   q = q > INDEX_SAT ? INDEX_SAT : q;
   q = q < -INDEX_SAT ? -INDEX_SAT : q;
   return int32_t(q);
 }
 
+inline int32_t ceil_div_sat(int64_t a, int64_t b) { return ceil_div_sat_inv(a, b, 1.0 / double(b)); }
+
 PTP_HOT VertexIndex ray_index(const VertexState& s) {
   const int64_t b = 2 * s.l;
-  const double inv_b = 1.0 / double(b);
-  return {ceil_div_sat(2 * s.d_z + s.l, b, inv_b), ceil_div_sat(2 * s.d_y + s.l, b, inv_b)};
+  const double inv_b = 1.0 / double(b);  // shared by both axes
+  return {ceil_div_sat_inv(2 * s.d_z + s.l, b, inv_b), ceil_div_sat_inv(2 * s.d_y + s.l, b, inv_b)};
 }
 
 // ---- Eq. (13): the Sierpinski split depth -----------------------------------------------------
@@ -118,13 +125,16 @@ PTP_HOT int split_depth(int64_t delta_d, int64_t l_vm, int k_max, bool* limited)
 // parent (a, b, c): value = floor((a (n - i - j) + b i + c j) / n), n = 2^k. For k = 1 this is
 // eq. (14)'s midpoint mean; deeper levels are the same means composed, rounded once (floor).
 // Everything (r, l, d_z, d_y) is interpolated: only adds and shifts with constant weights.
-inline int64_t bary(int64_t a, int64_t b, int64_t c, int i, int j, int k) {
-  const int n = 1 << k;
-  const __int128 s = __int128(a) * (n - i - j) + __int128(b) * i + __int128(c) * j;
-  return int64_t(s >> k);
+// Written as a + floor(((b - a) i + (c - a) j) / n), which is the same number (a n / n = a) and
+// keeps the products small: the differences across one triangle are what the splitter scales.
+PTP_HOT int64_t bary(int64_t a, int64_t b, int64_t c, int i, int j, int k) {
+  const int64_t db = b - a, dc = c - a;  // |a|, |b|, |c| < 2^61: no overflow
+  constexpr int64_t SMALL = int64_t(1) << (62 - K_MAX_LIMIT - 1);
+  if (db < SMALL && db > -SMALL && dc < SMALL && dc > -SMALL) return a + ((db * i + dc * j) >> k);
+  return a + int64_t((__int128(db) * i + __int128(dc) * j) >> k);
 }
 
-inline VertexState child_vertex(const VertexState& a, const VertexState& b, const VertexState& c,
+PTP_HOT VertexState child_vertex(const VertexState& a, const VertexState& b, const VertexState& c,
                                 int i, int j, int k) {
   VertexState s;
   for (int q = 0; q < 3; ++q) s.r[q] = bary(a.r[q], b.r[q], c.r[q], i, j, k);

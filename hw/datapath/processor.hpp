@@ -111,12 +111,13 @@ __attribute__((noinline)) void split_triangle(const FrameRegs& g, const VertexSt
 
 // The whole processor for one decoded triangle (a, b, c) in the winding of the mesh: grid
 // vertices v*, their stage-1 states s* and indices i* (computed once per strip vertex).
+// (process_triangle_uncounted leaves n.triangles_in to its caller: process_strip counts a whole
+// strip at once.)
 template <class Sink>
-PTP_HOT void process_triangle(const FrameRegs& g, const int32_t* va, const int32_t* vb,
+PTP_HOT void process_triangle_uncounted(const FrameRegs& g, const int32_t* va, const int32_t* vb,
                               const int32_t* vc, const VertexState& sa, const VertexState& sb,
                               const VertexState& sc, const VertexIndex& ia, const VertexIndex& ib,
                               const VertexIndex& ic, SplitScratch& scratch, Counters& n, Sink& sink) {
-  ++n.triangles_in;
   const int64_t l_vm = min64(sa.l, min64(sb.l, sc.l));
   if (l_vm < g.l_near) { ++n.culled_near; return; }
   bool limited;
@@ -139,18 +140,26 @@ PTP_HOT void process_triangle(const FrameRegs& g, const int32_t* va, const int32
   split_triangle(g, sa, sb, sc, k, code, scratch, n, sink);
 }
 
+template <class Sink>
+PTP_HOT void process_triangle(const FrameRegs& g, const int32_t* va, const int32_t* vb,
+                              const int32_t* vc, const VertexState& sa, const VertexState& sb,
+                              const VertexState& sc, const VertexIndex& ia, const VertexIndex& ib,
+                              const VertexIndex& ic, SplitScratch& scratch, Counters& n, Sink& sink) {
+  ++n.triangles_in;
+  process_triangle_uncounted(g, va, vb, vc, sa, sb, sc, ia, ib, ic, scratch, n, sink);
+}
+
 // Stage 1 plus the index computation for a strip vertex (what the decoder hands on per vertex).
 struct StripVertex {
   const int32_t* v;
   VertexState s;
   VertexIndex idx;
 };
-PTP_HOT void load_vertex(const FrameRegs& g, const int32_t* v, StripVertex& out, Counters& n) {
+PTP_HOT void load_vertex(const FrameRegs& g, const int32_t* v, StripVertex& out) {
   out.v = v;
   stage1(g, v, out.s);
   // l <= 0 would make the division meaningless; such vertices cull their triangle anyway.
   out.idx = out.s.l >= g.l_near ? ray_index(out.s) : VertexIndex{0, 0};
-  ++n.vertices_stage1;
 }
 
 // A standard strip of `count` grid vertices (xyz interleaved): triangle i is (v_i, v_i+1, v_i+2),
@@ -159,16 +168,18 @@ template <class Sink>
 inline void process_strip(const FrameRegs& g, const int32_t* xyz, uint32_t count,
                           SplitScratch& scratch, Counters& n, Sink& sink) {
   if (count < 3) return;
+  n.triangles_in += count - 2;
+  n.vertices_stage1 += count;
   StripVertex buf[3];
   StripVertex *a = &buf[0], *b = &buf[1], *c = &buf[2];
-  load_vertex(g, xyz, *a, n);
-  load_vertex(g, xyz + 3, *b, n);
+  load_vertex(g, xyz, *a);
+  load_vertex(g, xyz + 3, *b);
   for (uint32_t i = 2; i < count; ++i) {
-    load_vertex(g, xyz + 3 * i, *c, n);
+    load_vertex(g, xyz + 3 * i, *c);
     if ((i & 1) == 0)  // triangle i-2 even: (a, b, c); odd: (b, a, c) keeps the winding
-      process_triangle(g, a->v, b->v, c->v, a->s, b->s, c->s, a->idx, b->idx, c->idx, scratch, n, sink);
+      process_triangle_uncounted(g, a->v, b->v, c->v, a->s, b->s, c->s, a->idx, b->idx, c->idx, scratch, n, sink);
     else
-      process_triangle(g, b->v, a->v, c->v, b->s, a->s, c->s, b->idx, a->idx, c->idx, scratch, n, sink);
+      process_triangle_uncounted(g, b->v, a->v, c->v, b->s, a->s, c->s, b->idx, a->idx, c->idx, scratch, n, sink);
     StripVertex* t = a;
     a = b;
     b = c;
