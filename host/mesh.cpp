@@ -26,14 +26,22 @@
 // (the usual meaning, as in MANIFEST.md); vertices that merely lose all their faces to the
 // cleanup, and welded duplicates, are also not emitted but not counted there.
 //
+// Truncation: PLY, OFF and binary STL are walked completely against their declared counts, and
+// an ASCII STL must end with 'endsolid'. OBJ has no counts, so a truncated OBJ is recognised by
+// an incomplete last line (vertex with fewer than 3 numbers or a number ending in '.', 'e' or a
+// sign; face with fewer than 3 references or a dangling '/') or by fewer vertices/faces than a
+// MeshLab-style header comment ("# Vertices: N", "# Faces: M") declares. An OBJ without such a
+// header, cut so that its last line still parses, cannot be told apart from a complete file.
+//
 // Coordinates: OpenMesh's readers deliver float precision (they parse into Vec3f).
+// load_mesh serialises itself with a mutex (OpenMesh's readers are stateful singletons and the
+// omerr() switch is global).
 
 #include "host/mesh.hpp"
 
 #include <algorithm>
 #include <cctype>
 #include <cerrno>
-#include <cinttypes>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -825,8 +833,10 @@ Mesh load_mesh(const std::string& path, LoadReport* report) {
   namespace fs = std::filesystem;
   std::error_code ec;
   const fs::path fp(path);
-  if (!fs::exists(fp, ec)) fail(path, "file not found");
-  if (!fs::is_regular_file(fp, ec)) fail(path, "not a regular file");
+  const fs::file_status st = fs::status(fp, ec);
+  if (st.type() == fs::file_type::not_found) fail(path, "file not found");
+  if (ec) fail(path, "cannot access file (" + ec.message() + ")");
+  if (st.type() != fs::file_type::regular) fail(path, "not a regular file");
   std::string ext = lower(fp.extension().string());
   if (ext == ".gz" || ext == ".zip" || ext == ".bz2" || ext == ".xz")
     fail(path, "compressed mesh files are not supported; decompress it first");
@@ -1078,6 +1088,7 @@ void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles) {
 
     // Pass 2: split.
     mid.reset(marked_incidences);
+    pos.reserve(pos.size() + marked_incidences);
     next.clear();
     next.reserve(children);
     auto midpoint = [&](uint32_t a, uint32_t b) -> uint32_t {
