@@ -1,8 +1,10 @@
 add_library(ptp_host STATIC
   camera.cpp
   uts.cpp
+  encode.cpp
+  uts_file.cpp
   mesh.cpp
   default_scene.cpp
   scene.cpp)
 target_include_directories(ptp_host PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(ptp_host PUBLIC ptp_models glm::glm OpenMeshCore)
+target_link_libraries(ptp_host PUBLIC ptp_models glm::glm OpenMeshCore OpenSSL::Crypto)

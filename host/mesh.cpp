@@ -53,6 +53,7 @@
 #include <mutex>
 #include <sstream>
 #include <unordered_map>
+#include <unordered_set>
 #include <utility>
 
 #include <glm/geometric.hpp>
@@ -1042,7 +1043,63 @@ double longest_edge(const Mesh& m) {
 // sqrt(3)/2 per pass, so the loop terminates after O(log(longest / l_max)) passes.
 // ==========================================================================================
 
-void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles) {
+std::vector<glm::dvec3> vertex_normals(const Mesh& m) {
+  std::vector<glm::dvec3> n(m.positions.size(), glm::dvec3(0.0));
+  for (const auto& t : m.triangles) {
+    const glm::dvec3 c = glm::cross(m.positions[t[1]] - m.positions[t[0]], m.positions[t[2]] - m.positions[t[0]]);
+    for (uint32_t v : t) n[v] += c;  // |c| = 2 area: area weighting
+  }
+  for (auto& x : n) {
+    const double l = glm::length(x);
+    x = l > 0 ? x / l : glm::dvec3(0.0);
+  }
+  return n;
+}
+
+namespace {
+// PN-triangle edge curve (Vlachos et al. 2001): the cubic Bezier from a to b whose inner control
+// points are the end points' tangent-plane projections; its midpoint and the quadratic normal
+// there.
+void pn_edge_midpoint(const glm::dvec3& a, const glm::dvec3& b, const glm::dvec3& na, const glm::dvec3& nb,
+                      glm::dvec3& p, glm::dvec3& n) {
+  const glm::dvec3 d = b - a;
+  const glm::dvec3 b1 = (2.0 * a + b - glm::dot(d, na) * na) / 3.0;
+  const glm::dvec3 b2 = (2.0 * b + a + glm::dot(d, nb) * nb) / 3.0;
+  p = (a + 3.0 * b1 + 3.0 * b2 + b) / 8.0;
+  const double dd = glm::dot(d, d);
+  glm::dvec3 h = na + nb - (dd > 0 ? 2.0 * glm::dot(d, na + nb) / dd : 0.0) * d;
+  const double hl = glm::length(h);
+  h = hl > 0 ? h / hl : glm::dvec3(0.0);
+  n = 0.25 * na + 0.25 * nb + 0.5 * h;
+  const double nl = glm::length(n);
+  n = nl > 0 ? n / nl : glm::dvec3(0.0);
+}
+
+// Creases: non-manifold edges and edges whose two faces meet at more than crease_deg.
+std::unordered_set<uint64_t> crease_edges(const Mesh& m, double crease_deg) {
+  std::unordered_map<uint64_t, std::pair<int, glm::dvec3>> faces;  // edge -> (count, first normal)
+  std::unordered_set<uint64_t> sharp;
+  const double cos_lim = std::cos(crease_deg * M_PI / 180.0);
+  faces.reserve(3 * m.triangles.size());
+  for (const auto& t : m.triangles) {
+    glm::dvec3 fn = glm::cross(m.positions[t[1]] - m.positions[t[0]], m.positions[t[2]] - m.positions[t[0]]);
+    const double l = glm::length(fn);
+    fn = l > 0 ? fn / l : glm::dvec3(0.0);
+    for (int k = 0; k < 3; ++k) {
+      const uint64_t e = edge_key(t[k], t[(k + 1) % 3]);
+      auto it = faces.find(e);
+      if (it == faces.end()) {
+        faces.emplace(e, std::make_pair(1, fn));
+      } else {
+        if (++it->second.first > 2 || glm::dot(it->second.second, fn) < cos_lim) sharp.insert(e);
+      }
+    }
+  }
+  return sharp;
+}
+}  // namespace
+
+void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles, const RefineOptions& opt) {
   if (!(l_max > 0.0) || !std::isfinite(l_max))
     throw ptp::Error("refine_to_edge_length: l_max must be positive and finite (got " + std::to_string(l_max) + ")");
   check_indices(m, "refine_to_edge_length");
@@ -1060,6 +1117,12 @@ void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles) {
 
   const double l2 = l_max * l_max;
   std::vector<glm::dvec3> pos = m.positions;
+  std::vector<glm::dvec3> nrm;                 // vertex normals (normal_based only)
+  std::unordered_set<uint64_t> sharp;          // crease edges (normal_based only)
+  if (opt.normal_based) {
+    nrm = vertex_normals(m);
+    sharp = crease_edges(m, opt.crease_deg);
+  }
   std::vector<std::array<uint32_t, 3>> tri = m.triangles, next;
   std::vector<uint8_t> marks;  // per triangle: bit k = edge (v_k, v_{k+1}) is long
   EdgeMap mid;
@@ -1089,12 +1152,36 @@ void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles) {
     // Pass 2: split.
     mid.reset(marked_incidences);
     pos.reserve(pos.size() + marked_incidences);
+    if (opt.normal_based) nrm.reserve(pos.capacity());
     next.clear();
     next.reserve(children);
     auto midpoint = [&](uint32_t a, uint32_t b) -> uint32_t {
       bool inserted = false;
       uint32_t& v = mid.find_or_insert(edge_key(a, b), static_cast<uint32_t>(pos.size()), inserted);
-      if (inserted) pos.push_back(0.5 * (pos[a] + pos[b]));
+      if (inserted) {
+        if (!opt.normal_based) {
+          pos.push_back(0.5 * (pos[a] + pos[b]));
+        } else {
+          const uint64_t e = edge_key(a, b);
+          const bool crease = sharp.count(e) != 0;
+          glm::dvec3 p, n;
+          if (crease || nrm[a] == glm::dvec3(0.0) || nrm[b] == glm::dvec3(0.0)) {
+            p = 0.5 * (pos[a] + pos[b]);
+            n = nrm[a] + nrm[b];
+            const double l = glm::length(n);
+            n = l > 0 ? n / l : glm::dvec3(0.0);
+          } else {
+            pn_edge_midpoint(pos[a], pos[b], nrm[a], nrm[b], p, n);
+          }
+          if (crease) {  // both halves of a crease stay creases
+            sharp.erase(e);
+            sharp.insert(edge_key(a, v));
+            sharp.insert(edge_key(v, b));
+          }
+          pos.push_back(p);
+          nrm.push_back(n);
+        }
+      }
       return v;
     };
     for (std::size_t i = 0; i < tri.size(); ++i) {
@@ -1151,17 +1238,11 @@ void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles) {
 // was prepended), keep the longest.
 // ==========================================================================================
 
-Strips stripify(const Mesh& m) {
-  check_indices(m, "stripify");
-  Strips s;
-  s.begin.push_back(0);
+std::vector<uint32_t> triangle_neighbours(const Mesh& m) {
   const std::size_t nt = m.triangles.size();
-  if (nt == 0) return s;
-  if (nt >= UINT32_MAX / 4) throw ptp::Error("stripify: too many triangles");
   const std::size_t nv = m.positions.size();
   const auto& T = m.triangles;
   constexpr uint32_t NONE = UINT32_MAX;
-
   // Vertex -> incident triangles (CSR).
   std::vector<uint32_t> vstart(nv + 1, 0), vtri(3 * nt);
   for (const auto& t : T)
@@ -1204,8 +1285,24 @@ Strips stripify(const Mesh& m) {
       if (opp == 1 && found != t) nbr[3 * t + k] = found;
     }
   }
-  std::vector<uint32_t>().swap(vtri);
-  std::vector<uint32_t>().swap(vstart);
+  return nbr;
+}
+
+Strips stripify(const Mesh& m) {
+  check_indices(m, "stripify");
+  Strips s;
+  s.begin.push_back(0);
+  const std::size_t nt = m.triangles.size();
+  if (nt == 0) return s;
+  if (nt >= UINT32_MAX / 4) throw ptp::Error("stripify: too many triangles");
+  const auto& T = m.triangles;
+  constexpr uint32_t NONE = UINT32_MAX;
+
+  const std::vector<uint32_t> nbr = triangle_neighbours(m);
+  auto degenerate = [&](uint32_t t) {
+    const auto& x = T[t];
+    return x[0] == x[1] || x[1] == x[2] || x[0] == x[2];
+  };
 
   // Neighbour of t across undirected edge {a,b}, and the third vertex of a triangle.
   auto across = [&](uint32_t t, uint32_t a, uint32_t b) -> uint32_t {

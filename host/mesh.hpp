@@ -43,10 +43,26 @@ Bounds bounds(const Mesh& m);
 double surface_area(const Mesh& m);
 double longest_edge(const Mesh& m);
 
-// Flat (in-plane) longest-edge bisection until every edge is <= l_max. Shared edges are split
-// once for both neighbours, so the mesh stays conforming (no T-junctions). Throws ptp::Error if
-// the result would exceed max_triangles.
-void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles = 200000000);
+// How refine_to_edge_length places the vertex that splits an edge.
+struct RefineOptions {
+  // false: flat midpoints (the refined mesh keeps the input's facets exactly).
+  // true: normal-based — the midpoint of the edge's PN-triangle cubic curve (Vlachos et al.
+  // 2001), built from the edge's two end points and their vertex normals, so the refined mesh
+  // approaches the smooth surface the normals describe. The curve depends on the edge alone, so
+  // neighbours agree and the mesh stays watertight. Edges whose two faces meet at more than
+  // crease_deg, and non-manifold edges, are creases and are split flat.
+  bool normal_based = false;
+  double crease_deg = 60.0;
+};
+
+// Red-green refinement until every edge is <= l_max. Shared edges are split once for both
+// neighbours, so the mesh stays conforming (no T-junctions). Throws ptp::Error if the result would
+// exceed max_triangles.
+void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles = 200000000,
+                           const RefineOptions& opt = {});
+
+// Area-weighted vertex normals (zero for vertices of degenerate faces only).
+std::vector<glm::dvec3> vertex_normals(const Mesh& m);
 
 // Standard triangle strips: strip s covers indices[begin[s] .. begin[s+1]); triangle i of a strip
 // is (v_i, v_{i+1}, v_{i+2}) with the winding of odd i reversed, so every decoded triangle keeps
@@ -57,5 +73,10 @@ struct Strips {
   std::size_t count() const { return begin.empty() ? 0 : begin.size() - 1; }
 };
 Strips stripify(const Mesh& m);
+
+// nbr[3t + k]: the triangle across edge (T[t][k], T[t][k+1]) when that edge is manifold and both
+// triangles wind it oppositely (consistently oriented); UINT32_MAX otherwise (boundary,
+// non-manifold, inconsistent winding, degenerate).
+std::vector<uint32_t> triangle_neighbours(const Mesh& m);
 
 }  // namespace ptp::host

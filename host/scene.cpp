@@ -12,7 +12,6 @@ PreparedScene prepare_scene(const SceneOptions& opt, const CameraSpec& cam) {
   const auto t0 = std::chrono::steady_clock::now();
   PreparedScene sc;
   Mesh mesh;
-  Strips strips;
   if (opt.mesh.empty()) {
     sc.name = "default (trefoil-knot tube)";
     // Size and area of the analytic surface from a fine sampling (no refinement needed for that).
@@ -42,13 +41,17 @@ PreparedScene prepare_scene(const SceneOptions& opt, const CameraSpec& cam) {
     DefaultScene ds = make_default_scene(sc.uts.l_max, opt.max_triangles);
     sc.longest_edge = ds.longest_edge;
     mesh = std::move(ds.mesh);
-    strips = std::move(ds.strips);
   } else {
-    refine_to_edge_length(mesh, sc.uts.l_max, opt.max_triangles);
+    refine_to_edge_length(mesh, sc.uts.l_max, opt.max_triangles, opt.refine);
     sc.longest_edge = longest_edge(mesh);
-    strips = stripify(mesh);
   }
-  sc.stream = quantize(mesh, strips, sc.uts.delta_l);
+  sc.uts_triangles = mesh.triangles.size();
+  const GridMesh gm = quantize_mesh(mesh, sc.uts.delta_l);
+  mesh = Mesh{};
+  sc.quant_max_error = gm.quant_max_error;
+  sc.quant_rms_error = gm.quant_rms_error;
+  const int n_off = opt.offset_bits > 0 ? opt.offset_bits : int(std::lround(std::log2(double(opt.m)))) + 1;
+  sc.stream = encode(gm, n_off);
   sc.prep_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return sc;
 }

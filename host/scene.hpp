@@ -4,6 +4,7 @@
 #include <string>
 
 #include "host/camera.hpp"
+#include "host/encode.hpp"
 #include "host/mesh.hpp"
 #include "host/uts.hpp"
 
@@ -15,6 +16,8 @@ struct SceneOptions {
   double gamma = 0.0;        // 0: one pixel's angular size
   int m = 32;                // M (eq. 17)
   std::size_t max_triangles = 100000000;
+  RefineOptions refine{true, 60.0};  // normal-based (PN edge curves) by default
+  int offset_bits = 0;       // n_off of the stream; 0: log2(M) + 1
 };
 
 struct PreparedScene {
@@ -25,8 +28,11 @@ struct PreparedScene {
   double area = 0.0;               // world units^2
   std::size_t input_triangles = 0; // before refinement
   UtsParams uts;
-  GridStream stream;
+  EncodedStream stream;            // what the host holds and streams: the encoded form only
+  std::size_t uts_triangles = 0;   // triangles of the refined surface
   double longest_edge = 0.0;       // of the refined surface, world
+  double quant_max_error = 0.0;    // vertex displacement by quantisation, world units
+  double quant_rms_error = 0.0;
   double prep_seconds = 0.0;
 };
 

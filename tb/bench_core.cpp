@@ -5,6 +5,7 @@
 #include <glm/geometric.hpp>
 
 #include "host/default_scene.hpp"
+#include "host/encode.hpp"
 #include "host/uts.hpp"
 #include "models/fast/fast_model.hpp"
 #include "models/util/atomic_file.hpp"
@@ -30,16 +31,17 @@ nlohmann::json bench_core(const BenchCoreOptions& opt) {
   const double size = std::max(ext.x, std::max(ext.y, ext.z));
   const host::UtsParams uts = host::make_uts_params(host::dmin_eq15(size, cam), host::pixel_gamma(cam), 32, size,
                                                     host::surface_area(ds.mesh));
-  host::GridStream gs = host::quantize(ds.mesh, ds.strips, uts.delta_l);
-  ds.mesh = host::Mesh{};
+  const host::GridMesh gm = host::quantize_mesh(ds.mesh, uts.delta_l);
+  ds = host::DefaultScene{};
+  const host::EncodedStream es = host::encode(gm, 6);
   cam.eye = b.centre() + glm::dvec3(0, 0, uts.d_min + 0.5 * ext.z);
   cam.view = glm::dvec3(0, 0, -1);
   host::FrameOptions fo;
   fo.near = uts.d_min / 8;
-  fo.object_radius = gs.radius;
-  const host::Frame fr = host::make_frame(cam, gs.xf, fo);
+  fo.object_radius = es.radius;
+  const host::Frame fr = host::make_frame(cam, es.xf, fo);
   FrameBuffer fb;
-  fast::StripView view{gs.xyz.data(), gs.begin.data(), gs.strips()};
+  const dp::StreamView view = es.view();
   double best = 1e300;
   fast::Result last;
   for (int r = 0; r < opt.repeat; ++r) {
@@ -52,8 +54,10 @@ nlohmann::json bench_core(const BenchCoreOptions& opt) {
   j["benchmark"] = "bench-core";
   j["model"] = "fast";
   j["triangles"] = c.triangles_in;
-  j["strips"] = gs.strips();
-  j["mean_strip_triangles"] = double(c.triangles_in) / double(gs.strips());
+  j["strips"] = es.stats.strips;
+  j["mean_strip_triangles"] = es.stats.mean_strip_triangles();
+  j["bits_per_triangle"] = es.stats.bits_per_triangle();
+  j["stream_bytes"] = es.bytes();
   j["width"] = cam.width;
   j["height"] = cam.height;
   j["supersample"] = cam.n_sub;
@@ -70,13 +74,13 @@ nlohmann::json bench_core(const BenchCoreOptions& opt) {
   // Edge length of the bench surface relative to the UTS bound (sub-pixel check).
   {
     double longest = 0;
-    for (std::size_t s = 0; s < gs.strips() && s < 64; ++s)
-      for (uint32_t v = gs.begin[s]; v + 1 < gs.begin[s + 1]; ++v) {
-        const glm::dvec3 a = host::grid_to_world(gs.xf, &gs.xyz[3 * v]);
-        const glm::dvec3 bb = host::grid_to_world(gs.xf, &gs.xyz[3 * (v + 1)]);
+    for (const auto& t : gm.tri)
+      for (int k = 0; k < 3; ++k) {
+        const glm::dvec3 a = host::grid_to_world(gm.xf, gm.v[t[k]].data());
+        const glm::dvec3 bb = host::grid_to_world(gm.xf, gm.v[t[(k + 1) % 3]].data());
         longest = std::max(longest, glm::length(bb - a));
       }
-    j["sampled_longest_edge_over_l_max"] = longest / uts.l_max;
+    j["longest_edge_over_l_max"] = longest / uts.l_max;
   }
   if (!opt.json.empty()) write_file_atomic(opt.json, [&](std::ostream& o) { o << j.dump(2) << "\n"; });
   return j;

@@ -30,6 +30,11 @@ int main(int argc, char** argv) {
   std::string eye, look, view, up;
   CLI::App* render = app.add_subcommand("render", "render a scene (default: the generated trefoil knot)");
   render->add_option("--mesh", ro.scene.mesh, "mesh file (OBJ, PLY, OFF, STL)");
+  render->add_option("--uts", ro.uts, "prepared .uts file (from ptp prepare) instead of --mesh");
+  render->add_option("--dump-uts", ro.dump_uts, "write the rendered triangles (world coordinates) as PLY");
+  render->add_option("--offset-bits", ro.scene.offset_bits, "bits of an offset component (default log2(M)+1)");
+  std::string refine_r = "pn";
+  render->add_option("--refine", refine_r, "UTS refinement: pn (normal-based, default) or flat")->capture_default_str();
   render->add_option("--width", ro.cam.width, "image width in pixels (even)")->capture_default_str();
   render->add_option("--height", ro.cam.height, "image height in pixels (even)")->capture_default_str();
   render->add_option("--fov", ro.cam.fov_deg, "horizontal field of view, degrees")->capture_default_str();
@@ -54,6 +59,23 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   render->add_flag("--quiet", ro.quiet, "print nothing on success");
 
+  ptp::PrepareOptions po;
+  std::string refine_p = "pn";
+  CLI::App* prep = app.add_subcommand("prepare", "mesh -> UTS -> offset-encoded strips -> .uts file");
+  prep->add_option("--mesh", po.scene.mesh, "mesh file (OBJ, PLY, OFF, STL); default: the generated scene");
+  prep->add_option("-o,--out", po.out, "output .uts file")->required();
+  prep->add_option("--dmin", po.scene.d_min, "D_min in world units (default: eq. 15)");
+  prep->add_option("--gamma", po.scene.gamma, "angular error gamma, radians (default: one pixel)");
+  prep->add_option("--m", po.scene.m, "vertex positioning coefficient M (eq. 17)")->capture_default_str();
+  prep->add_option("--offset-bits", po.scene.offset_bits, "bits of an offset component (default log2(M)+1)");
+  prep->add_option("--refine", refine_p, "pn (normal-based, default) or flat")->capture_default_str();
+  prep->add_option("--width", po.cam.width, "pixels (for the default gamma and D_min)")->capture_default_str();
+  prep->add_option("--height", po.cam.height, "pixels")->capture_default_str();
+  prep->add_option("--fov", po.cam.fov_deg, "horizontal field of view, degrees")->capture_default_str();
+  prep->add_option("--max-triangles", po.scene.max_triangles, "refuse UTS larger than this")->capture_default_str();
+  prep->add_option("--dump-uts", po.dump_uts, "write the UTS triangles (world coordinates) as PLY");
+  prep->add_option("--json", po.json, "summary as JSON");
+
   ptp::BenchCoreOptions bo;
   CLI::App* bench = app.add_subcommand("bench-core", "fast-model throughput on a UTS-shaped strip stream");
   bench->add_option("--triangles", bo.triangles, "triangles in the stream")->capture_default_str();
@@ -69,8 +91,17 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   }
+  auto refine_mode = [](const std::string& flag, const std::string& v) {
+    if (v == "pn") return ptp::host::RefineOptions{true, 60.0};
+    if (v == "flat") return ptp::host::RefineOptions{false, 60.0};
+    throw ptp::Error(flag + " must be pn or flat (got '" + v + "')");
+  };
   try {
-    if (*render) {
+    if (*prep) {
+      po.scene.refine = refine_mode("--refine", refine_p);
+      std::cout << ptp::format_summary(ptp::prepare(po));
+    } else if (*render) {
+      ro.scene.refine = refine_mode("--refine", refine_r);
       if (!eye.empty()) ro.eye = parse_vec3("--eye", eye);
       if (!look.empty()) ro.look_at = parse_vec3("--look-at", look);
       if (!view.empty()) ro.view = parse_vec3("--view", view);

@@ -6,6 +6,7 @@
 
 #include <glm/geometric.hpp>
 
+#include "host/uts_file.hpp"
 #include "models/fast/fast_model.hpp"
 #include "models/util/atomic_file.hpp"
 #include "models/util/error.hpp"
@@ -15,6 +16,13 @@ namespace ptp {
 
 namespace {
 nlohmann::json vec(const glm::dvec3& v) { return {v.x, v.y, v.z}; }
+
+nlohmann::json mesh_load_json(const host::LoadReport& l) {
+  return {{"vertices_read", l.vertices_read},         {"faces_read", l.faces_read},
+          {"triangles", l.triangles},                 {"dropped_degenerate", l.dropped_degenerate},
+          {"dropped_duplicate", l.dropped_duplicate}, {"dropped_invalid", l.dropped_invalid},
+          {"unreferenced_vertices", l.unreferenced_vertices}};
+}
 
 nlohmann::json formats_json() {
   nlohmann::json f = nlohmann::json::array();
@@ -37,7 +45,9 @@ RenderResult render(const RenderOptions& opt) {
   // Validate the camera before any heavy work.
   host::make_frame(cam, host::ObjectTransform{}, host::FrameOptions{0.0, opt.k_max, 0.0});
 
-  host::PreparedScene sc = host::prepare_scene(opt.scene, cam);
+  if (!opt.uts.empty() && !opt.scene.mesh.empty()) throw Error("give --mesh or --uts, not both");
+  host::PreparedScene sc = opt.uts.empty() ? host::prepare_scene(opt.scene, cam) : host::read_uts(opt.uts);
+  if (!opt.uts.empty()) sc.name = opt.uts + " (" + sc.name + ")";
   host::place_default_camera(sc, cam);
   if (opt.eye) cam.eye = *opt.eye;
   if (opt.view) cam.view = *opt.view;
@@ -54,8 +64,7 @@ RenderResult render(const RenderOptions& opt) {
   rr.fb.reset(cam.width, cam.height, fr.S);
   rr.fb.t_shift = fr.regs.t_shift;
   rr.fb.delta_l = sc.stream.xf.delta_l;
-  fast::StripView view{sc.stream.xyz.data(), sc.stream.begin.data(), sc.stream.strips()};
-  const fast::Result res = fast::run(fr.regs, view, rr.fb, opt.threads);
+  const fast::Result res = fast::run(fr.regs, sc.stream.view(), rr.fb, opt.threads);
   const dp::Counters& c = res.counters;
 
   nlohmann::json j;
@@ -75,21 +84,9 @@ RenderResult render(const RenderOptions& opt) {
       {"p_sub", fr.p_sub},
       {"rays", "sample (col,row) of the W*S x H*S grid, row 0 at the top: direction = view + "
                "(col+0.5-W*S/2)*p_sub*right + (H*S/2-row-0.5)*p_sub*up, from eye"}};
-  j["uts"] = {{"d_min", sc.uts.d_min},       {"gamma_rad", sc.uts.gamma},
-              {"l_max", sc.uts.l_max},       {"m", sc.uts.m},
-              {"delta_l", sc.uts.delta_l},   {"size", sc.uts.size},
-              {"n_vertex_eq16", sc.uts.n_vertex}, {"n_offset_eq18", sc.uts.n_offset},
-              {"area", sc.area},             {"n_t_eq19", sc.uts.n_t_estimate},
-              {"input_triangles", sc.input_triangles}, {"triangles", sc.stream.triangles},
-              {"longest_edge", sc.longest_edge}, {"strips", sc.stream.strips()},
-              {"quantisation_max_error", sc.stream.quant_max_error},
-              {"quantisation_rms_error", sc.stream.quant_rms_error},
-              {"prep_seconds", sc.prep_seconds}};
+  j["uts"] = uts_summary(sc);
   if (sc.from_file)
-    j["mesh_load"] = {{"vertices_read", sc.load.vertices_read}, {"faces_read", sc.load.faces_read},
-                      {"triangles", sc.load.triangles}, {"dropped_degenerate", sc.load.dropped_degenerate},
-                      {"dropped_duplicate", sc.load.dropped_duplicate}, {"dropped_invalid", sc.load.dropped_invalid},
-                      {"unreferenced_vertices", sc.load.unreferenced_vertices}};
+    j["mesh_load"] = mesh_load_json(sc.load);
   j["fixed_point"] = {{"formats", formats_json()}, {"t_shift", fr.regs.t_shift}, {"k_max", fr.regs.k_max},
                       {"l_near_raw", fr.regs.l_near}};
   j["near"] = fo.near;
@@ -120,11 +117,70 @@ RenderResult render(const RenderOptions& opt) {
     write_fb_file(rr.fb, opt.fb);
     j["fb"] = opt.fb;
   }
+  if (!opt.dump_uts.empty()) {
+    host::dump_uts_ply(sc.stream.view(), sc.stream.xf, opt.dump_uts);
+    j["dump_uts"] = opt.dump_uts;
+  }
   j["wall_seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (!opt.json.empty())
     write_file_atomic(opt.json, [&](std::ostream& out) { out << j.dump(2) << "\n"; });
   rr.summary = std::move(j);
   return rr;
+}
+
+nlohmann::json uts_summary(const host::PreparedScene& sc) {
+  const host::EncodeStats& st = sc.stream.stats;
+  nlohmann::json u = {{"d_min", sc.uts.d_min},
+                      {"gamma_rad", sc.uts.gamma},
+                      {"l_max", sc.uts.l_max},
+                      {"m", sc.uts.m},
+                      {"delta_l", sc.uts.delta_l},
+                      {"size", sc.uts.size},
+                      {"n_vertex_eq16", sc.uts.n_vertex},
+                      {"n_offset_eq18", sc.uts.n_offset},
+                      {"area", sc.area},
+                      {"n_t_eq19", sc.uts.n_t_estimate},
+                      {"input_triangles", sc.input_triangles},
+                      {"triangles", st.triangles},
+                      {"longest_edge", sc.longest_edge},
+                      {"longest_edge_over_l_max", sc.longest_edge / sc.uts.l_max},
+                      {"quantisation_max_error", sc.quant_max_error},
+                      {"quantisation_rms_error", sc.quant_rms_error},
+                      {"quantisation_max_error_l_max", sc.quant_max_error / sc.uts.l_max},
+                      {"quantisation_rms_error_l_max", sc.quant_rms_error / sc.uts.l_max},
+                      {"prep_seconds", sc.prep_seconds}};
+  u["stream"] = {{"coordinate_bits", sc.stream.fmt.n_v},
+                 {"offset_bits", sc.stream.fmt.n_off},
+                 {"strips", st.strips},
+                 {"mean_strip_triangles", st.mean_strip_triangles()},
+                 {"long_starts", st.long_starts},
+                 {"restarts_offset", st.restarts_offset},
+                 {"restarts_length", st.restarts_length},
+                 {"payload_bits", st.bits},
+                 {"bits_per_triangle", st.bits_per_triangle()},
+                 {"bytes_in_memory", sc.stream.bytes()}};
+  return u;
+}
+
+nlohmann::json prepare(const PrepareOptions& opt) {
+  const auto t0 = std::chrono::steady_clock::now();
+  if (opt.out.empty()) throw Error("prepare needs -o FILE.uts");
+  host::make_frame(opt.cam, host::ObjectTransform{}, host::FrameOptions{});  // validates
+  const host::PreparedScene sc = host::prepare_scene(opt.scene, opt.cam);
+  host::write_uts(sc, opt.out);
+  nlohmann::json j;
+  j["scene"] = sc.name;
+  j["out"] = opt.out;
+  j["uts"] = uts_summary(sc);
+  if (sc.from_file)
+    j["mesh_load"] = mesh_load_json(sc.load);
+  if (!opt.dump_uts.empty()) {
+    host::dump_uts_ply(sc.stream.view(), sc.stream.xf, opt.dump_uts);
+    j["dump_uts"] = opt.dump_uts;
+  }
+  j["wall_seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (!opt.json.empty()) write_file_atomic(opt.json, [&](std::ostream& out) { out << j.dump(2) << "\n"; });
+  return j;
 }
 
 std::string format_summary(const nlohmann::json& j) {

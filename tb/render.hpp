@@ -13,6 +13,8 @@ namespace ptp {
 
 struct RenderOptions {
   host::SceneOptions scene;
+  std::string uts;              // render a prepared .uts file instead of preparing a scene
+  std::string dump_uts;         // write the rendered triangles (world coordinates) as PLY
   host::CameraSpec cam;
   std::optional<glm::dvec3> eye, look_at, view;
   std::string model = "fast";
@@ -33,6 +35,19 @@ struct RenderResult {
 // Validates the options (throws ptp::Error naming the problem), renders, writes the requested
 // files (each atomically) and returns the frame buffer and summary.
 RenderResult render(const RenderOptions& opt);
+
+// `ptp prepare`: scene → UTS → encoded stream → .uts file (and optionally a PLY dump).
+struct PrepareOptions {
+  host::SceneOptions scene;
+  host::CameraSpec cam;  // only its width, height and fov: the defaults of γ and D_min
+  std::string out;       // the .uts file (required)
+  std::string dump_uts;
+  std::string json;
+};
+nlohmann::json prepare(const PrepareOptions& opt);
+
+// The UTS and stream part of a summary.
+nlohmann::json uts_summary(const host::PreparedScene& sc);
 
 // The summary as readable "key: value" lines.
 std::string format_summary(const nlohmann::json& j);

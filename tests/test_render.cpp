@@ -55,6 +55,7 @@ TEST_CASE("render the default scene: picture, frame buffer, summary", "[render]"
                  degen = j["triangles_culled"]["degenerate"], split = j["triangles_split"];
   CHECK(in > 100000);
   CHECK(in == j["uts"]["triangles"].get<uint64_t>());
+  CHECK(j["uts"]["stream"]["bits_per_triangle"].get<double>() > 0);
   CHECK(j["triangles_processed"].get<uint64_t>() == in - near - degen - split + j["split_children"].get<uint64_t>());
   // the picture has both background and surface
   const Image img = read_png(o.png);
@@ -129,16 +130,15 @@ TEST_CASE("fast model against the double reference on the whole default scene", 
     fo.object_radius = sc.stream.radius;
     const host::Frame fr = host::make_frame(cam, sc.stream.xf, fo);
     ref::Config rc{cam.eye, fr.f_w, fr.z_w, fr.y_w, fr.p_sub, fr.ws, fr.hs, fo.near, fo.k_max};
+    // the exact triangles the processor decodes from the stream, in world coordinates
     std::vector<glm::dvec3> pos;
     std::vector<std::array<uint32_t, 3>> tris;
-    const host::GridStream& gs = sc.stream;
-    for (std::size_t s = 0; s < gs.strips(); ++s)
-      for (uint32_t v = gs.begin[s]; v + 2 < gs.begin[s + 1]; ++v) {
-        const uint32_t base = uint32_t(pos.size());
-        for (int q = 0; q < 3; ++q) pos.push_back(host::grid_to_world(gs.xf, &gs.xyz[3 * (v + q)]));
-        if (((v - gs.begin[s]) & 1) == 0) tris.push_back({base, base + 1, base + 2});
-        else tris.push_back({base + 1, base, base + 2});
-      }
+    for (const auto& t : host::decode_triangles(sc.stream.view())) {
+      const uint32_t base = uint32_t(pos.size());
+      for (int q = 0; q < 3; ++q) pos.push_back(host::grid_to_world(sc.stream.xf, t[q].data()));
+      tris.push_back({base, base + 1, base + 2});
+    }
+    const host::ObjectTransform& xf = sc.stream.xf;
     ref::FrameBuffer rfb;
     ref::render(rc, pos, tris, rfb);
     std::size_t both = 0, only_fixed = 0, only_ref = 0;
@@ -148,7 +148,7 @@ TEST_CASE("fast model against the double reference on the whole default scene", 
       const bool hf = r.fb.key[i] != dp::FB_EMPTY, hr = std::isfinite(rfb.t[i]);
       if (hf && hr) {
         ++both;
-        const double tf = std::ldexp(double(dp::fb_key_t(r.fb.key[i])), r.fb.t_shift) * gs.xf.delta_l * gs.xf.delta_l;
+        const double tf = std::ldexp(double(dp::fb_key_t(r.fb.key[i])), r.fb.t_shift) * xf.delta_l * xf.delta_l;
         // Neighbouring triangles of one surface whose boxes both claim the ray have nearest
         // vertices within about one L_max: either may win, in fixed or in double. More than
         // that means another surface (a front/back decision flipped at this sample).

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "hw/datapath/datapath.hpp"
+#include "hw/datapath/decoder.hpp"
 
 namespace ptp::dp {
 
@@ -184,6 +185,62 @@ inline void process_strip(const FrameRegs& g, const int32_t* xyz, uint32_t count
     a = b;
     b = c;
     c = t;
+  }
+}
+
+// The encoded stream (eq. 2, docs/stream.md): strips of a start triangle and steps, decoded here
+// one new vertex per triangle. Vertices are held by value in a rotating triple.
+struct TripleVertex {
+  int32_t v[3];
+  VertexState s;
+  VertexIndex idx;
+};
+PTP_HOT void load_triple_vertex(const FrameRegs& g, TripleVertex& out) {
+  stage1(g, out.v, out.s);
+  out.idx = out.s.l >= g.l_near ? ray_index(out.s) : VertexIndex{0, 0};
+}
+
+template <class Sink>
+PTP_HOT void process_tri(const FrameRegs& g, const TripleVertex& a, const TripleVertex& b, const TripleVertex& c,
+                         SplitScratch& scratch, Counters& n, Sink& sink) {
+  process_triangle_uncounted(g, a.v, b.v, c.v, a.s, b.s, c.s, a.idx, b.idx, c.idx, scratch, n, sink);
+}
+
+// Decodes and renders `strips` strips starting at the reader's position.
+template <class Sink>
+inline void process_encoded(const FrameRegs& g, const StreamFormat& f, BitReader& br, uint64_t strips,
+                            SplitScratch& scratch, Counters& n, Sink& sink) {
+  TripleVertex buf[3];
+  for (uint64_t st = 0; st < strips; ++st) {
+    int32_t x[3][3];
+    const uint32_t steps = read_strip_start(br, f, x);
+    TripleVertex* t[3] = {&buf[0], &buf[1], &buf[2]};
+    for (int k = 0; k < 3; ++k) {
+      for (int q = 0; q < 3; ++q) t[k]->v[q] = x[k][q];
+      load_triple_vertex(g, *t[k]);
+    }
+    n.triangles_in += 1 + steps;
+    n.vertices_stage1 += 3 + steps;
+    process_tri(g, *t[0], *t[1], *t[2], scratch, n, sink);
+    for (uint32_t i = 0; i < steps; ++i) {
+      const Step s = read_step(br, f);
+      const TripleVertex& r = *t[step_reference(s)];
+      // The vertex that leaves the triple makes room for the new one (selects, not branches:
+      // the swap pattern of a real strip is irregular).
+      TripleVertex* const t0 = t[0];
+      TripleVertex* const t1 = t[1];
+      TripleVertex* const t2 = t[2];
+      TripleVertex* fresh = s.swap ? t0 : t1;
+      const int32_t nv0 = r.v[0] + s.d[0], nv1 = r.v[1] + s.d[1], nv2 = r.v[2] + s.d[2];
+      fresh->v[0] = nv0;
+      fresh->v[1] = nv1;
+      fresh->v[2] = nv2;
+      load_triple_vertex(g, *fresh);
+      t[0] = s.swap ? t2 : t0;  // swap 0: (x0, x2, n); swap 1: (x2, x1, n)
+      t[1] = s.swap ? t1 : t2;
+      t[2] = fresh;
+      process_tri(g, *t[0], *t[1], *t[2], scratch, n, sink);
+    }
   }
 }
 

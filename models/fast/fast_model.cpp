@@ -71,4 +71,37 @@ Result run(const dp::FrameRegs& regs, const StripView& stream, FrameBuffer& fb, 
   return res;
 }
 
+Result run(const dp::FrameRegs& regs, const dp::StreamView& stream, FrameBuffer& fb, int threads) {
+  const auto t0 = std::chrono::steady_clock::now();
+  Result res;
+  if (threads <= 0) threads = int(std::max(1u, std::thread::hardware_concurrency()));
+  if (stream.n_chunks < 2) threads = 1;
+  res.threads = threads;
+  auto chunk = [&](uint64_t c, dp::SplitScratch& scratch, dp::Counters& n, auto& sink) {
+    dp::BitReader br{stream.words, stream.chunks[c].bit};
+    dp::process_encoded(regs, stream.fmt, br, stream.chunks[c].strips, scratch, n, sink);
+  };
+  if (threads == 1) {
+    dp::SplitScratch scratch;
+    PlainMinSink sink{fb.key.data()};
+    for (uint64_t c = 0; c < stream.n_chunks; ++c) chunk(c, scratch, res.counters, sink);
+  } else {
+    std::atomic<uint64_t> next{0};
+    std::vector<dp::Counters> per(threads);
+    std::vector<std::thread> pool;
+    for (int t = 0; t < threads; ++t)
+      pool.emplace_back([&, t] {
+        dp::SplitScratch scratch;
+        AtomicMinSink sink{fb.key.data()};
+        dp::Counters local;  // thread-local: neighbouring Counters would share cache lines
+        for (uint64_t c; (c = next.fetch_add(1)) < stream.n_chunks;) chunk(c, scratch, local, sink);
+        per[t] = local;
+      });
+    for (auto& th : pool) th.join();
+    for (const auto& c : per) res.counters.add(c);
+  }
+  res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return res;
+}
+
 }  // namespace ptp::fast

@@ -25,4 +25,8 @@ struct Result {
 // means one per hardware core.
 Result run(const dp::FrameRegs& regs, const StripView& stream, FrameBuffer& fb, int threads = 0);
 
+// The same for the offset-encoded stream (eq. 2): the decoder runs in the loop, one chunk of the
+// stream per work item, so the stream stays in its encoded form in memory.
+Result run(const dp::FrameRegs& regs, const dp::StreamView& stream, FrameBuffer& fb, int threads = 0);
+
 }  // namespace ptp::fast

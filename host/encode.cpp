@@ -1,0 +1,425 @@
+#include "host/encode.hpp"
+
+#include "host/uts.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <sstream>
+#include <unordered_map>
+
+#include <glm/geometric.hpp>
+
+#include "models/util/atomic_file.hpp"
+#include "models/util/error.hpp"
+
+namespace ptp::host {
+
+GridMesh quantize_mesh(const Mesh& mesh, double delta_l) {
+  if (!(delta_l > 0.0) || !std::isfinite(delta_l)) throw Error("grid step delta_l must be positive");
+  GridMesh gm;
+  const Bounds b = bounds(mesh);
+  gm.xf.origin = b.centre();
+  gm.xf.delta_l = delta_l;
+  gm.v.resize(mesh.positions.size());
+  double max_err = 0.0, sum_sq = 0.0, radius = 0.0;
+  for (std::size_t i = 0; i < mesh.positions.size(); ++i) {
+    const glm::dvec3 q = (mesh.positions[i] - gm.xf.origin) / delta_l;
+    for (int c = 0; c < 3; ++c) {
+      const double r = std::nearbyint(q[c]);
+      if (!(std::fabs(r) <= dp::VERTEX_MAX)) {
+        std::ostringstream m;
+        m << "the object does not fit the " << dp::VERTEX_BITS << "-bit vertex format at grid step "
+          << delta_l << " (needs " << std::ceil(std::log2(std::fabs(q[c]) + 1)) + 1
+          << " bits); raise D_min or lower M";
+        throw Error(m.str());
+      }
+      gm.v[i][c] = int32_t(r);
+    }
+    const glm::dvec3 w = grid_to_world(gm.xf, gm.v[i].data());
+    const double e = glm::length(w - mesh.positions[i]);
+    max_err = std::max(max_err, e);
+    sum_sq += e * e;
+    radius = std::max(radius, glm::length(w - gm.xf.origin));
+  }
+  gm.quant_max_error = max_err;
+  gm.quant_rms_error = mesh.positions.empty() ? 0.0 : std::sqrt(sum_sq / double(mesh.positions.size()));
+  gm.radius = radius;
+  gm.tri = mesh.triangles;
+  return gm;
+}
+
+namespace {
+constexpr uint32_t NONE = UINT32_MAX;
+
+struct BitWriter {
+  std::vector<uint64_t>& w;
+  uint64_t pos = 0;
+  void put(uint64_t v, int n) {  // n <= 64, v < 2^n
+    if (n == 0) return;
+    const uint64_t i = pos >> 6;
+    const int s = int(pos & 63);
+    if (i + 1 >= w.size()) w.resize(std::max<std::size_t>(2 * w.size(), i + 2), 0);
+    w[i] |= v << s;
+    if (s + n > 64) w[i + 1] |= v >> (64 - s);
+    pos += uint64_t(n);
+  }
+};
+
+bool fits(int64_t d, int n) { return d >= -(int64_t(1) << (n - 1)) && d < (int64_t(1) << (n - 1)); }
+uint64_t twos(int64_t d, int n) { return uint64_t(d) & ((uint64_t(1) << n) - 1); }
+
+// The generalized-strip walk (decoder.hpp): from the triple (x0, x1, x2), swap 0 crosses edge
+// (x2 -> x0), swap 1 crosses (x1 -> x2).
+struct Walker {
+  const std::vector<std::array<uint32_t, 3>>& T;
+  const std::vector<uint32_t>& nbr;
+  // Neighbour of triangle t across its directed edge (a -> b), and that neighbour's third vertex.
+  uint32_t across(uint32_t t, uint32_t a, uint32_t b) const {
+    for (int k = 0; k < 3; ++k)
+      if (T[t][k] == a && T[t][(k + 1) % 3] == b) return nbr[3 * t + k];
+    return NONE;
+  }
+  uint32_t third(uint32_t t, uint32_t a, uint32_t b) const {
+    for (uint32_t v : T[t])
+      if (v != a && v != b) return v;
+    return T[t][0];
+  }
+};
+
+// Everything the encoder writes for one strip before it knows whether the strip continues.
+struct Emit {
+  const GridMesh& gm;
+  const dp::StreamFormat& f;
+  BitWriter bw;
+  EncodedStream& es;
+  uint64_t chunk_tris = 0, chunk_strips = 0, chunk_bit = 0;
+  uint64_t header_pos = 0;  // where the current strip's length field is
+  uint32_t steps = 0;
+  static constexpr uint64_t CHUNK_TRIANGLES = 1 << 14;
+
+  const int32_t* P(uint32_t v) const { return gm.v[v].data(); }
+
+  void start(uint32_t a, uint32_t b, uint32_t c) {
+    if (chunk_tris >= CHUNK_TRIANGLES) close_chunk();
+    header_pos = bw.pos;
+    steps = 0;
+    bw.put(0, dp::STRIP_LEN_BITS);  // patched when the strip ends
+    bool compact = true;
+    for (int q = 0; q < 3; ++q)
+      compact = compact && fits(int64_t(P(b)[q]) - P(a)[q], f.n_off) && fits(int64_t(P(c)[q]) - P(a)[q], f.n_off);
+    bw.put(compact ? 0 : 1, 1);
+    for (int q = 0; q < 3; ++q) bw.put(uint64_t(int64_t(P(a)[q]) - f.base[q]), f.n_v);
+    for (uint32_t v : {b, c})
+      for (int q = 0; q < 3; ++q) {
+        if (compact) bw.put(twos(int64_t(P(v)[q]) - P(a)[q], f.n_off), f.n_off);
+        else bw.put(uint64_t(int64_t(P(v)[q]) - f.base[q]), f.n_v);
+      }
+    if (!compact) ++es.stats.long_starts;
+    ++es.stats.strips;
+    ++es.stats.triangles;
+    ++chunk_strips;
+    ++chunk_tris;
+  }
+  // Tries to append a step; false if neither reference gives an offset that fits.
+  bool step(uint32_t swap, uint32_t x_newest, uint32_t x_other, uint32_t n) {
+    if (steps == dp::STRIP_MAX_STEPS) { ++es.stats.restarts_length; return false; }
+    int64_t d[2][3];
+    bool ok[2] = {true, true};
+    const uint32_t refv[2] = {x_newest, x_other};
+    int64_t span[2] = {0, 0};
+    for (int r = 0; r < 2; ++r)
+      for (int q = 0; q < 3; ++q) {
+        d[r][q] = int64_t(P(n)[q]) - P(refv[r])[q];
+        ok[r] = ok[r] && fits(d[r][q], f.n_off);
+        span[r] = std::max<int64_t>(span[r], std::llabs(d[r][q]));
+      }
+    if (!ok[0] && !ok[1]) { ++es.stats.restarts_offset; return false; }
+    const int r = ok[0] && (!ok[1] || span[0] <= span[1]) ? 0 : 1;
+    uint64_t v = swap | (uint64_t(r) << 1);
+    for (int q = 0; q < 3; ++q) v |= twos(d[r][q], f.n_off) << (2 + q * f.n_off);
+    bw.put(v, dp::step_bits(f));
+    ++steps;
+    ++es.stats.steps;
+    ++es.stats.triangles;
+    ++chunk_tris;
+    return true;
+  }
+  void end_strip() {
+    // patch the length field
+    const uint64_t i = header_pos >> 6;
+    const int s = int(header_pos & 63);
+    es.words[i] |= uint64_t(steps) << s;
+    if (s + dp::STRIP_LEN_BITS > 64) es.words[i + 1] |= uint64_t(steps) >> (64 - s);
+  }
+  void close_chunk() {
+    if (chunk_strips) es.chunks.push_back({chunk_bit, chunk_strips, chunk_tris});
+    chunk_bit = bw.pos;
+    chunk_strips = 0;
+    chunk_tris = 0;
+  }
+};
+}  // namespace
+
+EncodedStream encode(const GridMesh& gm, int n_off) {
+  if (n_off < dp::N_OFF_MIN || n_off > dp::N_OFF_MAX)
+    throw Error("offset bits must lie in " + std::to_string(dp::N_OFF_MIN) + ".." + std::to_string(dp::N_OFF_MAX));
+  EncodedStream es;
+  es.xf = gm.xf;
+  es.radius = gm.radius;
+  dp::StreamFormat& f = es.fmt;
+  f.n_off = n_off;
+  int32_t lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0};
+  if (!gm.v.empty())
+    for (int q = 0; q < 3; ++q) lo[q] = hi[q] = gm.v[0][q];
+  for (const auto& v : gm.v)
+    for (int q = 0; q < 3; ++q) {
+      lo[q] = std::min(lo[q], v[q]);
+      hi[q] = std::max(hi[q], v[q]);
+    }
+  int64_t span = 0;
+  for (int q = 0; q < 3; ++q) {
+    f.base[q] = lo[q];
+    span = std::max<int64_t>(span, int64_t(hi[q]) - lo[q]);
+  }
+  f.n_v = 1;
+  while ((int64_t(1) << f.n_v) <= span) ++f.n_v;
+  if (f.n_v > dp::N_V_MAX) throw Error("object too large for the stream's coordinate field");
+
+  // Connectivity (consistently oriented manifold edges only).
+  Mesh topo;
+  topo.triangles = gm.tri;
+  topo.positions.resize(gm.v.size());
+  const std::vector<uint32_t> nbr = triangle_neighbours(topo);
+  topo = Mesh{};
+  const auto& T = gm.tri;
+  const std::size_t nt = T.size();
+  Walker wk{T, nbr};
+
+  std::vector<char> visited(nt, 0);
+  std::vector<uint8_t> degree(nt, 0);
+  std::vector<std::vector<uint32_t>> bucket(4);
+  for (std::size_t t = 0; t < nt; ++t) {
+    uint8_t d = 0;
+    for (int k = 0; k < 3; ++k) d += nbr[3 * t + k] != NONE;
+    degree[t] = d;
+  }
+  for (int d = 3; d >= 0; --d)
+    for (std::size_t t = nt; t-- > 0;)
+      if (degree[t] == d) bucket[std::size_t(d)].push_back(uint32_t(t));
+  auto free_nbr = [&](uint32_t u) { return u != NONE && !visited[u]; };
+  auto visit = [&](uint32_t t) {
+    visited[t] = 1;
+    for (int k = 0; k < 3; ++k) {
+      const uint32_t u = nbr[3 * t + k];
+      if (u != NONE && !visited[u] && degree[u] > 0) {
+        --degree[u];
+        bucket[degree[u]].push_back(u);
+      }
+    }
+  };
+
+  es.words.assign(1024, 0);
+  Emit em{gm, f, BitWriter{es.words}, es};
+  std::size_t done = 0;
+  while (done < nt) {
+    // Start: an unvisited triangle with the fewest unvisited neighbours.
+    uint32_t start = NONE;
+    for (auto& bk : bucket) {
+      while (!bk.empty()) {
+        const uint32_t t = bk.back();
+        if (visited[t] || &bk != &bucket[degree[t]]) { bk.pop_back(); continue; }
+        start = t;
+        break;
+      }
+      if (start != NONE) break;
+    }
+    if (start == NONE) break;  // cannot happen
+    // Rotation: the triple (x0, x1, x2) can leave across (x2->x0) and (x1->x2), not (x0->x1);
+    // leave out the edge whose neighbour is taken (or has the most other free neighbours).
+    int rot = 0, best = -1;
+    for (int r = 0; r < 3; ++r) {
+      const uint32_t excluded = nbr[3 * start + r];  // edge (T[r] -> T[r+1]) = (x0 -> x1)
+      const int score = !free_nbr(excluded) ? 10 : int(degree[excluded]);
+      if (score > best) { best = score; rot = r; }
+    }
+    uint32_t x0 = T[start][rot], x1 = T[start][(rot + 1) % 3], x2 = T[start][(rot + 2) % 3];
+    uint32_t cur = start;
+    visit(cur);
+    ++done;
+    em.start(x0, x1, x2);
+    for (;;) {
+      const uint32_t u0 = wk.across(cur, x2, x0), u1 = wk.across(cur, x1, x2);
+      const bool f0 = free_nbr(u0), f1 = free_nbr(u1);
+      if (!f0 && !f1) break;
+      uint32_t swap;
+      if (f0 && f1) swap = degree[u0] <= degree[u1] ? 0 : 1;
+      else swap = f0 ? 0 : 1;
+      const uint32_t u = swap == 0 ? u0 : u1;
+      const uint32_t n = swap == 0 ? wk.third(u, x2, x0) : wk.third(u, x1, x2);
+      // new triple: swap 0 -> (x0, x2, n), reference other = x0; swap 1 -> (x2, x1, n), other = x1
+      const uint32_t other = swap == 0 ? x0 : x1;
+      uint32_t y0, y1;
+      if (swap == 0) { y0 = x0; y1 = x2; } else { y0 = x2; y1 = x1; }
+      visit(u);
+      ++done;
+      if (!em.step(swap, x2, other, n)) {  // restart with this triangle as a new strip's start
+        em.end_strip();
+        em.start(y0, y1, n);
+      }
+      x0 = y0;
+      x1 = y1;
+      x2 = n;
+      cur = u;
+    }
+    em.end_strip();
+  }
+  em.close_chunk();
+  es.stats.bits = em.bw.pos;
+  es.words.resize(((es.stats.bits + 63) >> 6) + 1);  // payload + one zero padding word
+  return es;
+}
+
+std::vector<std::array<std::array<int32_t, 3>, 3>> decode_triangles(const dp::StreamView& s) {
+  std::vector<std::array<std::array<int32_t, 3>, 3>> out;
+  uint64_t total = 0;
+  for (uint64_t c = 0; c < s.n_chunks; ++c) total += s.chunks[c].triangles;
+  out.reserve(total);
+  for (uint64_t c = 0; c < s.n_chunks; ++c) {
+    dp::BitReader br{s.words, s.chunks[c].bit};
+    for (uint64_t st = 0; st < s.chunks[c].strips; ++st) {
+      if (br.pos + uint64_t(dp::STRIP_LEN_BITS) > s.bits) throw Error("stream ends inside a strip header");
+      int32_t x[3][3];
+      const uint32_t steps = dp::read_strip_start(br, s.fmt, x);
+      std::array<std::array<int32_t, 3>, 3> t;
+      for (int k = 0; k < 3; ++k)
+        for (int q = 0; q < 3; ++q) t[k][q] = x[k][q];
+      out.push_back(t);
+      for (uint32_t i = 0; i < steps; ++i) {
+        const dp::Step stp = dp::read_step(br, s.fmt);
+        const auto r = t[dp::step_reference(stp)];
+        std::array<int32_t, 3> n{r[0] + stp.d[0], r[1] + stp.d[1], r[2] + stp.d[2]};
+        if (stp.swap == 0) t = {t[0], t[2], n};
+        else t = {t[2], t[1], n};
+        out.push_back(t);
+      }
+      if (br.pos > s.bits) throw Error("stream ends inside a strip");
+    }
+  }
+  return out;
+}
+
+void validate_stream(const dp::StreamView& s, uint64_t strips, uint64_t triangles) {
+  const dp::StreamFormat& f = s.fmt;
+  if (f.n_v < 1 || f.n_v > dp::N_V_MAX || f.n_off < dp::N_OFF_MIN || f.n_off > dp::N_OFF_MAX)
+    throw Error("stream format out of range (n_v " + std::to_string(f.n_v) + ", n_off " + std::to_string(f.n_off) + ")");
+  for (int q = 0; q < 3; ++q)
+    if (std::llabs(int64_t(f.base[q])) > dp::VERTEX_MAX) throw Error("stream base outside the vertex format");
+  uint64_t st_total = 0, tri_total = 0, expect_bit = 0;
+  auto in_range = [](int64_t v) { return v >= -dp::VERTEX_MAX && v <= dp::VERTEX_MAX; };
+  for (uint64_t c = 0; c < s.n_chunks; ++c) {
+    const dp::ChunkEntry& ch = s.chunks[c];
+    if (ch.bit != expect_bit) throw Error("chunk " + std::to_string(c) + " does not start where the previous one ended");
+    if (ch.strips == 0 || ch.triangles < ch.strips) throw Error("chunk " + std::to_string(c) + " has implausible counts");
+    dp::BitReader br{s.words, ch.bit};
+    uint64_t tris = 0;
+    for (uint64_t st = 0; st < ch.strips; ++st) {
+      if (br.pos + uint64_t(dp::start_bits_compact(f)) > s.bits) throw Error("stream ends inside a strip start");
+      int32_t x[3][3];
+      const uint32_t steps = dp::read_strip_start(br, f, x);
+      if (br.pos + uint64_t(steps) * uint64_t(dp::step_bits(f)) > s.bits) throw Error("stream ends inside a strip");
+      int64_t t[3][3];
+      for (int k = 0; k < 3; ++k)
+        for (int q = 0; q < 3; ++q) {
+          t[k][q] = x[k][q];
+          if (!in_range(t[k][q])) throw Error("a strip start lies outside the vertex format");
+        }
+      for (uint32_t i = 0; i < steps; ++i) {
+        const dp::Step stp = dp::read_step(br, f);
+        const int r = dp::step_reference(stp);
+        int64_t n[3];
+        for (int q = 0; q < 3; ++q) {
+          n[q] = t[r][q] + stp.d[q];
+          if (!in_range(n[q])) throw Error("a decoded vertex leaves the vertex format (corrupt stream)");
+        }
+        const int keep = stp.swap == 0 ? 0 : 2;  // swap 0: (x0, x2, n); swap 1: (x2, x1, n)
+        int64_t y0[3], y1[3];
+        for (int q = 0; q < 3; ++q) {
+          y0[q] = t[keep][q];
+          y1[q] = stp.swap == 0 ? t[2][q] : t[1][q];
+        }
+        for (int q = 0; q < 3; ++q) {
+          t[0][q] = y0[q];
+          t[1][q] = y1[q];
+          t[2][q] = n[q];
+        }
+      }
+      tris += 1 + steps;
+    }
+    if (tris != ch.triangles) throw Error("chunk " + std::to_string(c) + " holds a different number of triangles than its table entry says");
+    st_total += ch.strips;
+    tri_total += tris;
+    expect_bit = br.pos;
+  }
+  if (expect_bit != s.bits) throw Error("stream payload length does not match its strips");
+  if (st_total != strips || tri_total != triangles)
+    throw Error("stream counts do not match the header (strips " + std::to_string(st_total) + " vs " +
+                std::to_string(strips) + ", triangles " + std::to_string(tri_total) + " vs " +
+                std::to_string(triangles) + ")");
+}
+
+void dump_uts_ply(const dp::StreamView& s, const ObjectTransform& xf, const std::string& path) {
+  const auto tris = decode_triangles(s);
+  struct Key {
+    int32_t x, y, z;
+    bool operator==(const Key& o) const { return x == o.x && y == o.y && z == o.z; }
+  };
+  struct H {
+    std::size_t operator()(const Key& k) const {
+      uint64_t h = uint64_t(uint32_t(k.x)) * 0x9E3779B97F4A7C15ull ^ uint64_t(uint32_t(k.y)) * 0xC2B2AE3D27D4EB4Full ^
+                   uint64_t(uint32_t(k.z)) * 0x165667B19E3779F9ull;
+      return std::size_t(h ^ (h >> 29));
+    }
+  };
+  std::unordered_map<Key, uint32_t, H> ids;
+  ids.reserve(tris.size());
+  std::vector<Key> verts;
+  std::vector<std::array<uint32_t, 3>> faces;
+  faces.reserve(tris.size());
+  for (const auto& t : tris) {
+    std::array<uint32_t, 3> f;
+    for (int k = 0; k < 3; ++k) {
+      const Key key{t[k][0], t[k][1], t[k][2]};
+      auto it = ids.find(key);
+      if (it == ids.end()) {
+        it = ids.emplace(key, uint32_t(verts.size())).first;
+        verts.push_back(key);
+      }
+      f[k] = it->second;
+    }
+    faces.push_back(f);
+  }
+  write_file_atomic(path, [&](std::ostream& out) {
+    out << "ply\nformat binary_little_endian 1.0\ncomment ptp UTS: the exact triangles the processor renders, "
+           "world coordinates (origin + delta_l * grid)\nelement vertex "
+        << verts.size() << "\nproperty double x\nproperty double y\nproperty double z\nelement face " << faces.size()
+        << "\nproperty list uchar int vertex_indices\nend_header\n";
+    for (const Key& k : verts) {
+      const int32_t g[3] = {k.x, k.y, k.z};
+      const glm::dvec3 w = grid_to_world(xf, g);
+      out.write(reinterpret_cast<const char*>(&w.x), 8);
+      out.write(reinterpret_cast<const char*>(&w.y), 8);
+      out.write(reinterpret_cast<const char*>(&w.z), 8);
+    }
+    for (const auto& f : faces) {
+      const unsigned char n = 3;
+      out.write(reinterpret_cast<const char*>(&n), 1);
+      for (uint32_t i : f) {
+        const int32_t v = int32_t(i);
+        out.write(reinterpret_cast<const char*>(&v), 4);
+      }
+    }
+  });
+}
+
+}  // namespace ptp::host

@@ -1,0 +1,17 @@
+#pragma once
+// The .uts file: a prepared UTS in its encoded form, with a versioned header (grid, formats,
+// object transform, counts) and a SHA-256 checksum. Layout: docs/stream.md.
+#include <string>
+
+#include "host/scene.hpp"
+
+namespace ptp::host {
+
+constexpr uint32_t UTS_VERSION = 1;
+
+void write_uts(const PreparedScene& sc, const std::string& path);  // atomic
+// Reads and fully validates a .uts file (size, checksum, version, ranges, and a decode of the
+// whole stream against its counts). Throws ptp::Error naming the problem.
+PreparedScene read_uts(const std::string& path);
+
+}  // namespace ptp::host
