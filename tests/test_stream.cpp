@@ -1,0 +1,339 @@
+// The host's data path: UTS refinement (eq. 1), quantisation (eqs. 16-18), the offset-encoded
+// strips (eq. 2) and the .uts file.
+#include <catch2/catch.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <map>
+
+#include <glm/geometric.hpp>
+
+#include "host/default_scene.hpp"
+#include "host/encode.hpp"
+#include "host/scene.hpp"
+#include "host/uts_file.hpp"
+#include "models/util/error.hpp"
+#include "test_util.hpp"
+
+using namespace ptp;
+using Tri = std::array<std::array<int32_t, 3>, 3>;
+
+namespace {
+// A triangle up to rotation of its vertex order (winding kept).
+Tri canonical(const Tri& t) {
+  Tri best = t;
+  for (int m = 1; m < 3; ++m) {
+    const Tri r{t[m], t[(m + 1) % 3], t[(m + 2) % 3]};
+    if (r < best) best = r;  // the smallest rotation (well defined with repeated vertices too)
+  }
+  return best;
+}
+
+void check_round_trip(const host::GridMesh& gm, const host::EncodedStream& es) {
+  std::vector<Tri> want, got;
+  want.reserve(gm.tri.size());
+  for (const auto& t : gm.tri) want.push_back(canonical({gm.v[t[0]], gm.v[t[1]], gm.v[t[2]]}));
+  for (const Tri& t : host::decode_triangles(es.view())) got.push_back(canonical(t));
+  std::sort(want.begin(), want.end());
+  std::sort(got.begin(), got.end());
+  REQUIRE(got.size() == want.size());
+  std::size_t diff = 0, first = got.size();
+  for (std::size_t i = 0; i < got.size(); ++i)
+    if (got[i] != want[i]) {
+      ++diff;
+      if (first == got.size()) first = i;
+    }
+  if (diff) {
+    const Tri& g = got[first];
+    const Tri& w = want[first];
+    INFO("first difference: decoded (" << g[0][0] << "," << g[0][1] << "," << g[0][2] << ")(" << g[1][0] << ","
+         << g[1][1] << "," << g[1][2] << ")(" << g[2][0] << "," << g[2][1] << "," << g[2][2] << ") vs mesh ("
+         << w[0][0] << "," << w[0][1] << "," << w[0][2] << ")(" << w[1][0] << "," << w[1][1] << "," << w[1][2]
+         << ")(" << w[2][0] << "," << w[2][1] << "," << w[2][2] << ")");
+    CHECK(diff == 0);
+  }
+  REQUIRE_NOTHROW(host::validate_stream(es.view(), es.stats.strips, es.stats.triangles));
+}
+
+// Prepares a mesh as a UTS for a small camera (so the suite stays fast) and checks everything.
+struct Prepared {
+  host::GridMesh gm;
+  host::EncodedStream es;
+  double l_max = 0;
+};
+Prepared prepare_small(const std::string& path, int width) {
+  host::CameraSpec cam;
+  cam.width = width;
+  cam.height = width * 3 / 4;
+  host::Mesh m = host::load_mesh(path);
+  const host::Bounds b = host::bounds(m);
+  const glm::dvec3 e = b.extent();
+  const double size = std::max(e.x, std::max(e.y, e.z));
+  const host::UtsParams u =
+      host::make_uts_params(host::dmin_eq15(size, cam), host::pixel_gamma(cam), 32, size, host::surface_area(m));
+  host::refine_to_edge_length(m, u.l_max, 20000000, host::RefineOptions{true, 60.0});
+  Prepared p;
+  p.gm = host::quantize_mesh(m, u.delta_l);
+  p.es = host::encode(p.gm, 6);
+  p.l_max = u.l_max;
+  return p;
+}
+
+std::string decompressed(const std::string& gz) {
+  const std::string out = "ptp_test_" + gz.substr(gz.find_last_of('/') + 1, gz.size() - gz.find_last_of('/') - 4);
+  const std::string cmd = "gzip -dc '" + gz + "' > '" + out + "'";
+  REQUIRE(std::system(cmd.c_str()) == 0);
+  return out;
+}
+}  // namespace
+
+TEST_CASE("eqs. (16), (18): bit widths, the paper's limiting case", "[stream][eq16]") {
+  // theta = 45 deg spread over 800 pixels (PAPER.md, Table 2 notes), surface filling the screen
+  // at D_min (eq. 15), M = 32: n_vertex = log2(l / dl) = log2(M tan(theta/2) / tan(gamma/2))
+  host::CameraSpec cam;
+  cam.width = 800;
+  cam.height = 800;  // square: theta = fov = 45 deg
+  cam.fov_deg = 45;
+  const double gamma = host::pixel_gamma(cam);
+  CHECK(gamma == Approx(2 * std::atan(std::tan(M_PI / 8) / 800)));
+  const double l = 1.8;
+  const double d_min = host::dmin_eq15(l, cam);
+  CHECK(d_min == Approx(1.8 / (2 * std::tan(M_PI / 8))));
+  const host::UtsParams u = host::make_uts_params(d_min, gamma, 32, l, 1.0);
+  CHECK(u.l_max == Approx(2 * d_min * std::tan(gamma / 2)));
+  CHECK(u.delta_l == Approx(u.l_max / 32));
+  // l / dl = 32 * 800 / 2 * ... = 32 * 400 exactly when tan(gamma/2) = tan(theta/2)/800
+  CHECK(u.n_vertex == Approx(std::log2(32.0 * 800.0)).epsilon(1e-9));
+  CHECK(std::ceil(u.n_vertex) == 15);  // the paper's n_vertex = 15
+  CHECK(u.n_offset == Approx(5.0));     // the paper's n_offset = log2 M = 5
+  // eq. (19): equilateral triangles of side L_max
+  CHECK(u.n_t_estimate == Approx(1.0 / (std::sqrt(3.0) / 4 * u.l_max * u.l_max)));
+}
+
+TEST_CASE("the SMPL-X human at D_min = 2 m: eq. (19) near the paper's 1.1e6", "[stream][eq19]") {
+  host::CameraSpec cam;
+  cam.width = 800;
+  cam.height = 600;
+  const host::Mesh m = host::load_mesh(test::shared_mesh("human_smplx_neutral.obj"));
+  const host::UtsParams u = host::make_uts_params(2.0, host::pixel_gamma(cam), 32, 1.72, host::surface_area(m));
+  CHECK(u.n_t_estimate == Approx(1.1e6).epsilon(0.05));
+}
+
+TEST_CASE("encoder and decoder: a hand-made strip", "[stream]") {
+  // A 2 x 2 quad grid: 8 triangles, consistently wound; one strip with offsets of +-1.
+  host::GridMesh gm;
+  for (int j = 0; j < 3; ++j)
+    for (int i = 0; i < 3; ++i) gm.v.push_back({i, j, 0});
+  auto id = [](int i, int j) { return uint32_t(j * 3 + i); };
+  for (int j = 0; j < 2; ++j)
+    for (int i = 0; i < 2; ++i) {
+      gm.tri.push_back({id(i, j), id(i + 1, j), id(i, j + 1)});
+      gm.tri.push_back({id(i + 1, j), id(i + 1, j + 1), id(i, j + 1)});
+    }
+  const host::EncodedStream es = host::encode(gm, 3);
+  CHECK(es.fmt.n_v == 2);  // span 2 needs 2 bits
+  CHECK(es.stats.triangles == 8);
+  CHECK(es.stats.restarts_offset == 0);
+  check_round_trip(gm, es);
+  // bits: per strip 12 + 1 + 3*2 + 6*3 = 37, per step 2 + 9 = 11
+  CHECK(es.stats.bits == es.stats.strips * 37 + (8 - es.stats.strips) * 11);
+  // 2-bit offsets cannot hold +-1 and +1 ... they can ([-2, 1]); 2 bits for the offsets of a
+  // grid with steps of 2 force restarts
+  host::GridMesh wide = gm;
+  for (auto& v : wide.v)
+    for (int q = 0; q < 3; ++q) v[q] *= 2;
+  const host::EncodedStream es2 = host::encode(wide, 2);
+  CHECK(es2.stats.restarts_offset + es2.stats.long_starts > 0);
+  check_round_trip(wide, es2);
+}
+
+TEST_CASE("round trip on the default scene; eq. (1) holds with the quantisation slack", "[stream]") {
+  host::CameraSpec cam;
+  cam.width = 256;
+  cam.height = 192;
+  const host::DefaultScene probe = host::make_default_scene(0.02);
+  const glm::dvec3 e = host::bounds(probe.mesh).extent();
+  const double size = std::max(e.x, std::max(e.y, e.z));
+  const host::UtsParams u =
+      host::make_uts_params(host::dmin_eq15(size, cam), host::pixel_gamma(cam), 32, size, host::surface_area(probe.mesh));
+  const host::DefaultScene ds = host::make_default_scene(u.l_max);
+  CHECK(ds.longest_edge <= u.l_max);
+  const host::GridMesh gm = host::quantize_mesh(ds.mesh, u.delta_l);
+  const host::EncodedStream es = host::encode(gm, 6);
+  check_round_trip(gm, es);
+  CHECK(es.stats.restarts_offset == 0);
+  CHECK(es.stats.bits_per_triangle() < 21.0);  // 20 bits a step + strip starts
+  // every decoded edge <= L_max + sqrt(3) dl (each vertex moves <= sqrt(3)/2 dl)
+  const double slack = (32.0 + std::sqrt(3.0)) * (32.0 + std::sqrt(3.0));
+  double worst = 0;
+  for (const Tri& t : host::decode_triangles(es.view()))
+    for (int k = 0; k < 3; ++k) {
+      double d2 = 0;
+      for (int q = 0; q < 3; ++q) {
+        const double d = double(t[k][q]) - t[(k + 1) % 3][q];
+        d2 += d * d;
+      }
+      worst = std::max(worst, d2);
+    }
+  CHECK(worst <= slack);
+}
+
+TEST_CASE("round trip on every shared mesh", "[stream][mesh]") {
+  const char* files[] = {"stanford_bunny.obj", "stanford_dragon_res3.obj", "stanford_xyzrgb_dragon_100k.ply",
+                         "stanford_happy_buddha_100k.obj", "human_smplx_neutral.obj", "human_smpl_male.obj",
+                         "airplane_yahoojapan.obj", "sibenik.ply", "spot_23k.obj", "utah_teapot.obj",
+                         "sponza_dabrovic.obj.gz", "conference.ply.gz"};
+  for (const char* f : files) {
+    std::string path = test::shared_mesh(f);
+    const bool gz = path.size() > 3 && path.substr(path.size() - 3) == ".gz";
+    if (gz) path = decompressed(path);
+    INFO(f);
+    const Prepared p = prepare_small(path, 64);
+    check_round_trip(p.gm, p.es);
+    // eq. (1) on the decoded triangles, in grid units: L_max = 32 dl, plus sqrt(3) dl slack
+    double worst = 0;
+    for (const Tri& t : host::decode_triangles(p.es.view()))
+      for (int k = 0; k < 3; ++k) {
+        double d2 = 0;
+        for (int q = 0; q < 3; ++q) {
+          const double d = double(t[k][q]) - t[(k + 1) % 3][q];
+          d2 += d * d;
+        }
+        worst = std::max(worst, d2);
+      }
+    CHECK(std::sqrt(worst) <= 32.0 + std::sqrt(3.0));
+    std::printf("%-34s UTS %9llu triangles, %6llu strips (mean %.1f), %.2f bits/triangle, restarts %llu\n", f,
+                (unsigned long long)p.es.stats.triangles, (unsigned long long)p.es.stats.strips,
+                p.es.stats.mean_strip_triangles(), p.es.stats.bits_per_triangle(),
+                (unsigned long long)p.es.stats.restarts_offset);
+    if (gz) std::remove(path.c_str());
+  }
+}
+
+TEST_CASE("normal-based refinement approaches the smooth surface", "[stream][refine]") {
+  // An octahedron inscribed in the unit sphere: its vertex normals are the sphere's. PN edge
+  // curves put split vertices near the sphere; flat midpoints stay on the facets.
+  host::Mesh oct;
+  oct.positions = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
+  oct.triangles = {{0, 2, 4}, {2, 1, 4}, {1, 3, 4}, {3, 0, 4}, {2, 0, 5}, {1, 2, 5}, {3, 1, 5}, {0, 3, 5}};
+  auto worst_radius_error = [&](bool pn) {
+    host::Mesh m = oct;
+    host::refine_to_edge_length(m, 0.1, 1000000, host::RefineOptions{pn, 100.0});
+    double w = 0;
+    for (const auto& p : m.positions) w = std::max(w, std::fabs(glm::length(p) - 1.0));
+    return w;
+  };
+  const double flat = worst_radius_error(false), pn = worst_radius_error(true);
+  std::printf("octahedron -> sphere, max radial error: flat %.4f, PN %.4f\n", flat, pn);
+  CHECK(flat > 0.4);  // the facet centre sits at 1/sqrt(3) from the centre
+  CHECK(pn < 0.1 * flat);
+  // and creases stay sharp: with a crease angle below the octahedron's dihedral angle nothing curves
+  host::Mesh m = oct;
+  host::refine_to_edge_length(m, 0.1, 1000000, host::RefineOptions{true, 60.0});
+  double w = 0;
+  for (const auto& p : m.positions) w = std::max(w, std::fabs(std::fabs(p.x) + std::fabs(p.y) + std::fabs(p.z) - 1.0));
+  CHECK(w < 1e-12);  // every vertex still on the octahedron's faces
+}
+
+TEST_CASE(".uts file: write, read, and the same render", "[stream][uts]") {
+  host::SceneOptions so;
+  host::CameraSpec cam;
+  cam.width = 128;
+  cam.height = 96;
+  const host::PreparedScene sc = host::prepare_scene(so, cam);
+  const std::string path = "ptp_test_scene.uts";
+  host::write_uts(sc, path);
+  const host::PreparedScene back = host::read_uts(path);
+  CHECK(back.stream.words == sc.stream.words);
+  CHECK(back.stream.stats.triangles == sc.stream.stats.triangles);
+  CHECK(back.stream.stats.strips == sc.stream.stats.strips);
+  CHECK(back.stream.fmt.n_v == sc.stream.fmt.n_v);
+  CHECK(back.uts.d_min == sc.uts.d_min);
+  CHECK(back.stream.xf.delta_l == sc.stream.xf.delta_l);
+  CHECK(back.bounds.lo == sc.bounds.lo);
+  std::remove(path.c_str());
+}
+
+TEST_CASE(".uts file: corrupt, truncated, wrong version, lying counts", "[stream][uts][bad]") {
+  host::SceneOptions so;
+  host::CameraSpec cam;
+  cam.width = 64;
+  cam.height = 48;
+  const host::PreparedScene sc = host::prepare_scene(so, cam);
+  const std::string good = "ptp_test_good.uts", bad = "ptp_test_bad.uts";
+  host::write_uts(sc, good);
+  std::vector<char> bytes;
+  {
+    std::ifstream in(good, std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  auto write_bad = [&](const std::vector<char>& b) {
+    std::ofstream out(bad, std::ios::binary | std::ios::trunc);
+    out.write(b.data(), std::streamsize(b.size()));
+  };
+  auto expect_error = [&](const std::vector<char>& b, const std::string& what) {
+    write_bad(b);
+    try {
+      host::read_uts(bad);
+      FAIL("no error for " << what);
+    } catch (const Error& e) {
+      INFO(what << ": " << e.what());
+      CHECK(std::string(e.what()).find(bad) != std::string::npos);
+    }
+  };
+  // a bit flip anywhere in the payload, the header, or the checksum itself
+  for (std::size_t at : {std::size_t(100), bytes.size() / 2, bytes.size() - 40, bytes.size() - 1}) {
+    auto b = bytes;
+    b[at] ^= 0x10;
+    expect_error(b, "bit flip at " + std::to_string(at));
+  }
+  // truncation
+  for (std::size_t len : {std::size_t(0), std::size_t(5), std::size_t(200), bytes.size() / 2, bytes.size() - 1}) {
+    expect_error(std::vector<char>(bytes.begin(), bytes.begin() + long(len)), "truncated to " + std::to_string(len));
+  }
+  // wrong version
+  {
+    auto b = bytes;
+    b[8] = 7;
+    expect_error(b, "version 7");
+  }
+  // not a .uts at all
+  expect_error(std::vector<char>(1000, 'x'), "random bytes");
+  // lying counts with a valid checksum: the triangle count in the header is off by one. The
+  // reader recomputes nothing but the hash, so forge the hash too: the stream check must catch it.
+  {
+    host::PreparedScene liar = sc;
+    liar.stream.stats.triangles += 1;
+    host::write_uts(liar, bad);
+    CHECK_THROWS_AS(host::read_uts(bad), Error);
+    host::PreparedScene liar2 = sc;
+    liar2.stream.chunks.back().strips += 1;
+    host::write_uts(liar2, bad);
+    CHECK_THROWS_AS(host::read_uts(bad), Error);
+  }
+  CHECK_THROWS_AS(host::read_uts("/nonexistent/file.uts"), Error);
+  std::remove(good.c_str());
+  std::remove(bad.c_str());
+}
+
+TEST_CASE("--dump-uts writes the exact rendered triangles", "[stream][dump]") {
+  host::SceneOptions so;
+  host::CameraSpec cam;
+  cam.width = 64;
+  cam.height = 48;
+  const host::PreparedScene sc = host::prepare_scene(so, cam);
+  const std::string path = "ptp_test_dump.ply";
+  host::dump_uts_ply(sc.stream.view(), sc.stream.xf, path);
+  const host::Mesh m = host::load_mesh(path);  // read back through OpenMesh (float precision)
+  CHECK(m.triangles.size() == sc.stream.stats.triangles);
+  const auto tris = host::decode_triangles(sc.stream.view());
+  // the world position of the first decoded vertex is in the file (to float precision)
+  const glm::dvec3 w = host::grid_to_world(sc.stream.xf, tris[0][0].data());
+  double best = 1e9;
+  for (const auto& p : m.positions) best = std::min(best, glm::length(p - w));
+  CHECK(best < 1e-6);
+  std::remove(path.c_str());
+}
