@@ -1119,9 +1119,18 @@ void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles, con
   std::vector<glm::dvec3> pos = m.positions;
   std::vector<glm::dvec3> nrm;                 // vertex normals (normal_based only)
   std::unordered_set<uint64_t> sharp;          // crease edges (normal_based only)
+  // Vertices on a crease have no single trustworthy normal (each side's faces want their own):
+  // edges touching them split flat, and so do the vertices those splits create, so the faces
+  // beside a crease stay flat instead of bulging.
+  std::vector<char> on_crease;
   if (opt.normal_based) {
     nrm = vertex_normals(m);
     sharp = crease_edges(m, opt.crease_deg);
+    on_crease.assign(pos.size(), 0);
+    for (uint64_t e : sharp) {
+      on_crease[uint32_t(e >> 32)] = 1;
+      on_crease[uint32_t(e)] = 1;
+    }
   }
   std::vector<std::array<uint32_t, 3>> tri = m.triangles, next;
   std::vector<uint8_t> marks;  // per triangle: bit k = edge (v_k, v_{k+1}) is long
@@ -1164,8 +1173,10 @@ void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles, con
         } else {
           const uint64_t e = edge_key(a, b);
           const bool crease = sharp.count(e) != 0;
+          const bool flat = crease || on_crease[a] || on_crease[b] || nrm[a] == glm::dvec3(0.0) ||
+                            nrm[b] == glm::dvec3(0.0);
           glm::dvec3 p, n;
-          if (crease || nrm[a] == glm::dvec3(0.0) || nrm[b] == glm::dvec3(0.0)) {
+          if (flat) {
             p = 0.5 * (pos[a] + pos[b]);
             n = nrm[a] + nrm[b];
             const double l = glm::length(n);
@@ -1180,6 +1191,7 @@ void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles, con
           }
           pos.push_back(p);
           nrm.push_back(n);
+          on_crease.push_back(flat ? 1 : 0);
         }
       }
       return v;

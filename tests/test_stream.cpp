@@ -118,8 +118,15 @@ TEST_CASE("the SMPL-X human at D_min = 2 m: eq. (19) near the paper's 1.1e6", "[
   cam.width = 800;
   cam.height = 600;
   const host::Mesh m = host::load_mesh(test::shared_mesh("human_smplx_neutral.obj"));
-  const host::UtsParams u = host::make_uts_params(2.0, host::pixel_gamma(cam), 32, 1.72, host::surface_area(m));
-  CHECK(u.n_t_estimate == Approx(1.1e6).epsilon(0.05));
+  // the paper's gamma: theta / 800 with theta = 45 deg
+  const double gamma_paper = (M_PI / 4) / 800;
+  const host::UtsParams u = host::make_uts_params(2.0, gamma_paper, 32, 1.72, host::surface_area(m));
+  CHECK(u.n_t_estimate == Approx(1.1e6).epsilon(0.02));
+  // ours, one central pixel's angle 2 atan(tan(22.5 deg) / 800), is 5.5 % larger: N_T scales
+  // with 1 / gamma^2
+  const host::UtsParams v = host::make_uts_params(2.0, host::pixel_gamma(cam), 32, 1.72, host::surface_area(m));
+  const double ratio = gamma_paper / host::pixel_gamma(cam);
+  CHECK(v.n_t_estimate == Approx(u.n_t_estimate * ratio * ratio).epsilon(1e-6));
 }
 
 TEST_CASE("encoder and decoder: a hand-made strip", "[stream]") {
@@ -214,27 +221,37 @@ TEST_CASE("round trip on every shared mesh", "[stream][mesh]") {
 }
 
 TEST_CASE("normal-based refinement approaches the smooth surface", "[stream][refine]") {
-  // An octahedron inscribed in the unit sphere: its vertex normals are the sphere's. PN edge
-  // curves put split vertices near the sphere; flat midpoints stay on the facets.
-  host::Mesh oct;
-  oct.positions = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
-  oct.triangles = {{0, 2, 4}, {2, 1, 4}, {1, 3, 4}, {3, 0, 4}, {2, 0, 5}, {1, 2, 5}, {3, 1, 5}, {0, 3, 5}};
+  // An icosahedron refined flat to edges <= 0.7 of 2 (480 faces) and pushed onto the unit sphere
+  // (neighbouring normals ~15 deg apart): its vertex normals are the sphere's. PN edge curves put split vertices near the
+  // sphere; flat midpoints stay on the facets.
+  const double t = (1 + std::sqrt(5.0)) / 2;
+  host::Mesh ico;
+  ico.positions = {{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0}, {0, -1, t}, {0, 1, t},
+                   {0, -1, -t}, {0, 1, -t}, {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}};
+  ico.triangles = {{0, 11, 5}, {0, 5, 1}, {0, 1, 7}, {0, 7, 10}, {0, 10, 11}, {1, 5, 9}, {5, 11, 4},
+                   {11, 10, 2}, {10, 7, 6}, {7, 1, 8}, {3, 9, 4}, {3, 4, 2}, {3, 2, 6}, {3, 6, 8},
+                   {3, 8, 9}, {4, 9, 5}, {2, 4, 11}, {6, 2, 10}, {8, 6, 7}, {9, 8, 1}};
+  host::refine_to_edge_length(ico, 0.7, 100000, host::RefineOptions{false, 60.0});  // edges 2 -> 0.5
+  for (auto& p : ico.positions) p = glm::normalize(p);
   auto worst_radius_error = [&](bool pn) {
-    host::Mesh m = oct;
-    host::refine_to_edge_length(m, 0.1, 1000000, host::RefineOptions{pn, 100.0});
+    host::Mesh m = ico;
+    host::refine_to_edge_length(m, 0.05, 1000000, host::RefineOptions{pn, 60.0});
     double w = 0;
     for (const auto& p : m.positions) w = std::max(w, std::fabs(glm::length(p) - 1.0));
     return w;
   };
   const double flat = worst_radius_error(false), pn = worst_radius_error(true);
-  std::printf("octahedron -> sphere, max radial error: flat %.4f, PN %.4f\n", flat, pn);
-  CHECK(flat > 0.4);  // the facet centre sits at 1/sqrt(3) from the centre
-  CHECK(pn < 0.1 * flat);
-  // and creases stay sharp: with a crease angle below the octahedron's dihedral angle nothing curves
-  host::Mesh m = oct;
-  host::refine_to_edge_length(m, 0.1, 1000000, host::RefineOptions{true, 60.0});
+  std::printf("icosphere (480 faces) -> sphere, max radial error: flat %.5f, PN %.5f\n", flat, pn);
+  CHECK(flat > 0.01);  // a facet's centre sits well inside the sphere (measured 0.0168)
+  CHECK(pn < 0.25 * flat);  // measured 0.0031: the cubic edge curves follow the sphere
+  // creases stay sharp: every dihedral angle of an octahedron (109.5 deg between faces, 70.5 deg
+  // between their normals) exceeds the 60 deg crease angle, so nothing curves
+  host::Mesh oct;
+  oct.positions = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
+  oct.triangles = {{0, 2, 4}, {2, 1, 4}, {1, 3, 4}, {3, 0, 4}, {2, 0, 5}, {1, 2, 5}, {3, 1, 5}, {0, 3, 5}};
+  host::refine_to_edge_length(oct, 0.1, 1000000, host::RefineOptions{true, 60.0});
   double w = 0;
-  for (const auto& p : m.positions) w = std::max(w, std::fabs(std::fabs(p.x) + std::fabs(p.y) + std::fabs(p.z) - 1.0));
+  for (const auto& p : oct.positions) w = std::max(w, std::fabs(std::fabs(p.x) + std::fabs(p.y) + std::fabs(p.z) - 1.0));
   CHECK(w < 1e-12);  // every vertex still on the octahedron's faces
 }
 
@@ -319,7 +336,7 @@ TEST_CASE(".uts file: corrupt, truncated, wrong version, lying counts", "[stream
   std::remove(bad.c_str());
 }
 
-TEST_CASE("--dump-uts writes the exact rendered triangles", "[stream][dump]") {
+TEST_CASE("the UTS dump (--dump-uts) holds the exact rendered triangles", "[stream][dump]") {
   host::SceneOptions so;
   host::CameraSpec cam;
   cam.width = 64;
