@@ -40,49 +40,4 @@ glm::dvec3 grid_to_world(const ObjectTransform& xf, const int32_t* v) {
   return xf.origin + xf.delta_l * (xf.rot * glm::dvec3(v[0], v[1], v[2]));
 }
 
-GridStream quantize(const Mesh& mesh, const Strips& strips, double delta_l) {
-  GridStream gs;
-  const Bounds b = bounds(mesh);
-  gs.xf.origin = b.centre();
-  gs.xf.delta_l = delta_l;
-  std::vector<int32_t> grid(3 * mesh.positions.size());
-  double max_err = 0.0, sum_sq = 0.0, radius = 0.0;
-  for (std::size_t i = 0; i < mesh.positions.size(); ++i) {
-    const glm::dvec3 q = (mesh.positions[i] - gs.xf.origin) / delta_l;
-    for (int c = 0; c < 3; ++c) {
-      const double r = std::nearbyint(q[c]);
-      if (!(std::fabs(r) <= dp::VERTEX_MAX)) {
-        std::ostringstream m;
-        m << "the object does not fit the " << dp::VERTEX_BITS << "-bit vertex format at grid step "
-          << delta_l << " (needs " << std::ceil(std::log2(std::fabs(q[c]) + 1)) + 1
-          << " bits); raise D_min or lower M";
-        throw Error(m.str());
-      }
-      grid[3 * i + c] = int32_t(r);
-    }
-    const glm::dvec3 w = grid_to_world(gs.xf, &grid[3 * i]);
-    const double e = glm::length(w - mesh.positions[i]);
-    max_err = std::max(max_err, e);
-    sum_sq += e * e;
-    radius = std::max(radius, glm::length(w - gs.xf.origin));
-  }
-  gs.quant_max_error = max_err;
-  gs.quant_rms_error = mesh.positions.empty() ? 0.0 : std::sqrt(sum_sq / mesh.positions.size());
-  gs.radius = radius;
-  gs.xyz.reserve(3 * strips.indices.size());
-  gs.begin.reserve(strips.count() + 1);
-  for (std::size_t s = 0; s < strips.count(); ++s) {
-    gs.begin.push_back(uint32_t(gs.xyz.size() / 3));
-    const std::size_t n = strips.begin[s + 1] - strips.begin[s];
-    for (std::size_t k = strips.begin[s]; k < strips.begin[s + 1]; ++k) {
-      const uint32_t v = strips.indices[k];
-      gs.xyz.insert(gs.xyz.end(), &grid[3 * v], &grid[3 * v] + 3);
-    }
-    if (n >= 3) gs.triangles += n - 2;
-  }
-  gs.begin.push_back(uint32_t(gs.xyz.size() / 3));
-  if (gs.xyz.size() / 3 > 0xFFFFFFF0u) throw Error("stream too long for 32-bit strip offsets");
-  return gs;
-}
-
 }  // namespace ptp::host

@@ -1,6 +1,6 @@
 #pragma once
-// Ultimate triangulated surface (UTS): the parameters of eqs. (1), (15)-(19), the quantisation
-// of a mesh to the object grid, and the stream of grid strips the processor consumes.
+// Ultimate triangulated surface (UTS): the parameters of eqs. (1), (15)-(19). Quantisation and the
+// stream: host/encode.hpp.
 #include <cstdint>
 #include <vector>
 
@@ -27,22 +27,6 @@ double pixel_gamma(const CameraSpec& cam);
 double dmin_eq15(double size, const CameraSpec& cam);
 // Fills l_max, delta_l, n_vertex, n_offset, n_t_estimate from d_min, gamma, m, size, area.
 UtsParams make_uts_params(double d_min, double gamma, int m, double size, double area);
-
-// The processor's input in decoded form: standard strips of grid vertices.
-struct GridStream {
-  std::vector<int32_t> xyz;      // 3 grid coordinates per strip vertex
-  std::vector<uint32_t> begin;   // first strip vertex of each strip, plus the end
-  ObjectTransform xf;            // grid → world
-  uint64_t triangles = 0;        // sum over strips of (vertices - 2)
-  double radius = 0.0;           // world radius about xf.origin holding every vertex
-  double quant_max_error = 0.0;  // max vertex displacement by quantisation, world units
-  double quant_rms_error = 0.0;
-  std::size_t strips() const { return begin.empty() ? 0 : begin.size() - 1; }
-};
-
-// Quantises a mesh's strips to the grid Δl about the mesh's bounding-box centre. Throws
-// ptp::Error when a coordinate does not fit the vertex format.
-GridStream quantize(const Mesh& mesh, const Strips& strips, double delta_l);
 
 // World position of a grid vertex.
 glm::dvec3 grid_to_world(const ObjectTransform& xf, const int32_t* v);
