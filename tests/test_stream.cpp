@@ -82,6 +82,21 @@ Prepared prepare_small(const std::string& path, int width) {
   return p;
 }
 
+// Longest edge of the decoded triangles, grid units.
+double longest_decoded_edge(const host::EncodedStream& es) {
+  double worst = 0;
+  for (const Tri& t : host::decode_triangles(es.view()))
+    for (int k = 0; k < 3; ++k) {
+      double d2 = 0;
+      for (int q = 0; q < 3; ++q) {
+        const double d = double(t[k][q]) - t[(k + 1) % 3][q];
+        d2 += d * d;
+      }
+      worst = std::max(worst, d2);
+    }
+  return std::sqrt(worst);
+}
+
 std::string decompressed(const std::string& gz) {
   const std::string out = "ptp_test_" + gz.substr(gz.find_last_of('/') + 1, gz.size() - gz.find_last_of('/') - 4);
   const std::string cmd = "gzip -dc '" + gz + "' > '" + out + "'";
@@ -175,17 +190,7 @@ TEST_CASE("round trip on the default scene; eq. (1) holds with the quantisation 
   CHECK(es.stats.bits_per_triangle() < 21.0);  // 20 bits a step + strip starts
   // every decoded edge <= L_max + sqrt(3) dl (each vertex moves <= sqrt(3)/2 dl)
   const double slack = (32.0 + std::sqrt(3.0)) * (32.0 + std::sqrt(3.0));
-  double worst = 0;
-  for (const Tri& t : host::decode_triangles(es.view()))
-    for (int k = 0; k < 3; ++k) {
-      double d2 = 0;
-      for (int q = 0; q < 3; ++q) {
-        const double d = double(t[k][q]) - t[(k + 1) % 3][q];
-        d2 += d * d;
-      }
-      worst = std::max(worst, d2);
-    }
-  CHECK(worst <= slack);
+  CHECK(longest_decoded_edge(es) * longest_decoded_edge(es) <= slack);
 }
 
 TEST_CASE("round trip on every shared mesh", "[stream][mesh]") {
@@ -201,17 +206,7 @@ TEST_CASE("round trip on every shared mesh", "[stream][mesh]") {
     const Prepared p = prepare_small(path, 64);
     check_round_trip(p.gm, p.es);
     // eq. (1) on the decoded triangles, in grid units: L_max = 32 dl, plus sqrt(3) dl slack
-    double worst = 0;
-    for (const Tri& t : host::decode_triangles(p.es.view()))
-      for (int k = 0; k < 3; ++k) {
-        double d2 = 0;
-        for (int q = 0; q < 3; ++q) {
-          const double d = double(t[k][q]) - t[(k + 1) % 3][q];
-          d2 += d * d;
-        }
-        worst = std::max(worst, d2);
-      }
-    CHECK(std::sqrt(worst) <= 32.0 + std::sqrt(3.0));
+    CHECK(longest_decoded_edge(p.es) <= 32.0 + std::sqrt(3.0));
     std::printf("%-34s UTS %9llu triangles, %6llu strips (mean %.1f), %.2f bits/triangle, restarts %llu\n", f,
                 (unsigned long long)p.es.stats.triangles, (unsigned long long)p.es.stats.strips,
                 p.es.stats.mean_strip_triangles(), p.es.stats.bits_per_triangle(),
