@@ -10,6 +10,9 @@ namespace ptp::host {
 
 PreparedScene prepare_scene(const SceneOptions& opt, const CameraSpec& cam) {
   const auto t0 = std::chrono::steady_clock::now();
+  // 0 means "the default"; anything else must be a usable value (never a silent fallback).
+  if (!(opt.d_min >= 0.0) || !std::isfinite(opt.d_min)) throw Error("D_min must be positive (got " + std::to_string(opt.d_min) + ")");
+  if (!(opt.gamma >= 0.0) || !(opt.gamma < M_PI)) throw Error("gamma must lie in (0, pi) radians (got " + std::to_string(opt.gamma) + ")");
   PreparedScene sc;
   Mesh mesh;
   if (opt.mesh.empty()) {

@@ -54,7 +54,8 @@ int main(int argc, char** argv) {
   render->add_option("--threads", ro.threads, "worker threads of the fast model (0: one per core)")
       ->capture_default_str();
   render->add_option("--max-split", ro.k_max, "deepest Sierpinski split k_max")->capture_default_str();
-  render->add_option("--near", ro.near, "near distance, world units (default D_min/8)");
+  double near_opt = 0.0;
+  render->add_option("--near", near_opt, "near distance, world units (default D_min/8)");
   render->add_option("--max-triangles", ro.scene.max_triangles, "refuse UTS larger than this")
       ->capture_default_str();
   render->add_flag("--quiet", ro.quiet, "print nothing on success");
@@ -102,6 +103,7 @@ int main(int argc, char** argv) {
       std::cout << ptp::format_summary(ptp::prepare(po));
     } else if (*render) {
       ro.scene.refine = refine_mode("--refine", refine_r);
+      if (render->count("--near")) ro.near = near_opt;
       if (!eye.empty()) ro.eye = parse_vec3("--eye", eye);
       if (!look.empty()) ro.look_at = parse_vec3("--look-at", look);
       if (!view.empty()) ro.view = parse_vec3("--view", view);

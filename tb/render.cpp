@@ -41,6 +41,8 @@ RenderResult render(const RenderOptions& opt) {
     throw Error("unknown --model '" + opt.model + "' (choose fast, tlm or cycle)");
   }
   if (opt.threads < 0) throw Error("--threads must be >= 0 (0 = one per core)");
+  if (opt.near && (!std::isfinite(*opt.near) || *opt.near < 0))
+    throw Error("--near must be a non-negative distance (got " + std::to_string(*opt.near) + ")");
   host::CameraSpec cam = opt.cam;
   // Validate the camera before any heavy work.
   host::make_frame(cam, host::ObjectTransform{}, host::FrameOptions{0.0, opt.k_max, 0.0});
@@ -55,7 +57,7 @@ RenderResult render(const RenderOptions& opt) {
   else if (opt.eye) cam.view = sc.bounds.centre() - cam.eye;
 
   host::FrameOptions fo;
-  fo.near = opt.near >= 0 ? opt.near : sc.uts.d_min / 8.0;
+  fo.near = opt.near ? *opt.near : sc.uts.d_min / 8.0;
   fo.k_max = opt.k_max;
   fo.object_radius = sc.stream.radius;
   const host::Frame fr = host::make_frame(cam, sc.stream.xf, fo);

@@ -23,7 +23,7 @@ struct RenderOptions {
   std::string json;             // empty: no JSON file
   int threads = 0;
   int k_max = 6;
-  double near = -1.0;           // < 0: D_min / 8
+  std::optional<double> near;   // unset: D_min / 8
   bool quiet = false;
 };
 
