@@ -1,3 +1,7 @@
 # hw/datapath: the bit-accurate arithmetic, header-only, depends on nothing but integers.
 add_library(ptp_datapath INTERFACE)
 target_include_directories(ptp_datapath INTERFACE ${PROJECT_SOURCE_DIR})
+
+# hw/modules: the synthesizable SystemC blocks of Fig. 3 (header-only; docs/hw.md).
+add_library(ptp_hw_modules INTERFACE)
+target_link_libraries(ptp_hw_modules INTERFACE ptp_datapath ptp_systemc)

@@ -1,0 +1,51 @@
+#pragma once
+// Hardware forms of the three datapath functions whose software form is outside the SystemC
+// synthesizable subset. Each computes the SAME function as its software twin in datapath.hpp
+// (tests/test_cycle_forms.cpp checks them on >10^6 inputs each, plus the edge cases):
+//
+//   ceil_div_sat_hw  = ceil_div_sat     the software form estimates the quotient in double and
+//                                       fixes it up with data-dependent loops (exact_ceil_near)
+//   ray_index_hw     = ray_index        (eqs. 4, 6) the same two quotients, through ceil_div_sat_hw
+//   split_depth_hw   = split_depth      (eq. 13) the software form loops `while (k < k_max ...)`,
+//                                       a bound held in a register; here the bound is K_MAX_LIMIT
+//
+// Everything else the SystemC modules need is called from datapath.hpp as it is.
+#include <cstdint>
+
+#include "hw/datapath/datapath.hpp"
+
+namespace ptp::dp {
+
+// Eqs. (4), (6): the saturated integer ceiling of a / b. precondition: b > 0, |a| < 2^62, b < 2^47
+// (what ceil_div_sat_inv requires). The quotient saturates at ±INDEX_SAT, so one compare against
+// INDEX_SAT * b bounds it to 15 bits: in RTL a 15-bit-quotient divider behind a saturation
+// compare. Sign handling: ceil(a/b) = floor((a + b - 1)/b) for a >= 0 and -floor(-a/b) for a < 0.
+PTP_HOT int32_t ceil_div_sat_hw(int64_t a, int64_t b) {
+  const bool neg = a < 0;
+  const uint64_t ub = uint64_t(b);
+  const uint64_t n = neg ? uint64_t(-a) : uint64_t(a) + ub - 1;  // < 2^62 + 2^47
+  const uint64_t lim = ub * uint64_t(INDEX_SAT);                  // < 2^62
+  const uint32_t q = n >= lim ? uint32_t(INDEX_SAT) : uint32_t(n / ub);  // < 2^15 when not saturated
+  return neg ? -int32_t(q) : int32_t(q);
+}
+
+PTP_HOT VertexIndex ray_index_hw(const VertexState& s) {
+  const int64_t b = 2 * s.l;  // both axes share the divisor
+  return {ceil_div_sat_hw(2 * s.d_z + s.l, b), ceil_div_sat_hw(2 * s.d_y + s.l, b)};
+}
+
+// Eq. (13): the smallest k with (delta_d >> k) < l_vm, capped at k_max. precondition:
+// 0 <= k_max <= K_MAX_LIMIT (the frame set-up's bound on the register). In RTL: K_MAX_LIMIT
+// shifted compares side by side and a priority encoder.
+PTP_HOT int split_depth_hw(int64_t delta_d, int64_t l_vm, int k_max, bool* limited) {
+  int k = 0;
+  bool go = true;
+  for (int q = 0; q < K_MAX_LIMIT; ++q) {
+    go = go && q < k_max && (delta_d >> q) >= l_vm;
+    k += go ? 1 : 0;
+  }
+  *limited = (k == k_max) && k_max > 0 && (delta_d >> k) >= l_vm;
+  return k;
+}
+
+}  // namespace ptp::dp

@@ -1,0 +1,251 @@
+#pragma once
+// Fig. 3 block 5, the frame-buffer write block, with the internal RAM (fb_ram.hpp), shared by
+// the K special processors of a top.
+//
+// RAM: FB_BANKS banks interleaved on the sample address, each a simple dual-port RAM doing one
+// read-modify-write per clock: the depth compare keeps the smaller stored word, i.e. the smaller
+// key dp::fb_key(t, code) (the min-key rule of docs/conventions.md, so the result does not depend
+// on arrival order or on K). Writes from all units' lanes compete for the banks; each clock every
+// bank takes at most one, the unit order rotating each clock; what is left waits (the unit's input
+// stalls). Modelled in one clock; in RTL read and write are a clock apart with a one-entry bypass.
+//
+// Tiling: the RAM holds FB_CAPACITY_SAMPLES; a frame of more samples is rendered in passes over
+// the stream, each pass owning the sample addresses [base, base + tile) and dropping the others.
+// A pass ends when every unit's end-of-pass marker has arrived and no write is pending; then the
+// tile is read back to the host FB_BANKS samples per clock, each word cleared as it is read (so
+// the RAM is empty for the next pass and the next frame), and the stream is replayed for the next
+// tile (pass_done). After the last tile frame_done rises. The power-on contents are empty (the RAM's
+// initial value, like an FPGA block RAM's); cfg.clear_first sweeps it empty first instead.
+#include <systemc>
+
+#include "hw/modules/channels.hpp"
+#include "hw/modules/fb_ram.hpp"
+
+namespace ptp::hw {
+
+template <int LANES>
+struct FbWriter : sc_core::sc_module {
+  sc_core::sc_in<bool> clk;
+  sc_core::sc_in<bool> rst;
+  sc_core::sc_in<FrameCfg> cfg;
+
+  sc_core::sc_vector<sc_core::sc_in<bool>> in_valid;
+  sc_core::sc_vector<sc_core::sc_in<WBundle<LANES>>> in_data;
+  sc_core::sc_vector<sc_core::sc_out<bool>> in_ready;
+
+  sc_core::sc_out<bool> rb_valid;  // read-back to the host
+  sc_core::sc_out<ReadbackBeat> rb_data;
+  sc_core::sc_in<bool> rb_ready;
+
+  sc_core::sc_out<bool> count_en;    // high during the first pass: the units count only then
+  sc_core::sc_out<bool> pass_done;   // one-clock pulse: replay the stream for the next tile
+  sc_core::sc_out<bool> frame_done;
+
+  enum Phase { CLEAR = 0, STREAM = 1, READBACK = 2, DONE = 3 };
+
+  // status registers
+  uint64_t writes = 0;          // read-modify-writes performed
+  uint64_t replaced = 0;        // ... that stored a nearer key
+  uint64_t dropped_tile = 0;    // writes outside the pass's tile
+  uint64_t conflict_cycles = 0; // cycles a write waited for its bank
+  uint64_t bank_writes[FB_BANKS] = {};
+  uint64_t cycles_clear = 0, cycles_stream = 0, cycles_readback = 0;
+  uint64_t beats = 0;
+  StageActivity act;
+  // registers exposed to the trace
+  int r_phase = CLEAR;
+  uint32_t r_pass = 0;
+  bool r_we[FB_BANKS] = {};
+  uint32_t r_word[FB_BANKS] = {};
+  uint64_t r_data[FB_BANKS] = {};
+
+  SC_HAS_PROCESS(FbWriter);
+  FbWriter(sc_core::sc_module_name n, int units)
+      : sc_core::sc_module(n), in_valid("in_valid", units), in_data("in_data", units), in_ready("in_ready", units),
+        units_(units) {
+    for (uint32_t b = 0; b < FB_BANKS; ++b)
+      for (uint32_t w = 0; w < FB_BANK_WORDS; ++w) ram_[b][w] = FB_WORD_EMPTY;  // power-on contents
+    SC_CTHREAD(run, clk.pos());
+    reset_signal_is(rst, true);
+  }
+
+  // Host back door for testbenches (not used by the model's own read-back path).
+  uint64_t peek(uint32_t bank, uint32_t word) const { return ram_[bank][word]; }
+
+ private:
+  const int units_;
+  uint64_t ram_[FB_BANKS][FB_BANK_WORDS];
+  // per-unit input registers
+  uint32_t pend_[MAX_UNITS] = {};
+  uint32_t addr_[MAX_UNITS][LANES] = {};
+  uint64_t key_[MAX_UNITS][LANES] = {};
+  bool rdy_[MAX_UNITS] = {};
+
+  void set_ready(bool v) {
+    for (int u = 0; u < MAX_UNITS; ++u) {
+      if (u >= units_) break;
+      rdy_[u] = v;
+    }
+  }
+
+ public:
+  void run() {
+    int phase = STREAM;
+    uint32_t pass = 0, base = 0, w = 0, eop_seen = 0, rr = 0;
+    bool rb_v = false;
+    const uint32_t all_units = units_ >= 32 ? ~0u : ((1u << units_) - 1);
+    writes = replaced = dropped_tile = conflict_cycles = 0;
+    for (int b = 0; b < FB_BANKS; ++b) {
+      bank_writes[b] = 0;
+      r_we[b] = false;
+      r_word[b] = 0;
+      r_data[b] = 0;
+    }
+    cycles_clear = cycles_stream = cycles_readback = beats = 0;
+    act.clear();
+    for (int u = 0; u < MAX_UNITS; ++u) pend_[u] = 0;
+    phase = cfg.read().clear_first ? CLEAR : STREAM;
+    set_ready(phase == STREAM);
+    for (int u = 0; u < MAX_UNITS; ++u) {
+      if (u >= units_) break;
+      in_ready[u].write(rdy_[u]);
+    }
+    rb_valid.write(false);
+    count_en.write(true);
+    pass_done.write(false);
+    frame_done.write(false);
+    r_phase = phase;
+    r_pass = 0;
+    wait();
+    while (true) {
+      const FrameCfg& c = cfg.read();
+      bool pulse = false;
+      for (int b = 0; b < FB_BANKS; ++b) r_we[b] = false;
+      if (phase == CLEAR) {
+        ++cycles_clear;
+        for (int b = 0; b < FB_BANKS; ++b) ram_[b][w] = FB_WORD_EMPTY;
+        ++w;
+        if (w >= c.tile_samples / FB_BANKS) {
+          w = 0;
+          phase = STREAM;
+          set_ready(true);
+        }
+      } else if (phase == STREAM) {
+        ++cycles_stream;
+        bool any_in = false;
+        // take the bundles offered to ready inputs
+        for (int u = 0; u < MAX_UNITS; ++u) {
+          if (u >= units_) break;
+          if (rdy_[u] && in_valid[u].read()) {
+            const WBundle<LANES>& x = in_data[u].read();
+            any_in = true;
+            ++act.in;
+            if (x.eop) eop_seen |= 1u << u;
+            for (int q = 0; q < LANES; ++q) {
+              if ((x.mask >> q) & 1u) {
+                if (x.addr[q] - base < c.tile_samples) {
+                  addr_[u][q] = x.addr[q] - base;
+                  key_[u][q] = fb_pack(x.key[q]);
+                  pend_[u] |= 1u << q;
+                } else {
+                  ++dropped_tile;
+                }
+              }
+            }
+          }
+        }
+        // serve the pending writes, one per bank, starting at unit rr
+        uint32_t used = 0, left = 0;
+        bool any_pend = false;
+        for (int i = 0; i < MAX_UNITS; ++i) {
+          if (i >= units_) break;
+          int u = int(rr) + i;
+          if (u >= units_) u -= units_;
+          for (int q = 0; q < LANES; ++q) {
+            if ((pend_[u] >> q) & 1u) {
+              any_pend = true;
+              const uint32_t a = addr_[u][q];
+              const uint32_t bank = a % FB_BANKS;
+              if (!((used >> bank) & 1u)) {
+                const uint32_t word = a / FB_BANKS;
+                const uint64_t k = key_[u][q];
+                if (k < ram_[bank][word]) {
+                  ram_[bank][word] = k;
+                  ++replaced;
+                }
+                ++writes;
+                ++act.out;
+                ++bank_writes[bank];
+                r_we[bank] = true;
+                r_word[bank] = word;
+                r_data[bank] = k;
+                used |= 1u << bank;
+                pend_[u] &= ~(1u << q);
+              }
+            }
+          }
+          left |= pend_[u];
+        }
+        if (left) ++conflict_cycles;
+        if (!any_in && !any_pend) ++act.idle;
+        ++rr;
+        if (int(rr) >= units_) rr = 0;
+        for (int u = 0; u < MAX_UNITS; ++u) {
+          if (u >= units_) break;
+          rdy_[u] = pend_[u] == 0 && !((eop_seen >> u) & 1u);
+        }
+        if (eop_seen == all_units && left == 0) {
+          phase = READBACK;
+          w = 0;
+          set_ready(false);
+        }
+      } else if (phase == READBACK) {
+        ++cycles_readback;
+        if (rb_v && rb_ready.read()) {
+          rb_v = false;
+          ++w;
+          ++beats;
+        }
+        const uint32_t rest = c.total_samples - base;
+        const uint32_t span = rest < c.tile_samples ? rest : c.tile_samples;
+        const uint32_t n_beats = (span + FB_BANKS - 1) / FB_BANKS;
+        if (!rb_v) {
+          if (w < n_beats) {
+            ReadbackBeat beat;
+            beat.addr = base + w * FB_BANKS;
+            for (int b = 0; b < FB_BANKS; ++b) {
+              beat.word[b] = ram_[b][w];
+              ram_[b][w] = FB_WORD_EMPTY;  // read and clear: the write port clears what the read port read
+            }
+            rb_data.write(beat);
+            rb_v = true;
+          } else {
+            ++pass;
+            if (pass < c.passes) {
+              base += c.tile_samples;
+              eop_seen = 0;
+              pulse = true;
+              phase = STREAM;
+              set_ready(true);
+              count_en.write(false);
+            } else {
+              phase = DONE;
+              frame_done.write(true);
+            }
+          }
+        }
+      }
+      r_phase = phase;
+      r_pass = pass;
+      for (int u = 0; u < MAX_UNITS; ++u) {
+        if (u >= units_) break;
+        in_ready[u].write(rdy_[u]);
+      }
+      rb_valid.write(rb_v);
+      pass_done.write(pulse);
+      wait();
+    }
+  }
+};
+
+}  // namespace ptp::hw

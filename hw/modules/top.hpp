@@ -1,0 +1,173 @@
+#pragma once
+// The special processor of Fig. 3 (Unit: five blocks in a pipeline) and the top that holds K of
+// them sharing the strip stream and one frame buffer.
+//
+//   stream -> [1 VertexUnit] -> [IndexUnit] -> [2 Splitter] -> [3 TNUnit] -> [4 FactUnit] -> [5 FbWriter + RAM]
+//
+// Each arrow is a valid/ready channel (channels.hpp), one register per block: an unsplit
+// triangle goes from its last strip vertex at the vertex unit's input to its frame-buffer write
+// in 6 clocks, and a new one can follow every clock.
+#include <string>
+
+#include <systemc>
+
+#include "hw/modules/channels.hpp"
+#include "hw/modules/fact_unit.hpp"
+#include "hw/modules/fb_writer.hpp"
+#include "hw/modules/index_unit.hpp"
+#include "hw/modules/splitter.hpp"
+#include "hw/modules/tn_unit.hpp"
+#include "hw/modules/vertex_unit.hpp"
+
+namespace ptp::hw {
+
+template <int LANES>
+struct Unit : sc_core::sc_module {
+  sc_core::sc_in<bool> clk;
+  sc_core::sc_in<bool> rst;
+  sc_core::sc_in<FrameCfg> cfg;
+  sc_core::sc_in<bool> count_en;
+
+  sc_core::sc_in<bool> in_valid;  // strip vertices
+  sc_core::sc_in<SrcVertex> in_data;
+  sc_core::sc_out<bool> in_ready;
+
+  sc_core::sc_out<bool> out_valid;  // writes to the frame buffer
+  sc_core::sc_out<WBundle<LANES>> out_data;
+  sc_core::sc_in<bool> out_ready;
+
+  VertexUnit vertex;
+  IndexUnit index;
+  Splitter<LANES> splitter;
+  TNUnit<LANES> tn;
+  FactUnit<LANES> fact;
+
+  // the links between the blocks
+  sc_core::sc_signal<bool> v_valid, v_ready;
+  sc_core::sc_signal<StageVertex> v_data;
+  sc_core::sc_signal<bool> i_valid, i_ready;
+  sc_core::sc_signal<StageVertex> i_data;
+  sc_core::sc_signal<bool> s_valid, s_ready;
+  sc_core::sc_signal<SplitHeader> s_hdr;
+  sc_core::sc_vector<sc_core::sc_signal<TriLane>> s_lane;
+  sc_core::sc_signal<bool> t_valid, t_ready;
+  sc_core::sc_signal<TBundle<LANES>> t_data;
+
+  explicit Unit(sc_core::sc_module_name n)
+      : sc_core::sc_module(n), vertex("vertex"), index("index"), splitter("splitter"), tn("tn"), fact("fact"),
+        v_valid("v_valid"), v_ready("v_ready"), v_data("v_data"), i_valid("i_valid"), i_ready("i_ready"),
+        i_data("i_data"), s_valid("s_valid"), s_ready("s_ready"), s_hdr("s_hdr"), s_lane("s_lane", LANES),
+        t_valid("t_valid"), t_ready("t_ready"), t_data("t_data") {
+    vertex.clk(clk);
+    vertex.rst(rst);
+    vertex.cfg(cfg);
+    vertex.count_en(count_en);
+    vertex.in_valid(in_valid);
+    vertex.in_data(in_data);
+    vertex.in_ready(in_ready);
+    vertex.out_valid(v_valid);
+    vertex.out_data(v_data);
+    vertex.out_ready(v_ready);
+
+    index.clk(clk);
+    index.rst(rst);
+    index.cfg(cfg);
+    index.in_valid(v_valid);
+    index.in_data(v_data);
+    index.in_ready(v_ready);
+    index.out_valid(i_valid);
+    index.out_data(i_data);
+    index.out_ready(i_ready);
+
+    splitter.clk(clk);
+    splitter.rst(rst);
+    splitter.cfg(cfg);
+    splitter.count_en(count_en);
+    splitter.in_valid(i_valid);
+    splitter.in_data(i_data);
+    splitter.in_ready(i_ready);
+    splitter.out_valid(s_valid);
+    splitter.out_hdr(s_hdr);
+    for (int q = 0; q < LANES; ++q) splitter.out_lane[q](s_lane[q]);
+    splitter.out_ready(s_ready);
+
+    tn.clk(clk);
+    tn.rst(rst);
+    tn.cfg(cfg);
+    tn.in_valid(s_valid);
+    tn.in_hdr(s_hdr);
+    for (int q = 0; q < LANES; ++q) tn.in_lane[q](s_lane[q]);
+    tn.in_ready(s_ready);
+    tn.out_valid(t_valid);
+    tn.out_data(t_data);
+    tn.out_ready(t_ready);
+
+    fact.clk(clk);
+    fact.rst(rst);
+    fact.cfg(cfg);
+    fact.count_en(count_en);
+    fact.in_valid(t_valid);
+    fact.in_data(t_data);
+    fact.in_ready(t_ready);
+    fact.out_valid(out_valid);
+    fact.out_data(out_data);
+    fact.out_ready(out_ready);
+  }
+};
+
+template <int LANES>
+struct Top : sc_core::sc_module {
+  sc_core::sc_in<bool> clk;
+  sc_core::sc_in<bool> rst;
+  sc_core::sc_in<FrameCfg> cfg;
+
+  sc_core::sc_vector<sc_core::sc_in<bool>> in_valid;  // one strip-vertex channel per unit
+  sc_core::sc_vector<sc_core::sc_in<SrcVertex>> in_data;
+  sc_core::sc_vector<sc_core::sc_out<bool>> in_ready;
+
+  sc_core::sc_out<bool> rb_valid;
+  sc_core::sc_out<ReadbackBeat> rb_data;
+  sc_core::sc_in<bool> rb_ready;
+  sc_core::sc_out<bool> pass_done;
+  sc_core::sc_out<bool> frame_done;
+
+  sc_core::sc_vector<Unit<LANES>> units;
+  FbWriter<LANES> fb;
+
+  sc_core::sc_signal<bool> count_en;
+  sc_core::sc_vector<sc_core::sc_signal<bool>> w_valid, w_ready;
+  sc_core::sc_vector<sc_core::sc_signal<WBundle<LANES>>> w_data;
+
+  Top(sc_core::sc_module_name n, int k)
+      : sc_core::sc_module(n), in_valid("in_valid", k), in_data("in_data", k), in_ready("in_ready", k),
+        units("u", k), fb("fb", k), count_en("count_en"), w_valid("w_valid", k), w_ready("w_ready", k),
+        w_data("w_data", k) {
+    for (int u = 0; u < k; ++u) {
+      Unit<LANES>& x = units[u];
+      x.clk(clk);
+      x.rst(rst);
+      x.cfg(cfg);
+      x.count_en(count_en);
+      x.in_valid(in_valid[u]);
+      x.in_data(in_data[u]);
+      x.in_ready(in_ready[u]);
+      x.out_valid(w_valid[u]);
+      x.out_data(w_data[u]);
+      x.out_ready(w_ready[u]);
+      fb.in_valid[u](w_valid[u]);
+      fb.in_data[u](w_data[u]);
+      fb.in_ready[u](w_ready[u]);
+    }
+    fb.clk(clk);
+    fb.rst(rst);
+    fb.cfg(cfg);
+    fb.rb_valid(rb_valid);
+    fb.rb_data(rb_data);
+    fb.rb_ready(rb_ready);
+    fb.count_en(count_en);
+    fb.pass_done(pass_done);
+    fb.frame_done(frame_done);
+  }
+};
+
+}  // namespace ptp::hw

@@ -1,0 +1,360 @@
+#include "models/cycle/cycle_model.hpp"
+
+#include <chrono>
+#include <cstdlib>
+#include <memory>
+
+#include <systemc>
+
+#include "hw/modules/top.hpp"
+#include "models/cycle/readback_sink.hpp"
+#include "models/cycle/stream_source.hpp"
+#include "models/cycle/vcd_tracer.hpp"
+#include "models/util/error.hpp"
+
+// libsystemc references sc_main; the executables have their own main(). Weak, so a real sc_main
+// elsewhere wins.
+__attribute__((weak)) int sc_main(int, char**) { return 0; }
+
+namespace ptp::cycle {
+
+namespace {
+using sc_core::sc_signal;
+using sc_core::sc_time;
+using sc_core::sc_vector;
+
+struct BenchBase {
+  int units = 1, lanes = 4;
+  double clock_mhz = 200.0;
+  virtual ~BenchBase() = default;
+  virtual Result frame(const dp::FrameRegs& regs, FrameBuffer& fb, const Options& opt,
+                       const fast::StripView* strips, const dp::StreamView* enc) = 0;
+};
+
+template <int L>
+struct Bench : BenchBase {
+  sc_core::sc_clock clk;
+  sc_signal<bool> rst;
+  sc_signal<hw::FrameCfg> cfg;
+  sc_vector<sc_signal<bool>> in_valid, in_ready;
+  sc_vector<sc_signal<hw::SrcVertex>> in_data;
+  sc_signal<bool> rb_valid, rb_ready, pass_done, frame_done;
+  sc_signal<hw::ReadbackBeat> rb_data;
+  hw::Top<L> top;
+  StreamSource src;
+  ReadbackSink sink;
+  VcdTracer tracer;
+  sc_time period;
+  bool started = false;
+
+  Bench(int k, double mhz)
+      : clk("clk", sc_time(1e6 / mhz, sc_core::SC_PS)), rst("rst"), cfg("cfg"), in_valid("in_valid", k),
+        in_ready("in_ready", k), in_data("in_data", k), rb_valid("rb_valid"), rb_ready("rb_ready"),
+        pass_done("pass_done"), frame_done("frame_done"), rb_data("rb_data"), top("top", k), src("src", k),
+        sink("sink"), tracer("tracer") {
+    units = k;
+    lanes = L;
+    clock_mhz = mhz;
+    period = clk.period();
+    top.clk(clk);
+    top.rst(rst);
+    top.cfg(cfg);
+    src.clk(clk);
+    src.rst(rst);
+    src.pass_done(pass_done);
+    for (int u = 0; u < k; ++u) {
+      top.in_valid[u](in_valid[u]);
+      top.in_data[u](in_data[u]);
+      top.in_ready[u](in_ready[u]);
+      src.out_valid[u](in_valid[u]);
+      src.out_data[u](in_data[u]);
+      src.out_ready[u](in_ready[u]);
+    }
+    top.rb_valid(rb_valid);
+    top.rb_data(rb_data);
+    top.rb_ready(rb_ready);
+    top.pass_done(pass_done);
+    top.frame_done(frame_done);
+    sink.clk(clk);
+    sink.rst(rst);
+    sink.rb_valid(rb_valid);
+    sink.rb_data(rb_data);
+    sink.rb_ready(rb_ready);
+    sink.frame_done(frame_done);
+    tracer.clk(clk);
+    add_probes(k);
+  }
+
+  // --- what the VCD can show -------------------------------------------------------------------
+  template <class T, class F>
+  void probe(const std::string& scope, const std::string& name, int width, const sc_signal<T>& s, F field) {
+    tracer.add(Probe{scope, name, width, [&s, field]() { return uint64_t(field(s.read())); }});
+  }
+  void probe_bool(const std::string& scope, const std::string& name, const sc_signal<bool>& s) {
+    tracer.add(Probe{scope, name, 1, [&s]() { return uint64_t(s.read()); }});
+  }
+  template <class F>
+  void probe_reg(const std::string& scope, const std::string& name, int width, F get) {
+    tracer.add(Probe{scope, name, width, [get]() { return uint64_t(get()); }});
+  }
+
+  void add_probes(int k) {
+    constexpr int D = dp::D.width(), N = dp::INDEX.width(), V = dp::VERTEX.width();
+    for (int u = 0; u < k; ++u) {
+      const std::string us = "top.u_" + std::to_string(u);
+      hw::Unit<L>& x = top.units[u];
+      // stream source -> block 1
+      {
+        const std::string s = "top.source.port_" + std::to_string(u);
+        probe_bool(s, "valid", in_valid[u]);
+        probe_bool(s, "ready", in_ready[u]);
+      }
+      {
+        const std::string s = us + ".vertex";
+        probe_bool(s, "in_valid", in_valid[u]);
+        probe_bool(s, "in_ready", in_ready[u]);
+        for (int q = 0; q < 3; ++q)
+          probe(s, "in_v" + std::to_string(q), V, in_data[u], [q](const hw::SrcVertex& a) { return a.v[q]; });
+        probe(s, "in_first", 1, in_data[u], [](const hw::SrcVertex& a) { return a.first; });
+        probe(s, "in_swap", 1, in_data[u], [](const hw::SrcVertex& a) { return a.swap; });
+        probe(s, "in_eop", 1, in_data[u], [](const hw::SrcVertex& a) { return a.eop; });
+        probe_bool(s, "out_valid", x.v_valid);
+        probe_bool(s, "out_ready", x.v_ready);
+        probe(s, "out_l", D, x.v_data, [](const hw::StageVertex& a) { return a.s.l; });
+        probe(s, "out_d_z", D, x.v_data, [](const hw::StageVertex& a) { return a.s.d_z; });
+        probe(s, "out_d_y", D, x.v_data, [](const hw::StageVertex& a) { return a.s.d_y; });
+      }
+      {
+        const std::string s = us + ".index";
+        probe_bool(s, "out_valid", x.i_valid);
+        probe_bool(s, "out_ready", x.i_ready);
+        probe(s, "out_n_z", N, x.i_data, [](const hw::StageVertex& a) { return a.idx.n_z; });
+        probe(s, "out_n_y", N, x.i_data, [](const hw::StageVertex& a) { return a.idx.n_y; });
+        probe(s, "out_first", 1, x.i_data, [](const hw::StageVertex& a) { return a.first; });
+        probe(s, "out_eop", 1, x.i_data, [](const hw::StageVertex& a) { return a.eop; });
+      }
+      {
+        const std::string s = us + ".splitter";
+        hw::Splitter<L>* sp = &x.splitter;
+        probe_bool(s, "out_valid", x.s_valid);
+        probe_bool(s, "out_ready", x.s_ready);
+        probe(s, "out_mask", L, x.s_hdr, [](const hw::SplitHeader& a) { return a.mask; });
+        probe(s, "out_k0", 1, x.s_hdr, [](const hw::SplitHeader& a) { return a.k0; });
+        probe(s, "out_eop", 1, x.s_hdr, [](const hw::SplitHeader& a) { return a.eop; });
+        probe_reg(s, "r_busy", 1, [sp]() { return sp->r_busy; });
+        probe_reg(s, "r_k", 4, [sp]() { return sp->r_k; });
+        for (int q = 0; q < L; ++q)
+          for (int c = 0; c < 3; ++c) {
+            const std::string ln = "lane" + std::to_string(q) + "_";
+            probe(s, ln + "n_z" + std::to_string(c), N, x.s_lane[q], [c](const hw::TriLane& a) { return a.idx[c].n_z; });
+            probe(s, ln + "n_y" + std::to_string(c), N, x.s_lane[q], [c](const hw::TriLane& a) { return a.idx[c].n_y; });
+          }
+      }
+      {
+        const std::string s = us + ".tn";
+        probe_bool(s, "out_valid", x.t_valid);
+        probe_bool(s, "out_ready", x.t_ready);
+        probe(s, "out_mask", L, x.t_data, [](const hw::TBundle<L>& a) { return a.mask; });
+        probe(s, "out_code", hw::FB_CODE_BITS, x.t_data, [](const hw::TBundle<L>& a) { return a.code; });
+        probe(s, "out_zero", 1, x.t_data, [](const hw::TBundle<L>& a) { return a.zero; });
+        for (int q = 0; q < L; ++q) {
+          probe(s, "lane" + std::to_string(q) + "_t", dp::T_BITS, x.t_data,
+                [q](const hw::TBundle<L>& a) { return a.lane[q].t; });
+          probe(s, "lane" + std::to_string(q) + "_sat", 1, x.t_data,
+                [q](const hw::TBundle<L>& a) { return a.lane[q].sat; });
+        }
+      }
+      {
+        const std::string s = us + ".fact";
+        probe_bool(s, "out_valid", top.w_valid[u]);
+        probe_bool(s, "out_ready", top.w_ready[u]);
+        probe(s, "out_eop", 1, top.w_data[u], [](const hw::WBundle<L>& a) { return a.eop; });
+        for (int q = 0; q < L; ++q) {
+          const std::string ln = "lane" + std::to_string(q) + "_";
+          probe(s, ln + "hit", 1, top.w_data[u], [q](const hw::WBundle<L>& a) { return (a.mask >> q) & 1u; });
+          probe(s, ln + "addr", 32, top.w_data[u], [q](const hw::WBundle<L>& a) { return a.addr[q]; });
+          probe(s, ln + "key", 64, top.w_data[u], [q](const hw::WBundle<L>& a) { return a.key[q]; });
+        }
+      }
+    }
+    {
+      const std::string s = "top.fb";
+      hw::FbWriter<L>* f = &top.fb;
+      for (int u = 0; u < k; ++u) {
+        probe_bool(s, "in" + std::to_string(u) + "_valid", top.w_valid[u]);
+        probe_bool(s, "in" + std::to_string(u) + "_ready", top.w_ready[u]);
+      }
+      probe_reg(s, "r_phase", 2, [f]() { return f->r_phase; });
+      probe_reg(s, "r_pass", 16, [f]() { return f->r_pass; });
+      for (int b = 0; b < hw::FB_BANKS; ++b) {
+        const std::string bn = "bank" + std::to_string(b) + "_";
+        probe_reg(s, bn + "we", 1, [f, b]() { return f->r_we[b]; });
+        probe_reg(s, bn + "word", hw::FB_BANK_WORD_BITS, [f, b]() { return f->r_word[b]; });
+        probe_reg(s, bn + "data", hw::FB_WORD_BITS, [f, b]() { return f->r_data[b]; });
+      }
+      probe_bool(s, "count_en", top.count_en);
+      probe_bool(s, "pass_done", pass_done);
+      probe_bool(s, "frame_done", frame_done);
+    }
+    {
+      const std::string s = "top.readback";
+      probe_bool(s, "valid", rb_valid);
+      probe_bool(s, "ready", rb_ready);
+      probe(s, "addr", 32, rb_data, [](const hw::ReadbackBeat& a) { return a.addr; });
+    }
+  }
+
+  // --- one frame -------------------------------------------------------------------------------
+  Result frame(const dp::FrameRegs& regs, FrameBuffer& fb, const Options& opt, const fast::StripView* strips,
+               const dp::StreamView* enc) override {
+    const uint64_t total = fb.key.size();
+    if (total == 0 || total != uint64_t(4) * uint64_t(regs.half_w) * uint64_t(regs.half_h))
+      throw Error("cycle model: the frame buffer (" + std::to_string(total) +
+                  " samples) does not match the frame registers (W*S x H*S = " +
+                  std::to_string(uint64_t(4) * uint64_t(regs.half_w) * uint64_t(regs.half_h)) + ")");
+    if (total >= (uint64_t(1) << 32)) throw Error("cycle model: frames of 2^32 samples or more are not supported");
+    uint32_t tile = opt.fb_tile_samples;
+    if (tile == 0) {
+      const uint64_t want = (total + hw::FB_BANKS - 1) / hw::FB_BANKS * hw::FB_BANKS;
+      tile = uint32_t(want < hw::FB_CAPACITY_SAMPLES ? want : hw::FB_CAPACITY_SAMPLES);
+    } else if (tile % hw::FB_BANKS != 0 || tile > hw::FB_CAPACITY_SAMPLES) {
+      throw Error("cycle model: the frame-buffer tile must be a multiple of " + std::to_string(hw::FB_BANKS) +
+                  " samples and at most " + std::to_string(hw::FB_CAPACITY_SAMPLES));
+    }
+    hw::FrameCfg c;
+    c.regs = regs;
+    c.total_samples = uint32_t(total);
+    c.tile_samples = tile;
+    c.passes = uint32_t((total + tile - 1) / tile);
+    c.clear_first = opt.clear_first;
+    std::fill(fb.key.begin(), fb.key.end(), dp::FB_EMPTY);
+    if (strips) src.set_stream(*strips);
+    else src.set_stream(*enc);
+    sink.arm(&fb);
+    cfg.write(c);
+    rst.write(true);
+    const auto e0 = std::chrono::steady_clock::now();
+    sc_core::sc_start(3 * period);  // (the first call elaborates) a few clocks in reset
+    const auto w0 = std::chrono::steady_clock::now();
+    rst.write(false);
+    if (!opt.vcd.empty()) tracer.open(opt.vcd, opt.vcd_from, opt.vcd_to, opt.vcd_modules, period, &sink.released, &sink.t_release);
+    sc_core::sc_start();  // until the read-back sink sees frame_done
+    const auto w1 = std::chrono::steady_clock::now();
+    Result r;
+    if (tracer.active()) r.vcd_bytes = tracer.close();
+    if (!sink.done) throw Error("cycle model: the simulation stopped before frame_done (internal error)");
+    r.units = units;
+    r.lanes = L;
+    r.clock_mhz = clock_mhz;
+    r.cycles = uint64_t((sink.t_done - sink.t_release) / period + 0.5);
+    r.sim_seconds = double(r.cycles) / (clock_mhz * 1e6);
+    r.wall_seconds = std::chrono::duration<double>(w1 - w0).count();
+    r.elaboration_seconds = std::chrono::duration<double>(w0 - e0).count();
+    r.passes = c.passes;
+    r.tile_samples = tile;
+    r.fb_ram_bits = hw::FB_RAM_BITS;
+    const hw::FbWriter<L>& f = top.fb;
+    r.cycles_clear = f.cycles_clear;
+    r.cycles_stream = f.cycles_stream;
+    r.cycles_readback = f.cycles_readback;
+    r.fb_writes = f.writes;
+    r.fb_replaced = f.replaced;
+    r.fb_conflict_cycles = f.conflict_cycles;
+    r.fb_dropped_tile = f.dropped_tile;
+    r.vertices_in = src.vertices_sent;
+    dp::Counters& n = r.counters;
+    const char* names[] = {"vertex", "index", "splitter", "tn", "fact", "fb"};
+    r.stages.resize(6);
+    for (int s = 0; s < 6; ++s) r.stages[s].name = names[s];
+    auto add = [&](StageStats& to, const hw::StageActivity& a) {
+      to.in += a.in;
+      to.out += a.out;
+      to.stall += a.stall;
+      to.idle += a.idle;
+      to.cycles += r.cycles;
+    };
+    for (int u = 0; u < units; ++u) {
+      const hw::Unit<L>& x = top.units[u];
+      n.triangles_in += x.splitter.triangles_in;
+      n.culled_near += x.splitter.culled_near;
+      n.culled_degenerate += x.splitter.culled_degenerate + x.fact.culled_degenerate;
+      n.triangles_split += x.splitter.triangles_split;
+      n.split_limited += x.splitter.split_limited;
+      n.split_children += x.splitter.split_children;
+      n.off_screen += x.fact.off_screen;
+      n.hits += x.fact.hits;
+      n.t_saturations += x.fact.t_saturations;
+      n.vertices_stage1 += x.vertex.vertices + x.splitter.split_vertices;
+      if (x.splitter.max_depth > n.max_depth) n.max_depth = x.splitter.max_depth;
+      r.splitter_child_cycles += x.splitter.child_cycles;
+      std::vector<StageStats> pu(5);
+      const hw::StageActivity* acts[] = {&x.vertex.act, &x.index.act, &x.splitter.act, &x.tn.act, &x.fact.act};
+      for (int s = 0; s < 5; ++s) {
+        pu[s].name = names[s];
+        add(pu[s], *acts[s]);
+        add(r.stages[s], *acts[s]);
+      }
+      r.per_unit.push_back(pu);
+    }
+    add(r.stages[5], f.act);
+    auto util = [](StageStats& s) {
+      s.utilisation = s.cycles ? double(s.cycles - std::min(s.cycles, s.idle)) / double(s.cycles) : 0.0;
+    };
+    for (StageStats& s : r.stages) util(s);
+    for (auto& pu : r.per_unit)
+      for (StageStats& s : pu) util(s);
+    return r;
+  }
+};
+
+BenchBase* g_bench = nullptr;  // never destroyed: SystemC objects outlive main's statics otherwise
+
+BenchBase* make_bench(const Options& opt) {
+  switch (opt.lanes) {
+    case 1: return new Bench<1>(opt.units, opt.clock_mhz);
+    case 2: return new Bench<2>(opt.units, opt.clock_mhz);
+    case 4: return new Bench<4>(opt.units, opt.clock_mhz);
+    case 8: return new Bench<8>(opt.units, opt.clock_mhz);
+    case 16: return new Bench<16>(opt.units, opt.clock_mhz);
+    default: throw Error("--lanes must be 1, 2, 4, 8 or 16 (got " + std::to_string(opt.lanes) + ")");
+  }
+}
+
+BenchBase& bench(const Options& opt) {
+  if (opt.units < 1 || opt.units > hw::MAX_UNITS)
+    throw Error("--units must be 1.." + std::to_string(hw::MAX_UNITS) + " (got " + std::to_string(opt.units) + ")");
+  if (!(opt.clock_mhz > 0.0) || opt.clock_mhz > 1e5) throw Error("--clock-mhz must be in (0, 100000]");
+  if (!g_bench) {
+    if (sc_core::sc_get_status() != sc_core::SC_ELABORATION)
+      throw Error("cycle model: SystemC has already elaborated another design in this process");
+    setenv("SYSTEMC_DISABLE_COPYRIGHT_MESSAGE", "1", 0);  // before the kernel exists
+    g_bench = make_bench(opt);
+  }
+  BenchBase& b = *g_bench;
+  if (b.units != opt.units || b.lanes != opt.lanes || b.clock_mhz != opt.clock_mhz)
+    throw Error("cycle model: this process elaborated the hardware with " + std::to_string(b.units) + " units, " +
+                std::to_string(b.lanes) + " lanes at " + std::to_string(b.clock_mhz) +
+                " MHz; SystemC elaborates once per process, so run other settings in a new process");
+  return b;
+}
+}  // namespace
+
+Result run(const dp::FrameRegs& regs, const fast::StripView& stream, FrameBuffer& fb, const Options& opt) {
+  return bench(opt).frame(regs, fb, opt, &stream, nullptr);
+}
+Result run(const dp::FrameRegs& regs, const dp::StreamView& stream, FrameBuffer& fb, const Options& opt) {
+  return bench(opt).frame(regs, fb, opt, nullptr, &stream);
+}
+
+bool elaborated(int* units, int* lanes, double* clock_mhz) {
+  if (!g_bench) return false;
+  if (units) *units = g_bench->units;
+  if (lanes) *lanes = g_bench->lanes;
+  if (clock_mhz) *clock_mhz = g_bench->clock_mhz;
+  return true;
+}
+
+uint64_t fb_ram_bits() { return hw::FB_RAM_BITS; }
+uint32_t fb_capacity_samples() { return hw::FB_CAPACITY_SAMPLES; }
+
+}  // namespace ptp::cycle

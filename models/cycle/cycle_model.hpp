@@ -1,0 +1,78 @@
+#pragma once
+// The cycle-accurate model: the synthesizable SystemC modules of hw/modules (Fig. 3, K special
+// processors sharing the stream and one banked on-chip frame buffer) driven clock by clock by a
+// stream source and a read-back sink. Bit-identical to fast::run: same frame buffer (fb_sha256) and
+// the same dp::Counters. docs/hw.md describes the modules, handshakes, latencies and the RAM.
+//
+// SystemC elaborates once per process: the first run() builds the hardware for its units, lanes
+// and clock; later runs in the same process must ask for the same three (anything else throws
+// ptp::Error) and each starts with a reset. Tracing (VCD) can change from run to run.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "hw/datapath/decoder.hpp"
+#include "hw/datapath/processor.hpp"
+#include "models/fast/fast_model.hpp"
+#include "models/fb/framebuffer.hpp"
+
+namespace ptp::cycle {
+
+struct Options {
+  int units = 1;            // K special processors sharing the stream (1..16)
+  int lanes = 4;            // splitter lanes: children issued per clock (1, 2, 4, 8, 16)
+  double clock_mhz = 200.0; // converts cycles to seconds
+  uint32_t fb_tile_samples = 0;  // samples per frame-buffer pass; 0: the whole RAM (2^20 samples)
+  bool clear_first = false;      // sweep the RAM before the first pass
+  // VCD (off when vcd is empty)
+  std::string vcd;
+  uint64_t vcd_from = 0;                 // first traced cycle
+  uint64_t vcd_to = UINT64_MAX;          // one past the last traced cycle
+  std::vector<std::string> vcd_modules;  // trace only scopes containing one of these; empty: all
+};
+
+struct StageStats {
+  std::string name;      // vertex, index, splitter, tn, fact, fb
+  uint64_t in = 0, out = 0, stall = 0, idle = 0;
+  uint64_t cycles = 0;   // cycles observed (summed over units)
+  double utilisation = 0.0;  // (cycles - idle) / cycles
+};
+
+struct Result {
+  dp::Counters counters;
+  uint64_t cycles = 0;           // reset release to frame_done
+  uint64_t cycles_clear = 0, cycles_stream = 0, cycles_readback = 0;
+  uint32_t passes = 1;
+  uint32_t tile_samples = 0;
+  uint64_t fb_ram_bits = 0;      // on-chip frame-buffer RAM size
+  uint64_t fb_writes = 0, fb_replaced = 0, fb_conflict_cycles = 0, fb_dropped_tile = 0;
+  uint64_t splitter_child_cycles = 0;
+  uint64_t vertices_in = 0;      // strip vertices the source sent (all passes)
+  std::vector<StageStats> stages;           // summed over units
+  std::vector<std::vector<StageStats>> per_unit;
+  int units = 1, lanes = 4;
+  double clock_mhz = 200.0;
+  double sim_seconds = 0.0;      // cycles / clock
+  double wall_seconds = 0.0;     // wall time of the simulation (without elaboration)
+  double elaboration_seconds = 0.0;
+  uint64_t vcd_bytes = 0;
+  double cycles_per_triangle() const {
+    return counters.triangles_in ? double(cycles_stream) / double(passes) / double(counters.triangles_in) : 0.0;
+  }
+};
+
+// Renders the stream into fb (which must already be reset to the frame's size), clock by clock.
+// Standard strips: one strip vertex per clock into each unit (swap 1, 0, 1, ...).
+Result run(const dp::FrameRegs& regs, const fast::StripView& stream, FrameBuffer& fb, const Options& opt);
+// The offset-encoded stream (eq. 2): the stream source decodes it with dp's decoder functions, one
+// vertex per clock per unit, each unit taking whole chunks.
+Result run(const dp::FrameRegs& regs, const dp::StreamView& stream, FrameBuffer& fb, const Options& opt);
+
+// Whether this process has already elaborated the hardware (and with which units, lanes, clock).
+bool elaborated(int* units = nullptr, int* lanes = nullptr, double* clock_mhz = nullptr);
+
+// The on-chip frame buffer's size in bits and samples (fixed hardware).
+uint64_t fb_ram_bits();
+uint32_t fb_capacity_samples();
+
+}  // namespace ptp::cycle

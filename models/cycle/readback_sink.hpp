@@ -1,0 +1,75 @@
+#pragma once
+// The host side of the frame-buffer read-back (testbench): takes every beat (always ready),
+// unpacks the stored words into the host's FrameBuffer, notes the clock at which the hardware left
+// reset and the one at which it raised frame_done, and pauses the simulation there.
+#include <cstdint>
+
+#include <systemc>
+
+#include "hw/modules/channels.hpp"
+#include "hw/modules/fb_ram.hpp"
+#include "models/fb/framebuffer.hpp"
+
+namespace ptp::cycle {
+
+class ReadbackSink : public sc_core::sc_module {
+ public:
+  sc_core::sc_in<bool> clk;
+  sc_core::sc_in<bool> rst;
+  sc_core::sc_in<bool> rb_valid;
+  sc_core::sc_in<hw::ReadbackBeat> rb_data;
+  sc_core::sc_out<bool> rb_ready;
+  sc_core::sc_in<bool> frame_done;
+
+  FrameBuffer* fb = nullptr;
+  bool released = false, done = false;
+  sc_core::sc_time t_release, t_done;
+  uint64_t beats = 0;
+  bool stall_every_other = false;  // testbenches: withhold ready on every other clock
+
+  SC_HAS_PROCESS(ReadbackSink);
+  explicit ReadbackSink(sc_core::sc_module_name n) : sc_core::sc_module(n) {
+    SC_METHOD(tick);
+    sensitive << clk.pos();
+    dont_initialize();
+  }
+
+  void arm(FrameBuffer* target) {
+    fb = target;
+    released = done = false;
+    beats = 0;
+  }
+
+ private:
+  bool ready_ = true;
+  bool toggle_ = false;
+  void tick() {
+    if (rst.read()) {
+      ready_ = true;
+      rb_ready.write(true);
+      return;
+    }
+    if (!released) {
+      released = true;
+      t_release = sc_core::sc_time_stamp();
+    }
+    if (ready_ && rb_valid.read() && fb) {
+      const hw::ReadbackBeat& b = rb_data.read();
+      ++beats;
+      for (int q = 0; q < hw::FB_BANKS; ++q) {
+        const uint64_t a = uint64_t(b.addr) + uint64_t(q);
+        if (a < fb->key.size()) fb->key[a] = hw::fb_unpack(b.word[q]);
+      }
+    }
+    if (!done && frame_done.read()) {
+      done = true;
+      t_done = sc_core::sc_time_stamp();
+      sc_core::sc_pause();
+    }
+    toggle_ = !toggle_;
+    ready_ = stall_every_other ? toggle_ : true;
+    rb_ready.write(ready_);
+  }
+};
+
+}  // namespace ptp::cycle

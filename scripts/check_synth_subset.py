@@ -1,0 +1,431 @@
+#!/usr/bin/env python3
+"""Check that the hardware in hw/ keeps to the SystemC synthesizable subset.
+
+Usage:
+  check_synth_subset.py [HW_DIR]        check HW_DIR (default: hw/ beside this script); exit 1 on a violation
+  check_synth_subset.py --self-test     plant each kind of violation in a copy of hw/ and check it is caught
+
+The rules and their source (Accellera SystemC Synthesizable Subset, version 1.4 draft, 2016) are
+listed in docs/hw.md. What is checked, by scope:
+
+  whole files of hw/modules/   F1 no floating-point types or literals, no fixed-point types (sc_fixed,
+                                  sc_ufixed, sc_fix, sc_ufix); F2 no virtual functions; F3 no container,
+                                  thread or I/O headers
+  every SC_CTHREAD             C1 registered with reset_signal_is/async_reset_signal_is in the same
+                                  constructor; C2 body = reset section, wait(), then while (true) { ... }
+                                  whose body calls wait(); C3 wait() without an event argument
+  every SC_METHOD              M1 never calls wait()
+  process code                 the process bodies and every function they reach (in hw/modules and in
+                               hw/datapath, followed through calls by name):
+                               P1 no floating point; P2 no new/delete/malloc/free, no std containers,
+                                  strings or std::function; P3 no throw/try/catch; P4 loops: for loops
+                                  with a static bound (a literal or an ALL_CAPS constant in one conjunct of
+                                  the condition), no while loops but a thread's main loop, no do/goto;
+                                  P5 no recursion; P6 no static locals; P7 no I/O; P8 no reinterpret_cast
+Notes (reported, not failures): __int128 in reached datapath code (a wide integer: sc_bigint in an HLS
+flow), __builtin_* calls (priority encoders).
+"""
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+
+KEYWORDS = {
+    "if", "for", "while", "switch", "return", "sizeof", "catch", "alignof", "decltype", "static_assert",
+    "wait", "defined", "operator", "new", "delete", "case", "do", "else", "typeid", "noexcept",
+}
+CONTAINERS = r"\bstd::(vector|map|multimap|unordered_map|unordered_set|set|multiset|list|deque|string|function|" \
+             r"unique_ptr|shared_ptr|make_unique|make_shared|array|queue|stack)\b"
+FLOAT_RE = re.compile(r"\b(float|double)\b|\bsc_(u?fixed|u?fix)\b")
+FLOAT_LIT_RE = re.compile(r"(?<![\w.])(\d+\.\d*([eE][+-]?\d+)?|\.\d+([eE][+-]?\d+)?|\d+[eE][+-]?\d+)[fFlL]?(?![\w.])")
+BAD_HEADERS = re.compile(r"#\s*include\s*<(vector|map|unordered_map|unordered_set|set|list|deque|memory|functional|"
+                         r"thread|mutex|atomic|iostream|fstream|cstdio|cstdlib|random|chrono)>")
+
+
+def strip_code(text):
+    """Comments and string/char literals replaced by spaces (line structure kept)."""
+    out = []
+    i, n = 0, len(text)
+    while i < n:
+        c = text[i]
+        if text.startswith("//", i):
+            j = text.find("\n", i)
+            j = n if j < 0 else j
+            out.append(" " * (j - i))
+            i = j
+        elif text.startswith("/*", i):
+            j = text.find("*/", i + 2)
+            j = n if j < 0 else j + 2
+            out.append("".join("\n" if ch == "\n" else " " for ch in text[i:j]))
+            i = j
+        elif c == '"' or c == "'":
+            j = i + 1
+            while j < n and text[j] != c:
+                j += 2 if text[j] == "\\" else 1
+            out.append(c + " " * (j - i - 1) + c)
+            i = j + 1
+        else:
+            out.append(c)
+            i += 1
+    return "".join(out)
+
+
+def match_brace(s, i, open_ch="{", close_ch="}"):
+    """Index just past the bracket matching s[i] == open_ch."""
+    depth = 0
+    for j in range(i, len(s)):
+        if s[j] == open_ch:
+            depth += 1
+        elif s[j] == close_ch:
+            depth -= 1
+            if depth == 0:
+                return j + 1
+    return len(s)
+
+
+def line_of(s, pos):
+    return s.count("\n", 0, pos) + 1
+
+
+FUNC_DEF_RE = re.compile(r"\b([A-Za-z_]\w*)\s*\(")
+
+
+def function_defs(code):
+    """name -> list of (body_start, body_end) of the function definitions in stripped code."""
+    defs = {}
+    for m in FUNC_DEF_RE.finditer(code):
+        name = m.group(1)
+        if name in KEYWORDS:
+            continue
+        # a definition's name follows a type, '&', '*', '>' or '::' (a call follows an operator)
+        before = code[:m.start()].rstrip()
+        if not re.search(r"(\w|>|&|\*|::|~)$", before) or re.search(r"\b(return|else|new|delete|throw|case)$", before):
+            continue
+        k = match_brace(code, m.end() - 1, "(", ")")
+        k += re.match(r"(\s|\bconst\b|\bnoexcept\b|\boverride\b|\bfinal\b)*", code[k:]).end()
+        if code.startswith(":", k) and not code.startswith("::", k):
+            # constructor initializer list: the body is the first top-level '{' after a ')'
+            depth, j = 0, k + 1
+            while j < len(code):
+                ch = code[j]
+                if ch == "(":
+                    depth += 1
+                elif ch == ")":
+                    depth -= 1
+                elif ch == "{" and depth == 0 and code[:j].rstrip().endswith(")"):
+                    break
+                elif ch == ";" and depth == 0:
+                    break
+                j += 1
+            k = j
+        if k < len(code) and code[k] == "{":
+            defs.setdefault(name, []).append((k, match_brace(code, k)))
+    return defs
+
+
+class Source:
+    def __init__(self, path, rel):
+        self.path = path
+        self.rel = rel
+        with open(path, encoding="utf-8") as f:
+            self.text = f.read()
+        self.code = strip_code(self.text)
+        self.defs = function_defs(self.code)
+
+
+def calls_in(body):
+    return {m.group(1) for m in FUNC_DEF_RE.finditer(body) if m.group(1) not in KEYWORDS}
+
+
+def static_bound(cond):
+    """A for-condition with one conjunct comparing against a literal or ALL_CAPS constant expression."""
+    bound = r"(\(?\s*(\d+[uUlL]*|([A-Za-z_]\w*::)*[A-Z][A-Z0-9_]*|sizeof\s*\([^)]*\))\s*\)?(\s*[-+*/]\s*" \
+            r"\(?\s*(\d+[uUlL]*|([A-Za-z_]\w*::)*[A-Z][A-Z0-9_]*)\s*\)?)*)"
+    for part in split_top(cond, "&&"):
+        p = part.strip()
+        while p.startswith("(") and match_brace(p, 0, "(", ")") == len(p):
+            p = p[1:-1].strip()
+        if re.fullmatch(r"[A-Za-z_]\w*\s*(<|<=|>|>=|!=)\s*" + bound, p):
+            return True
+        if re.fullmatch(bound + r"\s*(<|<=|>|>=|!=)\s*[A-Za-z_]\w*", p):
+            return True
+    return False
+
+
+def split_top(s, sep):
+    parts, depth, cur, i = [], 0, [], 0
+    while i < len(s):
+        ch = s[i]
+        if ch in "([{":
+            depth += 1
+        elif ch in ")]}":
+            depth -= 1
+        if depth == 0 and s.startswith(sep, i):
+            parts.append("".join(cur))
+            cur = []
+            i += len(sep)
+            continue
+        cur.append(ch)
+        i += 1
+    parts.append("".join(cur))
+    return parts
+
+
+class Checker:
+    def __init__(self, hw_dir):
+        self.hw_dir = hw_dir
+        self.errors = []
+        self.notes = []
+        self.modules = []
+        self.datapath = []
+        for sub, lst in (("modules", self.modules), ("datapath", self.datapath)):
+            d = os.path.join(hw_dir, sub)
+            if not os.path.isdir(d):
+                continue
+            for name in sorted(os.listdir(d)):
+                if name.endswith((".hpp", ".h", ".cpp", ".cc")):
+                    lst.append(Source(os.path.join(d, name), os.path.join(sub, name)))
+
+    def err(self, src, pos, rule, msg):
+        self.errors.append("%s:%d: [%s] %s" % (src.rel, line_of(src.code, pos), rule, msg))
+
+    def note(self, src, pos, msg):
+        n = "%s:%d: note: %s" % (src.rel, line_of(src.code, pos), msg)
+        if n not in self.notes:
+            self.notes.append(n)
+
+    # ---- whole files of hw/modules ----------------------------------------------------------
+    def check_files(self):
+        for s in self.modules:
+            for m in FLOAT_RE.finditer(s.code):
+                self.err(s, m.start(), "F1", "floating-point or fixed-point type '%s'" % m.group(0))
+            for m in FLOAT_LIT_RE.finditer(s.code):
+                self.err(s, m.start(), "F1", "floating-point literal '%s'" % m.group(0))
+            for m in re.finditer(r"\bvirtual\b", s.code):
+                self.err(s, m.start(), "F2", "virtual function (virtual calls are outside the subset)")
+            for m in BAD_HEADERS.finditer(s.text):
+                self.err(s, m.start(), "F3", "header <%s> (containers, threads, I/O) in hardware code" % m.group(1))
+
+    # ---- processes -------------------------------------------------------------------------------
+    def processes(self):
+        found = []  # (src, kind, name, ctor_span)
+        for s in self.modules:
+            for m in re.finditer(r"\b(SC_CTHREAD|SC_METHOD|SC_THREAD)\s*\(\s*(\w+)", s.code):
+                found.append((s, m.group(1), m.group(2), m.start()))
+        return found
+
+    def find_body(self, name, prefer=None):
+        """All definitions of `name`: in `prefer` first, then hw/modules, then hw/datapath."""
+        hits = []
+        pools = ([prefer] if prefer else []) + self.modules + self.datapath
+        seen = set()
+        for s in pools:
+            if s is None or s.rel in seen:
+                continue
+            seen.add(s.rel)
+            for span in s.defs.get(name, []):
+                hits.append((s, span))
+        return hits
+
+    def check_cthread_shape(self, s, name, reg_pos):
+        # C1: reset_signal_is in the same constructor (the enclosing brace block of the registration)
+        depth, start = 0, reg_pos
+        while start > 0:
+            start -= 1
+            if s.code[start] == "}":
+                depth += 1
+            elif s.code[start] == "{":
+                if depth == 0:
+                    break
+                depth -= 1
+        end = match_brace(s.code, start)
+        ctor = s.code[start:end]
+        after = s.code[reg_pos:end]
+        nxt = re.search(r"\bSC_(CTHREAD|METHOD|THREAD)\b", after[10:])
+        scope = after[: nxt.start() + 10] if nxt else after
+        if not re.search(r"\b(async_)?reset_signal_is\s*\(", scope):
+            self.err(s, reg_pos, "C1", "SC_CTHREAD %s has no reset_signal_is/async_reset_signal_is" % name)
+        bodies = [b for b in s.defs.get(name, [])]
+        if not bodies:
+            self.err(s, reg_pos, "C2", "SC_CTHREAD %s: body not found in this file" % name)
+            return
+        for (b0, b1) in bodies:
+            body = s.code[b0:b1]
+            m = re.search(r"\bwhile\s*\(\s*(true|1)\s*\)\s*\{", body)
+            if not m:
+                self.err(s, b0, "C2", "SC_CTHREAD %s: no while (true) main loop" % name)
+                continue
+            if not re.search(r"\bwait\s*\(", body[: m.start()]):
+                self.err(s, b0 + m.start(), "C2", "SC_CTHREAD %s: no wait() closing the reset section" % name)
+            loop_end = match_brace(body, m.end() - 1)
+            if not re.search(r"\bwait\s*\(", body[m.end():loop_end]):
+                self.err(s, b0 + m.start(), "C2", "SC_CTHREAD %s: main loop without wait()" % name)
+            for w in re.finditer(r"\bwait\s*\(([^)]*)\)", body):
+                if w.group(1).strip() and not re.fullmatch(r"\d+", w.group(1).strip()):
+                    self.err(s, b0 + w.start(), "C3", "SC_CTHREAD %s: wait(%s) on something other than the clock"
+                             % (name, w.group(1).strip()))
+
+    def check_process_code(self):
+        todo = []
+        for (s, kind, name, pos) in self.processes():
+            if kind == "SC_CTHREAD":
+                self.check_cthread_shape(s, name, pos)
+            bodies = self.find_body(name, s)
+            if kind == "SC_METHOD":
+                for (bs, (b0, b1)) in bodies:
+                    if re.search(r"\bwait\s*\(", bs.code[b0:b1]):
+                        self.err(bs, b0, "M1", "SC_METHOD %s calls wait()" % name)
+            for (bs, span) in bodies:
+                todo.append((bs, span, name, kind == "SC_CTHREAD" or kind == "SC_THREAD"))
+        done = set()
+        while todo:
+            s, (b0, b1), name, is_thread = todo.pop()
+            key = (s.rel, b0)
+            if key in done:
+                continue
+            done.add(key)
+            body = s.code[b0:b1]
+            self.check_body(s, b0, body, name, is_thread)
+            for callee in calls_in(body):
+                if callee == name and len(self.find_body(name, s)) == 1:
+                    self.err(s, b0, "P5", "%s calls itself (recursion)" % name)
+                    continue
+                for (cs, span) in self.find_body(callee, s):
+                    if callee == name and (cs.rel, span[0]) == key:
+                        continue
+                    todo.append((cs, span, callee, False))
+
+    def check_body(self, s, b0, body, name, is_thread):
+        where = "in %s (process code)" % name
+        for m in FLOAT_RE.finditer(body):
+            self.err(s, b0 + m.start(), "P1", "floating point '%s' %s" % (m.group(0), where))
+        for m in FLOAT_LIT_RE.finditer(body):
+            self.err(s, b0 + m.start(), "P1", "floating-point literal '%s' %s" % (m.group(0), where))
+        for m in re.finditer(r"\b(new|delete|malloc|calloc|realloc|free)\b", body):
+            self.err(s, b0 + m.start(), "P2", "allocation '%s' %s" % (m.group(1), where))
+        for m in re.finditer(CONTAINERS, body):
+            self.err(s, b0 + m.start(), "P2", "'%s' %s" % (m.group(0), where))
+        for m in re.finditer(r"\.\s*(push_back|emplace_back|emplace|insert|resize|reserve)\s*\(", body):
+            self.err(s, b0 + m.start(), "P2", "container operation '%s' %s" % (m.group(1), where))
+        for m in re.finditer(r"\b(throw|try|catch)\b", body):
+            self.err(s, b0 + m.start(), "P3", "exception '%s' %s" % (m.group(1), where))
+        for m in re.finditer(r"\b(printf|fprintf|puts|fopen|std::cout|std::cerr|std::clog|cout|cerr)\b", body):
+            self.err(s, b0 + m.start(), "P7", "I/O '%s' %s" % (m.group(1), where))
+        for m in re.finditer(r"\breinterpret_cast\b", body):
+            self.err(s, b0 + m.start(), "P8", "reinterpret_cast %s" % where)
+        for m in re.finditer(r"(^|[;{}]\s*)static\b", body):
+            self.err(s, b0 + m.start(), "P6", "static local %s" % where)
+        for m in re.finditer(r"\b(do)\s*\{", body):
+            self.err(s, b0 + m.start(), "P4", "do-while loop %s" % where)
+        for m in re.finditer(r"\bgoto\b", body):
+            self.err(s, b0 + m.start(), "P4", "goto %s" % where)
+        main_loop = None
+        if is_thread:
+            mm = re.search(r"\bwhile\s*\(\s*(true|1)\s*\)", body)
+            main_loop = mm.start() if mm else None
+        for m in re.finditer(r"\bwhile\s*\(", body):
+            if m.start() == main_loop:
+                continue
+            cond = body[m.end():match_brace(body, m.end() - 1, "(", ")") - 1]
+            self.err(s, b0 + m.start(), "P4", "while (%s) loop %s: loops need a static bound" % (cond.strip(), where))
+        for m in re.finditer(r"\bfor\s*\(", body):
+            close = match_brace(body, m.end() - 1, "(", ")")
+            head = body[m.end():close - 1]
+            parts = split_top(head, ";")
+            if len(parts) != 3:
+                self.err(s, b0 + m.start(), "P4", "range-for or malformed for loop %s" % where)
+                continue
+            if not static_bound(parts[1]):
+                self.err(s, b0 + m.start(), "P4", "for loop bound '%s' is not static %s" % (parts[1].strip(), where))
+        for m in re.finditer(r"\b__int128\b", body):
+            self.note(s, b0 + m.start(), "__int128 in %s: a 128-bit integer (sc_bigint<128> in an HLS flow)" % name)
+        for m in re.finditer(r"\b(__builtin_\w+)\s*\(", body):
+            self.note(s, b0 + m.start(), "%s in %s: a priority encoder in hardware" % (m.group(1), name))
+
+    def run(self):
+        if not self.modules:
+            self.errors.append("%s: no hw/modules sources found" % self.hw_dir)
+        self.check_files()
+        self.check_process_code()
+        return not self.errors
+
+
+def check(hw_dir, quiet=False):
+    c = Checker(hw_dir)
+    ok = c.run()
+    if not quiet:
+        procs = c.processes()
+        print("check_synth_subset: %d module files, %d datapath files, %d processes" %
+              (len(c.modules), len(c.datapath), len(procs)))
+        for n in c.notes:
+            print(n)
+        for e in c.errors:
+            print(e)
+        print("check_synth_subset: %s" % ("PASS" if ok else "FAIL (%d violations)" % len(c.errors)))
+    return ok, c.errors
+
+
+# ---- self test: each kind of violation planted in a copy of hw/ must be caught -----------------
+PLANTS = [
+    ("P1", "modules/vertex_unit.hpp", "while (true) {", "while (true) {\n      double scale = 0.5; (void)scale;"),
+    ("P1", "modules/fact_unit.hpp", "while (true) {", "while (true) {\n      const uint32_t w = uint32_t(2.5e1);"),
+    ("P2", "modules/index_unit.hpp", "while (true) {", "while (true) {\n      int* p = new int[4]; delete[] p;"),
+    ("P2", "modules/splitter.hpp", "  void emit_children() {",
+     "  void emit_children() {\n    std::vector<int> tmp; tmp.push_back(1);"),
+    ("P4", "modules/tn_unit.hpp", "while (true) {",
+     "while (true) {\n      int spin = 0; while (spin < cfg.read().regs.k_max) ++spin;"),
+    ("P4", "modules/fb_writer.hpp", "      bool pulse = false;",
+     "      bool pulse = false;\n      for (uint32_t z = 0; z < c.passes; ++z) pulse = false;"),
+    ("F2", "modules/vertex_unit.hpp", "  // status registers", "  virtual int hook() { return 0; }\n  // status registers"),
+    ("F1", "modules/channels.hpp", "struct FrameCfg {", "struct FrameCfg {\n  sc_dt::sc_fixed<16, 8> gain;"),
+    ("P1", "modules/index_unit.hpp", "dp::ray_index_hw(o.s)", "dp::ray_index(o.s)"),
+    ("C1", "modules/vertex_unit.hpp", "    reset_signal_is(rst, true);\n", ""),
+    ("P5", "modules/splitter.hpp", "  void emit_children() {", "  void emit_children() {\n    if (!busy_) emit_children();"),
+]
+
+
+def self_test(hw_dir):
+    ok_all = True
+    with tempfile.TemporaryDirectory() as tmp:
+        base = os.path.join(tmp, "clean")
+        shutil.copytree(hw_dir, base)
+        ok, errs = check(base, quiet=True)
+        print("clean copy of hw/: %s" % ("passes" if ok else "FAILS: " + "; ".join(errs)))
+        ok_all &= ok
+        for i, (rule, rel, anchor, repl) in enumerate(PLANTS):
+            d = os.path.join(tmp, "plant%d" % i)
+            shutil.copytree(hw_dir, d)
+            p = os.path.join(d, rel)
+            with open(p, encoding="utf-8") as f:
+                text = f.read()
+            if anchor not in text:
+                print("plant %d (%s in %s): anchor '%s' not found" % (i, rule, rel, anchor.strip()))
+                ok_all = False
+                continue
+            with open(p, "w", encoding="utf-8") as f:
+                f.write(text.replace(anchor, repl, 1))
+            ok, errs = check(d, quiet=True)
+            caught = [e for e in errs if "[%s]" % rule in e]
+            good = (not ok) and bool(caught)
+            print("plant %d (%s in %s): %s" % (i, rule, rel, ("caught: " + caught[0]) if good else
+                                              "NOT CAUGHT (" + "; ".join(errs) + ")"))
+            ok_all &= good
+    print("self-test: %s" % ("PASS" if ok_all else "FAIL"))
+    return ok_all
+
+
+def main(argv):
+    here = os.path.dirname(os.path.abspath(__file__))
+    default_hw = os.path.join(os.path.dirname(here), "hw")
+    if len(argv) > 1 and argv[1] == "--self-test":
+        hw = argv[2] if len(argv) > 2 else default_hw
+        return 0 if self_test(hw) else 1
+    hw = argv[1] if len(argv) > 1 else default_hw
+    ok, _ = check(hw)
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv))

@@ -1,0 +1,19 @@
+#pragma once
+// ptp_cycle_tb: the cycle model's testbench executable (one SystemC elaboration per process, so
+// every subcommand elaborates at most one design).
+#include <cstdint>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+namespace ptp::cycle_tb {
+
+// Per-module testbenches (module_tb.cpp): each drives one block with random inputs and randomly
+// injected valid/ready stalls and checks every output against the hw/datapath functions.
+// Returns the report; report["pass"] says whether every check held.
+nlohmann::json module_tb(const std::string& module, uint64_t seed, uint64_t items, int lanes);
+
+// The bare 5-stage SC_CTHREAD pipeline (toy.cpp): the simulator's raw cycle rate.
+nlohmann::json toy_pipeline(uint64_t cycles);
+
+}  // namespace ptp::cycle_tb

@@ -1,0 +1,107 @@
+// The hardware forms of hw/datapath/hw_forms.hpp compute the same functions as their software
+// twins in datapath.hpp (which test_datapath.cpp proves equal to plain integer arithmetic).
+#include <catch2/catch.hpp>
+
+#include <random>
+
+#include "hw/datapath/hw_forms.hpp"
+
+using namespace ptp::dp;
+
+namespace {
+// |a| < 2^62, 0 < b < 2^47: the precondition both forms share.
+constexpr int64_t A_LIM = (int64_t(1) << 62) - 1;
+constexpr int64_t B_LIM = (int64_t(1) << 47) - 1;
+
+void check_div(int64_t a, int64_t b) {
+  const int32_t want = ceil_div_sat(a, b), got = ceil_div_sat_hw(a, b);
+  if (got != want) {
+    INFO("a=" << a << " b=" << b);
+    REQUIRE(got == want);
+  }
+}
+}  // namespace
+
+TEST_CASE("cycle forms: ceil_div_sat_hw equals ceil_div_sat on 2*10^6 inputs and the corners", "[cycle][forms]") {
+  std::mt19937_64 rng(20261214);
+  // corners: extreme operands, exact multiples, the saturation boundary from both sides
+  const int64_t bs[] = {1, 2, 3, 7, 1000, (int64_t(1) << 20) + 1, B_LIM / 3, B_LIM - 1, B_LIM};
+  for (int64_t b : bs) {
+    for (int64_t a : {int64_t(0), int64_t(1), int64_t(-1), A_LIM, -A_LIM, b, -b, b - 1, 1 - b, b + 1, -b - 1})
+      check_div(a, b);
+    for (int64_t q : {int64_t(INDEX_SAT) - 1, int64_t(INDEX_SAT), int64_t(INDEX_SAT) + 1, int64_t(INDEX_SAT) + 2})
+      for (int64_t e = -2; e <= 2; ++e) {
+        const __int128 a = __int128(q) * b + e;
+        if (a < A_LIM && a > -A_LIM) {
+          check_div(int64_t(a), b);
+          check_div(int64_t(-a), b);
+        }
+      }
+  }
+  std::uniform_int_distribution<int64_t> bd(1, B_LIM);
+  for (int n = 0; n < 2000000; ++n) {
+    const int64_t b0 = bd(rng) >> (rng() % 47);
+    const int64_t b = b0 < 1 ? 1 : b0;
+    int64_t a;
+    switch (n & 3) {
+      case 0: {  // near a multiple of b inside the index range (the hard cases of the estimate)
+        const int64_t q = int64_t(rng() % 70000) - 35000;
+        a = q * b + int64_t(rng() % 5) - 2;
+        break;
+      }
+      case 1:  // anywhere in the precondition
+        a = int64_t(rng() % uint64_t(A_LIM)) * ((rng() & 1) ? 1 : -1);
+        break;
+      case 2:  // anywhere at a random magnitude
+        a = int64_t(rng() >> (2 + rng() % 62)) * ((rng() & 1) ? 1 : -1);
+        break;
+      default: {  // near the saturation boundary
+        const int64_t q = int64_t(INDEX_SAT) - 3 + int64_t(rng() % 7);
+        const __int128 w = (__int128(q) * b + int64_t(rng() % 9) - 4) * ((rng() & 1) ? 1 : -1);
+        a = (w < A_LIM && w > -A_LIM) ? int64_t(w) : 0;
+      }
+    }
+    if (a >= A_LIM || a <= -A_LIM) continue;
+    check_div(a, b);
+  }
+}
+
+TEST_CASE("cycle forms: ray_index_hw equals ray_index on 10^6 vertex states", "[cycle][forms][eq4][eq6]") {
+  std::mt19937_64 rng(4);
+  for (int n = 0; n < 1000000; ++n) {
+    VertexState s{};
+    // l > 0 (l < l_near never reaches the divider); d anywhere the formats allow (2d + l < 2^61)
+    const int shift = int(rng() % 43);
+    s.l = int64_t(1 + (rng() >> (21 + shift)));        // up to 2^43
+    s.d_z = int64_t(rng() >> (4 + rng() % 60)) * ((rng() & 1) ? 1 : -1);
+    s.d_y = (n & 1) ? int64_t(rng() % 65536 - 32768) * s.l + int64_t(rng() % 3) - 1  // on a ray
+                    : int64_t(rng() >> (4 + rng() % 60)) * ((rng() & 1) ? 1 : -1);
+    const VertexIndex want = ray_index(s), got = ray_index_hw(s);
+    if (got.n_z != want.n_z || got.n_y != want.n_y) {
+      INFO("l=" << s.l << " d_z=" << s.d_z << " d_y=" << s.d_y);
+      REQUIRE(got.n_z == want.n_z);
+      REQUIRE(got.n_y == want.n_y);
+    }
+  }
+}
+
+TEST_CASE("cycle forms: split_depth_hw equals split_depth for every k_max", "[cycle][forms][eq13]") {
+  std::mt19937_64 rng(13);
+  auto check = [](int64_t d, int64_t l, int km) {
+    bool lw = false, lg = true;
+    const int want = split_depth(d, l, km, &lw), got = split_depth_hw(d, l, km, &lg);
+    if (got != want || lg != lw) {
+      INFO("delta_d=" << d << " l_vm=" << l << " k_max=" << km);
+      REQUIRE(got == want);
+      REQUIRE(lg == lw);
+    }
+  };
+  for (int km = 0; km <= K_MAX_LIMIT; ++km)
+    for (int64_t d = 0; d < 600; ++d)
+      for (int64_t l = 1; l < 40; ++l) check(d, l, km);
+  for (int n = 0; n < 1000000; ++n) {
+    const int64_t l = int64_t(1 + (rng() >> (1 + rng() % 63)));
+    const int64_t d = (n & 1) ? int64_t(rng() >> (1 + rng() % 63)) : l * int64_t(rng() % 600) + int64_t(rng() % 3) - 1;
+    check(d < 0 ? 0 : d, l, int(rng() % (K_MAX_LIMIT + 1)));
+  }
+}
