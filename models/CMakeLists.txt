@@ -8,3 +8,11 @@ target_link_libraries(ptp_models PUBLIC ptp_datapath glm::glm Threads::Threads O
 
 # models/cycle: the cycle-accurate model over hw/modules (docs/hw.md)
 add_subdirectory(cycle)
+
+# models/bus: TLM-2.0 bus models (docs/bus.md)
+add_library(ptp_bus STATIC bus/bus_spec.cpp bus/bus_tlm.cpp)
+target_include_directories(ptp_bus PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(ptp_bus PUBLIC ptp_systemc nlohmann_json::nlohmann_json)
+add_executable(ptp_bench_bus bus/bench_bus.cpp)
+target_link_libraries(ptp_bench_bus PRIVATE ptp_bus)
+set_target_properties(ptp_bench_bus PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})

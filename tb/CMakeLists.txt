@@ -9,3 +9,6 @@ add_executable(ptp main.cpp)
 target_link_libraries(ptp PRIVATE ptp_tb CLI11::CLI11)
 # build/ptp: where the README's commands find it
 set_target_properties(ptp PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+# ptp tables (docs/bus.md)
+target_sources(ptp_tb PRIVATE tables.cpp)
+target_link_libraries(ptp_tb PUBLIC ptp_bus)

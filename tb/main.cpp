@@ -9,6 +9,7 @@
 #include "models/util/error.hpp"
 #include "tb/bench_core.hpp"
 #include "tb/render.hpp"
+#include "tb/tables.hpp"
 
 namespace {
 glm::dvec3 parse_vec3(const std::string& flag, const std::string& s) {
@@ -87,6 +88,17 @@ int main(int argc, char** argv) {
   bench->add_option("--repeat", bo.repeat, "runs; the best is reported")->capture_default_str();
   bench->add_option("--json", bo.json, "result as JSON");
 
+  ptp::TablesOptions to;
+  CLI::App* tables = app.add_subcommand("tables", "Tables 1 and 2 of the paper: computed, simulated, paper");
+  tables->add_option("--json", to.json, "the tables as JSON");
+  tables->add_option("--timing", to.timing, "lt | at (simulated columns)")->capture_default_str();
+  tables->add_option("--quantum-ns", to.quantum_ns, "LT quantum")->capture_default_str();
+  tables->add_option("--frame-ms", to.frame_ms, "T_frame")->capture_default_str();
+  tables->add_option("--bus", to.buses, "extra bus for Table 1: NAME|FILE.json (repeatable)");
+  tables->add_option("--bits-per-triangle", to.bits_per_triangle, "extra V_T in bits for Table 1 (repeatable)");
+  tables->add_option("--table2-bus", to.table2_bus, "bus for Table 2's simulated columns")->capture_default_str();
+  tables->add_flag("--quiet", to.quiet, "no Markdown on stdout");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -114,6 +126,8 @@ int main(int argc, char** argv) {
     } else if (*bench) {
       const nlohmann::json j = ptp::bench_core(bo);
       std::cout << ptp::format_summary(j);
+    } else if (*tables) {
+      ptp::run_tables(to);
     }
   } catch (const ptp::Error& e) {
     std::cerr << "ptp: error: " << e.what() << "\n";
