@@ -89,6 +89,16 @@ TEST_CASE("bus: a write then a read-back, by hand", "[bus]") {
   // Read-back only: request lands at 1 us, data 1..1.8 us, host at 2.8 us (no turnaround: idle bus).
   const FrameTiming r = simulate_frame(b, 0, 64, fast_consumer(Timing::at));
   CHECK(r.frame_seconds == Approx(2.8e-6).epsilon(1e-9));
+  // One read tag: every read waits for the previous one (2.8 us each); LT and AT alike.
+  for (Timing t : {Timing::lt, Timing::at}) {
+    TimingOptions o = fast_consumer(t);
+    o.read_tags = 1;
+    const FrameTiming one = simulate_frame(b, 0, 4 * 64, o);
+    CHECK(one.frame_seconds == Approx(4 * 2.8e-6).epsilon(1e-9));
+    check_accounting(one, b);
+    o.read_tags = 2;  // two in flight: the second's request overlaps the first's data
+    CHECK(simulate_frame(b, 0, 4 * 64, o).frame_seconds == Approx(2 * 2.8e-6 + 0.8e-6).epsilon(1e-9));
+  }
   // Zero latency, turnaround visible: 0.8 us write, 0.05 us turnaround, 0.8 us read.
   BusSpec z = b;
   z.latency_ns = 0;

@@ -12,7 +12,7 @@
 //     A_i   = E_i + L                   (lands at the processor's port)
 //     acc_i = max(A_i, acc_{i-1}, pop_{i-D})   (END_REQ from the processor: into its FIFO)
 //     pop_i = max(acc_i, done_{i-1}),  done_i = pop_i + consume(burst i)
-//   read burst j (issued at h_j, data on the wires back to the host):
+//   read burst j (issued at h_j = max(h_{j-1}, at_host_{j-tags}), data back on the wires):
 //     Q_j = max(h_j + L, acc_prev, done_last)  (served once the pipeline has drained)
 //     S_j = max(link_free [+ turnaround], Q_j),  E_j = S_j + s_j,  at the host at E_j + L
 //
@@ -496,6 +496,7 @@ struct Host : sc_module {
   Pool pool;
   tlm_generic_payload* waiting = nullptr;  // AT: request awaiting END_REQ
   uint64_t responses = 0;
+  uint32_t reads_out = 0;  // AT: read requests without their data yet
 
   void setup(tlm_generic_payload& t, bool write, uint64_t addr, uint8_t* data, uint32_t n) {
     t.set_command(write ? tlm::TLM_WRITE_COMMAND : tlm::TLM_READ_COMMAND);
@@ -546,17 +547,25 @@ struct Host : sc_module {
       qk.set(d);
       if (qk.need_sync()) qk.sync();
     }
-    // Read-back: all requests issued at once (a DMA engine with many outstanding reads), so the
-    // local time stays at the issue time and the completions are collected.
-    double last = s.now() + qk.get_local_time().to_seconds();
-    for (uint64_t off = 0; off < s.fb_bytes; off += s.burst) {
+    // Read-back: a DMA engine with many outstanding reads, so the local time stays at the issue
+    // time and the completions are collected. At most read_tags reads outstanding: read j is issued when read j - tags has completed.
+    const double issue0 = s.now() + qk.get_local_time().to_seconds();
+    double last = issue0, issue = issue0;
+    std::vector<double> completed(s.opt.read_tags, kNegInf);
+    uint64_t j = 0;
+    for (uint64_t off = 0; off < s.fb_bytes; off += s.burst, ++j) {
       const uint32_t n = uint32_t(std::min<uint64_t>(s.burst, s.fb_bytes - off));
+      double& tag = completed[j % s.opt.read_tags];
+      issue = later(issue, tag);
       setup(t, false, off, read_data(s, off, n), n);
-      sc_time d = qk.get_local_time();
+      sc_time d = s.until(issue);
       isock->b_transport(t, d);
       ++s.r.read_bursts;
       received(s, t);
-      last = std::max(last, s.rel(sc_time_stamp() + d));
+      tag = s.rel(sc_time_stamp() + d);
+      last = std::max(last, tag);
+      qk.set(s.until(issue));
+      if (qk.need_sync()) qk.sync();
     }
     last = std::max(last, s.done_last);
     qk.set(s.until(last));
@@ -572,6 +581,7 @@ struct Host : sc_module {
   }
   void run_at(Segment& s) {
     responses = 0;
+    reads_out = 0;
     uint64_t issued = 0;
     for (uint64_t off = 0; off < s.stream_bytes; off += s.burst) {
       const uint32_t n = uint32_t(std::min<uint64_t>(s.burst, s.stream_bytes - off));
@@ -583,6 +593,8 @@ struct Host : sc_module {
     }
     for (uint64_t off = 0; off < s.fb_bytes; off += s.burst) {
       const uint32_t n = uint32_t(std::min<uint64_t>(s.burst, s.fb_bytes - off));
+      while (reads_out >= s.opt.read_tags) wait(resp_ev);
+      ++reads_out;
       tlm_generic_payload* t = pool.get();
       setup(*t, false, off, read_data(s, off, n), n);
       ++s.r.read_bursts;
@@ -600,7 +612,7 @@ struct Host : sc_module {
     }
     if (ph == tlm::BEGIN_RESP) {
       if (t.is_write() && t.is_response_ok()) ++g_seg->r.write_responses;
-      if (t.is_read()) received(*g_seg, t);
+      if (t.is_read()) received(*g_seg, t), --reads_out;
       ++responses;
       resp_ev.notify(SC_ZERO_TIME);
       if (waiting == &t) waiting = nullptr;  // (cannot happen: END_REQ precedes BEGIN_RESP)
@@ -646,6 +658,7 @@ FrameTiming simulate_frame(const BusSpec& spec, uint64_t stream_bytes, uint64_t 
   if (opt.fifo_bursts < 1 || opt.fifo_bursts > 1000000) throw Error("FIFO depth must be 1..10^6 bursts");
   if (!(opt.frame_budget_ms > 0) || opt.frame_budget_ms > 1e6) throw Error("frame budget must be in (0, 10^6] ms");
   if (opt.burst_bytes > (1u << 24)) throw Error("burst size must be at most 16 MiB");
+  if (opt.read_tags < 1 || opt.read_tags > 65536) throw Error("read tags must be 1..65536");
   RateSink rate(opt.clock_mhz * 1e6,
                 opt.triangles_per_clock > 0 ? opt.units * opt.triangles_per_clock * opt.bits_per_triangle / 8.0
                                             : std::numeric_limits<double>::infinity());

@@ -23,6 +23,7 @@ struct TimingOptions {
   Timing timing = Timing::lt;
   double quantum_ns = 1000;     // LT: global quantum of the temporal decoupling
   uint32_t fifo_bursts = 16;    // the processor's input FIFO, in bursts
+  uint32_t read_tags = 256;     // the host's outstanding read-back requests (DMA tags)
   uint32_t burst_bytes = 0;     // host write/read burst size; 0 = the bus's payload_bytes (larger is split)
   double frame_budget_ms = 33;  // T_frame: meets_frame_budget, and the deadline of bytes_by_budget
   // The consumer, if `sink` is null: units x triangles_per_clock x clock_mhz x bits_per_triangle/8
