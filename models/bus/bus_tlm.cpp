@@ -56,9 +56,9 @@ using tlm::tlm_phase;
 using tlm::tlm_sync_enum;
 
 constexpr double kNegInf = -std::numeric_limits<double>::infinity();
-// Times closer than this are the same instant (sc_time rounds to 1 ps).
-constexpr double kEps = 1.5e-12;
-inline double later(double a, double b) { return b > a + kEps ? b : a; }
+// Times closer than this are the same instant (sc_time rounds to its resolution, 1 ps by default).
+double g_eps = 1.5e-12;
+inline double later(double a, double b) { return b > a + g_eps ? b : a; }
 
 enum Dir { kNone = -1, kDown = 0, kUp = 1 };
 
@@ -181,7 +181,7 @@ struct Processor : sc_module {
   void accepted(Segment& s, tlm_generic_payload& t, double acc) {
     acc_prev = acc;
     s.r.down_received_bytes += s.wire_bytes(t.get_data_length());
-    if (acc <= s.budget + kEps) s.r.bytes_by_budget += t.get_data_length();
+    if (acc <= s.budget + g_eps) s.r.bytes_by_budget += t.get_data_length();
   }
   double consume(Segment& s, tlm_generic_payload& t, double pop) {
     // pop: when the burst leaves the FIFO; returns done.
@@ -676,6 +676,7 @@ FrameTiming simulate_frame(const BusSpec& spec, uint64_t stream_bytes, uint64_t 
   Top& t = top();
   if (sc_get_status() == SC_ELABORATION) sc_start(SC_ZERO_TIME);  // run the threads to their first wait
 
+  g_eps = 1.5 * sc_get_time_resolution().to_seconds();
   Segment s;
   s.spec = &spec;
   s.opt = opt;
