@@ -3,7 +3,7 @@ add_library(ptp_tb STATIC
   render.cpp
   bench_core.cpp)
 target_include_directories(ptp_tb PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(ptp_tb PUBLIC ptp_host ptp_models nlohmann_json::nlohmann_json PNG::PNG)
+target_link_libraries(ptp_tb PUBLIC ptp_host ptp_models ptp_cycle nlohmann_json::nlohmann_json PNG::PNG)
 
 add_executable(ptp main.cpp)
 target_link_libraries(ptp PRIVATE ptp_tb CLI11::CLI11)

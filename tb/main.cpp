@@ -60,6 +60,18 @@ int main(int argc, char** argv) {
   render->add_option("--max-triangles", ro.scene.max_triangles, "refuse UTS larger than this")
       ->capture_default_str();
   render->add_flag("--quiet", ro.quiet, "print nothing on success");
+  render->add_option("--bus", ro.bus, "tlm/cycle: bus NAME (agp8x, pcie16, pcie32, ddr533x2, ddr2-800x2, fbdimm667) or FILE.json")
+      ->capture_default_str();
+  render->add_option("--timing", ro.timing, "tlm/cycle: bus timing style lt | at")->capture_default_str();
+  render->add_option("--quantum-ns", ro.quantum_ns, "LT quantum of the temporal decoupling")->capture_default_str();
+  render->add_option("--frame-ms", ro.frame_ms, "frame budget T_frame, ms")->capture_default_str();
+  render->add_option("--clock-mhz", ro.clock_mhz, "processor clock")->capture_default_str();
+  render->add_option("--units", ro.units, "K special processors sharing the stream")->capture_default_str();
+  render->add_option("--lanes", ro.lanes, "splitter children issued per clock")->capture_default_str();
+  render->add_option("--vcd", ro.vcd, "cycle: write a VCD trace of the pipeline");
+  render->add_option("--vcd-from", ro.vcd_from, "cycle: first traced cycle");
+  render->add_option("--vcd-to", ro.vcd_to, "cycle: one past the last traced cycle");
+  render->add_option("--vcd-modules", ro.vcd_modules, "cycle: trace only these modules (repeatable)");
 
   ptp::PrepareOptions po;
   std::string refine_p = "pn";

@@ -7,6 +7,9 @@
 #include <glm/geometric.hpp>
 
 #include "host/uts_file.hpp"
+#include "models/bus/bus_spec.hpp"
+#include "models/bus/frame_timing.hpp"
+#include "models/cycle/cycle_model.hpp"
 #include "models/fast/fast_model.hpp"
 #include "models/util/atomic_file.hpp"
 #include "models/util/error.hpp"
@@ -35,11 +38,24 @@ nlohmann::json formats_json() {
 
 RenderResult render(const RenderOptions& opt) {
   const auto t0 = std::chrono::steady_clock::now();
-  if (opt.model != "fast") {
-    if (opt.model == "tlm" || opt.model == "cycle")
-      throw Error("--model " + opt.model + " is not built yet; only --model fast is available");
+  if (opt.model != "fast" && opt.model != "tlm" && opt.model != "cycle")
     throw Error("unknown --model '" + opt.model + "' (choose fast, tlm or cycle)");
+  const bool timed = opt.model != "fast";
+  bus::BusSpec bus_spec;
+  bus::TimingOptions to;
+  if (timed) {  // validate the bus and timing before any heavy work
+    bus_spec = bus::load_bus(opt.bus);
+    to.timing = bus::parse_timing(opt.timing);
+    if (!(opt.quantum_ns > 0)) throw Error("--quantum-ns must be positive");
+    if (!(opt.frame_ms > 0)) throw Error("--frame-ms must be positive");
+    if (!(opt.clock_mhz > 0) || !std::isfinite(opt.clock_mhz)) throw Error("--clock-mhz must be positive");
+    if (opt.units < 1 || opt.units > 16) throw Error("--units must lie in 1..16");
+    to.quantum_ns = opt.quantum_ns;
+    to.frame_budget_ms = opt.frame_ms;
+    to.clock_mhz = opt.clock_mhz;
+    to.units = opt.units;
   }
+  if (!opt.vcd.empty() && opt.model != "cycle") throw Error("--vcd needs --model cycle");
   if (opt.threads < 0) throw Error("--threads must be >= 0 (0 = one per core)");
   if (opt.near && (!std::isfinite(*opt.near) || *opt.near < 0))
     throw Error("--near must be a non-negative distance (got " + std::to_string(*opt.near) + ")");
@@ -66,8 +82,45 @@ RenderResult render(const RenderOptions& opt) {
   rr.fb.reset(cam.width, cam.height, fr.S);
   rr.fb.t_shift = fr.regs.t_shift;
   rr.fb.delta_l = sc.stream.xf.delta_l;
-  const fast::Result res = fast::run(fr.regs, sc.stream.view(), rr.fb, opt.threads);
+  // The frame: the functional pipeline (fast, tlm) or the SystemC modules clock by clock (cycle).
+  fast::Result res;
+  cycle::Result cyc;
+  uint64_t pipeline_cycles = 0;
+  if (opt.model == "cycle") {
+    bus::elaborate();  // both SystemC tops are built before the first sc_start
+    cycle::Options co;
+    co.units = opt.units;
+    co.lanes = opt.lanes;
+    co.clock_mhz = opt.clock_mhz;
+    co.vcd = opt.vcd;
+    co.vcd_from = opt.vcd_from;
+    co.vcd_to = opt.vcd_to;
+    co.vcd_modules = opt.vcd_modules;
+    cyc = cycle::run(fr.regs, sc.stream.view(), rr.fb, co);
+    res.counters = cyc.counters;
+    res.seconds = cyc.wall_seconds;
+    res.threads = 1;
+    pipeline_cycles = cyc.cycles_stream;
+  } else {
+    res = fast::run(fr.regs, sc.stream.view(), rr.fb, opt.threads);
+    // The pipeline's cycle cost (tlm): one input triangle per clock per processor, a split's
+    // children issued `lanes` per clock.
+    const dp::Counters& k = res.counters;
+    const uint64_t lanes = uint64_t(std::max(1, opt.lanes));
+    const uint64_t child_cycles = (k.split_children + lanes - 1) / lanes;
+    pipeline_cycles = (k.triangles_in - k.triangles_split + child_cycles + uint64_t(opt.units) - 1) / uint64_t(opt.units);
+  }
   const dp::Counters& c = res.counters;
+  bus::FrameTiming ft;
+  if (timed) {
+    // The bus carries the encoded stream down and the frame buffer up; the processor consumes
+    // at its measured (cycle) or modelled (tlm) rate.
+    to.bits_per_triangle = sc.stream.stats.bits_per_triangle();
+    to.triangles_per_clock = pipeline_cycles ? double(c.triangles_in) / double(pipeline_cycles) / opt.units : 0.0;
+    const uint64_t stream_bytes = (sc.stream.stats.bits + 7) / 8;
+    const uint64_t fb_bytes = uint64_t(rr.fb.key.size()) * 8;
+    ft = bus::simulate_frame(bus_spec, stream_bytes, fb_bytes, to);
+  }
 
   nlohmann::json j;
   j["model"] = opt.model;
@@ -110,6 +163,41 @@ RenderResult render(const RenderOptions& opt) {
   j["model_seconds"] = res.seconds;
   j["threads"] = res.threads;
   j["triangles_per_second"] = res.seconds > 0 ? double(c.triangles_in) / res.seconds : 0.0;
+  if (timed) {
+    j["bus"] = ft.bus;
+    j["timing"] = opt.timing;
+    j["bus_bytes"] = ft.bus_bytes;
+    j["bits_per_triangle"] = sc.stream.stats.bits_per_triangle();
+    j["bus_seconds"] = ft.bus_seconds;
+    j["pipeline_cycles"] = pipeline_cycles;
+    j["pipeline_seconds"] = double(pipeline_cycles) / (opt.clock_mhz * 1e6);
+    j["frame_seconds"] = ft.frame_seconds;
+    j["fps"] = ft.fps;
+    j["meets_frame_budget"] = ft.meets_frame_budget;
+    j["frame_budget_ms"] = opt.frame_ms;
+    j["bound_by"] = ft.bound_by;
+    j["bus_utilisation"] = ft.bus_utilisation;
+    j["bus_detail"] = bus::to_json(ft);
+    j["clock_mhz"] = opt.clock_mhz;
+    j["units"] = opt.units;
+  }
+  if (opt.model == "cycle") {
+    nlohmann::json stages = nlohmann::json::array();
+    for (const auto& st : cyc.stages)
+      stages.push_back({{"name", st.name}, {"in", st.in}, {"out", st.out}, {"stall", st.stall}, {"idle", st.idle},
+                        {"utilisation", st.utilisation}});
+    j["cycle"] = {{"cycles", cyc.cycles},
+                  {"cycles_stream", cyc.cycles_stream},
+                  {"cycles_readback", cyc.cycles_readback},
+                  {"cycles_per_triangle", cyc.cycles_per_triangle()},
+                  {"passes", cyc.passes},
+                  {"fb_ram_bits", cyc.fb_ram_bits},
+                  {"lanes", cyc.lanes},
+                  {"stages", stages},
+                  {"elaboration_seconds", cyc.elaboration_seconds},
+                  {"vcd_bytes", cyc.vcd_bytes}};
+    if (!opt.vcd.empty()) j["vcd"] = opt.vcd;
+  }
 
   if (!opt.png.empty()) {
     write_png(shade(rr.fb, sc.stream.xf.rot, fr.f_w, fr.y_w, fr.z_w), opt.png);

@@ -2,6 +2,7 @@
 // `ptp render`: scene → UTS → stream → model → frame buffer → picture and summary.
 #include <optional>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -17,7 +18,19 @@ struct RenderOptions {
   std::string dump_uts;         // write the rendered triangles (world coordinates) as PLY
   host::CameraSpec cam;
   std::optional<glm::dvec3> eye, look_at, view;
-  std::string model = "fast";
+  std::string model = "fast";   // fast | tlm | cycle
+  // tlm and cycle: the bus the stream crosses, and the processor's clock
+  std::string bus = "pcie16";   // built-in name or FILE.json
+  std::string timing = "lt";    // lt | at
+  double quantum_ns = 1000;
+  double frame_ms = 33;
+  double clock_mhz = 200;
+  int units = 1;                // K special processors
+  int lanes = 4;                // splitter children per clock
+  // cycle: VCD
+  std::string vcd;
+  uint64_t vcd_from = 0, vcd_to = UINT64_MAX;
+  std::vector<std::string> vcd_modules;
   std::string png = "ptp.png";  // empty: no picture
   std::string fb;               // empty: no .fb file
   std::string json;             // empty: no JSON file

@@ -40,3 +40,17 @@ ptp_cli_fails(bad_max_split "max-split" render --max-split 12)
 ptp_cli_fails(negative_threads "threads" render --threads -1)
 ptp_cli_fails(gz_mesh "decompress" render --mesh ${PROJECT_SOURCE_DIR}/../shared/meshes/conference.ply.gz)
 ptp_cli_fails(negative_near "--near must be" render --near -1)
+
+# Three fidelities, one answer: tlm and cycle give fast's frame buffer and counters.
+function(ptp_same_fb name model)
+  string(JOIN "|" joined ${ARGN})
+  add_test(NAME same_fb.${name}
+           COMMAND ${CMAKE_COMMAND} -DBIN=${PTP_BIN} -DMODEL=${model} -DNAME=${name} -DARGS=${joined}
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_same_fb.cmake
+           WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+endfunction()
+ptp_same_fb(tlm_default tlm --width 128 --height 96)
+ptp_same_fb(tlm_default_at tlm --width 128 --height 96 --supersample 4 --timing at)
+ptp_same_fb(cycle_default cycle --width 128 --height 96)
+ptp_same_fb(cycle_default_nsub4 cycle --width 128 --height 96 --supersample 4 --units 2)
+ptp_same_fb(cycle_bunny cycle --mesh ${PROJECT_SOURCE_DIR}/../shared/meshes/stanford_bunny.obj --width 96 --height 72)
