@@ -103,12 +103,16 @@ RenderResult render(const RenderOptions& opt) {
     pipeline_cycles = cyc.cycles_stream;
   } else {
     res = fast::run(fr.regs, sc.stream.view(), rr.fb, opt.threads);
-    // The pipeline's cycle cost (tlm): one input triangle per clock per processor, a split's
-    // children issued `lanes` per clock.
+    // The pipeline's cycle cost (tlm): one strip vertex per clock per processor (so a strip
+    // start costs two clocks more than a step), a split's children issued `lanes` per clock,
+    // plus the pipeline's fill. It leaves out the frame-buffer write conflicts of splits (see
+    // docs/benchmarks.md for the error against --model cycle).
     const dp::Counters& k = res.counters;
     const uint64_t lanes = uint64_t(std::max(1, opt.lanes));
     const uint64_t child_cycles = (k.split_children + lanes - 1) / lanes;
-    pipeline_cycles = (k.triangles_in - k.triangles_split + child_cycles + uint64_t(opt.units) - 1) / uint64_t(opt.units);
+    constexpr uint64_t FILL = 7;  // measured on the cycle model: cycles - vertices at N_sub = 1
+    const uint64_t work = k.triangles_in + 2 * sc.stream.stats.strips - k.triangles_split + child_cycles;
+    pipeline_cycles = (work + uint64_t(opt.units) - 1) / uint64_t(opt.units) + FILL;
   }
   const dp::Counters& c = res.counters;
   bus::FrameTiming ft;
