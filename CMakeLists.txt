@@ -12,10 +12,16 @@ set(CMAKE_CXX_FLAGS_RELEASE "-O2 -DNDEBUG")
 
 option(PTP_NATIVE "Tune for the build machine (-march=native)" OFF)
 option(PTP_TESTS "Build the Catch2 test suite" ON)
+option(PTP_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 if(PTP_NATIVE)
   add_compile_options(-march=native)
 endif()
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+if(PTP_SANITIZE)
+  # Every UB report is an error (no recovery), so a finding fails its test.
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 find_package(Threads REQUIRED)
 find_package(glm REQUIRED)

@@ -110,20 +110,20 @@ Agreement run_trials(uint64_t seed, int cameras, int per_camera) {
 }
 }  // namespace
 
-TEST_CASE("fixed point agrees with double on 10^5 random sub-pixel triangles", "[fixed_vs_double]") {
-  const Agreement ag = run_trials(20261214, 1000, 100);
+TEST_CASE("fixed point agrees with double on 10^6 random sub-pixel triangles", "[fixed_vs_double]") {
+  const Agreement ag = run_trials(20261214, 1000, 1000);
   const double rate = double(ag.disagree) / double(ag.triangles);
   std::printf("fixed vs double: %llu triangles, %llu disagree (rate %.3g), hits fixed %llu ref %llu, "
               "max relative t error %.3g, writes with t off by > 1e-5: %llu of %llu, max distance error %.3g L_max\n",
               (unsigned long long)ag.triangles, (unsigned long long)ag.disagree, rate,
               (unsigned long long)ag.hits_fixed, (unsigned long long)ag.hits_ref, ag.max_t_rel,
               (unsigned long long)ag.t_off, (unsigned long long)ag.writes, ag.max_dist_err);
-  REQUIRE(ag.triangles == 100000);
+  REQUIRE(ag.triangles == 1000000);
   // A decision flips only when a vertex lies within the fixed-point error of a ray line; the
   // error budget of docs/formats.md is < 2e-3 sub-pixels, i.e. a flip rate of at most about
   // 6 coordinates x 2 x 2e-3 = 2.4 %; the bound below leaves a factor of 2 to that worst case.
   CHECK(rate < 0.012);
-  CHECK(ag.hits_fixed > 10000);  // the test must exercise hits, not only misses
+  CHECK(ag.hits_fixed > 100000);  // the test must exercise hits, not only misses
   // t: with the same nearest vertex only h's quantisation (1/32 grid unit) and the truncation of
   // t's fraction remain, < 1e-5 relative at >= D_min (~10^4 grid units). When two vertices are
   // almost equally near the screen, the fixed l may pick the other one: then t is that of
