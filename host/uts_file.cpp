@@ -93,10 +93,17 @@ void write_uts(const PreparedScene& sc, const std::string& path) {
 }
 
 PreparedScene read_uts(const std::string& path) {
-  // Read straight into the stream's own arrays (no second copy of the file), hashing as we go.
-  std::ifstream in(path, std::ios::binary | std::ios::ate);
+  std::ifstream in(path, std::ios::binary);
   if (!in) throw Error("cannot open " + path);
-  const uint64_t size = uint64_t(in.tellg());
+  return read_uts(in, path);
+}
+
+PreparedScene read_uts(std::istream& in, const std::string& path) {
+  // Read straight into the stream's own arrays (no second copy of the file), hashing as we go.
+  in.seekg(0, std::ios::end);
+  const std::streamoff end = in.tellg();
+  if (end < 0) throw Error("cannot read " + path);
+  const uint64_t size = uint64_t(end);
   in.seekg(0);
   if (size < 8 + 4) throw Error(path + ": not a .uts file (too short)");
   std::vector<unsigned char> head(HEADER_BYTES);

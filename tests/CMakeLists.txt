@@ -54,3 +54,17 @@ ptp_same_fb(tlm_default_at tlm --width 128 --height 96 --supersample 4 --timing 
 ptp_same_fb(cycle_default cycle --width 128 --height 96)
 ptp_same_fb(cycle_default_nsub4 cycle --width 128 --height 96 --supersample 4 --units 2)
 ptp_same_fb(cycle_bunny cycle --mesh ${PROJECT_SOURCE_DIR}/../shared/meshes/stanford_bunny.obj --width 96 --height 72)
+
+# Fuzz targets: replayed over the seed corpus and the regression inputs on every build; with
+# -DPTP_FUZZ=ON (clang) also built as libFuzzer binaries (scripts/fuzz.sh).
+foreach(target uts mesh)
+  add_executable(ptp_fuzz_replay_${target} fuzz/fuzz_${target}.cpp fuzz/replay_main.cpp)
+  target_link_libraries(ptp_fuzz_replay_${target} PRIVATE ptp_host)
+  file(GLOB corpus CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus/${target}/*)
+  add_test(NAME fuzz_replay.${target} COMMAND ptp_fuzz_replay_${target} ${corpus})
+  if(PTP_FUZZ)
+    add_executable(ptp_fuzz_${target} fuzz/fuzz_${target}.cpp)
+    target_link_libraries(ptp_fuzz_${target} PRIVATE ptp_host)
+    target_link_options(ptp_fuzz_${target} PRIVATE -fsanitize=fuzzer)
+  endif()
+endforeach()
