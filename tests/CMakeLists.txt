@@ -68,3 +68,8 @@ foreach(target uts mesh)
     target_link_options(ptp_fuzz_${target} PRIVATE -fsanitize=fuzzer)
   endif()
 endforeach()
+
+# tests/test_cycle.cpp runs the cycle model in child processes of ptp_cycle_tb (SystemC
+# elaborates once per process).
+add_dependencies(ptp_tests ptp_cycle_tb)
+target_compile_definitions(ptp_tests PRIVATE PTP_CYCLE_TB="$<TARGET_FILE:ptp_cycle_tb>")

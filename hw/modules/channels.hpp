@@ -166,11 +166,14 @@ struct TBundle {
 inline bool operator==(const TLane& a, const TLane& b) {
   return a.idx[0] == b.idx[0] && a.idx[1] == b.idx[1] && a.idx[2] == b.idx[2] && a.t == b.t && a.sat == b.sat;
 }
+// Bundles compare equal when everything a consumer may look at is equal: the flags and the valid
+// lanes (what an invalid lane holds is not part of the value), so a write that changes only dead
+// lanes costs no update.
 template <int LANES>
 inline bool operator==(const TBundle<LANES>& a, const TBundle<LANES>& b) {
   if (a.mask != b.mask || a.k0 != b.k0 || a.zero != b.zero || a.eop != b.eop || a.code != b.code) return false;
   for (int q = 0; q < LANES; ++q)
-    if (!(a.lane[q] == b.lane[q])) return false;
+    if (((a.mask >> q) & 1u) && !(a.lane[q] == b.lane[q])) return false;
   return true;
 }
 template <int LANES>
@@ -193,10 +196,10 @@ struct WBundle {
   uint64_t key[LANES]{};  // dp::fb_key(t, normal code)
 };
 template <int LANES>
-inline bool operator==(const WBundle<LANES>& a, const WBundle<LANES>& b) {
+inline bool operator==(const WBundle<LANES>& a, const WBundle<LANES>& b) {  // valid lanes only, as TBundle
   if (a.mask != b.mask || a.eop != b.eop) return false;
   for (int q = 0; q < LANES; ++q)
-    if (a.addr[q] != b.addr[q] || a.key[q] != b.key[q]) return false;
+    if (((a.mask >> q) & 1u) && (a.addr[q] != b.addr[q] || a.key[q] != b.key[q])) return false;
   return true;
 }
 template <int LANES>

@@ -39,6 +39,7 @@ struct FactUnit : sc_core::sc_module {
   }
 
  private:
+  dp::FrameRegs regs_;
   // Returns whether the bundle produced a write (or carries the end of the pass).
   bool compute(const TBundle<LANES>& x, const dp::FrameRegs& g, bool cnt, WBundle<LANES>& o) {
     o.mask = 0;
@@ -79,16 +80,17 @@ struct FactUnit : sc_core::sc_module {
     act.clear();
     in_ready.write(true);
     out_valid.write(false);
+    bool ov_q = false, rdy_q = true;  // what the output signals hold (written only on a change)
+    regs_ = cfg.read().regs;  // the frame registers are stable from reset to frame_done
     wait();
     while (true) {
-      const bool cnt = count_en.read();
       const bool taken = out_v && out_ready.read();
       if (taken) { out_v = false; ++act.out; }
       const bool arrived = rdy && in_valid.read();
       if (arrived) ++act.in;
       if (out_v) ++act.stall;
       if (!out_v && (arrived || hold_v)) {
-        if (compute(hold_v ? hold : in_data.read(), cfg.read().regs, cnt, o)) {
+        if (compute(hold_v ? hold : in_data.read(), regs_, count_en.read(), o)) {
           out_data.write(o);
           out_v = true;
         }
@@ -100,8 +102,14 @@ struct FactUnit : sc_core::sc_module {
         ++act.idle;
       }
       rdy = !hold_v;
-      out_valid.write(out_v);
-      in_ready.write(rdy);
+      if (out_v != ov_q) {
+        out_valid.write(out_v);
+        ov_q = out_v;
+      }
+      if (rdy != rdy_q) {
+        in_ready.write(rdy);
+        rdy_q = rdy;
+      }
       wait();
     }
   }

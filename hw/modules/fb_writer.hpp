@@ -80,6 +80,8 @@ struct FbWriter : sc_core::sc_module {
   uint32_t addr_[MAX_UNITS][LANES] = {};
   uint64_t key_[MAX_UNITS][LANES] = {};
   bool rdy_[MAX_UNITS] = {};
+  bool rdy_q_[MAX_UNITS] = {};
+  FrameCfg cfg_;
 
   void set_ready(bool v) {
     for (int u = 0; u < MAX_UNITS; ++u) {
@@ -104,12 +106,15 @@ struct FbWriter : sc_core::sc_module {
     cycles_clear = cycles_stream = cycles_readback = beats = 0;
     act.clear();
     for (int u = 0; u < MAX_UNITS; ++u) pend_[u] = 0;
-    phase = cfg.read().clear_first ? CLEAR : STREAM;
+    cfg_ = cfg.read();  // the frame registers are stable from reset to frame_done
+    phase = cfg_.clear_first ? CLEAR : STREAM;
     set_ready(phase == STREAM);
     for (int u = 0; u < MAX_UNITS; ++u) {
       if (u >= units_) break;
       in_ready[u].write(rdy_[u]);
+      rdy_q_[u] = rdy_[u];
     }
+    bool rb_q = false, pulse_q = false;  // what the output signals hold (written only on a change)
     rb_valid.write(false);
     count_en.write(true);
     pass_done.write(false);
@@ -118,7 +123,7 @@ struct FbWriter : sc_core::sc_module {
     r_pass = 0;
     wait();
     while (true) {
-      const FrameCfg& c = cfg.read();
+      const FrameCfg& c = cfg_;
       bool pulse = false;
       for (int b = 0; b < FB_BANKS; ++b) r_we[b] = false;
       if (phase == CLEAR) {
@@ -155,15 +160,20 @@ struct FbWriter : sc_core::sc_module {
           }
         }
         // serve the pending writes, one per bank, starting at unit rr
-        uint32_t used = 0, left = 0;
-        bool any_pend = false;
+        uint32_t used = 0, left = 0, pending = 0;
+        for (int u = 0; u < MAX_UNITS; ++u) {
+          if (u >= units_) break;
+          pending |= pend_[u];
+        }
+        const bool any_pend = pending != 0;
         for (int i = 0; i < MAX_UNITS; ++i) {
+          if (!any_pend) break;
           if (i >= units_) break;
           int u = int(rr) + i;
           if (u >= units_) u -= units_;
+          if (pend_[u] == 0) continue;
           for (int q = 0; q < LANES; ++q) {
             if ((pend_[u] >> q) & 1u) {
-              any_pend = true;
               const uint32_t a = addr_[u][q];
               const uint32_t bank = a % FB_BANKS;
               if (!((used >> bank) & 1u)) {
@@ -239,10 +249,19 @@ struct FbWriter : sc_core::sc_module {
       r_pass = pass;
       for (int u = 0; u < MAX_UNITS; ++u) {
         if (u >= units_) break;
-        in_ready[u].write(rdy_[u]);
+        if (rdy_[u] != rdy_q_[u]) {
+          in_ready[u].write(rdy_[u]);
+          rdy_q_[u] = rdy_[u];
+        }
       }
-      rb_valid.write(rb_v);
-      pass_done.write(pulse);
+      if (rb_v != rb_q) {
+        rb_valid.write(rb_v);
+        rb_q = rb_v;
+      }
+      if (pulse != pulse_q) {
+        pass_done.write(pulse);
+        pulse_q = pulse;
+      }
       wait();
     }
   }

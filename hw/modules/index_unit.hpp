@@ -29,6 +29,10 @@ SC_MODULE(IndexUnit) {
 
   StageActivity act;
 
+ private:
+  dp::FrameRegs regs_;
+
+ public:
   SC_CTOR(IndexUnit) {
     SC_CTHREAD(run, clk.pos());
     reset_signal_is(rst, true);
@@ -40,6 +44,8 @@ SC_MODULE(IndexUnit) {
     act.clear();
     in_ready.write(true);
     out_valid.write(false);
+    bool ov_q = false, rdy_q = true;  // what the output signals hold (written only on a change)
+    regs_ = cfg.read().regs;  // the frame registers are stable from reset to frame_done
     wait();
     while (true) {
       const bool taken = out_v && out_ready.read();
@@ -50,7 +56,7 @@ SC_MODULE(IndexUnit) {
       if (!out_v && (arrived || hold_v)) {
         StageVertex o = hold_v ? hold : in_data.read();
         if (!o.eop) {
-          const bool near_ok = o.s.l >= cfg.read().regs.l_near;
+          const bool near_ok = o.s.l >= regs_.l_near;
           o.idx = near_ok ? dp::ray_index_hw(o.s) : dp::VertexIndex{0, 0};
         }
         out_data.write(o);
@@ -63,8 +69,14 @@ SC_MODULE(IndexUnit) {
         ++act.idle;
       }
       rdy = !hold_v;
-      out_valid.write(out_v);
-      in_ready.write(rdy);
+      if (out_v != ov_q) {
+        out_valid.write(out_v);
+        ov_q = out_v;
+      }
+      if (rdy != rdy_q) {
+        in_ready.write(rdy);
+        rdy_q = rdy;
+      }
       wait();
     }
   }

@@ -57,6 +57,7 @@ struct Splitter : sc_core::sc_module {
   }
 
  private:
+  dp::FrameRegs regs_;
   // triangle assembly
   StageVertex slot_[3];
   int i0_ = 0, i1_ = 1, i2_ = 2, pos_ = 0;
@@ -207,7 +208,7 @@ struct Splitter : sc_core::sc_module {
       i1_ = n1;
       i2_ = fresh;
     }
-    triangle(slot_[i0_], slot_[i1_], slot_[i2_], cfg.read().regs, cnt);
+    triangle(slot_[i0_], slot_[i1_], slot_[i2_], regs_, cnt);
   }
 
  public:
@@ -217,9 +218,10 @@ struct Splitter : sc_core::sc_module {
     clear_state();
     in_ready.write(true);
     out_valid.write(false);
+    bool ov_q = false, rdy_q = true;  // what the output signals hold (written only on a change)
+    regs_ = cfg.read().regs;  // the frame registers are stable from reset to frame_done
     wait();
     while (true) {
-      const bool cnt = count_en.read();
       const bool taken = out_v_ && out_ready.read();
       if (taken) { out_v_ = false; ++act.out; }
       const bool arrived = rdy && in_valid.read();
@@ -231,10 +233,10 @@ struct Splitter : sc_core::sc_module {
           emit_children();
           ++child_cycles;
         } else if (hold_v) {
-          vertex(hold, cnt);
+          vertex(hold, count_en.read());
           hold_v = false;
         } else if (arrived) {
-          vertex(in_data.read(), cnt);
+          vertex(in_data.read(), count_en.read());
           used = true;
         } else {
           ++act.idle;
@@ -246,8 +248,14 @@ struct Splitter : sc_core::sc_module {
       }
       r_busy = busy_;
       rdy = !hold_v;
-      out_valid.write(out_v_);
-      in_ready.write(rdy);
+      if (out_v_ != ov_q) {
+        out_valid.write(out_v_);
+        ov_q = out_v_;
+      }
+      if (rdy != rdy_q) {
+        in_ready.write(rdy);
+        rdy_q = rdy;
+      }
       wait();
     }
   }

@@ -36,6 +36,7 @@ struct TNUnit : sc_core::sc_module {
   }
 
  private:
+  dp::FrameRegs regs_;
   SplitHeader hold_hdr_;
   TriLane hold_lane_[LANES];
 
@@ -68,6 +69,8 @@ struct TNUnit : sc_core::sc_module {
     act.clear();
     in_ready.write(true);
     out_valid.write(false);
+    bool ov_q = false, rdy_q = true;  // what the output signals hold (written only on a change)
+    regs_ = cfg.read().regs;  // the frame registers are stable from reset to frame_done
     wait();
     while (true) {
       const bool taken = out_v && out_ready.read();
@@ -76,7 +79,7 @@ struct TNUnit : sc_core::sc_module {
       if (arrived) ++act.in;
       if (out_v) ++act.stall;
       if (!out_v && (arrived || hold_v)) {
-        compute(hold_v, cfg.read().regs.t_shift, o);
+        compute(hold_v, regs_.t_shift, o);
         out_data.write(o);
         out_v = true;
         hold_v = false;
@@ -89,8 +92,14 @@ struct TNUnit : sc_core::sc_module {
         ++act.idle;
       }
       rdy = !hold_v;
-      out_valid.write(out_v);
-      in_ready.write(rdy);
+      if (out_v != ov_q) {
+        out_valid.write(out_v);
+        ov_q = out_v;
+      }
+      if (rdy != rdy_q) {
+        in_ready.write(rdy);
+        rdy_q = rdy;
+      }
       wait();
     }
   }

@@ -27,6 +27,10 @@ SC_MODULE(VertexUnit) {
   uint64_t vertices = 0;
   StageActivity act;
 
+ private:
+  dp::FrameRegs regs_;
+
+ public:
   SC_CTOR(VertexUnit) {
     SC_CTHREAD(run, clk.pos());
     reset_signal_is(rst, true);
@@ -39,6 +43,8 @@ SC_MODULE(VertexUnit) {
     act.clear();
     in_ready.write(true);
     out_valid.write(false);
+    bool ov_q = false, rdy_q = true;  // what the output signals hold (written only on a change)
+    regs_ = cfg.read().regs;  // the frame registers are stable from reset to frame_done
     wait();
     while (true) {
       const bool taken = out_v && out_ready.read();
@@ -56,7 +62,7 @@ SC_MODULE(VertexUnit) {
           o.v[0] = x.v[0];
           o.v[1] = x.v[1];
           o.v[2] = x.v[2];
-          dp::stage1(cfg.read().regs, o.v, o.s);
+          dp::stage1(regs_, o.v, o.s);
           if (count_en.read()) ++vertices;
         }
         out_data.write(o);
@@ -69,8 +75,14 @@ SC_MODULE(VertexUnit) {
         ++act.idle;
       }
       rdy = !hold_v;
-      out_valid.write(out_v);
-      in_ready.write(rdy);
+      if (out_v != ov_q) {
+        out_valid.write(out_v);
+        ov_q = out_v;
+      }
+      if (rdy != rdy_q) {
+        in_ready.write(rdy);
+        rdy_q = rdy;
+      }
       wait();
     }
   }

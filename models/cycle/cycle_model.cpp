@@ -2,11 +2,13 @@
 
 #include <chrono>
 #include <cstdlib>
+#include <ctime>
 #include <memory>
 
 #include <systemc>
 
 #include "hw/modules/top.hpp"
+#include "models/cycle/gated_clock.hpp"
 #include "models/cycle/readback_sink.hpp"
 #include "models/cycle/stream_source.hpp"
 #include "models/cycle/vcd_tracer.hpp"
@@ -19,6 +21,11 @@ __attribute__((weak)) int sc_main(int, char**) { return 0; }
 namespace ptp::cycle {
 
 namespace {
+double thread_cpu_seconds() {
+  timespec ts;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
+}
 using sc_core::sc_signal;
 using sc_core::sc_time;
 using sc_core::sc_vector;
@@ -33,7 +40,7 @@ struct BenchBase {
 
 template <int L>
 struct Bench : BenchBase {
-  sc_core::sc_clock clk;
+  GatedClock clk;
   sc_signal<bool> rst;
   sc_signal<hw::FrameCfg> cfg;
   sc_vector<sc_signal<bool>> in_valid, in_ready;
@@ -56,10 +63,10 @@ struct Bench : BenchBase {
     lanes = L;
     clock_mhz = mhz;
     period = clk.period();
-    top.clk(clk);
+    top.clk(clk.sig);
     top.rst(rst);
     top.cfg(cfg);
-    src.clk(clk);
+    src.clk(clk.sig);
     src.rst(rst);
     src.pass_done(pass_done);
     for (int u = 0; u < k; ++u) {
@@ -75,13 +82,13 @@ struct Bench : BenchBase {
     top.rb_ready(rb_ready);
     top.pass_done(pass_done);
     top.frame_done(frame_done);
-    sink.clk(clk);
+    sink.clk(clk.sig);
     sink.rst(rst);
     sink.rb_valid(rb_valid);
     sink.rb_data(rb_data);
     sink.rb_ready(rb_ready);
     sink.frame_done(frame_done);
-    tracer.clk(clk);
+    tracer.clk(clk.sig);
     add_probes(k);
   }
 
@@ -233,14 +240,19 @@ struct Bench : BenchBase {
     sink.arm(&fb);
     cfg.write(c);
     rst.write(true);
+    clk.start();
     const auto e0 = std::chrono::steady_clock::now();
     sc_core::sc_start(3 * period);  // (the first call elaborates) a few clocks in reset
     const auto w0 = std::chrono::steady_clock::now();
+    const double c0 = thread_cpu_seconds();
     rst.write(false);
     if (!opt.vcd.empty()) tracer.open(opt.vcd, opt.vcd_from, opt.vcd_to, opt.vcd_modules, period, &sink.released, &sink.t_release);
     sc_core::sc_start();  // until the read-back sink sees frame_done
     const auto w1 = std::chrono::steady_clock::now();
+    clk.stop();  // an idle processor schedules nothing
+    const double c1 = thread_cpu_seconds();
     Result r;
+    r.cpu_seconds = c1 - c0;
     if (tracer.active()) r.vcd_bytes = tracer.close();
     if (!sink.done) throw Error("cycle model: the simulation stopped before frame_done (internal error)");
     r.units = units;

@@ -54,6 +54,7 @@ struct Result {
   double clock_mhz = 200.0;
   double sim_seconds = 0.0;      // cycles / clock
   double wall_seconds = 0.0;     // wall time of the simulation (without elaboration)
+  double cpu_seconds = 0.0;      // CPU time of the simulation (this thread; the kernel is single-threaded)
   double elaboration_seconds = 0.0;
   uint64_t vcd_bytes = 0;
   double cycles_per_triangle() const {

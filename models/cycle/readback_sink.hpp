@@ -41,11 +41,11 @@ class ReadbackSink : public sc_core::sc_module {
   }
 
  private:
-  bool ready_ = true;
+  bool ready_ = true, ready_q_ = false;
   bool toggle_ = false;
   void tick() {
     if (rst.read()) {
-      ready_ = true;
+      ready_ = ready_q_ = true;
       rb_ready.write(true);
       return;
     }
@@ -68,7 +68,10 @@ class ReadbackSink : public sc_core::sc_module {
     }
     toggle_ = !toggle_;
     ready_ = stall_every_other ? toggle_ : true;
-    rb_ready.write(ready_);
+    if (ready_ != ready_q_) {
+      rb_ready.write(ready_);
+      ready_q_ = ready_;
+    }
   }
 };
 

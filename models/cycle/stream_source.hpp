@@ -49,6 +49,7 @@ class StreamSource : public sc_core::sc_module {
  private:
   struct Port {
     bool valid = false, eop_sent = false;
+    bool sig = false;  // what out_valid holds
     // standard strips
     uint64_t strip = 0;
     uint32_t i = 0, n = 0;
@@ -131,7 +132,7 @@ class StreamSource : public sc_core::sc_module {
     if (rst.read()) {
       restart();
       for (int u = 0; u < units_; ++u) out_valid[u].write(false);
-      return;
+      return;  // (restart() cleared the shadows)
     }
     if (pass_done.read()) restart();
     for (int u = 0; u < units_; ++u) {
@@ -150,7 +151,10 @@ class StreamSource : public sc_core::sc_module {
           p.eop_sent = true;
         }
       }
-      out_valid[u].write(p.valid);
+      if (p.valid != p.sig) {
+        out_valid[u].write(p.valid);
+        p.sig = p.valid;
+      }
     }
   }
 };

@@ -130,6 +130,7 @@ void VcdTracer::open(const std::string& path, uint64_t from, uint64_t to, const 
   }
   buf_ += "$enddefinitions $end\n";
   flush_buf();
+  arm_.notify(sc_core::SC_ZERO_TIME);  // back to sampling at every falling edge
 }
 
 void VcdTracer::flush_buf() {
@@ -157,13 +158,17 @@ uint64_t VcdTracer::close() {
 }
 
 void VcdTracer::sample() {
-  if (!file_) return;
-  if (!*released_) return;
+  if (!file_) {
+    next_trigger(arm_);  // dormant until open()
+    return;
+  }
+  if (!*released_ || !clk.negedge()) return;  // (open() wakes it between edges)
   const sc_core::sc_time now = sc_core::sc_time_stamp();
   if (now < *t0_) return;
   // the falling edge half a period after rising edge c
   const uint64_t c = uint64_t((now - *t0_) / period_);
   if (c < from_ || c >= to_) return;
+
   const uint64_t t = c * period_ps_;
   buf_ += '#';
   buf_ += std::to_string(t);

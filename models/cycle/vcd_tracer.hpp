@@ -64,6 +64,7 @@ class VcdTracer : public sc_core::sc_module {
   uint64_t period_ps_ = 1;
   bool first_ = true;
   std::string clk_id_;
+  sc_core::sc_event arm_;
 };
 
 }  // namespace ptp::cycle

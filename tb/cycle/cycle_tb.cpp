@@ -72,7 +72,10 @@ json result_json(const cycle::Result& r) {
   j["frames_per_second_at_clock"] = r.sim_seconds > 0 ? 1.0 / r.sim_seconds : 0.0;
   j["wall_seconds"] = r.wall_seconds;
   j["elaboration_seconds"] = r.elaboration_seconds;
+  j["cpu_seconds"] = r.cpu_seconds;
   j["triangles_per_wall_second"] = r.wall_seconds > 0 ? double(r.counters.triangles_in) * r.passes / r.wall_seconds : 0.0;
+  j["triangles_per_cpu_second"] = r.cpu_seconds > 0 ? double(r.counters.triangles_in) * r.passes / r.cpu_seconds : 0.0;
+  j["cycles_per_cpu_second"] = r.cpu_seconds > 0 ? double(r.cycles) / r.cpu_seconds : 0.0;
   j["cycles_per_wall_second"] = r.wall_seconds > 0 ? double(r.cycles) / r.wall_seconds : 0.0;
   j["vcd_bytes"] = r.vcd_bytes;
   return j;
@@ -228,6 +231,7 @@ int main(int argc, char** argv) {
   cycle::Options co;
   std::string json_path, vcd_modules, input = "encoded";
   bool no_fast = false;
+  int repeat = 1;
   auto add_hw = [&](CLI::App* c) {
     c->add_option("--units", co.units, "K special processors sharing the stream")->capture_default_str();
     c->add_option("--lanes", co.lanes, "splitter lanes (children per clock): 1, 2, 4, 8, 16")->capture_default_str();
@@ -250,6 +254,8 @@ int main(int argc, char** argv) {
   run->add_option("--input", input, "encoded (the .uts stream, decoded by the source) or strips (one "
                                     "standard strip per triangle)")->capture_default_str();
   run->add_flag("--no-fast", no_fast, "skip the fast-model comparison");
+  run->add_option("--repeat", repeat, "run the frame this many times in this process (one elaboration), then "
+                                      "check that other hardware settings are refused")->capture_default_str();
   add_hw(run);
 
   uint64_t triangles = 200000;
@@ -312,6 +318,27 @@ int main(int argc, char** argv) {
       j["stream_strips"] = s.sc.stream.stats.strips;
       j["stream_mean_strip_triangles"] = s.sc.stream.stats.mean_strip_triangles();
       j["cycle"] = result_json(cr);
+      if (repeat > 1) {
+        bool same = true;
+        for (int k = 1; k < repeat; ++k) {
+          FrameBuffer again = make_fb(s.fr, sa.width, sa.height);
+          const cycle::Result r2 = input == "strips" ? cycle::run(s.fr.regs, st.view(), again, co)
+                                                     : cycle::run(s.fr.regs, sv, again, co);
+          same = same && again.key == cfb.key && same_counters(r2.counters, cr.counters) && r2.cycles == cr.cycles;
+        }
+        j["repeats"] = repeat;
+        j["repeats_identical"] = same;
+        cycle::Options other = co;
+        other.lanes = co.lanes == 4 ? 2 : 4;
+        bool refused = false;
+        try {
+          FrameBuffer x = make_fb(s.fr, sa.width, sa.height);
+          cycle::run(s.fr.regs, sv, x, other);
+        } catch (const Error& e) {
+          refused = std::string(e.what()).find("once per process") != std::string::npos;
+        }
+        j["reelaboration_refused"] = refused;
+      }
       if (!no_fast) {
         FrameBuffer ffb = make_fb(s.fr, sa.width, sa.height);
         const fast::Result fr = input == "strips" ? fast::run(s.fr.regs, st.view(), ffb, 1) : fast::run(s.fr.regs, sv, ffb, 1);
@@ -370,6 +397,9 @@ int main(int argc, char** argv) {
                     {"wall_seconds", r["wall_seconds"]},
                     {"triangles_per_wall_second", r["triangles_per_wall_second"]},
                     {"cycles_per_wall_second", r["cycles_per_wall_second"]},
+                    {"cpu_seconds", r["cpu_seconds"]},
+                    {"triangles_per_cpu_second", r["triangles_per_cpu_second"]},
+                    {"cycles_per_cpu_second", r["cycles_per_cpu_second"]},
                     {"vcd_bytes", r["vcd_bytes"]}};
       };
       j["scene"] = {{"name", s.sc.name}, {"width", ba.width}, {"height", ba.height}, {"supersample", ba.n_sub},
@@ -378,8 +408,11 @@ int main(int argc, char** argv) {
       j["units"] = co.units;
       j["lanes"] = co.lanes;
       const double toy_rate = j["toy"]["cycles_per_second"];
+      const double toy_cpu = j["toy"]["cycles_per_cpu_second"];
       j["scene_cycle_rate_vs_toy"] = j["scene"]["no_vcd"]["cycles_per_wall_second"].get<double>() / toy_rate;
       j["sustained_cycle_rate_vs_toy"] = j["sustained"]["no_vcd"]["cycles_per_wall_second"].get<double>() / toy_rate;
+      j["scene_cycle_rate_vs_toy_cpu"] = j["scene"]["no_vcd"]["cycles_per_cpu_second"].get<double>() / toy_cpu;
+      j["sustained_cycle_rate_vs_toy_cpu"] = j["sustained"]["no_vcd"]["cycles_per_cpu_second"].get<double>() / toy_cpu;
       emit(j, json_path);
       return 0;
     }

@@ -4,6 +4,7 @@
 // plus the stream source). Its cycles per second of wall time are what the SystemC kernel gives
 // a pipeline that does (almost) no work.
 #include <chrono>
+#include <ctime>
 
 #include <systemc>
 
@@ -137,16 +138,22 @@ nlohmann::json toy_pipeline(uint64_t cycles) {
   sc_start(sc_time(15, SC_NS));
   rst.write(false);
   const sc_time t0 = sc_time_stamp();
+  timespec c0, c1;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &c0);
   const auto w0 = std::chrono::steady_clock::now();
   sc_start();
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &c1);
+  const double cpu = double(c1.tv_sec - c0.tv_sec) + 1e-9 * double(c1.tv_nsec - c0.tv_nsec);
   const double cyc = (sc_time_stamp() - t0) / sc_time(5, SC_NS);
   nlohmann::json j;
   j["benchmark"] = "toy 5-stage SC_CTHREAD pipeline";
   j["items"] = snk.items;
   j["cycles"] = cyc;
   j["wall_seconds"] = wall;
+  j["cpu_seconds"] = cpu;
   j["cycles_per_second"] = cyc / wall;
+  j["cycles_per_cpu_second"] = cyc / cpu;
   j["items_per_second"] = double(snk.items) / wall;
   j["clocked_threads"] = S + 2;
   return j;

@@ -1,0 +1,279 @@
+// The cycle-accurate SystemC model (hw/modules, models/cycle). SystemC elaborates once per process,
+// so every simulation runs in a child process of ptp_cycle_tb, which prints a JSON report.
+#include <catch2/catch.hpp>
+
+#include <cstdio>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "test_util.hpp"
+
+#ifndef PTP_CYCLE_TB
+#define PTP_CYCLE_TB "ptp_cycle_tb"
+#endif
+
+using nlohmann::json;
+
+namespace {
+struct Run {
+  int rc = -1;
+  std::string out;
+  json j;
+};
+
+Run run(const std::string& cmd) {
+  Run r;
+  std::FILE* p = popen((cmd + " 2>&1").c_str(), "r");
+  REQUIRE(p);
+  char buf[4096];
+  std::size_t n;
+  while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) r.out.append(buf, n);
+  const int st = pclose(p);
+  r.rc = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  const std::size_t brace = r.out.find('{');
+  if (brace != std::string::npos) {
+    try {
+      r.j = json::parse(r.out.substr(brace));
+    } catch (const std::exception&) {
+    }
+  }
+  return r;
+}
+Run tb(const std::string& args) { return run(std::string("'") + PTP_CYCLE_TB + "' " + args); }
+
+// One frame through the cycle model against the fast model: same frame buffer, same counters.
+void check_identical(const std::string& args) {
+  const Run r = tb("run " + args);
+  INFO("ptp_cycle_tb run " << args << "\n" << r.out.substr(0, 4000));
+  REQUIRE(r.rc == 0);
+  const json& c = r.j["compare"];
+  CHECK(c["fb_identical"].get<bool>());
+  CHECK(c["counters_identical"].get<bool>());
+  CHECK(c["cycle_fb_sha256"] == c["fast_fb_sha256"]);
+  CHECK(r.j["cycle"]["counters"]["hits"].get<uint64_t>() > 1000);
+  std::printf("cycle == fast: %-58s sha %.16s  triangles %8llu  split %7llu  cycles/triangle %.3f\n", args.c_str(),
+              c["cycle_fb_sha256"].get<std::string>().c_str(),
+              (unsigned long long)r.j["cycle"]["counters"]["triangles_in"].get<uint64_t>(),
+              (unsigned long long)r.j["cycle"]["counters"]["triangles_split"].get<uint64_t>(),
+              r.j["cycle"]["cycles_per_triangle"].get<double>());
+}
+
+std::string mesh(const std::string& name) { return "--mesh '" + ptp::test::shared_mesh(name) + "'"; }
+
+// A VCD, parsed: full dotted names of the variables, value changes per name, timestamps.
+struct Vcd {
+  std::map<std::string, std::string> id_of;  // name (with [msb:0] when wide) -> id
+  std::map<std::string, uint64_t> changes;   // id -> value changes after the first dump
+  std::vector<uint64_t> times;
+  bool ok = false;
+};
+Vcd parse_vcd(const std::string& path) {
+  Vcd v;
+  std::ifstream in(path);
+  std::string tok;
+  std::vector<std::string> scope;
+  bool defs = true;
+  while (defs && in >> tok) {
+    if (tok == "$scope") {
+      std::string kind, name, end;
+      in >> kind >> name >> end;
+      scope.push_back(name);
+    } else if (tok == "$upscope") {
+      in >> tok;
+      if (!scope.empty()) scope.pop_back();
+    } else if (tok == "$var") {
+      std::string kind, width, id, name, rest;
+      in >> kind >> width >> id >> name >> rest;
+      std::string full;
+      for (const std::string& s : scope) full += s + ".";
+      full += name;
+      if (rest != "$end") {
+        full += rest;
+        in >> rest;
+      }
+      v.id_of[full] = id;
+    } else if (tok == "$enddefinitions") {
+      in >> tok;
+      defs = false;
+    }
+  }
+  std::string line;
+  bool dump = false;
+  while (std::getline(in, line)) {
+    if (line.empty()) continue;
+    if (line[0] == '#') {
+      v.times.push_back(std::stoull(line.substr(1)));
+    } else if (line == "$dumpvars") {
+      dump = true;
+    } else if (line == "$end") {
+      dump = false;
+    } else if (!dump) {
+      const std::string id = line[0] == 'b' ? line.substr(line.find(' ') + 1) : line.substr(1);
+      ++v.changes[id];
+    }
+  }
+  v.ok = !v.id_of.empty() && !v.times.empty();
+  return v;
+}
+}  // namespace
+
+TEST_CASE("cycle: the synthesizable-subset check passes on hw/ and catches planted violations", "[cycle][subset]") {
+  const std::string script = std::string("python3 '") + PTP_SOURCE_DIR + "/scripts/check_synth_subset.py'";
+  const Run clean = run(script + " '" + PTP_SOURCE_DIR + "/hw'");
+  INFO(clean.out);
+  CHECK(clean.rc == 0);
+  CHECK(clean.out.find("PASS") != std::string::npos);
+  const Run planted = run(script + " --self-test '" + PTP_SOURCE_DIR + "/hw'");
+  INFO(planted.out);
+  CHECK(planted.rc == 0);
+  CHECK(planted.out.find("NOT CAUGHT") == std::string::npos);
+  std::size_t caught = 0;
+  for (std::size_t p = planted.out.find("caught:"); p != std::string::npos; p = planted.out.find("caught:", p + 1)) ++caught;
+  CHECK(caught >= 10);
+}
+
+TEST_CASE("cycle: per-module testbenches with random handshake stalls", "[cycle][module]") {
+  const char* cases[] = {"vertex --items 20000", "index --items 20000", "splitter --lanes 1 --items 8000 --seed 3",
+                         "splitter --lanes 4 --items 8000 --seed 3", "splitter --lanes 2 --items 8000 --seed 5",
+                         "tn --lanes 4 --items 10000", "tn --lanes 1 --items 10000", "fact --lanes 4 --items 10000",
+                         "fact --lanes 1 --items 10000", "fb --lanes 4 --items 8000 --seed 1",
+                         "fb --lanes 1 --items 8000 --seed 2"};
+  for (const char* c : cases) {
+    const Run r = tb(std::string("module ") + c);
+    INFO("ptp_cycle_tb module " << c << "\n" << r.out.substr(0, 3000));
+    CHECK(r.rc == 0);
+    CHECK(r.j.value("pass", false));
+    CHECK(r.j.value("protocol_errors", 0) == 0);
+  }
+}
+
+TEST_CASE("cycle: bit-identical to the fast model on the default scene, N_sub 1 and 4", "[cycle][identical]") {
+  check_identical("--width 160 --height 120 --supersample 1");
+  check_identical("--width 160 --height 120 --supersample 4");
+}
+
+TEST_CASE("cycle: bit-identical on the Stanford bunny, N_sub 1 and 4", "[cycle][identical][mesh]") {
+  check_identical("--width 160 --height 120 --supersample 1 " + mesh("stanford_bunny.obj"));
+  check_identical("--width 160 --height 120 --supersample 4 " + mesh("stanford_bunny.obj"));
+}
+
+TEST_CASE("cycle: bit-identical on the Utah teapot, N_sub 1 and 4", "[cycle][identical][mesh]") {
+  check_identical("--width 160 --height 120 --supersample 1 " + mesh("utah_teapot.obj"));
+  check_identical("--width 160 --height 120 --supersample 4 " + mesh("utah_teapot.obj"));
+}
+
+TEST_CASE("cycle: bit-identical on spot, N_sub 1 and 4", "[cycle][identical][mesh]") {
+  check_identical("--width 160 --height 120 --supersample 1 " + mesh("spot_23k.obj"));
+  check_identical("--width 160 --height 120 --supersample 4 " + mesh("spot_23k.obj"));
+}
+
+TEST_CASE("cycle: bit-identical on the human body and the dragon at N_sub 4", "[cycle][identical][mesh]") {
+  check_identical("--width 128 --height 96 --supersample 4 " + mesh("human_smpl_male.obj"));
+  check_identical("--width 128 --height 96 --supersample 4 " + mesh("stanford_dragon_res3.obj"));
+}
+
+TEST_CASE("cycle: units, lanes, tiles, N_sub 16 and the strip input leave the frame unchanged", "[cycle][identical]") {
+  // K = 3 units sharing the stream and the banked frame buffer, 2 lanes, 7 tile passes, RAM swept first
+  check_identical("--width 128 --height 96 --supersample 4 --units 3 --lanes 2 --tile 28000 --clear-first");
+  // one lane: children one per clock; N_sub = 16: depth-2 splits (16 children) on 16 lanes
+  check_identical("--width 96 --height 72 --supersample 4 --lanes 1");
+  check_identical("--width 64 --height 48 --supersample 16 --lanes 16 --units 2");
+  // standard strips (one triangle each) through the StripView input
+  check_identical("--width 96 --height 72 --supersample 4 --input strips");
+}
+
+TEST_CASE("cycle: a long non-splitting stream runs at one triangle per clock per unit", "[cycle][throughput]") {
+  for (int units : {1, 2}) {
+    const Run r = tb("sustained --triangles 192000 --units " + std::to_string(units));  // 120 strips
+    INFO(r.out.substr(0, 3000));
+    REQUIRE(r.rc == 0);
+    const json& c = r.j["cycle"];
+    CHECK(r.j["compare"]["identical"].get<bool>());
+    CHECK(c["counters"]["triangles_split"] == 0);
+    const uint64_t tris = c["counters"]["triangles_in"], verts = r.j["vertices"];
+    const uint64_t stream = c["cycles_stream"];
+    // a strip of n vertices carries n - 2 triangles: the stream takes one clock per vertex per unit,
+    // plus the pipeline's fill (6 blocks) and the end-of-pass marker
+    CHECK(stream <= verts / uint64_t(units) + 64);
+    const double tpc = double(tris) / double(stream);
+    CHECK(tpc >= 0.995 * units * double(tris) / double(verts));
+    std::printf("sustained, %d unit(s): %llu triangles (%llu vertices) in %llu stream cycles = %.4f triangles/clock\n",
+                units, (unsigned long long)tris, (unsigned long long)verts, (unsigned long long)stream, tpc);
+    if (units == 1)  // nothing waits for anything (two units may meet at a frame-buffer bank)
+      for (const json& s : c["stages"])
+        if (s["stage"] != "fb") CHECK(s["stall"].get<uint64_t>() == 0);
+  }
+}
+
+TEST_CASE("cycle: VCD of every stage, parsed back, with a cycle window and a module filter", "[cycle][vcd]") {
+  const std::string vcd = "ptp_test_cycle.vcd";
+  const Run r = tb("run --width 64 --height 48 --supersample 4 --no-fast --vcd " + vcd + " --vcd-from 200 --vcd-to 1200");
+  INFO(r.out.substr(0, 2000));
+  REQUIRE(r.rc == 0);
+  const Vcd v = parse_vcd(vcd);
+  REQUIRE(v.ok);
+  // the five stages of Fig. 3 (and the index unit, the source, the read-back) with their handshakes
+  for (const char* s : {"top.u_0.vertex.out_valid", "top.u_0.vertex.in_ready", "top.u_0.vertex.out_l[61:0]",
+                        "top.u_0.index.out_n_z[15:0]", "top.u_0.splitter.out_valid", "top.u_0.splitter.out_mask[3:0]",
+                        "top.u_0.splitter.lane0_n_y2[15:0]", "top.u_0.tn.lane0_t[31:0]", "top.u_0.tn.out_ready",
+                        "top.u_0.fact.lane0_hit", "top.u_0.fact.lane0_addr[31:0]", "top.fb.bank0_we",
+                        "top.fb.bank0_data[61:0]", "top.source.port_0.valid", "top.readback.valid", "top.clk"}) {
+    INFO(s);
+    CHECK(v.id_of.count(s) == 1);
+  }
+  // values move in every stage
+  for (const char* s : {"top.u_0.vertex.out_l[61:0]", "top.u_0.index.out_n_z[15:0]", "top.u_0.splitter.lane0_n_z0[15:0]",
+                        "top.u_0.tn.lane0_t[31:0]", "top.u_0.fact.lane0_hit", "top.fb.bank0_we"}) {
+    INFO(s);
+    CHECK(v.changes.count(v.id_of.at(s)) == 1);
+  }
+  // the window: cycles 200..1199 at 200 MHz (5000 ps), a rising and a falling clock per cycle
+  CHECK(v.times.front() == 200u * 5000u);
+  CHECK(v.times.back() == 1199u * 5000u + 2500u);
+  CHECK(v.times.size() == 2000u);
+  // every signal of the GTKWave save file is in the trace
+  std::ifstream gtkw(std::string(PTP_SOURCE_DIR) + "/hw/modules/ptp_pipeline.gtkw");
+  REQUIRE(gtkw.good());
+  std::string line;
+  std::size_t listed = 0;
+  while (std::getline(gtkw, line)) {
+    if (line.empty() || line[0] == '[' || line[0] == '@' || line[0] == '-' || line[0] == '*') continue;
+    ++listed;
+    INFO("gtkw signal " << line);
+    CHECK(v.id_of.count(line) == 1);
+  }
+  CHECK(listed > 50);
+  // module filter
+  const Run f = tb("run --width 64 --height 48 --no-fast --vcd " + vcd + " --vcd-modules fact,fb --vcd-to 100");
+  REQUIRE(f.rc == 0);
+  const Vcd w = parse_vcd(vcd);
+  REQUIRE(w.ok);
+  for (const auto& kv : w.id_of) {
+    INFO(kv.first);
+    CHECK((kv.first == "top.clk" || kv.first.find(".fact.") != std::string::npos ||
+           kv.first.find("top.fb.") != std::string::npos));
+  }
+  CHECK(w.id_of.count("top.u_0.fact.lane0_hit") == 1);
+  CHECK(w.times.size() == 200u);
+  // no VCD unless asked; a filter that matches nothing is an error
+  const Run bad = tb("run --width 64 --height 48 --no-fast --vcd " + vcd + " --vcd-modules nosuchblock");
+  CHECK(bad.rc == 1);
+  CHECK(bad.out.find("matches no traced block") != std::string::npos);
+  std::remove(vcd.c_str());
+}
+
+TEST_CASE("cycle: one elaboration per process, frames repeat after a reset", "[cycle]") {
+  const Run r = tb("run --width 64 --height 48 --supersample 4 --repeat 3");
+  INFO(r.out.substr(0, 3000));
+  REQUIRE(r.rc == 0);
+  CHECK(r.j["compare"]["identical"].get<bool>());
+  CHECK(r.j["repeats_identical"].get<bool>());
+  CHECK(r.j["reelaboration_refused"].get<bool>());
+  // the on-chip frame buffer: 2^20 samples of 62 bits
+  CHECK(r.j["cycle"]["fb_ram_bits"].get<uint64_t>() == (uint64_t(1) << 20) * 62u);
+}
