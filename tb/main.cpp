@@ -9,6 +9,7 @@
 #include "models/util/error.hpp"
 #include "tb/bench_core.hpp"
 #include "tb/render.hpp"
+#include "tb/sweep.hpp"
 #include "tb/tables.hpp"
 
 namespace {
@@ -111,6 +112,28 @@ int main(int argc, char** argv) {
   tables->add_option("--table2-bus", to.table2_bus, "bus for Table 2's simulated columns")->capture_default_str();
   tables->add_flag("--quiet", to.quiet, "no Markdown on stdout");
 
+  ptp::sweep::Options so;
+  int sweep_jobs = 0;
+  CLI::App* sweep = app.add_subcommand("sweep", "buses x scenes x distances x supersampling x units x timing: CSV and plots (docs/sweep.md)");
+  sweep->add_option("--buses", so.buses, "comma list of NAME|FILE.json")->capture_default_str();
+  sweep->add_option("--scenes", so.scenes, "comma list of default | mesh file | .uts file")->capture_default_str();
+  sweep->add_option("--distances", so.distances, "comma list: multiples of D_min (2), or metres (5m)")->capture_default_str();
+  sweep->add_option("--supersample", so.supersample, "comma list of N_sub")->capture_default_str();
+  sweep->add_option("--units", so.units, "comma list of K")->capture_default_str();
+  sweep->add_option("--timing", so.timing, "comma list of lt, at")->capture_default_str();
+  sweep->add_option("--model", so.model, "tlm | cycle")->capture_default_str();
+  sweep->add_option("--width", so.width, "pixels (even)")->capture_default_str();
+  sweep->add_option("--height", so.height, "pixels (even)")->capture_default_str();
+  sweep->add_option("--frame-ms", so.frame_ms, "frame budget T_frame, ms")->capture_default_str();
+  sweep->add_option("--dmin", so.dmin, "D_min for every scene but .uts files (default: eq. 15 per scene)");
+  sweep->add_option("--out", so.out, "directory: sweep.csv, plan.json, *.png, runs/")->capture_default_str();
+  sweep->add_option("--jobs", sweep_jobs, "runs at a time (default: one per core)");
+  sweep->add_option("--job-list", so.job_list, "write one shell command per run here (GNU parallel) instead of running");
+  sweep->add_option("--job-dir", so.job_dir, "with --job-list: the runs directory the commands write (default OUT/runs)");
+  sweep->add_option("--ptp-bin", so.ptp_bin, "the ptp the commands call (default: this one)");
+  sweep->add_option("--collect", so.collect, "only build sweep.csv and the plots of DIR (after a job list ran)");
+  sweep->add_flag("--quiet", so.quiet, "no progress bar or summary");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -140,6 +163,12 @@ int main(int argc, char** argv) {
       std::cout << ptp::format_summary(j);
     } else if (*tables) {
       ptp::run_tables(to);
+    } else if (*sweep) {
+      if (sweep->count("--jobs") && sweep_jobs < 1)
+        throw ptp::Error("--jobs must be at least 1 (got " + std::to_string(sweep_jobs) + ")");
+      so.jobs = sweep_jobs;
+      if (!so.collect.empty()) return ptp::sweep::collect(so.collect, {}, so.quiet) ? 1 : 0;
+      return ptp::sweep::run(so);
     }
   } catch (const ptp::Error& e) {
     std::cerr << "ptp: error: " << e.what() << "\n";
