@@ -181,6 +181,9 @@ Image render(const Chart& c) {
   for (const Series& s : c.series)
     for (double v : s.y) take(v);
   for (const RefLine& r : c.lines) take(r.y);
+  bool any_data = false;
+  for (const Series& s : c.series)
+    for (double v : s.y) any_data = any_data || (std::isfinite(v) && !(c.log_y && v <= 0));
   if (!(hi >= lo)) lo = c.log_y ? 1 : 0, hi = c.log_y ? 10 : 1;
 
   std::vector<double> ticks;
@@ -256,6 +259,11 @@ Image render(const Chart& c) {
       const double v = s.y[std::size_t(i)];
       if (std::isfinite(v) && !(c.log_y && v <= 0)) cv.marker(px(i), py(v), s.marker, s.colour);
     }
+  }
+
+  if (!any_data) {
+    const std::string note = "no data";
+    cv.text((left + right - text_width(note, 2)) / 2, (top + bottom) / 2 - 7, note, AXIS, 2);
   }
 
   // Legend.

@@ -585,10 +585,13 @@ std::size_t collect(const std::string& dir, const std::map<std::string, int>& ex
       s.marker = per_scene[k.scene]++;
       s.label = scene_label(k.scene) + (k.variant.empty() ? "" : " " + k.variant);
       s.y.assign(buses.size(), NAN);
+      std::size_t failed = 0;
       for (const Row* r : by_key[k]) {
         const std::size_t bi = std::size_t(std::find(buses.begin(), buses.end(), r->f.at("bus")) - buses.begin());
         if (r->ok && bi < buses.size()) s.y[bi] = r->*field;
+        failed += !r->ok;
       }
+      if (failed) s.label += " (" + std::to_string(failed) + " failed)";
       out.push_back(std::move(s));
     }
     return out;

@@ -167,6 +167,8 @@ TEST_CASE("plot: ticks, labels and a rendered chart", "[sweep][plot]") {
   CHECK(blue > 50);  // the dashed budget line
   c.log_y = true;
   CHECK_NOTHROW(plot::render(c));
+  c.series[0].y = {NAN, NAN, NAN};  // every run failed: axes, legend and "no data"
+  CHECK_NOTHROW(plot::render(c));
   c.categories.clear();
   CHECK_THROWS_AS(plot::render(c), Error);
 }
