@@ -92,3 +92,7 @@ ptp_cli_fails(sweep_missing_scene "cannot open" sweep --scenes /nonexistent/x.ob
 ptp_cli_fails(sweep_duplicate "listed twice" sweep --buses agp8x,agp8x --out sweep_bad)
 ptp_cli_fails(sweep_odd_width "must be even" sweep --width 63 --out sweep_bad)
 ptp_cli_fails(sweep_collect_nothing "cannot open" sweep --collect /nonexistent/dir)
+
+# ptp_property: the fixed-vs-double property test at any length (scripts/property_run.sh)
+add_executable(ptp_property property_main.cpp)
+target_link_libraries(ptp_property PRIVATE ptp_host ptp_models)
