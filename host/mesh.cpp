@@ -325,6 +325,20 @@ Prescan prescan_obj(const std::string& path, const std::string& buf) {
       while (tk.next(b, e)) {
         ++refs;
         dangling = (e[-1] == '/' || e[-1] == '-');
+        // A reference is v, v/vt, v//vn or v/vt/vn with (possibly negative) integers: anything
+        // else would reach OpenMesh's reader, which asserts on some of it (found by fuzzing).
+        int field = 0, digits = 0;
+        bool ok = true;
+        for (const char* q = b; q < e && ok; ++q) {
+          if (*q >= '0' && *q <= '9') ++digits;
+          else if (*q == '-' && (q == b || q[-1] == '/') && q + 1 < e && q[1] >= '0' && q[1] <= '9') {}
+          else if (*q == '/' && field < 2) { if (field == 0 && digits == 0) ok = false; ++field; digits = 0; }
+          else ok = false;
+        }
+        if (!ok || (field == 0 && digits == 0)) {
+          if (cut_here) fail(path, "truncated OBJ file (last line " + std::to_string(line_no) + " is incomplete)");
+          fail(path, "line " + std::to_string(line_no) + ": malformed face reference '" + token_str(b, e) + "'");
+        }
       }
       if (cut_here && (refs < 3 || dangling))
         fail(path, "truncated OBJ file (last line " + std::to_string(line_no) + " is incomplete)");
