@@ -19,6 +19,13 @@
 
 namespace ptp::hw {
 
+// The signals of a channel between two blocks. Each has exactly one writer by construction (the
+// producer's output register, or the consumer's ready), and the per-block testbenches check that
+// with SystemC's default writer policy; the assembled pipeline skips the per-write check
+// (sc_writer_policy is a simulation check only: synthesis sees a plain sc_signal).
+template <class T>
+using link = sc_core::sc_signal<T, sc_core::SC_UNCHECKED_WRITERS>;
+
 // Most units a top can hold and most splitter lanes (static loop bounds of the shared blocks).
 constexpr int MAX_UNITS = 16;
 constexpr int MAX_LANES = 16;

@@ -43,15 +43,15 @@ struct Unit : sc_core::sc_module {
   FactUnit<LANES> fact;
 
   // the links between the blocks
-  sc_core::sc_signal<bool> v_valid, v_ready;
-  sc_core::sc_signal<StageVertex> v_data;
-  sc_core::sc_signal<bool> i_valid, i_ready;
-  sc_core::sc_signal<StageVertex> i_data;
-  sc_core::sc_signal<bool> s_valid, s_ready;
-  sc_core::sc_signal<SplitHeader> s_hdr;
-  sc_core::sc_vector<sc_core::sc_signal<TriLane>> s_lane;
-  sc_core::sc_signal<bool> t_valid, t_ready;
-  sc_core::sc_signal<TBundle<LANES>> t_data;
+  link<bool> v_valid, v_ready;
+  link<StageVertex> v_data;
+  link<bool> i_valid, i_ready;
+  link<StageVertex> i_data;
+  link<bool> s_valid, s_ready;
+  link<SplitHeader> s_hdr;
+  sc_core::sc_vector<link<TriLane>> s_lane;
+  link<bool> t_valid, t_ready;
+  link<TBundle<LANES>> t_data;
 
   explicit Unit(sc_core::sc_module_name n)
       : sc_core::sc_module(n), vertex("vertex"), index("index"), splitter("splitter"), tn("tn"), fact("fact"),
@@ -134,9 +134,9 @@ struct Top : sc_core::sc_module {
   sc_core::sc_vector<Unit<LANES>> units;
   FbWriter<LANES> fb;
 
-  sc_core::sc_signal<bool> count_en;
-  sc_core::sc_vector<sc_core::sc_signal<bool>> w_valid, w_ready;
-  sc_core::sc_vector<sc_core::sc_signal<WBundle<LANES>>> w_data;
+  link<bool> count_en;
+  sc_core::sc_vector<link<bool>> w_valid, w_ready;
+  sc_core::sc_vector<link<WBundle<LANES>>> w_data;
 
   Top(sc_core::sc_module_name n, int k)
       : sc_core::sc_module(n), in_valid("in_valid", k), in_data("in_data", k), in_ready("in_ready", k),

@@ -26,7 +26,7 @@ double thread_cpu_seconds() {
   clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
   return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
 }
-using sc_core::sc_signal;
+using hw::link;
 using sc_core::sc_time;
 using sc_core::sc_vector;
 
@@ -41,12 +41,12 @@ struct BenchBase {
 template <int L>
 struct Bench : BenchBase {
   GatedClock clk;
-  sc_signal<bool> rst;
-  sc_signal<hw::FrameCfg> cfg;
-  sc_vector<sc_signal<bool>> in_valid, in_ready;
-  sc_vector<sc_signal<hw::SrcVertex>> in_data;
-  sc_signal<bool> rb_valid, rb_ready, pass_done, frame_done;
-  sc_signal<hw::ReadbackBeat> rb_data;
+  link<bool> rst;
+  link<hw::FrameCfg> cfg;
+  sc_vector<link<bool>> in_valid, in_ready;
+  sc_vector<link<hw::SrcVertex>> in_data;
+  link<bool> rb_valid, rb_ready, pass_done, frame_done;
+  link<hw::ReadbackBeat> rb_data;
   hw::Top<L> top;
   StreamSource src;
   ReadbackSink sink;
@@ -94,10 +94,10 @@ struct Bench : BenchBase {
 
   // --- what the VCD can show -------------------------------------------------------------------
   template <class T, class F>
-  void probe(const std::string& scope, const std::string& name, int width, const sc_signal<T>& s, F field) {
+  void probe(const std::string& scope, const std::string& name, int width, const link<T>& s, F field) {
     tracer.add(Probe{scope, name, width, [&s, field]() { return uint64_t(field(s.read())); }});
   }
-  void probe_bool(const std::string& scope, const std::string& name, const sc_signal<bool>& s) {
+  void probe_bool(const std::string& scope, const std::string& name, const link<bool>& s) {
     tracer.add(Probe{scope, name, 1, [&s]() { return uint64_t(s.read()); }});
   }
   template <class F>

@@ -1,49 +1,59 @@
 #pragma once
-// The cycle model's clock (testbench side): a 50 % duty-cycle bool signal that toggles only while a
-// frame runs. Between frames it is parked low and schedules nothing, so an idle processor costs
-// the simulation nothing (other SystemC models in the same process, such as the bus model, run
-// without its edges). The first rising edge comes at start().
+// The cycle model's clock (testbench side). Every block is an SC_CTHREAD on the rising edge and
+// nothing in the design looks at the clock's level, so the clock is a pulse: it rises at the start
+// of each period and falls one delta cycle later, at the same simulated time (after the rising
+// edge's processes have run and their writes are visible: the VCD tracer samples there). That is
+// one timed event per clock instead of sc_clock's two, and, being gated, it schedules nothing
+// between frames, so an idle processor costs the simulation nothing (other SystemC models in the
+// same process, such as the bus model, run without its edges). The first rising edge comes at
+// start().
+#include "hw/modules/channels.hpp"
+
 #include <systemc>
 
 namespace ptp::cycle {
 
 class GatedClock : public sc_core::sc_module {
  public:
-  sc_core::sc_signal<bool> sig;
+  hw::link<bool> sig;
 
   SC_HAS_PROCESS(GatedClock);
   GatedClock(sc_core::sc_module_name n, const sc_core::sc_time& period)
-      : sc_core::sc_module(n), sig("sig"), period_(period), half_(period / 2) {
+      : sc_core::sc_module(n), sig("sig"), period_(period) {
     SC_METHOD(tick);
-    sensitive << start_;
+    sensitive << edge_;  // static sensitivity to one event: cheaper than next_trigger
     dont_initialize();
   }
   const sc_core::sc_time& period() const { return period_; }
   void start() {
     if (run_) return;
     run_ = true;
-    if (!pending_) start_.notify(sc_core::SC_ZERO_TIME);
+    if (!pending_) {
+      edge_.notify(sc_core::SC_ZERO_TIME);
+      pending_ = true;
+    }
   }
-  void stop() { run_ = false; }  // after the next falling edge, no more edges
+  void stop() { run_ = false; }  // no rising edge after this
 
  private:
   void tick() {
     pending_ = false;
-    if (level_) {
+    if (level_) {  // one delta after the rising edge
       level_ = false;
       sig.write(false);
-    } else {
-      if (!run_) return;
+      if (run_) {
+        edge_.notify(period_);
+        pending_ = true;
+      }
+    } else if (run_) {
       level_ = true;
       sig.write(true);
-    }
-    if (run_ || level_) {
-      next_trigger(half_);
+      edge_.notify(sc_core::SC_ZERO_TIME);
       pending_ = true;
     }
   }
-  sc_core::sc_time period_, half_;
-  sc_core::sc_event start_;
+  sc_core::sc_time period_;
+  sc_core::sc_event edge_;
   bool run_ = false, level_ = false, pending_ = false;
 };
 

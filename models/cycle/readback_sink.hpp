@@ -44,6 +44,7 @@ class ReadbackSink : public sc_core::sc_module {
   bool ready_ = true, ready_q_ = false;
   bool toggle_ = false;
   void tick() {
+    if (!clk.posedge()) return;  // woken by rb_valid or frame_done rising: from the next edge on, every edge
     if (rst.read()) {
       ready_ = ready_q_ = true;
       rb_ready.write(true);
@@ -72,6 +73,9 @@ class ReadbackSink : public sc_core::sc_module {
       rb_ready.write(ready_);
       ready_q_ = ready_;
     }
+    // nothing to take until the read-back starts or the frame ends: sleep until then
+    if (!stall_every_other && !rb_valid.read() && !frame_done.read())
+      next_trigger(rb_valid.posedge_event() | frame_done.posedge_event());
   }
 };
 

@@ -262,6 +262,7 @@ int main(int argc, char** argv) {
   CLI::App* sus = app.add_subcommand("sustained", "a long non-splitting stream: triangles per clock");
   sus->add_option("--triangles", triangles)->capture_default_str();
   sus->add_option("--supersample", sa.n_sub, "N_sub")->capture_default_str();
+  sus->add_flag("--no-fast", no_fast, "skip the fast-model comparison");
   add_hw(sus);
 
   std::string module;
@@ -291,6 +292,8 @@ int main(int argc, char** argv) {
   bench->add_option("--triangles", triangles, "sustained-stream length")->capture_default_str();
   bench->add_option("--toy-cycles", toy_cycles)->capture_default_str();
   bench->add_option("--bench-vcd", bench_vcd, "where the traced runs write (removed afterwards)")->capture_default_str();
+  int bench_repeat = 3;
+  bench->add_option("--repeat", bench_repeat, "runs per configuration; the fastest counts")->capture_default_str();
   add_hw(bench);
 
   try {
@@ -353,12 +356,16 @@ int main(int argc, char** argv) {
       const Sustained s = sustained_stream(triangles, sa.n_sub);
       FrameBuffer cfb = make_fb(s.fr, s.width, s.height), ffb = make_fb(s.fr, s.width, s.height);
       const cycle::Result cr = cycle::run(s.fr.regs, s.strips.view(), cfb, co);
-      const fast::Result fr = fast::run(s.fr.regs, s.strips.view(), ffb, 1);
       json j;
       j["stream"] = "sustained: rows of standard strips of sub-pixel triangles";
       j["strips"] = s.strips.begin.size() - 1;
       j["vertices"] = s.strips.xyz.size() / 3;
       j["cycle"] = result_json(cr);
+      if (no_fast) {
+        emit(j, json_path);
+        return 0;
+      }
+      const fast::Result fr = fast::run(s.fr.regs, s.strips.view(), ffb, 1);
       j["compare"] = compare_block(cr, cfb, fr, ffb);
       emit(j, json_path);
       return j["compare"]["identical"].get<bool>() ? 0 : 3;
@@ -375,7 +382,11 @@ int main(int argc, char** argv) {
     if (*bench) {
       json j;
       j["benchmark"] = "bench-cycle";
-      j["toy"] = run_child("toy --cycles " + std::to_string(toy_cycles));
+      for (int k = 0; k < std::max(1, bench_repeat); ++k) {
+        const json t = run_child("toy --cycles " + std::to_string(toy_cycles));
+        if (!j.contains("toy") || t["wall_seconds"].get<double>() < j["toy"]["wall_seconds"].get<double>()) j["toy"] = t;
+      }
+      j["repeat"] = bench_repeat;
       const Scene s = prepare(ba);
       const dp::StreamView sv = s.sc.stream.view();
       const Sustained su = sustained_stream(triangles, 1);
@@ -383,12 +394,16 @@ int main(int argc, char** argv) {
         cycle::Options o = co;
         if (vcd) o.vcd = bench_vcd;
         json r;
-        if (what == "scene") {
-          FrameBuffer fb = make_fb(s.fr, ba.width, ba.height);
-          r = result_json(cycle::run(s.fr.regs, sv, fb, o));
-        } else {
-          FrameBuffer fb = make_fb(su.fr, su.width, su.height);
-          r = result_json(cycle::run(su.fr.regs, su.strips.view(), fb, o));
+        for (int k = 0; k < std::max(1, bench_repeat); ++k) {
+          json x;
+          if (what == "scene") {
+            FrameBuffer fb = make_fb(s.fr, ba.width, ba.height);
+            x = result_json(cycle::run(s.fr.regs, sv, fb, o));
+          } else {
+            FrameBuffer fb = make_fb(su.fr, su.width, su.height);
+            x = result_json(cycle::run(su.fr.regs, su.strips.view(), fb, o));
+          }
+          if (r.is_null() || x["wall_seconds"].get<double>() < r["wall_seconds"].get<double>()) r = x;
         }
         if (vcd) std::remove(bench_vcd.c_str());
         return json{{"triangles", r["counters"]["triangles_in"]},
