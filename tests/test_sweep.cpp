@@ -255,3 +255,23 @@ TEST_CASE("sweep: failed runs are reported, the rest completes; bad values stop 
   CHECK(sh(std::string(PTP_BIN) + " sweep --buses pcie16,warp9 --out " + d.string() + " 2>/dev/null") == 2);
   CHECK(!fs::exists(d));
 }
+
+TEST_CASE("sweep: distances move the eye along +Z from render's default camera", "[sweep][slow]") {
+  const fs::path d = fresh_dir("dist");
+  REQUIRE(sh(std::string(PTP_BIN) + " sweep --buses pcie16 --distances 1,2,3m --width 64 --height 48 --quiet --out " +
+             d.string()) == 0);
+  auto eye = [&](const char* id) {
+    const auto j = nlohmann::json::parse(std::ifstream(d / "runs" / (std::string(id) + ".json")));
+    return std::make_pair(j["camera"]["world"]["eye"].get<std::vector<double>>(), j["uts"]["d_min"].get<double>());
+  };
+  const auto [e1, dmin] = eye("run0000");  // 1 x D_min: render's own default (no --eye)
+  const auto e2 = eye("run0001").first, e3 = eye("run0002").first;
+  CHECK(e2[0] == Approx(e1[0]).margin(1e-12));
+  CHECK(e2[1] == Approx(e1[1]).margin(1e-12));
+  CHECK(e2[2] - e1[2] == Approx(dmin).epsilon(1e-12));    // near face at 2 D_min instead of D_min
+  CHECK(e3[2] - e1[2] == Approx(3.0 - dmin).epsilon(1e-12));  // near face at 3 metres
+  const auto rows = sweep::read_csv((d / "sweep.csv").string());
+  REQUIRE(rows.size() == 4);
+  CHECK(std::stod(rows[3][column(rows[0], "distance_m")]) == Approx(3.0));
+  fs::remove_all(d);
+}
