@@ -447,9 +447,17 @@ Prescan prescan_ply(const std::string& path, const std::string& buf) {
       ended = true;
       break;
     }
+    // Every header line must be exactly what the PLY grammar allows: OpenMesh's own header
+    // reader loops forever on some malformed ones (found by fuzzing).
+    auto only_that = [&](std::istringstream& in) {
+      std::string extra;
+      if (in >> extra) fail(path, "malformed PLY header line '" + line + "'");
+    };
     if (kw == "format") {
-      std::string f;
-      ls >> f;
+      std::string f, version;
+      ls >> f >> version;
+      if (version != "1.0") fail(path, "unsupported PLY format line '" + line + "' (version must be 1.0)");
+      only_that(ls);
       if (f == "ascii") fmt = ASCII;
       else if (f == "binary_little_endian") fmt = BLE;
       else if (f == "binary_big_endian") fmt = BBE;
@@ -460,6 +468,9 @@ Prescan prescan_ply(const std::string& path, const std::string& buf) {
       ls >> e.name >> n;
       if (!ls || n < 0 || n > static_cast<long long>(std::numeric_limits<int32_t>::max()))
         fail(path, "malformed PLY header line '" + line + "'");
+      if (!ls.eof() && !std::isspace(static_cast<unsigned char>(ls.peek())))
+        fail(path, "malformed PLY header line '" + line + "'");
+      only_that(ls);
       e.count = static_cast<std::size_t>(n);
       elems.push_back(std::move(e));
     } else if (kw == "property") {
@@ -473,9 +484,11 @@ Prescan prescan_ply(const std::string& path, const std::string& buf) {
         p.list = true;
         if (!ls || !ply_type(ct, p.count_t) || !ply_type(it, p.t) || p.count_t == PlyT::f32 || p.count_t == PlyT::f64)
           fail(path, "malformed PLY header line '" + line + "'");
+        only_that(ls);
       } else {
         ls >> p.name;
         if (!ls || !ply_type(t1, p.t)) fail(path, "malformed or unsupported PLY header line '" + line + "'");
+        only_that(ls);
       }
       elems.back().props.push_back(std::move(p));
     } else {
