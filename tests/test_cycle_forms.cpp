@@ -105,3 +105,60 @@ TEST_CASE("cycle forms: split_depth_hw equals split_depth for every k_max", "[cy
     check(d < 0 ? 0 : d, l, int(rng() % (K_MAX_LIMIT + 1)));
   }
 }
+
+#include <vector>
+
+#include "hw/modules/fb_ram.hpp"
+
+TEST_CASE("cycle forms: the frame buffer's 2 x 2 banking maps every tile one to one", "[cycle][forms][fb]") {
+  using namespace ptp::hw;
+  std::mt19937_64 rng(22);
+  std::vector<int> widths = {2, 4, 6, 96, 320, 640, 1022, 1024, 2048, 4096, 8190, 32766};
+  for (int n = 0; n < 12; ++n) widths.push_back(2 * int(1 + rng() % 16383));
+  std::vector<uint8_t> seen(FB_CAPACITY_SAMPLES);
+  for (int ws : widths) {
+    const uint64_t magic = fb_row_magic(uint32_t(ws));
+    uint32_t rows = (FB_CAPACITY_SAMPLES / uint32_t(ws)) & ~1u;  // the largest tile of whole even rows
+    if (rows > 4096) rows = 4096;
+    std::fill(seen.begin(), seen.end(), 0);
+    bool ok = true;
+    for (uint32_t rel = 0; rel < rows * uint32_t(ws) && ok; ++rel) {
+      uint32_t bank, word;
+      fb_place(rel, uint32_t(ws), magic, &bank, &word);
+      const uint32_t row = rel / uint32_t(ws), col = rel % uint32_t(ws);
+      ok = bank == ((row & 1) << 1 | (col & 1)) && word == (row / 2) * (uint32_t(ws) / 2) + col / 2 &&
+           word < FB_BANK_WORDS && !seen[bank * FB_BANK_WORDS + word];
+      seen[bank * FB_BANK_WORDS + word] = 1;
+    }
+    INFO("ws=" << ws);
+    CHECK(ok);
+    // the row by multiply is exact over the whole 2^20 address range
+    uint32_t bad = 0;
+    for (uint32_t rel = 0; rel < FB_CAPACITY_SAMPLES; rel += 1 + uint32_t(rng() % 7))
+      bad += uint32_t((uint64_t(rel) * magic) >> FB_DIV_SHIFT) != rel / uint32_t(ws);
+    CHECK(bad == 0);
+  }
+  // any 2 x 2 block of samples falls in four different banks
+  for (int n = 0; n < 100000; ++n) {
+    const uint32_t ws = 2 * uint32_t(1 + rng() % 2000), rows = 40;
+    const uint32_t r = uint32_t(rng() % (rows - 1)), c = uint32_t(rng() % (ws - 1));
+    uint32_t mask = 0;
+    for (uint32_t d = 0; d < 4; ++d) {
+      uint32_t bank, word;
+      fb_place((r + d / 2) * ws + c + d % 2, ws, fb_row_magic(ws), &bank, &word);
+      mask |= 1u << bank;
+    }
+    REQUIRE(mask == 0xFu);
+  }
+  // words keep the order of keys
+  for (int n = 0; n < 100000; ++n) {
+    const uint64_t a = ptp::dp::fb_key(uint32_t(rng() % ptp::dp::T_MAX), uint32_t(rng() & FB_CODE_MASK));
+    const uint64_t b = ptp::dp::fb_key(uint32_t(rng() % ptp::dp::T_MAX), uint32_t(rng() & FB_CODE_MASK));
+    REQUIRE((fb_pack(a) < fb_pack(b)) == (a < b));
+    REQUIRE(fb_unpack(fb_pack(a)) == a);
+    REQUIRE(fb_pack(a) < FB_WORD_EMPTY);
+  }
+  CHECK(fb_unpack(FB_WORD_EMPTY) == ptp::dp::FB_EMPTY);
+  CHECK(fb_pack(ptp::dp::FB_EMPTY) == FB_WORD_EMPTY);
+  CHECK(FB_RAM_BITS == (uint64_t(1) << 20) * 62);
+}

@@ -34,8 +34,11 @@ constexpr int MAX_LANES = 16;
 struct FrameCfg {
   dp::FrameRegs regs;
   uint32_t total_samples = 0;  // W*S * H*S
-  uint32_t tile_samples = 0;   // samples per frame-buffer pass (a multiple of FB_BANKS)
-  uint32_t passes = 1;         // ceil(total / tile)
+  uint32_t ws = 0, hs = 0;     // sample columns (the row pitch) and rows
+  uint64_t ws_magic = 0;       // fb_row_magic(ws): the row of an address by a multiply (fb_ram.hpp)
+  uint32_t tile_rows = 0;      // rows per frame-buffer pass (even)
+  uint32_t tile_samples = 0;   // tile_rows * ws
+  uint32_t passes = 1;         // ceil(hs / tile_rows)
   bool clear_first = false;    // sweep the RAM to empty before the first pass
 };
 inline bool operator==(const FrameCfg& a, const FrameCfg& b) {
@@ -45,6 +48,7 @@ inline bool operator==(const FrameCfg& a, const FrameCfg& b) {
       return false;
   return a.regs.l_near == b.regs.l_near && a.regs.half_w == b.regs.half_w && a.regs.half_h == b.regs.half_h &&
          a.regs.t_shift == b.regs.t_shift && a.regs.k_max == b.regs.k_max && a.total_samples == b.total_samples &&
+         a.ws == b.ws && a.hs == b.hs && a.ws_magic == b.ws_magic && a.tile_rows == b.tile_rows &&
          a.tile_samples == b.tile_samples && a.passes == b.passes && a.clear_first == b.clear_first;
 }
 inline std::ostream& operator<<(std::ostream& o, const FrameCfg& c) {
@@ -222,8 +226,8 @@ inline void sc_trace(sc_core::sc_trace_file* tf, const WBundle<LANES>& x, const 
 // --- frame-buffer read-back (to the host): one word per bank per beat ---------------------------
 constexpr int FB_BANKS = 4;
 struct ReadbackBeat {
-  uint32_t addr = 0;             // sample address of word 0 (the others follow: addr + b)
-  uint64_t word[FB_BANKS]{};     // stored form (fb_ram.hpp): 62 bits each
+  uint32_t addr = 0;             // sample address of the 2 x 2 block's top-left sample (bank 0)
+  uint64_t word[FB_BANKS]{};     // bank b holds sample addr + (b / 2) * ws + b % 2; stored form (fb_ram.hpp)
 };
 inline bool operator==(const ReadbackBeat& a, const ReadbackBeat& b) {
   if (a.addr != b.addr) return false;

@@ -2,17 +2,18 @@
 // Fig. 3 block 5, the frame-buffer write block, with the internal RAM (fb_ram.hpp), shared by
 // the K special processors of a top.
 //
-// RAM: FB_BANKS banks interleaved on the sample address, each a simple dual-port RAM doing one
-// read-modify-write per clock: the depth compare keeps the smaller stored word, i.e. the smaller
+// RAM: FB_BANKS banks interleaved 2 x 2 in screen space (fb_ram.hpp), each a simple dual-port RAM
+// doing one read-modify-write per clock: the depth compare keeps the smaller stored word, i.e. the smaller
 // key dp::fb_key(t, code) (the min-key rule of docs/conventions.md, so the result does not depend
 // on arrival order or on K). Writes from all units' lanes compete for the banks; each clock every
 // bank takes at most one, the unit order rotating each clock; what is left waits (the unit's input
 // stalls). Modelled in one clock; in RTL read and write are a clock apart with a one-entry bypass.
 //
 // Tiling: the RAM holds FB_CAPACITY_SAMPLES; a frame of more samples is rendered in passes over
-// the stream, each pass owning the sample addresses [base, base + tile) and dropping the others.
-// A pass ends when every unit's end-of-pass marker has arrived and no write is pending; then the
-// tile is read back to the host FB_BANKS samples per clock, each word cleared as it is read (so
+// the stream, each pass owning a band of tile_rows whole rows, [base, base + tile) in sample
+// addresses, and dropping the others. A pass ends when every unit's end-of-pass marker has arrived
+// and no write is pending; then the tile is read back to the host one 2 x 2 block (a word of each
+// bank) per clock, each word cleared as it is read (so
 // the RAM is empty for the next pass and the next frame), and the stream is replayed for the next
 // tile (pass_done). After the last tile frame_done rises. The power-on contents are empty (the RAM's
 // initial value, like an FPGA block RAM's); cfg.clear_first sweeps it empty first instead.
@@ -47,6 +48,7 @@ struct FbWriter : sc_core::sc_module {
   uint64_t writes = 0;          // read-modify-writes performed
   uint64_t replaced = 0;        // ... that stored a nearer key
   uint64_t dropped_tile = 0;    // writes outside the pass's tile
+  uint64_t combined = 0;        // writes folded into another lane's write to the same sample
   uint64_t conflict_cycles = 0; // cycles a write waited for its bank
   uint64_t bank_writes[FB_BANKS] = {};
   uint64_t cycles_clear = 0, cycles_stream = 0, cycles_readback = 0;
@@ -77,7 +79,8 @@ struct FbWriter : sc_core::sc_module {
   uint64_t ram_[FB_BANKS][FB_BANK_WORDS];
   // per-unit input registers
   uint32_t pend_[MAX_UNITS] = {};
-  uint32_t addr_[MAX_UNITS][LANES] = {};
+  uint32_t bank_[MAX_UNITS][LANES] = {};
+  uint32_t word_[MAX_UNITS][LANES] = {};
   uint64_t key_[MAX_UNITS][LANES] = {};
   bool rdy_[MAX_UNITS] = {};
   bool rdy_q_[MAX_UNITS] = {};
@@ -93,10 +96,11 @@ struct FbWriter : sc_core::sc_module {
  public:
   void run() {
     int phase = STREAM;
-    uint32_t pass = 0, base = 0, w = 0, eop_seen = 0, rr = 0;
+    uint32_t pass = 0, base = 0, row0 = 0, w = 0, eop_seen = 0, rr = 0;
+    uint32_t rb_r = 0, rb_c = 0;  // the read-back's 2 x 2 block: row pair and column pair
     bool rb_v = false;
     const uint32_t all_units = units_ >= 32 ? ~0u : ((1u << units_) - 1);
-    writes = replaced = dropped_tile = conflict_cycles = 0;
+    writes = replaced = dropped_tile = conflict_cycles = combined = 0;
     for (int b = 0; b < FB_BANKS; ++b) {
       bank_writes[b] = 0;
       r_we[b] = false;
@@ -130,7 +134,7 @@ struct FbWriter : sc_core::sc_module {
         ++cycles_clear;
         for (int b = 0; b < FB_BANKS; ++b) ram_[b][w] = FB_WORD_EMPTY;
         ++w;
-        if (w >= c.tile_samples / FB_BANKS) {
+        if (w >= (c.tile_rows >> 1) * (c.ws >> 1)) {
           w = 0;
           phase = STREAM;
           set_ready(true);
@@ -149,9 +153,23 @@ struct FbWriter : sc_core::sc_module {
             for (int q = 0; q < LANES; ++q) {
               if ((x.mask >> q) & 1u) {
                 if (x.addr[q] - base < c.tile_samples) {
-                  addr_[u][q] = x.addr[q] - base;
-                  key_[u][q] = fb_pack(x.key[q]);
-                  pend_[u] |= 1u << q;
+                  // write combining: a lane to the sample of an earlier lane of the bundle folds
+                  // into it (the smaller key; the rule is a minimum)
+                  bool merged = false;
+                  for (int p = 0; p < LANES; ++p) {
+                    if (p < q && !merged && ((pend_[u] >> p) & 1u) && x.addr[p] == x.addr[q]) {
+                      const uint64_t k = fb_pack(x.key[q]);
+                      if (k < key_[u][p]) key_[u][p] = k;
+                      merged = true;
+                    }
+                  }
+                  if (merged) {
+                    ++combined;
+                  } else {
+                    fb_place(x.addr[q] - base, c.ws, c.ws_magic, &bank_[u][q], &word_[u][q]);
+                    key_[u][q] = fb_pack(x.key[q]);
+                    pend_[u] |= 1u << q;
+                  }
                 } else {
                   ++dropped_tile;
                 }
@@ -174,10 +192,9 @@ struct FbWriter : sc_core::sc_module {
           if (pend_[u] == 0) continue;
           for (int q = 0; q < LANES; ++q) {
             if ((pend_[u] >> q) & 1u) {
-              const uint32_t a = addr_[u][q];
-              const uint32_t bank = a % FB_BANKS;
+              const uint32_t bank = bank_[u][q];
               if (!((used >> bank) & 1u)) {
-                const uint32_t word = a / FB_BANKS;
+                const uint32_t word = word_[u][q];
                 const uint64_t k = key_[u][q];
                 if (k < ram_[bank][word]) {
                   ram_[bank][word] = k;
@@ -206,7 +223,7 @@ struct FbWriter : sc_core::sc_module {
         }
         if (eop_seen == all_units && left == 0) {
           phase = READBACK;
-          w = 0;
+          w = rb_r = rb_c = 0;
           set_ready(false);
         }
       } else if (phase == READBACK) {
@@ -215,14 +232,19 @@ struct FbWriter : sc_core::sc_module {
           rb_v = false;
           ++w;
           ++beats;
+          ++rb_c;
+          if (rb_c >= (c.ws >> 1)) {
+            rb_c = 0;
+            ++rb_r;
+          }
         }
-        const uint32_t rest = c.total_samples - base;
-        const uint32_t span = rest < c.tile_samples ? rest : c.tile_samples;
-        const uint32_t n_beats = (span + FB_BANKS - 1) / FB_BANKS;
+        const uint32_t rows_left = c.hs - row0;
+        const uint32_t rows = rows_left < c.tile_rows ? rows_left : c.tile_rows;
+        const uint32_t n_beats = (rows >> 1) * (c.ws >> 1);
         if (!rb_v) {
           if (w < n_beats) {
             ReadbackBeat beat;
-            beat.addr = base + w * FB_BANKS;
+            beat.addr = base + (2 * rb_r) * c.ws + 2 * rb_c;
             for (int b = 0; b < FB_BANKS; ++b) {
               beat.word[b] = ram_[b][w];
               ram_[b][w] = FB_WORD_EMPTY;  // read and clear: the write port clears what the read port read
@@ -231,8 +253,10 @@ struct FbWriter : sc_core::sc_module {
             rb_v = true;
           } else {
             ++pass;
+            w = rb_r = rb_c = 0;
             if (pass < c.passes) {
               base += c.tile_samples;
+              row0 += c.tile_rows;
               eop_seen = 0;
               pulse = true;
               phase = STREAM;

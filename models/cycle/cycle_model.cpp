@@ -220,19 +220,27 @@ struct Bench : BenchBase {
                   " samples) does not match the frame registers (W*S x H*S = " +
                   std::to_string(uint64_t(4) * uint64_t(regs.half_w) * uint64_t(regs.half_h)) + ")");
     if (total >= (uint64_t(1) << 32)) throw Error("cycle model: frames of 2^32 samples or more are not supported");
-    uint32_t tile = opt.fb_tile_samples;
-    if (tile == 0) {
-      const uint64_t want = (total + hw::FB_BANKS - 1) / hw::FB_BANKS * hw::FB_BANKS;
-      tile = uint32_t(want < hw::FB_CAPACITY_SAMPLES ? want : hw::FB_CAPACITY_SAMPLES);
-    } else if (tile % hw::FB_BANKS != 0 || tile > hw::FB_CAPACITY_SAMPLES) {
-      throw Error("cycle model: the frame-buffer tile must be a multiple of " + std::to_string(hw::FB_BANKS) +
-                  " samples and at most " + std::to_string(hw::FB_CAPACITY_SAMPLES));
-    }
+    // Passes: bands of an even number of whole rows that fit the RAM (or the requested tile).
+    const uint32_t ws = uint32_t(2 * regs.half_w), hs = uint32_t(2 * regs.half_h);
+    const uint32_t want = opt.fb_tile_samples ? opt.fb_tile_samples : hw::FB_CAPACITY_SAMPLES;
+    if (want > hw::FB_CAPACITY_SAMPLES)
+      throw Error("cycle model: the frame-buffer tile can hold at most " + std::to_string(hw::FB_CAPACITY_SAMPLES) +
+                  " samples (the on-chip RAM)");
+    uint32_t tile_rows = (want / ws) & ~1u;
+    if (tile_rows < 2)
+      throw Error("cycle model: a frame-buffer tile of " + std::to_string(want) + " samples holds less than two rows of " +
+                  std::to_string(ws) + " samples");
+    if (tile_rows > hs) tile_rows = hs;
     hw::FrameCfg c;
     c.regs = regs;
     c.total_samples = uint32_t(total);
-    c.tile_samples = tile;
-    c.passes = uint32_t((total + tile - 1) / tile);
+    c.ws = ws;
+    c.hs = hs;
+    c.ws_magic = hw::fb_row_magic(ws);
+    c.tile_rows = tile_rows;
+    c.tile_samples = tile_rows * ws;
+    c.passes = (hs + tile_rows - 1) / tile_rows;
+    const uint32_t tile = c.tile_samples;
     c.clear_first = opt.clear_first;
     std::fill(fb.key.begin(), fb.key.end(), dp::FB_EMPTY);
     if (strips) src.set_stream(*strips);
@@ -273,6 +281,7 @@ struct Bench : BenchBase {
     r.fb_replaced = f.replaced;
     r.fb_conflict_cycles = f.conflict_cycles;
     r.fb_dropped_tile = f.dropped_tile;
+    r.fb_combined = f.combined;
     r.vertices_in = src.vertices_sent;
     dp::Counters& n = r.counters;
     const char* names[] = {"vertex", "index", "splitter", "tn", "fact", "fb"};

@@ -22,7 +22,8 @@ struct Options {
   int units = 1;            // K special processors sharing the stream (1..16)
   int lanes = 4;            // splitter lanes: children issued per clock (1, 2, 4, 8, 16)
   double clock_mhz = 200.0; // converts cycles to seconds
-  uint32_t fb_tile_samples = 0;  // samples per frame-buffer pass; 0: the whole RAM (2^20 samples)
+  uint32_t fb_tile_samples = 0;  // samples per frame-buffer pass, rounded down to an even number of
+                                 // whole rows; 0: as many rows as the RAM (2^20 samples) holds
   bool clear_first = false;      // sweep the RAM before the first pass
   // VCD (off when vcd is empty)
   std::string vcd;
@@ -45,7 +46,7 @@ struct Result {
   uint32_t passes = 1;
   uint32_t tile_samples = 0;
   uint64_t fb_ram_bits = 0;      // on-chip frame-buffer RAM size
-  uint64_t fb_writes = 0, fb_replaced = 0, fb_conflict_cycles = 0, fb_dropped_tile = 0;
+  uint64_t fb_writes = 0, fb_replaced = 0, fb_conflict_cycles = 0, fb_dropped_tile = 0, fb_combined = 0;
   uint64_t splitter_child_cycles = 0;
   uint64_t vertices_in = 0;      // strip vertices the source sent (all passes)
   std::vector<StageStats> stages;           // summed over units

@@ -57,8 +57,8 @@ class ReadbackSink : public sc_core::sc_module {
     if (ready_ && rb_valid.read() && fb) {
       const hw::ReadbackBeat& b = rb_data.read();
       ++beats;
-      for (int q = 0; q < hw::FB_BANKS; ++q) {
-        const uint64_t a = uint64_t(b.addr) + uint64_t(q);
+      for (int q = 0; q < hw::FB_BANKS; ++q) {  // a 2 x 2 block: bank q at row + q/2, column + q%2
+        const uint64_t a = uint64_t(b.addr) + uint64_t(q >> 1) * uint64_t(fb->ws()) + uint64_t(q & 1);
         if (a < fb->key.size()) fb->key[a] = hw::fb_unpack(b.word[q]);
       }
     }

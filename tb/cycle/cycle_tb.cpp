@@ -62,6 +62,7 @@ json result_json(const cycle::Result& r) {
   j["fb_replaced"] = r.fb_replaced;
   j["fb_conflict_cycles"] = r.fb_conflict_cycles;
   j["fb_dropped_tile"] = r.fb_dropped_tile;
+  j["fb_combined"] = r.fb_combined;
   j["splitter_child_cycles"] = r.splitter_child_cycles;
   j["vertices_in"] = r.vertices_in;
   j["stages"] = stages_json(r.stages);

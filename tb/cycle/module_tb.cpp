@@ -780,15 +780,19 @@ json tb_fb(uint64_t seed, uint64_t items) {
   dut.rb_valid(rbv); dut.rb_data(rbd); dut.rb_ready(rbr); dut.count_en(c.count_en); dut.pass_done(pd); dut.frame_done(fd);
   sink.clk(c.clk); sink.rst(c.rst); sink.rb_valid(rbv); sink.rb_data(rbd); sink.rb_ready(rbr); sink.frame_done(fd);
   sink.stall_every_other = true;
-  // a 24 x 16 frame at S = 4: 6144 samples in 4-sample-aligned tiles of 1600 (4 passes)
+  // a 24 x 16 frame at S = 4: 96 x 64 samples in passes of 18 rows (4 passes, the last of 10 rows)
   FrameBuffer fb;
   fb.reset(24, 16, 4);
   hw::FrameCfg cfg;
   cfg.regs.half_w = 24 * 4 / 2;
   cfg.regs.half_h = 16 * 4 / 2;
   cfg.total_samples = uint32_t(fb.key.size());
-  cfg.tile_samples = 1600;
-  cfg.passes = (cfg.total_samples + cfg.tile_samples - 1) / cfg.tile_samples;
+  cfg.ws = 96;
+  cfg.hs = 64;
+  cfg.ws_magic = hw::fb_row_magic(cfg.ws);
+  cfg.tile_rows = 18;
+  cfg.tile_samples = cfg.tile_rows * cfg.ws;
+  cfg.passes = (cfg.hs + cfg.tile_rows - 1) / cfg.tile_rows;
   cfg.clear_first = seed & 1;
   c.cfg.write(cfg);
   std::vector<uint64_t> want(fb.key.size(), dp::FB_EMPTY);
@@ -799,8 +803,8 @@ json tb_fb(uint64_t seed, uint64_t items) {
       w.mask = uint32_t(rng() & ((1u << L) - 1));
       const uint32_t base = uint32_t(rng() % fb.key.size());
       for (int q = 0; q < L; ++q) {
-        // neighbouring samples (bank conflicts), small t range (ties broken by the code)
-        w.addr[q] = (base + uint32_t(rng() % 8)) % uint32_t(fb.key.size());
+        // neighbouring samples (bank conflicts unless a 2 x 2 block), small t range (ties by the code)
+        w.addr[q] = (base + uint32_t(rng() % 3) + 96 * uint32_t(rng() % 3)) % uint32_t(fb.key.size());
         w.key[q] = dp::fb_key(uint32_t(rng() % 64), uint32_t(rng() & ((1u << 30) - 1)));
         if ((w.mask >> q) & 1u) {
           want[w.addr[q]] = std::min(want[w.addr[q]], w.key[q]);
@@ -824,13 +828,13 @@ json tb_fb(uint64_t seed, uint64_t items) {
   // every RAM word is empty again after the read-back
   std::size_t dirty = 0;
   for (uint32_t b = 0; b < hw::FB_BANKS; ++b)
-    for (uint32_t w = 0; w < cfg.tile_samples / hw::FB_BANKS; ++w) dirty += dut.peek(b, w) != hw::FB_WORD_EMPTY;
+    for (uint32_t w = 0; w < hw::FB_BANK_WORDS; ++w) dirty += dut.peek(b, w) != hw::FB_WORD_EMPTY;
   json j{{"module", "fb"}, {"lanes", L}, {"units", K}, {"writes_offered", n_writes}, {"writes", dut.writes},
-         {"replaced", dut.replaced}, {"passes", cfg.passes}, {"dropped_out_of_tile", dut.dropped_tile},
+         {"replaced", dut.replaced}, {"combined", dut.combined}, {"passes", cfg.passes}, {"dropped_out_of_tile", dut.dropped_tile},
          {"conflict_cycles", dut.conflict_cycles}, {"cycles", cyc}, {"readback_beats", sink.beats},
          {"clear_first", cfg.clear_first}, {"sample_mismatches", bad}, {"ram_words_left_dirty", dirty},
          {"frame_done", sink.done}};
-  const bool ok = sink.done && bad == 0 && dirty == 0 && dut.writes == n_writes &&
+  const bool ok = sink.done && bad == 0 && dirty == 0 && dut.writes + dut.combined == n_writes &&
                   dut.dropped_tile == n_writes * (cfg.passes - 1) && dut.conflict_cycles > 0;
   return verdict(j, ok, "frame buffer differs from the minimum of the keys written, a write was lost or doubled, "
                         "or the RAM was not cleared by the read-back");
