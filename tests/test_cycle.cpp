@@ -178,8 +178,8 @@ TEST_CASE("cycle: bit-identical on the human body and the dragon at N_sub 4", "[
 }
 
 TEST_CASE("cycle: units, lanes, tiles, N_sub 16 and the strip input leave the frame unchanged", "[cycle][identical]") {
-  // K = 3 units sharing the stream and the banked frame buffer, 2 lanes, 7 tile passes, RAM swept first
-  check_identical("--width 128 --height 96 --supersample 4 --units 3 --lanes 2 --tile 28000 --clear-first");
+  // K = 3 units sharing the stream and the banked frame buffer, 2 lanes, 8 passes of 26 rows, RAM swept
+  check_identical("--width 128 --height 96 --supersample 4 --units 3 --lanes 2 --tile 7000 --clear-first");
   // one lane: children one per clock; N_sub = 16: depth-2 splits (16 children) on 16 lanes
   check_identical("--width 96 --height 72 --supersample 4 --lanes 1");
   check_identical("--width 64 --height 48 --supersample 16 --lanes 16 --units 2");

@@ -29,9 +29,10 @@ class ReadbackSink : public sc_core::sc_module {
 
   SC_HAS_PROCESS(ReadbackSink);
   explicit ReadbackSink(sc_core::sc_module_name n) : sc_core::sc_module(n) {
+    // No static sensitivity: a statically sensitive process costs every edge even while it waits
+    // on something else. Each call picks its next wake-up (the next rising edge, or rb_valid /
+    // frame_done rising while there is nothing to take).
     SC_METHOD(tick);
-    sensitive << clk.pos();
-    dont_initialize();
   }
 
   void arm(FrameBuffer* target) {
@@ -44,7 +45,8 @@ class ReadbackSink : public sc_core::sc_module {
   bool ready_ = true, ready_q_ = false;
   bool toggle_ = false;
   void tick() {
-    if (!clk.posedge()) return;  // woken by rb_valid or frame_done rising: from the next edge on, every edge
+    next_trigger(clk.posedge_event());
+    if (!clk.posedge()) return;  // initialisation, or woken by rb_valid / frame_done: from the next edge on
     if (rst.read()) {
       ready_ = ready_q_ = true;
       rb_ready.write(true);
@@ -75,7 +77,7 @@ class ReadbackSink : public sc_core::sc_module {
     }
     // nothing to take until the read-back starts or the frame ends: sleep until then
     if (!stall_every_other && !rb_valid.read() && !frame_done.read())
-      next_trigger(rb_valid.posedge_event() | frame_done.posedge_event());
+      next_trigger(rb_valid.posedge_event() | frame_done.posedge_event());  // (replaces the edge)
   }
 };
 

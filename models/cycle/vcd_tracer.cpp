@@ -34,8 +34,10 @@ uint64_t mask_of(int width) { return width >= 64 ? ~uint64_t(0) : ((uint64_t(1) 
 }  // namespace
 
 VcdTracer::VcdTracer(sc_core::sc_module_name n) : sc_core::sc_module(n) {
+  // Static sensitivity to arm_ only (open() notifies it); while a trace is open each call asks for
+  // the next falling edge, so an idle tracer costs the clock's edges nothing.
   SC_METHOD(sample);
-  sensitive << clk.neg();
+  sensitive << arm_;
   dont_initialize();
 }
 
@@ -130,7 +132,7 @@ void VcdTracer::open(const std::string& path, uint64_t from, uint64_t to, const 
   }
   buf_ += "$enddefinitions $end\n";
   flush_buf();
-  arm_.notify(sc_core::SC_ZERO_TIME);  // back to sampling at every falling edge
+  arm_.notify(sc_core::SC_ZERO_TIME);  // from now on sampling at every falling edge
 }
 
 void VcdTracer::flush_buf() {
@@ -158,10 +160,8 @@ uint64_t VcdTracer::close() {
 }
 
 void VcdTracer::sample() {
-  if (!file_) {
-    next_trigger(arm_);  // dormant until open()
-    return;
-  }
+  if (!file_) return;  // dormant until open()
+  next_trigger(clk.negedge_event());
   if (!*released_ || !clk.negedge()) return;  // (open() wakes it between edges)
   const sc_core::sc_time now = sc_core::sc_time_stamp();
   if (now < *t0_) return;
