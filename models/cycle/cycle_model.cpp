@@ -211,6 +211,16 @@ struct Bench : BenchBase {
     }
   }
 
+  // Everything that moves, summed: unchanged over a slice of clocks means a deadlock.
+  uint64_t progress() const {
+    uint64_t p = src.vertices_sent + top.fb.act.in + top.fb.writes + top.fb.beats + top.fb.cycles_clear;
+    for (int u = 0; u < units; ++u) {
+      const hw::Unit<L>& x = top.units[u];
+      p += x.vertex.act.out + x.index.act.out + x.splitter.act.out + x.tn.act.out + x.fact.act.in;
+    }
+    return p;
+  }
+
   // --- one frame -------------------------------------------------------------------------------
   Result frame(const dp::FrameRegs& regs, FrameBuffer& fb, const Options& opt, const fast::StripView* strips,
                const dp::StreamView* enc) override {
@@ -246,6 +256,8 @@ struct Bench : BenchBase {
     if (strips) src.set_stream(*strips);
     else src.set_stream(*enc);
     sink.arm(&fb);
+    if (!opt.vcd.empty())  // (throws on a bad file or filter before anything runs)
+      tracer.open(opt.vcd, opt.vcd_from, opt.vcd_to, opt.vcd_modules, period, &sink.released, &sink.t_release);
     cfg.write(c);
     rst.write(true);
     clk.start();
@@ -254,8 +266,19 @@ struct Bench : BenchBase {
     const auto w0 = std::chrono::steady_clock::now();
     const double c0 = thread_cpu_seconds();
     rst.write(false);
-    if (!opt.vcd.empty()) tracer.open(opt.vcd, opt.vcd_from, opt.vcd_to, opt.vcd_modules, period, &sink.released, &sink.t_release);
-    sc_core::sc_start();  // until the read-back sink sees frame_done
+    // Until the read-back sink sees frame_done (it pauses the simulation there), in slices of 2^22
+    // clocks: a slice in which nothing moved anywhere is a deadlock, reported instead of hanging.
+    uint64_t last = ~uint64_t(0);
+    while (!sink.done) {
+      sc_core::sc_start(period * double(uint64_t(1) << 22));
+      const uint64_t now = progress();
+      if (!sink.done && now == last) {
+        clk.stop();
+        if (tracer.active()) tracer.close();
+        throw Error("cycle model: the pipeline made no progress for 2^22 clocks (internal error)");
+      }
+      last = now;
+    }
     const auto w1 = std::chrono::steady_clock::now();
     clk.stop();  // an idle processor schedules nothing
     const double c1 = thread_cpu_seconds();
