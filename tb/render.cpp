@@ -86,6 +86,7 @@ RenderResult render(const RenderOptions& opt) {
   fast::Result res;
   cycle::Result cyc;
   uint64_t pipeline_cycles = 0;
+  uint32_t passes = 1;
   if (opt.model == "cycle") {
     bus::elaborate();  // both SystemC tops are built before the first sc_start
     cycle::Options co;
@@ -101,6 +102,7 @@ RenderResult render(const RenderOptions& opt) {
     res.seconds = cyc.wall_seconds;
     res.threads = 1;
     pipeline_cycles = cyc.cycles_stream;
+    passes = cyc.passes;
   } else {
     res = fast::run(fr.regs, sc.stream.view(), rr.fb, opt.threads);
     // The pipeline's cycle cost (tlm): one strip vertex per clock per processor (so a strip
@@ -113,6 +115,12 @@ RenderResult render(const RenderOptions& opt) {
     constexpr uint64_t FILL = 7;  // measured on the cycle model: cycles - vertices at N_sub = 1
     const uint64_t work = k.triangles_in + 2 * sc.stream.stats.strips - k.triangles_split + child_cycles;
     pipeline_cycles = (work + uint64_t(opt.units) - 1) / uint64_t(opt.units) + FILL;
+    // A frame larger than the on-chip frame-buffer RAM is rendered in bands of whole even rows,
+    // the stream replayed for each (docs/hw.md): the same passes as the cycle model.
+    const uint32_t ws = uint32_t(rr.fb.ws()), hs = uint32_t(rr.fb.hs());
+    const uint32_t rows = std::min<uint32_t>(hs, (cycle::fb_capacity_samples() / ws) & ~1u);
+    passes = rows ? (hs + rows - 1) / rows : 1;
+    pipeline_cycles *= passes;
   }
   const dp::Counters& c = res.counters;
   bus::FrameTiming ft;
@@ -121,7 +129,7 @@ RenderResult render(const RenderOptions& opt) {
     // at its measured (cycle) or modelled (tlm) rate.
     to.bits_per_triangle = sc.stream.stats.bits_per_triangle();
     to.triangles_per_clock = pipeline_cycles ? double(c.triangles_in) / double(pipeline_cycles) / opt.units : 0.0;
-    const uint64_t stream_bytes = (sc.stream.stats.bits + 7) / 8;
+    const uint64_t stream_bytes = (sc.stream.stats.bits + 7) / 8 * passes;  // once per frame-buffer pass
     const uint64_t fb_bytes = uint64_t(rr.fb.key.size()) * 8;
     ft = bus::simulate_frame(bus_spec, stream_bytes, fb_bytes, to);
   }
@@ -174,6 +182,7 @@ RenderResult render(const RenderOptions& opt) {
     j["bits_per_triangle"] = sc.stream.stats.bits_per_triangle();
     j["bus_seconds"] = ft.bus_seconds;
     j["pipeline_cycles"] = pipeline_cycles;
+    j["fb_passes"] = passes;
     j["pipeline_seconds"] = double(pipeline_cycles) / (opt.clock_mhz * 1e6);
     j["frame_seconds"] = ft.frame_seconds;
     j["fps"] = ft.fps;
