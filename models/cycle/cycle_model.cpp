@@ -232,6 +232,9 @@ struct Bench : BenchBase {
     if (total >= (uint64_t(1) << 32)) throw Error("cycle model: frames of 2^32 samples or more are not supported");
     // Passes: bands of an even number of whole rows that fit the RAM (or the requested tile).
     const uint32_t ws = uint32_t(2 * regs.half_w), hs = uint32_t(2 * regs.half_h);
+    if (uint32_t(fb.ws()) != ws || uint32_t(fb.hs()) != hs)
+      throw Error("cycle model: the frame buffer is " + std::to_string(fb.ws()) + " x " + std::to_string(fb.hs()) +
+                  " samples, the frame registers say " + std::to_string(ws) + " x " + std::to_string(hs));
     const uint32_t want = opt.fb_tile_samples ? opt.fb_tile_samples : hw::FB_CAPACITY_SAMPLES;
     if (want > hw::FB_CAPACITY_SAMPLES)
       throw Error("cycle model: the frame-buffer tile can hold at most " + std::to_string(hw::FB_CAPACITY_SAMPLES) +
