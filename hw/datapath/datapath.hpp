@@ -42,9 +42,12 @@ struct VertexIndex {
 // (Fills s in place: building a temporary and copying it costs the fast model a store-forwarding
 // stall per vertex.)
 PTP_HOT void stage1(const FrameRegs& g, const int32_t v[3], VertexState& s) {
-  const int64_t r0 = (int64_t(v[0]) << R.frac_bits) - g.h[0];
-  const int64_t r1 = (int64_t(v[1]) << R.frac_bits) - g.h[1];
-  const int64_t r2 = (int64_t(v[2]) << R.frac_bits) - g.h[2];
+  // (a multiply, not a shift: a left shift of a negative value is undefined before C++20; the
+  // compiler emits the same shift)
+  constexpr int64_t ONE = int64_t(1) << R.frac_bits;
+  const int64_t r0 = int64_t(v[0]) * ONE - g.h[0];
+  const int64_t r1 = int64_t(v[1]) * ONE - g.h[1];
+  const int64_t r2 = int64_t(v[2]) * ONE - g.h[2];
   s.r[0] = r0;
   s.r[1] = r1;
   s.r[2] = r2;
