@@ -369,19 +369,22 @@ def check(hw_dir, quiet=False):
 
 # ---- self test: each kind of violation planted in a copy of hw/ must be caught -----------------
 PLANTS = [
-    ("P1", "modules/vertex_unit.hpp", "while (true) {", "while (true) {\n      double scale = 0.5; (void)scale;"),
-    ("P1", "modules/fact_unit.hpp", "while (true) {", "while (true) {\n      const uint32_t w = uint32_t(2.5e1);"),
-    ("P2", "modules/index_unit.hpp", "while (true) {", "while (true) {\n      int* p = new int[4]; delete[] p;"),
+    ("P1", "modules/stage.hpp", "while (true) {", "while (true) {\n      double scale = 0.5; (void)scale;"),
+    ("P1", "modules/fact_unit.hpp", "    o_.mask = 0;", "    o_.mask = 0;\n    const uint32_t w = uint32_t(2.5e1);"),
+    ("P1", "modules/vertex_unit.hpp", "    o.eop = x.eop;", "    o.eop = x.eop;\n    float gain = 1; (void)gain;"),
+    ("P2", "modules/index_unit.hpp", "    if (!o.eop) {", "    int* p = new int[4]; delete[] p;\n    if (!o.eop) {"),
     ("P2", "modules/splitter.hpp", "  void emit_children() {",
      "  void emit_children() {\n    std::vector<int> tmp; tmp.push_back(1);"),
-    ("P4", "modules/tn_unit.hpp", "while (true) {",
-     "while (true) {\n      int spin = 0; while (spin < cfg.read().regs.k_max) ++spin;"),
+    ("P4", "modules/tn_unit.hpp", "    o_.mask = h.mask;",
+     "    int spin = 0; while (spin < this->regs_.k_max) ++spin;\n    o_.mask = h.mask;"),
     ("P4", "modules/fb_writer.hpp", "      bool pulse = false;",
      "      bool pulse = false;\n      for (uint32_t z = 0; z < c.passes; ++z) pulse = false;"),
+    ("P4", "modules/decoder.hpp", "  void run() {", "  void run() {\n    for (int z = 0; z < depth_; ++z) {}"),
     ("F2", "modules/vertex_unit.hpp", "  // status registers", "  virtual int hook() { return 0; }\n  // status registers"),
     ("F1", "modules/channels.hpp", "struct FrameCfg {", "struct FrameCfg {\n  sc_dt::sc_fixed<16, 8> gain;"),
     ("P1", "modules/index_unit.hpp", "dp::ray_index_hw(o.s)", "dp::ray_index(o.s)"),
-    ("C1", "modules/vertex_unit.hpp", "    reset_signal_is(rst, true);\n", ""),
+    ("C1", "modules/stage.hpp", "    reset_signal_is(rst, true);\n", ""),
+    ("C1", "modules/decoder.hpp", "    reset_signal_is(rst, true);\n", ""),
     ("P5", "modules/splitter.hpp", "  void emit_children() {", "  void emit_children() {\n    if (!busy_) emit_children();"),
 ]
 

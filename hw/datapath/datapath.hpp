@@ -157,6 +157,33 @@ inline int grid_vertex(int i, int j, int k) {
   return j * (n + 1) - (j * (j - 1)) / 2 + i;
 }
 inline int grid_vertex_count(int k) { return ((1 << k) + 1) * ((1 << k) + 2) / 2; }
+
+// Child (i, j, down) of a depth-k split as its three grid corners (ci[q], cj[q]), in the parent's
+// winding: up (i,j)(i+1,j)(i,j+1), down (i+1,j)(i+1,j+1)(i,j+1). The SystemC splitter walks the
+// children with next_child in the order split_triangle emits them (rows j = 0.., in a row up
+// then down).
+PTP_HOT void child_corners(int i, int j, bool down, int ci[3], int cj[3]) {
+  ci[0] = down ? i + 1 : i;
+  cj[0] = j;
+  ci[1] = i + 1;
+  cj[1] = down ? j + 1 : j;
+  ci[2] = i;
+  cj[2] = j + 1;
+}
+// The child after (i, j, down) on a grid of n = 2^k rows; false after the last child.
+PTP_HOT bool next_child(int& i, int& j, bool& down, int n) {
+  if (!down && i + j + 1 < n) {
+    down = true;
+    return true;
+  }
+  down = false;
+  ++i;
+  if (i + j >= n) {
+    i = 0;
+    ++j;
+  }
+  return j < n;
+}
 inline int64_t child_count(int k) { return int64_t(1) << (2 * k); }
 
 // ---- Eqs. (7), (8): the intersection fact and the ray ------------------------------------------

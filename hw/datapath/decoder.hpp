@@ -96,4 +96,19 @@ PTP_HOT uint32_t read_strip_start(BitReader& br, const StreamFormat& f, int32_t 
 // The vertex a step references, as an index into the current triple.
 PTP_HOT int step_reference(const Step& s) { return s.ref == 0 ? 2 : (s.swap == 0 ? 0 : 1); }
 
+// The swap rule on a three-slot register file: slot[0..2] name the registers holding x0, x1, x2.
+// After a step the triple is (x0, x2, n) (swap 0) or (x2, x1, n) (swap 1); the new vertex n goes
+// into the register of the vertex that leaves (x1, or x0). Updates slot[] and returns the register
+// for n. (Read the reference vertex, slot[step_reference(s)] before the call, first: it never
+// leaves.)
+PTP_HOT int step_slots(uint32_t swap, int slot[3]) {
+  const int fresh = swap ? slot[0] : slot[1];
+  const int n0 = swap ? slot[2] : slot[0];
+  const int n1 = swap ? slot[1] : slot[2];
+  slot[0] = n0;
+  slot[1] = n1;
+  slot[2] = fresh;
+  return fresh;
+}
+
 }  // namespace ptp::dp

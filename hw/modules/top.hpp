@@ -72,6 +72,7 @@ struct Unit : sc_core::sc_module {
     index.clk(clk);
     index.rst(rst);
     index.cfg(cfg);
+    index.count_en(count_en);
     index.in_valid(v_valid);
     index.in_data(v_data);
     index.in_ready(v_ready);
@@ -94,6 +95,7 @@ struct Unit : sc_core::sc_module {
     tn.clk(clk);
     tn.rst(rst);
     tn.cfg(cfg);
+    tn.count_en(count_en);
     tn.in_valid(s_valid);
     tn.in_hdr(s_hdr);
     for (int q = 0; q < LANES; ++q) tn.in_lane[q](s_lane[q]);

@@ -266,7 +266,7 @@ json tb_index(uint64_t seed, uint64_t items) {
   sc_signal<bool>& orr = *new sc_signal<bool>("or");
   sc_signal<hw::StageVertex>& id = *new sc_signal<hw::StageVertex>("id");
   sc_signal<hw::StageVertex>& od = *new sc_signal<hw::StageVertex>("od");
-  dut.clk(c.clk); dut.rst(c.rst); dut.cfg(c.cfg);
+  dut.clk(c.clk); dut.rst(c.rst); dut.cfg(c.cfg); dut.count_en(c.count_en);
   dut.in_valid(iv); dut.in_data(id); dut.in_ready(ir); dut.out_valid(ov); dut.out_data(od); dut.out_ready(orr);
   drv.clk(c.clk); drv.rst(c.rst); drv.valid(iv); drv.data(id); drv.ready(ir);
   mon.clk(c.clk); mon.rst(c.rst); mon.valid(ov); mon.data(od); mon.ready(orr);
@@ -583,7 +583,7 @@ json tb_tn(uint64_t seed, uint64_t items) {
   sc_signal<hw::SplitHeader>& ih = *new sc_signal<hw::SplitHeader>("ih");
   sc_vector<sc_signal<hw::TriLane>>& il = *new sc_vector<sc_signal<hw::TriLane>>("il", L);
   sc_signal<hw::TBundle<L>>& od = *new sc_signal<hw::TBundle<L>>("od");
-  dut.clk(c.clk); dut.rst(c.rst); dut.cfg(c.cfg);
+  dut.clk(c.clk); dut.rst(c.rst); dut.cfg(c.cfg); dut.count_en(c.count_en);
   dut.in_valid(iv); dut.in_hdr(ih); dut.in_ready(ir); dut.out_valid(ov); dut.out_data(od); dut.out_ready(orr);
   for (int q = 0; q < L; ++q) {
     dut.in_lane[q](il[q]);

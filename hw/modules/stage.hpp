@@ -1,0 +1,111 @@
+#pragma once
+// One pipeline register stage with the valid/ready handshake of docs/hw.md, written once: every
+// block of Fig. 3 between the stream decoder and the frame-buffer writer (vertex unit, index unit,
+// splitter, t/normal unit, intersection-fact unit) is this clocked wrapper around its own per-block
+// transform. The wrapper owns the handshake; the block owns the datapath between the registers.
+//
+// A clock of the wrapper (one SC_CTHREAD on the rising edge, synchronous reset):
+//   1. the output register was taken if out_valid && out_ready (then it is free);
+//   2. an input arrived if in_ready && in_valid;
+//   3. if the output register is free: a block still working on an earlier item (the splitter
+//      issuing children) continues it; else the skid buffer's item, else the arriving item, goes
+//      through the block's transform (which may or may not fill the output register);
+//      an arrival not used in this clock goes to the one-entry skid buffer;
+//   4. in_ready for the next edge = the skid buffer is empty (a registered ready: nothing
+//      combinational crosses a block boundary, and back-pressure stalls instead of dropping).
+// Output signals are written only when they change.
+//
+// The block D (CRTP: struct D : Stage<D>) provides
+//   void reset_block()           its reset section (status registers, state); regs_ is loaded
+//   void latch()                 copy the input signals into its skid register
+//   bool accept(bool from_skid)  the transform of the skid's item or the input signals' item:
+//                                writes the output signals and returns true if it filled the
+//                                output register
+//   bool busy()                  (optional) an earlier item still needs clocks; then
+//   bool resume()                continues it (returns true if it filled the output register)
+// and its own data ports (a block's payload may be one signal or a header and lane signals).
+#include <systemc>
+
+#include "hw/modules/channels.hpp"
+
+namespace ptp::hw {
+
+template <class D>
+struct Stage : sc_core::sc_module {
+  sc_core::sc_in<bool> clk;
+  sc_core::sc_in<bool> rst;
+  sc_core::sc_in<FrameCfg> cfg;
+  sc_core::sc_in<bool> count_en;  // counters count only during the frame's first pass
+
+  sc_core::sc_in<bool> in_valid;
+  sc_core::sc_out<bool> in_ready;
+  sc_core::sc_out<bool> out_valid;
+  sc_core::sc_in<bool> out_ready;
+
+  StageActivity act;  // status registers: transfers, stalls, idle clocks
+
+  SC_HAS_PROCESS(Stage);
+  explicit Stage(sc_core::sc_module_name n) : sc_core::sc_module(n) {
+    SC_CTHREAD(run, clk.pos());
+    reset_signal_is(rst, true);
+  }
+
+  // Defaults for blocks that finish every item in the clock that accepts it.
+  bool busy() const { return false; }
+  bool resume() { return false; }
+
+ protected:
+  dp::FrameRegs regs_;  // the frame registers, stable from reset to frame_done
+
+ public:
+  void run() {
+    D& d = static_cast<D&>(*this);
+    bool rdy = true, hold_v = false, out_v = false;
+    act.clear();
+    in_ready.write(true);
+    out_valid.write(false);
+    bool ov_q = false, rdy_q = true;  // what the output signals hold (written only on a change)
+    regs_ = cfg.read().regs;
+    d.reset_block();
+    wait();
+    while (true) {
+      if (out_v && out_ready.read()) {
+        out_v = false;
+        ++act.out;
+      }
+      const bool arrived = rdy && in_valid.read();
+      if (arrived) ++act.in;
+      if (out_v) ++act.stall;
+      bool used = false;
+      if (!out_v) {
+        if (d.busy()) {
+          out_v = d.resume();
+        } else if (hold_v) {
+          out_v = d.accept(true);
+          hold_v = false;
+        } else if (arrived) {
+          out_v = d.accept(false);
+          used = true;
+        } else {
+          ++act.idle;
+        }
+      }
+      if (arrived && !used) {
+        d.latch();
+        hold_v = true;
+      }
+      rdy = !hold_v;
+      if (out_v != ov_q) {
+        out_valid.write(out_v);
+        ov_q = out_v;
+      }
+      if (rdy != rdy_q) {
+        in_ready.write(rdy);
+        rdy_q = rdy;
+      }
+      wait();
+    }
+  }
+};
+
+}  // namespace ptp::hw
