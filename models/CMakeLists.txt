@@ -16,3 +16,6 @@ target_link_libraries(ptp_bus PUBLIC ptp_systemc nlohmann_json::nlohmann_json)
 add_executable(ptp_bench_bus bus/bench_bus.cpp)
 target_link_libraries(ptp_bench_bus PRIVATE ptp_bus)
 set_target_properties(ptp_bench_bus PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+
+# models/exact: the exact Embree reference and the error metrics (docs/accuracy.md)
+add_subdirectory(exact)

@@ -12,5 +12,8 @@ set_target_properties(ptp PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR
 # ptp tables (docs/bus.md)
 target_sources(ptp_tb PRIVATE tables.cpp)
 target_link_libraries(ptp_tb PUBLIC ptp_bus)
+# ptp compare and render --reference: the exact Embree reference (docs/accuracy.md)
+target_sources(ptp_tb PRIVATE compare.cpp)
+target_link_libraries(ptp_tb PUBLIC ptp_exact)
 # ptp sweep (docs/sweep.md)
 target_sources(ptp_tb PRIVATE sweep.cpp plot.cpp)

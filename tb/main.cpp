@@ -8,6 +8,7 @@
 
 #include "models/util/error.hpp"
 #include "tb/bench_core.hpp"
+#include "tb/compare.hpp"
 #include "tb/render.hpp"
 #include "tb/sweep.hpp"
 #include "tb/tables.hpp"
@@ -61,6 +62,11 @@ int main(int argc, char** argv) {
   render->add_option("--max-triangles", ro.scene.max_triangles, "refuse UTS larger than this")
       ->capture_default_str();
   render->add_flag("--quiet", ro.quiet, "print nothing on success");
+  render->add_option("--reference", ro.reference, "render with Embree instead: exact-uts | classic | truth (docs/accuracy.md)");
+  render->add_option("--compare", ro.compare_to, "add error metrics against exact-uts | classic | truth");
+  render->add_option("--truth-factor", ro.truth_factor, "truth: refine to L_max/factor (default: 4, or 2 if too large)");
+  render->add_option("--peer-speed", ro.peer_speed, "time the fast model against Embree build+trace, best of N");
+  render->add_option("--diff-png", ro.diff_png, "difference images PREFIX_{coverage,depth,normal}.png");
   render->add_option("--bus", ro.bus, "tlm/cycle: bus NAME (agp8x, pcie16, pcie32, ddr533x2, ddr2-800x2, fbdimm667) or FILE.json")
       ->capture_default_str();
   render->add_option("--timing", ro.timing, "tlm/cycle: bus timing style lt | at")->capture_default_str();
@@ -100,6 +106,13 @@ int main(int argc, char** argv) {
   bench->add_option("--threads", bo.threads, "0: one per core")->capture_default_str();
   bench->add_option("--repeat", bo.repeat, "runs; the best is reported")->capture_default_str();
   bench->add_option("--json", bo.json, "result as JSON");
+
+  ptp::CompareOptions cmpo;
+  CLI::App* cmp = app.add_subcommand("compare", "error metrics between two frame buffers A (model) and B (reference)");
+  cmp->add_option("A", cmpo.a, "frame buffer under test (.fb of ptp render --fb)")->required();
+  cmp->add_option("B", cmpo.b, "reference frame buffer (.fb)")->required();
+  cmp->add_option("--json", cmpo.json, "metrics as JSON");
+  cmp->add_option("--diff-png", cmpo.diff_png, "difference images PREFIX_{coverage,depth,normal}.png");
 
   ptp::TablesOptions to;
   CLI::App* tables = app.add_subcommand("tables", "Tables 1 and 2 of the paper: computed, simulated, paper");
@@ -161,6 +174,8 @@ int main(int argc, char** argv) {
     } else if (*bench) {
       const nlohmann::json j = ptp::bench_core(bo);
       std::cout << ptp::format_summary(j);
+    } else if (*cmp) {
+      std::cout << ptp::format_summary(ptp::compare_files(cmpo));
     } else if (*tables) {
       ptp::run_tables(to);
     } else if (*sweep) {

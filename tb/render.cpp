@@ -13,6 +13,7 @@
 #include "models/fast/fast_model.hpp"
 #include "models/util/atomic_file.hpp"
 #include "models/util/error.hpp"
+#include "tb/compare.hpp"
 #include "tb/image.hpp"
 
 namespace ptp {
@@ -57,6 +58,7 @@ RenderResult render(const RenderOptions& opt) {
   }
   if (!opt.vcd.empty() && opt.model != "cycle") throw Error("--vcd needs --model cycle");
   if (opt.threads < 0) throw Error("--threads must be >= 0 (0 = one per core)");
+  validate_exact_options(opt);
   if (opt.near && (!std::isfinite(*opt.near) || *opt.near < 0))
     throw Error("--near must be a non-negative distance (got " + std::to_string(*opt.near) + ")");
   host::CameraSpec cam = opt.cam;
@@ -212,6 +214,9 @@ RenderResult render(const RenderOptions& opt) {
     if (!opt.vcd.empty()) j["vcd"] = opt.vcd;
   }
 
+  // --reference / --compare / --peer-speed: Embree (tb/compare.hpp); a reference replaces rr.fb
+  const nlohmann::json exact_j = exact_hook(opt, sc, fr, rr.fb);
+  for (auto it = exact_j.begin(); it != exact_j.end(); ++it) j[it.key()] = it.value();
   if (!opt.png.empty()) {
     write_png(shade(rr.fb, sc.stream.xf.rot, fr.f_w, fr.y_w, fr.z_w), opt.png);
     j["png"] = opt.png;

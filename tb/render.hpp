@@ -38,6 +38,12 @@ struct RenderOptions {
   int k_max = 6;
   std::optional<double> near;   // unset: D_min / 8
   bool quiet = false;
+  // The exact Embree reference (tb/compare.hpp, docs/accuracy.md)
+  std::string reference;        // exact-uts | classic | truth: --png/--fb write Embree's frame
+  std::string compare_to;       // exact-uts | classic | truth: metrics of the written frame against it
+  double truth_factor = 0.0;    // truth: refine to L_max / factor (0: 4, or 2 if 4 is too large)
+  int peer_speed = 0;           // > 0: fast model against Embree build+trace, best of this many
+  std::string diff_png;         // prefix of the difference images
 };
 
 struct RenderResult {

@@ -58,8 +58,9 @@ Geometry classic_geometry(const host::SceneOptions& scene);
 Geometry truth_geometry(const host::SceneOptions& scene, const host::UtsParams& uts, std::size_t uts_triangles,
                         double factor = 0.0, std::size_t max_triangles = 40000000);
 
-// Geometry for a variant (uts from the prepared stream; classic and truth from the scene options;
-// a .uts file has no source mesh: classic and truth then throw ptp::Error).
+// Geometry for a variant (uts from the prepared stream; classic and truth from the scene options,
+// i.e. scene.mesh or, when it is empty, the default scene: a caller rendering a .uts file has no
+// source mesh and must refuse classic and truth itself).
 Geometry make_geometry(Variant v, const host::PreparedScene& sc, const host::SceneOptions& scene,
                        double truth_factor = 0.0);
 
@@ -115,8 +116,9 @@ class Scene {
   double build_seconds() const;
   std::size_t triangles() const;
 
+  struct Impl;  // (public only so Embree's C error callback can name it)
+
  private:
-  struct Impl;
   std::unique_ptr<Impl> impl_;
 };
 

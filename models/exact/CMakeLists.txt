@@ -1,0 +1,5 @@
+# models/exact: the Embree reference, sample buffers, δ_P and the error metrics (docs/accuracy.md)
+find_package(embree 3 REQUIRED)
+add_library(ptp_exact STATIC exact.cpp metrics.cpp)
+target_include_directories(ptp_exact PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(ptp_exact PUBLIC ptp_host ptp_models embree nlohmann_json::nlohmann_json Threads::Threads)
