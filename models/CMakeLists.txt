@@ -17,5 +17,8 @@ add_executable(ptp_bench_bus bus/bench_bus.cpp)
 target_link_libraries(ptp_bench_bus PRIVATE ptp_bus)
 set_target_properties(ptp_bench_bus PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 
+# models/cost: operation counts, the classic BVH caster (docs/opcount.md)
+add_subdirectory(cost)
+
 # models/exact: the exact Embree reference and the error metrics (docs/accuracy.md)
 add_subdirectory(exact)

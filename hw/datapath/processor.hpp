@@ -25,6 +25,12 @@ struct Counters {
   uint64_t t_saturations = 0;      // t exceeded format T (an overflow, stage "t")
   uint64_t vertices_stage1 = 0;    // stage-1 evaluations (strip vertices + split grid vertices)
   int max_depth = 0;               // deepest split seen
+  // Event counts the operation counts need (models/cost, docs/opcount.md); the fast model fills
+  // them (the cycle model's registers do not):
+  uint64_t split_vertices = 0;           // split grid vertices (child_vertex + ray_index each)
+  uint64_t culled_degenerate_split = 0;  // ... of culled_degenerate: asked for a split (k >= 1)
+  uint64_t unsplit_fact_passes = 0;      // unsplit triangles for which eq. (7) held
+  uint64_t normals_coded = 0;            // normal_code evaluations (triangles with >= 1 write)
 
   uint64_t triangles_unsplit() const {
     return triangles_in - culled_near - culled_degenerate - triangles_split;
@@ -42,6 +48,10 @@ struct Counters {
     hits += o.hits;
     t_saturations += o.t_saturations;
     vertices_stage1 += o.vertices_stage1;
+    split_vertices += o.split_vertices;
+    culled_degenerate_split += o.culled_degenerate_split;
+    unsplit_fact_passes += o.unsplit_fact_passes;
+    normals_coded += o.normals_coded;
     if (o.max_depth > max_depth) max_depth = o.max_depth;
   }
 };
@@ -78,6 +88,7 @@ PTP_HOT void emit_triangle(const FrameRegs& g, const VertexState* s[3], const Ve
   const uint32_t t = t_param(*s[m], g.t_shift, &sat);
   if (sat) ++n.t_saturations;
   ++n.hits;
+  n.normals_coded += normal.code == 0;
   sink(addr, fb_key(t, normal.get()));
 }
 
@@ -96,6 +107,7 @@ __attribute__((noinline)) void split_triangle(const FrameRegs& g, const VertexSt
       scratch.idx[q] = ray_index(scratch.s[q]);
     }
   n.vertices_stage1 += uint64_t(grid_vertex_count(k));
+  n.split_vertices += uint64_t(grid_vertex_count(k));
   n.split_children += uint64_t(child_count(k));
   for (int j = 0; j < nn; ++j)
     for (int i = 0; i + j < nn; ++i) {
@@ -127,6 +139,7 @@ PTP_HOT void process_triangle_uncounted(const FrameRegs& g, const int32_t* va, c
     // The normal unit runs beside stages 3-4; its zero flag (degenerate triangle) only matters
     // when a write would happen, so it is looked at only then.
     if (!intersects(ia, ib, ic)) return;
+    ++n.unsplit_fact_passes;
     const Cross cross = face_cross(va, vb, vc);
     if (cross.zero()) { ++n.culled_degenerate; return; }
     LazyNormal code{cross};
@@ -135,7 +148,7 @@ PTP_HOT void process_triangle_uncounted(const FrameRegs& g, const int32_t* va, c
     return;
   }
   const Cross cross = face_cross(va, vb, vc);
-  if (cross.zero()) { ++n.culled_degenerate; return; }  // nothing to split
+  if (cross.zero()) { ++n.culled_degenerate; ++n.culled_degenerate_split; return; }  // nothing to split
   if (limited) ++n.split_limited;
   LazyNormal code{cross};
   split_triangle(g, sa, sb, sc, k, code, scratch, n, sink);
