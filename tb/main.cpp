@@ -7,6 +7,7 @@
 #include <CLI/CLI.hpp>
 
 #include "models/util/error.hpp"
+#include "tb/bench.hpp"
 #include "tb/bench_core.hpp"
 #include "tb/compare.hpp"
 #include "tb/render.hpp"
@@ -147,6 +148,24 @@ int main(int argc, char** argv) {
   sweep->add_option("--collect", so.collect, "only build sweep.csv and the plots of DIR (after a job list ran)");
   sweep->add_flag("--quiet", so.quiet, "no progress bar or summary");
 
+  ptp::OpcountOptions oco;
+  std::string oc_scenes = "default", oc_nsub = "1,4,16,64,256";
+  CLI::App* opcount = app.add_subcommand("opcount", "operation counts: the pipeline against a classic BVH ray caster (Table 3, eq. 21, Fig. 2)");
+  opcount->add_option("--scenes", oc_scenes, "comma list of default | mesh file")->capture_default_str();
+  opcount->add_option("--supersample", oc_nsub, "comma list of N_sub (S <= 16; 32x32 is formula only)")->capture_default_str();
+  opcount->add_option("--width", oco.width, "pixels (even)")->capture_default_str();
+  opcount->add_option("--height", oco.height, "pixels (even)")->capture_default_str();
+  opcount->add_option("--fov", oco.fov_deg, "horizontal field of view, degrees")->capture_default_str();
+  opcount->add_option("--max-rays", oco.max_rays, "classic rays traced per point (a uniform sample beyond)")->capture_default_str();
+  opcount->add_option("--max-split", oco.k_max, "deepest Sierpinski split k_max")->capture_default_str();
+  opcount->add_option("--threads", oco.threads, "0: one per core")->capture_default_str();
+  bool oc_no_uts = false;
+  opcount->add_flag("--no-classic-uts", oc_no_uts, "do not trace the UTS with the classic caster");
+  opcount->add_option("--json", oco.json, "everything as JSON");
+  opcount->add_option("--csv", oco.csv, "one row per scene and supersampling degree");
+  opcount->add_option("--png", oco.png, "K_op plot like Fig. 2 (also STEM_alu.png, STEM_mult.png)");
+  opcount->add_flag("--quiet", oco.quiet, "no table on stdout");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -176,6 +195,12 @@ int main(int argc, char** argv) {
       std::cout << ptp::format_summary(j);
     } else if (*cmp) {
       std::cout << ptp::format_summary(ptp::compare_files(cmpo));
+    } else if (*opcount) {
+      oco.scenes = ptp::sweep::parse_list("--scenes", oc_scenes);
+      oco.n_sub = ptp::sweep::parse_int_list("--supersample", oc_nsub);
+      oco.classic_uts = !oc_no_uts;
+      if (oco.threads < 0) throw ptp::Error("--threads must be >= 0 (0 = one per core)");
+      ptp::run_opcount(oco);
     } else if (*tables) {
       ptp::run_tables(to);
     } else if (*sweep) {

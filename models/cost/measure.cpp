@@ -6,6 +6,7 @@
 #include <thread>
 
 #include "host/default_scene.hpp"
+#include "host/uts.hpp"
 #include "models/util/error.hpp"
 
 namespace ptp::cost {
@@ -50,8 +51,7 @@ host::Mesh uts_world_mesh(const host::PreparedScene& sc) {
   m.triangles.reserve(tris.size());
   for (const auto& t : tris) {
     const uint32_t b = uint32_t(m.positions.size());
-    for (int k = 0; k < 3; ++k)
-      m.positions.push_back(xf.origin + xf.delta_l * (xf.rot * glm::dvec3(t[k][0], t[k][1], t[k][2])));
+    for (int k = 0; k < 3; ++k) m.positions.push_back(host::grid_to_world(xf, t[k].data()));
     m.triangles.push_back({b, b + 1, b + 2});
   }
   return m;
