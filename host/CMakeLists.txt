@@ -5,6 +5,7 @@ add_library(ptp_host STATIC
   uts_file.cpp
   mesh.cpp
   default_scene.cpp
-  scene.cpp)
+  scene.cpp
+  cull.cpp)
 target_include_directories(ptp_host PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(ptp_host PUBLIC ptp_models glm::glm OpenMeshCore OpenSSL::Crypto)

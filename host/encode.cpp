@@ -96,12 +96,9 @@ struct Emit {
   uint64_t chunk_tris = 0, chunk_strips = 0, chunk_bit = 0;
   uint64_t header_pos = 0;  // where the current strip's length field is
   uint32_t steps = 0;
-  static constexpr uint64_t CHUNK_TRIANGLES = 1 << 14;
-
   const int32_t* P(uint32_t v) const { return gm.v[v].data(); }
 
   void start(uint32_t a, uint32_t b, uint32_t c) {
-    if (chunk_tris >= CHUNK_TRIANGLES) close_chunk();
     header_pos = bw.pos;
     steps = 0;
     bw.put(0, dp::STRIP_LEN_BITS);  // patched when the strip ends
@@ -162,6 +159,75 @@ struct Emit {
 }  // namespace
 
 EncodedStream encode(const GridMesh& gm, int n_off) {
+  EncodeOptions o;
+  o.n_off = n_off;
+  return encode(gm, o);
+}
+
+namespace {
+glm::dvec3 unit_face_normal(const int32_t* a, const int32_t* b, const int32_t* c) {
+  const glm::dvec3 u(double(b[0]) - a[0], double(b[1]) - a[1], double(b[2]) - a[2]);
+  const glm::dvec3 v(double(c[0]) - a[0], double(c[1]) - a[1], double(c[2]) - a[2]);
+  const glm::dvec3 n = glm::cross(u, v);
+  const double l = glm::length(n);
+  return l > 0.0 ? n / l : glm::dvec3(0.0);
+}
+
+// Connected patches of at most `cap` triangles whose face normals lie within the cone of the
+// seed's; the next seed is taken next to the previous patch so patches tile the surface in order.
+std::vector<std::vector<uint32_t>> grow_patches(const GridMesh& gm, const std::vector<uint32_t>& nbr, uint32_t cap,
+                                                double cone_deg) {
+  const std::size_t nt = gm.tri.size();
+  std::vector<glm::dvec3> nf(nt);
+  for (std::size_t t = 0; t < nt; ++t)
+    nf[t] = unit_face_normal(gm.v[gm.tri[t][0]].data(), gm.v[gm.tri[t][1]].data(), gm.v[gm.tri[t][2]].data());
+  const double cos_cone = std::cos(cone_deg * M_PI / 180.0);
+  std::vector<uint32_t> patch_of(nt, NONE);
+  std::vector<std::vector<uint32_t>> patches;
+  std::vector<uint32_t> frontier;  // unassigned neighbours of finished patches: the next seeds
+  std::size_t scan = 0;
+  while (true) {
+    uint32_t seed = NONE;
+    while (!frontier.empty() && seed == NONE) {
+      const uint32_t t = frontier.back();
+      frontier.pop_back();
+      if (patch_of[t] == NONE) seed = t;
+    }
+    while (seed == NONE && scan < nt) {
+      if (patch_of[scan] == NONE) seed = uint32_t(scan);
+      ++scan;
+    }
+    if (seed == NONE) break;
+    const uint32_t id = uint32_t(patches.size());
+    patches.emplace_back();
+    std::vector<uint32_t>& p = patches.back();
+    const glm::dvec3 axis = nf[seed];
+    const bool any = glm::dot(axis, axis) > 0.0;
+    patch_of[seed] = id;
+    p.push_back(seed);
+    for (std::size_t head = 0; head < p.size(); ++head) {  // breadth first: round, compact patches
+      const uint32_t t = p[head];
+      for (int k = 0; k < 3; ++k) {
+        const uint32_t u = nbr[3 * t + k];
+        if (u == NONE || patch_of[u] != NONE) continue;
+        const bool fits_cone = !any || glm::dot(nf[u], nf[u]) == 0.0 || glm::dot(nf[u], axis) >= cos_cone;
+        if (fits_cone && p.size() < cap) {
+          patch_of[u] = id;
+          p.push_back(u);
+        } else {
+          frontier.push_back(u);
+        }
+      }
+    }
+  }
+  return patches;
+}
+}  // namespace
+
+EncodedStream encode(const GridMesh& gm, const EncodeOptions& opt) {
+  const int n_off = opt.n_off;
+  if (opt.chunk_triangles < 1) throw Error("chunk size must be at least one triangle");
+  if (!(opt.cone_deg > 0.0 && opt.cone_deg <= 180.0)) throw Error("chunk normal cone must lie in (0, 180] degrees");
   if (n_off < dp::N_OFF_MIN || n_off > dp::N_OFF_MAX)
     throw Error("offset bits must lie in " + std::to_string(dp::N_OFF_MIN) + ".." + std::to_string(dp::N_OFF_MAX));
   EncodedStream es;
@@ -196,23 +262,38 @@ EncodedStream encode(const GridMesh& gm, int n_off) {
   const std::size_t nt = T.size();
   Walker wk{T, nbr};
 
+  es.closed = nt > 0 && std::find(nbr.begin(), nbr.end(), NONE) == nbr.end();
+  if (es.closed) {  // the sign of the enclosed volume says whether the winding points outwards
+    double vol = 0.0;
+    for (const auto& t : T) {
+      const glm::dvec3 a(gm.v[t[0]][0], gm.v[t[0]][1], gm.v[t[0]][2]), b(gm.v[t[1]][0], gm.v[t[1]][1], gm.v[t[1]][2]),
+          c(gm.v[t[2]][0], gm.v[t[2]][1], gm.v[t[2]][2]);
+      vol += glm::dot(a, glm::cross(b, c));
+    }
+    es.orientation = vol > 0.0 ? 1 : vol < 0.0 ? -1 : 0;
+  }
+
+  // Chunks: normal-coherent patches; the strip walk stays inside the current patch.
+  const std::vector<std::vector<uint32_t>> patches = grow_patches(gm, nbr, opt.chunk_triangles, opt.cone_deg);
+  std::vector<uint32_t> patch_of(nt, NONE);
+  for (uint32_t p = 0; p < patches.size(); ++p)
+    for (uint32_t t : patches[p]) patch_of[t] = p;
+  uint32_t cur_patch = 0;
   std::vector<char> visited(nt, 0);
   std::vector<uint8_t> degree(nt, 0);
   std::vector<std::vector<uint32_t>> bucket(4);
+  auto same = [&](uint32_t t, uint32_t u) { return u != NONE && patch_of[u] == patch_of[t]; };
   for (std::size_t t = 0; t < nt; ++t) {
     uint8_t d = 0;
-    for (int k = 0; k < 3; ++k) d += nbr[3 * t + k] != NONE;
+    for (int k = 0; k < 3; ++k) d += same(uint32_t(t), nbr[3 * t + k]);
     degree[t] = d;
   }
-  for (int d = 3; d >= 0; --d)
-    for (std::size_t t = nt; t-- > 0;)
-      if (degree[t] == d) bucket[std::size_t(d)].push_back(uint32_t(t));
-  auto free_nbr = [&](uint32_t u) { return u != NONE && !visited[u]; };
+  auto free_nbr = [&](uint32_t u) { return u != NONE && !visited[u] && patch_of[u] == cur_patch; };
   auto visit = [&](uint32_t t) {
     visited[t] = 1;
     for (int k = 0; k < 3; ++k) {
       const uint32_t u = nbr[3 * t + k];
-      if (u != NONE && !visited[u] && degree[u] > 0) {
+      if (same(t, u) && !visited[u] && degree[u] > 0) {
         --degree[u];
         bucket[degree[u]].push_back(u);
       }
@@ -221,8 +302,14 @@ EncodedStream encode(const GridMesh& gm, int n_off) {
 
   es.words.assign(1024, 0);
   Emit em{gm, f, BitWriter{es.words}, es};
+  for (cur_patch = 0; cur_patch < patches.size(); ++cur_patch) {
+  const std::vector<uint32_t>& members = patches[cur_patch];
+  for (auto& bk : bucket) bk.clear();
+  for (int d = 3; d >= 0; --d)
+    for (std::size_t i = members.size(); i-- > 0;)
+      if (degree[members[i]] == d) bucket[std::size_t(d)].push_back(members[i]);
   std::size_t done = 0;
-  while (done < nt) {
+  while (done < members.size()) {
     // Start: an unvisited triangle with the fewest unvisited neighbours.
     uint32_t start = NONE;
     for (auto& bk : bucket) {
@@ -274,10 +361,78 @@ EncodedStream encode(const GridMesh& gm, int n_off) {
     }
     em.end_strip();
   }
-  em.close_chunk();
+  em.close_chunk();  // one chunk per patch
+  }
   es.stats.bits = em.bw.pos;
   es.words.resize(((es.stats.bits + 63) >> 6) + 1);  // payload + one zero padding word
+  es.bounds = chunk_bounds(es.view());
   return es;
+}
+
+bool ChunkBounds::operator==(const ChunkBounds& o) const {
+  return std::memcmp(lo, o.lo, sizeof lo) == 0 && std::memcmp(hi, o.hi, sizeof hi) == 0 &&
+         std::memcmp(axis, o.axis, sizeof axis) == 0 && cos_half == o.cos_half && bits == o.bits;
+}
+
+namespace {
+// Calls fn(triangle) for every triangle of chunk c in stream order (grid vertices, winding order).
+template <class Fn>
+void for_each_triangle(const dp::StreamView& s, uint64_t c, Fn&& fn) {
+  dp::BitReader br{s.words, s.chunks[c].bit};
+  for (uint64_t st = 0; st < s.chunks[c].strips; ++st) {
+    if (br.pos + uint64_t(dp::STRIP_LEN_BITS) > s.bits) throw Error("stream ends inside a strip header");
+    int32_t x[3][3];
+    const uint32_t steps = dp::read_strip_start(br, s.fmt, x);
+    std::array<std::array<int32_t, 3>, 3> t;
+    for (int k = 0; k < 3; ++k)
+      for (int q = 0; q < 3; ++q) t[k][q] = x[k][q];
+    fn(t);
+    for (uint32_t i = 0; i < steps; ++i) {
+      const dp::Step stp = dp::read_step(br, s.fmt);
+      const auto r = t[dp::step_reference(stp)];
+      std::array<int32_t, 3> n{r[0] + stp.d[0], r[1] + stp.d[1], r[2] + stp.d[2]};
+      if (stp.swap == 0) t = {t[0], t[2], n};
+      else t = {t[2], t[1], n};
+      fn(t);
+    }
+    if (br.pos > s.bits) throw Error("stream ends inside a strip");
+  }
+}
+}  // namespace
+
+std::vector<ChunkBounds> chunk_bounds(const dp::StreamView& s) {
+  std::vector<ChunkBounds> out(s.n_chunks);
+  std::vector<glm::dvec3> normals;
+  for (uint64_t c = 0; c < s.n_chunks; ++c) {
+    ChunkBounds& b = out[c];
+    b.bits = (c + 1 < s.n_chunks ? s.chunks[c + 1].bit : s.bits) - s.chunks[c].bit;
+    bool first = true;
+    normals.clear();
+    glm::dvec3 sum(0.0);
+    for_each_triangle(s, c, [&](const std::array<std::array<int32_t, 3>, 3>& t) {
+      for (const auto& v : t)
+        for (int q = 0; q < 3; ++q) {
+          b.lo[q] = first ? v[q] : std::min(b.lo[q], v[q]);
+          b.hi[q] = first ? v[q] : std::max(b.hi[q], v[q]);
+          if (q == 2) first = false;
+        }
+      const glm::dvec3 n = unit_face_normal(t[0].data(), t[1].data(), t[2].data());
+      if (glm::dot(n, n) > 0.0) {
+        normals.push_back(n);
+        sum += n;
+      }
+    });
+    const double l = glm::length(sum);
+    if (normals.empty() || !(l > 1e-9)) continue;  // no cone: never culled by facing
+    for (int q = 0; q < 3; ++q) b.axis[q] = float(sum[q] / l);
+    const glm::dvec3 a(b.axis[0], b.axis[1], b.axis[2]);
+    const double al = glm::length(a);
+    double cmin = 1.0;
+    for (const glm::dvec3& n : normals) cmin = std::min(cmin, glm::dot(n, a) / al);
+    // Rounded outwards: the float cone must still hold every normal.
+    b.cos_half = std::max(-1.f, float(cmin - 1e-6));
+  }
+  return out;
 }
 
 std::vector<std::array<std::array<int32_t, 3>, 3>> decode_triangles(const dp::StreamView& s) {
@@ -285,27 +440,8 @@ std::vector<std::array<std::array<int32_t, 3>, 3>> decode_triangles(const dp::St
   uint64_t total = 0;
   for (uint64_t c = 0; c < s.n_chunks; ++c) total += s.chunks[c].triangles;
   out.reserve(total);
-  for (uint64_t c = 0; c < s.n_chunks; ++c) {
-    dp::BitReader br{s.words, s.chunks[c].bit};
-    for (uint64_t st = 0; st < s.chunks[c].strips; ++st) {
-      if (br.pos + uint64_t(dp::STRIP_LEN_BITS) > s.bits) throw Error("stream ends inside a strip header");
-      int32_t x[3][3];
-      const uint32_t steps = dp::read_strip_start(br, s.fmt, x);
-      std::array<std::array<int32_t, 3>, 3> t;
-      for (int k = 0; k < 3; ++k)
-        for (int q = 0; q < 3; ++q) t[k][q] = x[k][q];
-      out.push_back(t);
-      for (uint32_t i = 0; i < steps; ++i) {
-        const dp::Step stp = dp::read_step(br, s.fmt);
-        const auto r = t[dp::step_reference(stp)];
-        std::array<int32_t, 3> n{r[0] + stp.d[0], r[1] + stp.d[1], r[2] + stp.d[2]};
-        if (stp.swap == 0) t = {t[0], t[2], n};
-        else t = {t[2], t[1], n};
-        out.push_back(t);
-      }
-      if (br.pos > s.bits) throw Error("stream ends inside a strip");
-    }
-  }
+  for (uint64_t c = 0; c < s.n_chunks; ++c)
+    for_each_triangle(s, c, [&](const std::array<std::array<int32_t, 3>, 3>& t) { out.push_back(t); });
   return out;
 }
 

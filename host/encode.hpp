@@ -38,22 +38,53 @@ struct EncodeStats {
   double mean_strip_triangles() const { return strips ? double(triangles) / double(strips) : 0.0; }
 };
 
+// What the host knows of a chunk to decide, before the bus, whether it can matter to the frame
+// (issue 8, docs/stream.md "Chunks"): the grid bounding box of its vertices, a cone holding the
+// unit face normals of its non-degenerate triangles (axis, cosine of the half angle; cos = -1 when
+// the chunk has no usable normal), and its payload length.
+struct ChunkBounds {
+  int32_t lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0};
+  float axis[3] = {0.f, 0.f, 0.f};
+  float cos_half = -1.f;
+  uint64_t bits = 0;
+  bool operator==(const ChunkBounds& o) const;
+};
+
+// How the encoder cuts the surface into chunks: connected patches grown from a seed triangle over
+// manifold edges while every face normal stays within `cone_deg` of the seed's, up to
+// `chunk_triangles` triangles. Strips never cross a chunk boundary.
+struct EncodeOptions {
+  int n_off = 6;
+  uint32_t chunk_triangles = 4096;
+  double cone_deg = 15.0;
+};
+
 struct EncodedStream {
   dp::StreamFormat fmt;
   std::vector<uint64_t> words;            // payload + one zero padding word
   std::vector<dp::ChunkEntry> chunks;
+  std::vector<ChunkBounds> bounds;        // one per chunk
+  bool closed = false;      // every edge manifold and consistently wound (no boundary)
+  int orientation = 0;      // closed only: +1 normals point out (positive volume), -1 in, 0 unknown
   EncodeStats stats;
   ObjectTransform xf;
   double radius = 0.0;
   dp::StreamView view() const {
     return {words.data(), stats.bits, fmt, chunks.data(), uint64_t(chunks.size())};
   }
-  std::size_t bytes() const { return words.size() * 8 + chunks.size() * sizeof(dp::ChunkEntry); }
+  std::size_t bytes() const {
+    return words.size() * 8 + chunks.size() * (sizeof(dp::ChunkEntry) + sizeof(ChunkBounds));
+  }
 };
 
 // Generalized strips over consistently oriented manifold edges (non-manifold and inconsistently
 // wound edges end a strip) and their encoding with n_off-bit offsets.
 EncodedStream encode(const GridMesh& gm, int n_off);
+EncodedStream encode(const GridMesh& gm, const EncodeOptions& opt);
+
+// The bounds of every chunk, from the decoded stream (what the encoder stores and what the .uts
+// reader checks the stored table against). Throws ptp::Error on a malformed stream.
+std::vector<ChunkBounds> chunk_bounds(const dp::StreamView& s);
 
 // Every triangle of the stream in order, as grid vertices in winding order (for round trips,
 // --dump-uts and the reference renderer). Throws ptp::Error on a malformed stream.

@@ -54,7 +54,11 @@ PreparedScene prepare_scene(const SceneOptions& opt, const CameraSpec& cam) {
   sc.quant_max_error = gm.quant_max_error;
   sc.quant_rms_error = gm.quant_rms_error;
   const int n_off = opt.offset_bits > 0 ? opt.offset_bits : int(std::lround(std::log2(double(opt.m)))) + 1;
-  sc.stream = encode(gm, n_off);
+  EncodeOptions eo;
+  eo.n_off = n_off;
+  eo.chunk_triangles = opt.chunk_triangles;
+  eo.cone_deg = opt.chunk_cone_deg;
+  sc.stream = encode(gm, eo);
   sc.prep_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return sc;
 }

@@ -18,6 +18,8 @@ struct SceneOptions {
   std::size_t max_triangles = 100000000;
   RefineOptions refine{true, 60.0};  // normal-based (PN edge curves) by default
   int offset_bits = 0;       // n_off of the stream; 0: log2(M) + 1
+  uint32_t chunk_triangles = 4096;  // largest chunk (the unit of culling), triangles
+  double chunk_cone_deg = 15.0;     // widest normal cone of a chunk (host/encode.hpp)
 };
 
 struct PreparedScene {

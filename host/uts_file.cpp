@@ -14,6 +14,7 @@ namespace {
 constexpr char MAGIC[8] = {'P', 'T', 'P', 'U', 'T', 'S', '\0', '\n'};
 constexpr uint32_t HEADER_BYTES = 512;
 constexpr std::size_t NAME_BYTES = 64;
+constexpr uint64_t CHUNK_BYTES = 64;  // entry (3 x uint64) + bounds (6 x int32) + cone (4 x float32)
 
 struct Writer {
   std::vector<unsigned char> b;
@@ -21,6 +22,7 @@ struct Writer {
   void u64(uint64_t v) { for (int i = 0; i < 8; ++i) b.push_back((unsigned char)(v >> (8 * i))); }
   void i32(int32_t v) { u32(uint32_t(v)); }
   void f64(double v) { uint64_t u; std::memcpy(&u, &v, 8); u64(u); }
+  void f32(float v) { uint32_t u; std::memcpy(&u, &v, 4); u32(u); }
   void vec(const glm::dvec3& v) { f64(v.x); f64(v.y); f64(v.z); }
 };
 struct Reader {
@@ -32,6 +34,7 @@ struct Reader {
   uint64_t u64() { need(8); uint64_t v = 0; for (int i = 0; i < 8; ++i) v |= uint64_t(p[pos + i]) << (8 * i); pos += 8; return v; }
   int32_t i32() { return int32_t(u32()); }
   double f64() { const uint64_t u = u64(); double v; std::memcpy(&v, &u, 8); return v; }
+  float f32() { const uint32_t u = u32(); float v; std::memcpy(&v, &u, 4); return v; }
   glm::dvec3 vec() { glm::dvec3 v; v.x = f64(); v.y = f64(); v.z = f64(); return v; }
 };
 
@@ -48,7 +51,8 @@ void sha256(const unsigned char* data, std::size_t n, unsigned char out[32]) {
 void write_uts(const PreparedScene& sc, const std::string& path) {
   const EncodedStream& es = sc.stream;
   Writer w;
-  w.b.reserve(HEADER_BYTES + es.chunks.size() * 24 + es.words.size() * 8 + 32);
+  w.b.reserve(HEADER_BYTES + es.chunks.size() * CHUNK_BYTES + es.words.size() * 8 + 32);
+  if (es.bounds.size() != es.chunks.size()) throw Error("internal: chunk bounds missing");
   for (char c : MAGIC) w.b.push_back((unsigned char)c);
   w.u32(UTS_VERSION);
   w.u32(HEADER_BYTES);
@@ -81,9 +85,19 @@ void write_uts(const PreparedScene& sc, const std::string& path) {
   std::string name = sc.name.substr(0, NAME_BYTES - 1);
   name.resize(NAME_BYTES, '\0');
   w.b.insert(w.b.end(), name.begin(), name.end());
+  w.u32(es.closed ? 1 : 0);
+  w.i32(es.orientation);
   if (w.b.size() > HEADER_BYTES) throw Error("internal: .uts header overflow");
   w.b.resize(HEADER_BYTES, 0);
-  for (const auto& c : es.chunks) { w.u64(c.bit); w.u64(c.strips); w.u64(c.triangles); }
+  for (std::size_t i = 0; i < es.chunks.size(); ++i) {
+    const dp::ChunkEntry& c = es.chunks[i];
+    const ChunkBounds& b = es.bounds[i];
+    w.u64(c.bit); w.u64(c.strips); w.u64(c.triangles);
+    for (int q = 0; q < 3; ++q) w.i32(b.lo[q]);
+    for (int q = 0; q < 3; ++q) w.i32(b.hi[q]);
+    for (int q = 0; q < 3; ++q) w.f32(b.axis[q]);
+    w.f32(b.cos_half);
+  }
   const uint64_t nwords = (es.stats.bits + 63) >> 6;
   for (uint64_t i = 0; i < nwords; ++i) w.u64(es.words[i]);
   unsigned char md[32];
@@ -129,12 +143,13 @@ PreparedScene read_uts(std::istream& in, const std::string& path) {
   const uint64_t nchunks = r.u64();
   // Sizes first: they say whether the checksum can even be where it should be.
   const uint64_t nwords = (es.stats.bits + 63) >> 6;
-  if (nchunks > size / 24 || nwords > size / 8 || uint64_t(HEADER_BYTES) + nchunks * 24 + nwords * 8 + 32 != size)
+  if (nchunks > size / CHUNK_BYTES || nwords > size / 8 ||
+      uint64_t(HEADER_BYTES) + nchunks * CHUNK_BYTES + nwords * 8 + 32 != size)
     throw Error(path + ": .uts file size does not match its header (truncated or corrupt)");
   EVP_MD_CTX* ctx = EVP_MD_CTX_new();
   EVP_DigestInit_ex(ctx, EVP_sha256(), nullptr);
   EVP_DigestUpdate(ctx, head.data(), head.size());
-  std::vector<uint64_t> table(3 * nchunks);
+  std::vector<uint64_t> table(CHUNK_BYTES / 8 * nchunks);
   es.words.assign(nwords + 1, 0);  // + the zero padding word the decoder may touch
   const bool ok_table = bool(in.read(reinterpret_cast<char*>(table.data()), std::streamsize(table.size() * 8)));
   const bool ok_words = ok_table && bool(in.read(reinterpret_cast<char*>(es.words.data()), std::streamsize(nwords * 8)));
@@ -151,7 +166,18 @@ PreparedScene read_uts(std::istream& in, const std::string& path) {
   if (std::memcmp(want, got, 32) != 0) throw Error(path + ": .uts checksum mismatch (the file is corrupt)");
   static_assert(sizeof(dp::ChunkEntry) == 24, "chunk entries are three uint64");
   es.chunks.resize(nchunks);
-  for (uint64_t c = 0; c < nchunks; ++c) es.chunks[c] = {table[3 * c], table[3 * c + 1], table[3 * c + 2]};
+  es.bounds.resize(nchunks);
+  for (uint64_t c = 0; c < nchunks; ++c) {
+    const uint64_t* e = &table[CHUNK_BYTES / 8 * c];
+    es.chunks[c] = {e[0], e[1], e[2]};
+    const unsigned char* bb = reinterpret_cast<const unsigned char*>(e + 3);
+    Reader br{bb, 40, 0, path};
+    ChunkBounds& b = es.bounds[c];
+    for (int q = 0; q < 3; ++q) b.lo[q] = br.i32();
+    for (int q = 0; q < 3; ++q) b.hi[q] = br.i32();
+    for (int q = 0; q < 3; ++q) b.axis[q] = br.f32();
+    b.cos_half = br.f32();
+  }
   es.xf.delta_l = r.f64();
   es.xf.origin = r.vec();
   for (int c = 0; c < 3; ++c) for (int rr = 0; rr < 3; ++rr) es.xf.rot[c][rr] = r.f64();
@@ -169,12 +195,26 @@ PreparedScene read_uts(std::istream& in, const std::string& path) {
   es.stats.restarts_length = r.u64();
   sc.name.assign(reinterpret_cast<const char*>(head.data() + r.pos), NAME_BYTES);
   sc.name = sc.name.c_str();
+  r.pos += NAME_BYTES;
+  const uint32_t closed = r.u32();
+  es.orientation = r.i32();
+  if (closed > 1 || es.orientation < -1 || es.orientation > 1 || (!closed && es.orientation != 0))
+    throw Error(path + ": .uts header holds an invalid closed/orientation flag");
+  es.closed = closed == 1;
   if (!(es.xf.delta_l > 0) || !std::isfinite(es.xf.delta_l) || !(d_min > 0) || !(gamma > 0) || !(l_max > 0) ||
       !std::isfinite(es.radius) || !(es.radius >= 0) || sc.uts.m < 2)
     throw Error(path + ": .uts header holds invalid parameters");
   try {
     sc.uts = make_uts_params(d_min, gamma, sc.uts.m, size_l, sc.area);
     validate_stream(es.view(), es.stats.strips, es.stats.triangles);
+    // The host culls by these bounds before the bus: a table that lied would drop visible
+    // triangles, so it must be exactly what the stream holds.
+    const std::vector<ChunkBounds> want_bounds = chunk_bounds(es.view());
+    for (uint64_t c = 0; c < nchunks; ++c) {
+      es.bounds[c].bits = want_bounds[c].bits;
+      if (!(es.bounds[c] == want_bounds[c]))
+        throw Error("chunk " + std::to_string(c) + "'s bounds do not match its triangles");
+    }
   } catch (const Error& e) {
     throw Error(path + ": " + e.what());
   }

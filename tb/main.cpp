@@ -37,6 +37,10 @@ int main(int argc, char** argv) {
   render->add_option("--uts", ro.uts, "prepared .uts file (from ptp prepare) instead of --mesh");
   render->add_option("--dump-uts", ro.dump_uts, "write the rendered triangles (world coordinates) as PLY");
   render->add_option("--offset-bits", ro.scene.offset_bits, "bits of an offset component (default log2(M)+1)");
+  render->add_option("--chunk-triangles", ro.scene.chunk_triangles, "largest chunk of the stream (the unit of culling)")
+      ->capture_default_str();
+  render->add_option("--chunk-cone", ro.scene.chunk_cone_deg, "widest normal cone of a chunk, degrees")
+      ->capture_default_str();
   std::string refine_r = "pn";
   render->add_option("--refine", refine_r, "UTS refinement: pn (normal-based, default) or flat")->capture_default_str();
   render->add_option("--width", ro.cam.width, "image width in pixels (even)")->capture_default_str();
@@ -63,6 +67,9 @@ int main(int argc, char** argv) {
   render->add_option("--max-triangles", ro.scene.max_triangles, "refuse UTS larger than this")
       ->capture_default_str();
   render->add_flag("--quiet", ro.quiet, "print nothing on success");
+  bool no_cull = false, no_backface = false;
+  render->add_flag("--no-cull", no_cull, "send every chunk (no frustum or back-face culling before the bus)");
+  render->add_flag("--no-backface", no_backface, "keep frustum culling but send back-facing chunks");
   render->add_option("--reference", ro.reference, "render with Embree instead: exact-uts | classic | truth (docs/accuracy.md)");
   render->add_option("--compare", ro.compare_to, "add error metrics against exact-uts | classic | truth");
   render->add_option("--truth-factor", ro.truth_factor, "truth: refine to L_max/factor (default: 4, or 2 if too large)");
@@ -90,6 +97,10 @@ int main(int argc, char** argv) {
   prep->add_option("--gamma", po.scene.gamma, "angular error gamma, radians (default: one pixel)");
   prep->add_option("--m", po.scene.m, "vertex positioning coefficient M (eq. 17)")->capture_default_str();
   prep->add_option("--offset-bits", po.scene.offset_bits, "bits of an offset component (default log2(M)+1)");
+  prep->add_option("--chunk-triangles", po.scene.chunk_triangles, "largest chunk of the stream (the unit of culling)")
+      ->capture_default_str();
+  prep->add_option("--chunk-cone", po.scene.chunk_cone_deg, "widest normal cone of a chunk, degrees")
+      ->capture_default_str();
   prep->add_option("--refine", refine_p, "pn (normal-based, default) or flat")->capture_default_str();
   prep->add_option("--width", po.cam.width, "pixels (for the default gamma and D_min)")->capture_default_str();
   prep->add_option("--height", po.cam.height, "pixels")->capture_default_str();
@@ -183,6 +194,8 @@ int main(int argc, char** argv) {
     } else if (*render) {
       ro.scene.refine = refine_mode("--refine", refine_r);
       if (render->count("--near")) ro.near = near_opt;
+      ro.cull = !no_cull;
+      ro.cull_backface = !no_backface;
       if (!eye.empty()) ro.eye = parse_vec3("--eye", eye);
       if (!look.empty()) ro.look_at = parse_vec3("--look-at", look);
       if (!view.empty()) ro.view = parse_vec3("--view", view);

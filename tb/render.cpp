@@ -6,6 +6,7 @@
 
 #include <glm/geometric.hpp>
 
+#include "host/cull.hpp"
 #include "host/uts_file.hpp"
 #include "models/bus/bus_spec.hpp"
 #include "models/bus/frame_timing.hpp"
@@ -79,6 +80,13 @@ RenderResult render(const RenderOptions& opt) {
   fo.k_max = opt.k_max;
   fo.object_radius = sc.stream.radius;
   const host::Frame fr = host::make_frame(cam, sc.stream.xf, fo);
+  // Skip what the frame cannot use before it crosses the bus (host/cull.hpp).
+  host::CullOptions cull_opt;
+  cull_opt.frustum = opt.cull;
+  cull_opt.backface = opt.cull && opt.cull_backface;
+  const host::CulledStream culled = host::cull_chunks(sc.stream, fr, fo.near, cull_opt);
+  const host::CullStats& cs = culled.stats;
+  const dp::StreamView view = culled.view(sc.stream);
 
   RenderResult rr;
   rr.fb.reset(cam.width, cam.height, fr.S);
@@ -99,14 +107,14 @@ RenderResult render(const RenderOptions& opt) {
     co.vcd_from = opt.vcd_from;
     co.vcd_to = opt.vcd_to;
     co.vcd_modules = opt.vcd_modules;
-    cyc = cycle::run(fr.regs, sc.stream.view(), rr.fb, co);
+    cyc = cycle::run(fr.regs, view, rr.fb, co);
     res.counters = cyc.counters;
     res.seconds = cyc.wall_seconds;
     res.threads = 1;
     pipeline_cycles = cyc.cycles_stream;
     passes = cyc.passes;
   } else {
-    res = fast::run(fr.regs, sc.stream.view(), rr.fb, opt.threads);
+    res = fast::run(fr.regs, view, rr.fb, opt.threads);
     // The pipeline's cycle cost (tlm): one strip vertex per clock per processor (so a strip
     // start costs two clocks more than a step), a split's children issued `lanes` per clock,
     // plus the pipeline's fill. It leaves out the frame-buffer write conflicts of splits (see
@@ -115,7 +123,7 @@ RenderResult render(const RenderOptions& opt) {
     const uint64_t lanes = uint64_t(std::max(1, opt.lanes));
     const uint64_t child_cycles = (k.split_children + lanes - 1) / lanes;
     constexpr uint64_t FILL = 7;  // measured on the cycle model: cycles - vertices at N_sub = 1
-    const uint64_t work = k.triangles_in + 2 * sc.stream.stats.strips - k.triangles_split + child_cycles;
+    const uint64_t work = k.triangles_in + 2 * cs.strips_sent - k.triangles_split + child_cycles;
     pipeline_cycles = (work + uint64_t(opt.units) - 1) / uint64_t(opt.units) + FILL;
     // A frame larger than the on-chip frame-buffer RAM is rendered in bands of whole even rows,
     // the stream replayed for each (docs/hw.md): the same passes as the cycle model.
@@ -131,7 +139,7 @@ RenderResult render(const RenderOptions& opt) {
     // at its measured (cycle) or modelled (tlm) rate.
     to.bits_per_triangle = sc.stream.stats.bits_per_triangle();
     to.triangles_per_clock = pipeline_cycles ? double(c.triangles_in) / double(pipeline_cycles) / opt.units : 0.0;
-    const uint64_t stream_bytes = (sc.stream.stats.bits + 7) / 8 * passes;  // once per frame-buffer pass
+    const uint64_t stream_bytes = cs.bytes_sent() * passes;  // the chunks sent, once per frame-buffer pass
     const uint64_t fb_bytes = uint64_t(rr.fb.key.size()) * 8;
     ft = bus::simulate_frame(bus_spec, stream_bytes, fb_bytes, to);
   }
@@ -161,7 +169,24 @@ RenderResult render(const RenderOptions& opt) {
   j["near"] = fo.near;
   j["triangles_in"] = c.triangles_in;
   j["triangles_processed"] = c.triangles_processed();
-  j["triangles_culled"] = {{"near", c.culled_near}, {"degenerate", c.culled_degenerate}};
+  j["triangles_culled"] = {{"near", c.culled_near},
+                           {"degenerate", c.culled_degenerate},
+                           {"frustum", cs.triangles_frustum},
+                           {"backface", cs.triangles_backface}};
+  j["cull"] = {{"frustum", cull_opt.frustum},
+               {"backface", cull_opt.backface},
+               {"backface_applied", cs.backface_applied},
+               {"closed_surface", sc.stream.closed},
+               {"chunks", cs.chunks},
+               {"chunks_sent", cs.chunks_sent},
+               {"chunks_frustum", cs.chunks_frustum},
+               {"chunks_backface", cs.chunks_backface},
+               {"triangles_stream", cs.triangles},
+               {"triangles_sent", cs.triangles_sent},
+               {"sent_fraction", cs.triangles ? double(cs.triangles_sent) / double(cs.triangles) : 0.0},
+               {"stream_bytes", cs.bytes()},
+               {"stream_bytes_sent", cs.bytes_sent()}};
+  j["bus_bytes_saved"] = (cs.bytes() - cs.bytes_sent()) * passes;
   j["triangles_split"] = c.triangles_split;
   j["split_children"] = c.split_children;
   j["split_limited"] = c.split_limited;

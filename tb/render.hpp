@@ -37,6 +37,8 @@ struct RenderOptions {
   int threads = 0;
   int k_max = 6;
   std::optional<double> near;   // unset: D_min / 8
+  bool cull = true;             // skip chunks the frame cannot use (--no-cull: off)
+  bool cull_backface = true;    // ... including back-facing chunks of closed surfaces (--no-backface)
   bool quiet = false;
   // The exact Embree reference (tb/compare.hpp, docs/accuracy.md)
   std::string reference;        // exact-uts | classic | truth: --png/--fb write Embree's frame

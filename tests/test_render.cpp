@@ -54,7 +54,11 @@ TEST_CASE("render the default scene: picture, frame buffer, summary", "[render]"
   const uint64_t in = j["triangles_in"], near = j["triangles_culled"]["near"],
                  degen = j["triangles_culled"]["degenerate"], split = j["triangles_split"];
   CHECK(in > 100000);
-  CHECK(in == j["uts"]["triangles"].get<uint64_t>());
+  // the stream's triangles are either sent (and enter the processor) or culled before the bus
+  CHECK(in == j["cull"]["triangles_sent"].get<uint64_t>());
+  CHECK(in + j["triangles_culled"]["frustum"].get<uint64_t>() + j["triangles_culled"]["backface"].get<uint64_t>() ==
+        j["uts"]["triangles"].get<uint64_t>());
+  CHECK(j["triangles_culled"]["backface"].get<uint64_t>() > 0);  // the knot is closed
   CHECK(j["uts"]["stream"]["bits_per_triangle"].get<double>() > 0);
   CHECK(j["triangles_processed"].get<uint64_t>() == in - near - degen - split + j["split_children"].get<uint64_t>());
   // the picture has both background and surface

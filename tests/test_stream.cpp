@@ -187,7 +187,17 @@ TEST_CASE("round trip on the default scene; eq. (1) holds with the quantisation 
   const host::EncodedStream es = host::encode(gm, 6);
   check_round_trip(gm, es);
   CHECK(es.stats.restarts_offset == 0);
-  CHECK(es.stats.bits_per_triangle() < 21.0);  // 20 bits a step + strip starts
+  // Chunks for culling end strips at patch boundaries: measured 23.7 bits at this small view
+  // (22.0 at 1024x768). Without chunking (one patch of everything) the strips alone cost 20 bits a
+  // step plus the starts.
+  CHECK(es.stats.bits_per_triangle() < 25.0);
+  host::EncodeOptions whole;
+  whole.chunk_triangles = 1u << 24;
+  whole.cone_deg = 180.0;
+  const host::EncodedStream es1 = host::encode(gm, whole);
+  check_round_trip(gm, es1);
+  CHECK(es1.chunks.size() == 1);
+  CHECK(es1.stats.bits_per_triangle() < 21.0);
   // every decoded edge <= L_max + sqrt(3) dl (each vertex moves <= sqrt(3)/2 dl)
   const double slack = (32.0 + std::sqrt(3.0)) * (32.0 + std::sqrt(3.0));
   CHECK(longest_decoded_edge(es) * longest_decoded_edge(es) <= slack);
