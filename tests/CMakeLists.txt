@@ -96,3 +96,11 @@ ptp_cli_fails(sweep_collect_nothing "cannot open" sweep --collect /nonexistent/d
 # ptp_property: the fixed-vs-double property test at any length (scripts/property_run.sh)
 add_executable(ptp_property property_main.cpp)
 target_link_libraries(ptp_property PRIVATE ptp_host ptp_models)
+
+# The exact reference and ptp compare (docs/accuracy.md): bad input fails before any work.
+ptp_cli_fails(compare_missing "cannot open frame buffer" compare /nonexistent/a.fb /nonexistent/b.fb)
+ptp_cli_fails(compare_needs_two "required|B" compare only_one.fb)
+ptp_cli_fails(reference_unknown "unknown reference" render --reference bogus)
+ptp_cli_fails(reference_needs_source "needs the source surface" render --uts x.uts --compare truth)
+ptp_cli_fails(diff_png_needs_pair "needs --reference or --compare" render --diff-png d)
+ptp_cli_fails(truth_factor_small "truth-factor" render --compare truth --truth-factor 0.5)

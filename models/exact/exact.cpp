@@ -420,11 +420,6 @@ FrameBuffer to_fb(const SampleBuffer& sb, const FrameBuffer& like, const glm::dm
 
 // ---- δ_P ------------------------------------------------------------------------------------------
 namespace {
-struct Winner {
-  uint64_t key = dp::FB_EMPTY;
-  int64_t r[3] = {0, 0, 0};  // r = V_vm - h of the winning write (format R)
-};
-
 // r of the nearest vertex of the write the datapath made at `addr` with key `key` for the triangle
 // whose stage-1 states are sa, sb, sc (the splitter's children enumerated as dp::split_triangle
 // does, every decision by the datapath's own functions).
@@ -471,79 +466,98 @@ bool find_vm(const dp::FrameRegs& g, const dp::VertexState& sa, const dp::Vertex
 }
 }  // namespace
 
+struct TriangleProbe::Impl {
+  const host::Frame& fr;
+  dp::SplitScratch scratch, scratch2;
+  dp::Counters n;
+  std::vector<std::pair<uint32_t, uint64_t>> writes;
+  double hq[3];
+  explicit Impl(const host::Frame& f) : fr(f) {
+    const double frac = std::ldexp(1.0, -dp::R.frac_bits);
+    for (int q = 0; q < 3; ++q) hq[q] = double(f.regs.h[q]) * frac;
+  }
+};
+
+TriangleProbe::TriangleProbe(const host::Frame& fr) : impl_(new Impl(fr)) {}
+TriangleProbe::~TriangleProbe() = default;
+const dp::Counters& TriangleProbe::counters() const { return impl_->n; }
+
+void TriangleProbe::run(const std::array<std::array<int32_t, 3>, 3>& tri, std::vector<ProbeWrite>& out) {
+  Impl& L = *impl_;
+  const host::Frame& fr = L.fr;
+  const dp::FrameRegs& g = fr.regs;
+  const int32_t* v[3] = {tri[0].data(), tri[1].data(), tri[2].data()};
+  dp::VertexState s[3];
+  dp::VertexIndex ix[3];
+  for (int k = 0; k < 3; ++k) {
+    dp::stage1(g, v[k], s[k]);
+    ix[k] = s[k].l >= g.l_near ? dp::ray_index(s[k]) : dp::VertexIndex{0, 0};  // as dp::load_vertex
+  }
+  L.writes.clear();
+  auto sink = [&](uint32_t addr, uint64_t key) { L.writes.emplace_back(addr, key); };
+  dp::process_triangle(g, v[0], v[1], v[2], s[0], s[1], s[2], ix[0], ix[1], ix[2], L.scratch, L.n, sink);
+  const double frac = std::ldexp(1.0, -dp::R.frac_bits);
+  for (const auto& w : L.writes) {
+    int64_t r[3];
+    if (!find_vm(g, s[0], s[1], s[2], w.first, w.second, L.scratch2, r))
+      throw Error("delta_p: a datapath write could not be traced to its nearest vertex (internal error)");
+    ProbeWrite pw;
+    pw.addr = w.first;
+    pw.key = w.second;
+    // V_vm on the grid = h (as loaded, format H) + r; then to world.
+    const glm::dvec3 grid(L.hq[0] + double(r[0]) * frac, L.hq[1] + double(r[1]) * frac, L.hq[2] + double(r[2]) * frac);
+    pw.vm = fr.xf.origin + fr.xf.delta_l * (fr.xf.rot * grid);
+    const int col = int(w.first % uint32_t(fr.ws)), row = int(w.first / uint32_t(fr.ws));
+    pw.delta_p = angle_between(fr.ray_dir(col, row), pw.vm - fr.cam.eye);
+    out.push_back(pw);
+  }
+}
+
 DeltaP delta_p(const host::Frame& fr, const std::vector<std::array<std::array<int32_t, 3>, 3>>& tris, int threads,
                bool keep_per_sample) {
-  const dp::FrameRegs& g = fr.regs;
   const std::size_t n_samples = std::size_t(fr.ws) * fr.hs;
   const int nt = thread_count(threads);
+  struct Winner {
+    uint64_t key = dp::FB_EMPTY;
+    double delta_p = 0.0;
+  };
   std::vector<std::vector<Winner>> win;
   win.assign(std::size_t(nt), std::vector<Winner>(n_samples));
-  struct Local {
-    dp::SplitScratch scratch, scratch2;
-    std::vector<std::pair<uint32_t, uint64_t>> writes;
-    dp::Counters n;
-  };
-  std::vector<Local> local;
-  local.resize(std::size_t(nt));
-  std::atomic<bool> lost{false};
+  std::vector<std::unique_ptr<TriangleProbe>> probe;
+  std::vector<std::vector<ProbeWrite>> out(static_cast<std::size_t>(nt));
+  for (int t = 0; t < nt; ++t) probe.emplace_back(new TriangleProbe(fr));
   parallel_for(tris.size(), 4096, nt, [&](int ti, std::size_t i) {
-    Local& L = local[std::size_t(ti)];
+    std::vector<ProbeWrite>& o = out[std::size_t(ti)];
+    o.clear();
+    probe[std::size_t(ti)]->run(tris[i], o);
     std::vector<Winner>& W = win[std::size_t(ti)];
-    const int32_t* v[3] = {tris[i][0].data(), tris[i][1].data(), tris[i][2].data()};
-    dp::VertexState s[3];
-    dp::VertexIndex ix[3];
-    for (int k = 0; k < 3; ++k) {
-      dp::stage1(g, v[k], s[k]);
-      ix[k] = s[k].l >= g.l_near ? dp::ray_index(s[k]) : dp::VertexIndex{0, 0};  // as dp::load_vertex
-    }
-    L.writes.clear();
-    auto sink = [&](uint32_t addr, uint64_t key) { L.writes.emplace_back(addr, key); };
-    dp::process_triangle(g, v[0], v[1], v[2], s[0], s[1], s[2], ix[0], ix[1], ix[2], L.scratch, L.n, sink);
-    for (const auto& w : L.writes) {
-      Winner& x = W[w.first];
-      if (w.second >= x.key) continue;
-      int64_t r[3];
-      if (!find_vm(g, s[0], s[1], s[2], w.first, w.second, L.scratch2, r)) {
-        lost = true;
-        continue;
-      }
-      x.key = w.second;
-      for (int q = 0; q < 3; ++q) x.r[q] = r[q];
-    }
+    for (const ProbeWrite& w : o)
+      if (w.key < W[w.addr].key) W[w.addr] = {w.key, w.delta_p};
   });
-  if (lost) throw Error("delta_p: a datapath write could not be traced to its nearest vertex (internal error)");
   for (int t = 1; t < nt; ++t)
     for (std::size_t i = 0; i < n_samples; ++i)
       if (win[std::size_t(t)][i].key < win[0][i].key) win[0][i] = win[std::size_t(t)][i];
   const std::vector<Winner>& W = win[0];
 
-  DeltaP out;
-  out.gamma_sample = 2.0 * std::atan(0.5 * fr.p_sub);
-  out.bound = std::sqrt(2.0) * out.gamma_sample;
-  out.keys.resize(n_samples);
-  if (keep_per_sample) out.per_sample.assign(n_samples, std::numeric_limits<float>::quiet_NaN());
+  DeltaP res;
+  res.gamma_sample = 2.0 * std::atan(0.5 * fr.p_sub);
+  res.bound = std::sqrt(2.0) * res.gamma_sample;
+  res.keys.resize(n_samples);
+  if (keep_per_sample) res.per_sample.assign(n_samples, std::numeric_limits<float>::quiet_NaN());
   std::vector<double> all;
-  const double frac = std::ldexp(1.0, -dp::R.frac_bits);
-  const double hq[3] = {double(g.h[0]) * frac, double(g.h[1]) * frac, double(g.h[2]) * frac};
   for (std::size_t i = 0; i < n_samples; ++i) {
-    out.keys[i] = W[i].key;
+    res.keys[i] = W[i].key;
     if (W[i].key == dp::FB_EMPTY) continue;
-    const int col = int(i % std::size_t(fr.ws)), row = int(i / std::size_t(fr.ws));
-    // V_vm on the grid = h (as loaded, format H) + r; then to world.
-    const glm::dvec3 grid(hq[0] + double(W[i].r[0]) * frac, hq[1] + double(W[i].r[1]) * frac,
-                          hq[2] + double(W[i].r[2]) * frac);
-    const glm::dvec3 vw = fr.xf.origin + fr.xf.delta_l * (fr.xf.rot * grid);
-    const double a = angle_between(fr.ray_dir(col, row), vw - fr.cam.eye);
-    all.push_back(a);
-    if (a > out.bound) ++out.over_bound;
-    if (keep_per_sample) out.per_sample[i] = float(a);
+    all.push_back(W[i].delta_p);
+    if (W[i].delta_p > res.bound) ++res.over_bound;
+    if (keep_per_sample) res.per_sample[i] = float(W[i].delta_p);
   }
-  out.samples = all.size();
+  res.samples = all.size();
   const Stat st = stat_of(all);
-  out.mean = st.mean;
-  out.p99 = st.p99;
-  out.max = st.max;
-  return out;
+  res.mean = st.mean;
+  res.p99 = st.p99;
+  res.max = st.max;
+  return res;
 }
 
 DeltaP delta_p(const host::Frame& fr, const host::EncodedStream& stream, int threads, bool keep_per_sample) {

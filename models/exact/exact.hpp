@@ -24,6 +24,7 @@
 #include "host/camera.hpp"
 #include "host/encode.hpp"
 #include "host/scene.hpp"
+#include "hw/datapath/processor.hpp"
 #include "models/fb/framebuffer.hpp"
 
 namespace ptp::exact {
@@ -153,10 +154,32 @@ struct DeltaP {
   std::vector<float> per_sample; // δ_P per sample (radians; NaN where empty)
 };
 // Over grid triangles (winding order) on the frame; threads as Options::threads.
+// (Per sample only the winning write counts; TriangleProbe gives every write of one triangle.)
 DeltaP delta_p(const host::Frame& fr, const std::vector<std::array<std::array<int32_t, 3>, 3>>& tris,
                int threads = 0, bool keep_per_sample = false);
 DeltaP delta_p(const host::Frame& fr, const host::EncodedStream& stream, int threads = 0,
                bool keep_per_sample = false);
+
+// One triangle through the datapath (dp::process_triangle, as the fast model runs it) with the
+// nearest vertex V_vm of each of its writes and that write's δ_P.
+struct ProbeWrite {
+  uint32_t addr = 0;     // sample address (dp::fb_address)
+  uint64_t key = 0;      // t << 32 | normal code, as written
+  glm::dvec3 vm{0.0};    // V_vm in world coordinates (h as loaded + r, format R)
+  double delta_p = 0.0;  // angle at the eye between the sample's ray and V_vm (radians)
+};
+class TriangleProbe {
+ public:
+  explicit TriangleProbe(const host::Frame& fr);
+  ~TriangleProbe();
+  // Appends the writes of one triangle (grid vertices in winding order). Counters accumulate.
+  void run(const std::array<std::array<int32_t, 3>, 3>& tri, std::vector<ProbeWrite>& out);
+  const dp::Counters& counters() const;
+  struct Impl;
+
+ private:
+  std::unique_ptr<Impl> impl_;
+};
 
 // ---- speed against the peer (issue 6 item 5) -------------------------------------------------
 struct PeerSpeed {
