@@ -74,7 +74,7 @@ nlohmann::json write_diff_pngs(const exact::DiffFields& d, const std::string& pr
         heat(x, &dep.rgb[o]);
       }
       if (worst_n < 0) nrm.rgb[o + 2] = 60;
-      else heat(worst_n / 45.0, &nrm.rgb[o]);
+      else heat(worst_n / 10.0, &nrm.rgb[o]);
     }
   const std::string pc = prefix + "_coverage.png", pd = prefix + "_depth.png", pn = prefix + "_normal.png";
   write_png(cov, pc);

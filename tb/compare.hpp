@@ -23,7 +23,7 @@ nlohmann::json compare_files(const CompareOptions& opt);
 
 // Difference images at pixel resolution (each atomically): coverage (grey both, red only A, blue
 // only B, black neither, mixed over a pixel's samples), relative depth error (log scale 1e-6 ..
-// 1e-1) and normal error (0 .. 45 degrees), the worst sample of each pixel. Returns the paths.
+// 1e-1) and normal error (0 .. 10 degrees), the worst sample of each pixel. Returns the paths.
 nlohmann::json write_diff_pngs(const exact::DiffFields& d, const std::string& prefix);
 
 // Checks --reference / --compare / --truth-factor / --peer-speed before any heavy work.

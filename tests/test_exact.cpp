@@ -350,3 +350,42 @@ TEST_CASE("exact: classic and truth geometries of the default scene", "[exact]")
   CHECK_THROWS_AS(exact::truth_geometry(so, sc.uts, sc.stream.stats.triangles, 0.0, 10), Error);
   CHECK_THROWS_AS(exact::parse_variant("nope"), Error);
 }
+
+TEST_CASE("exact: the worst case of eq. (11) is (1 + sqrt 3) / 2 γ, inside sqrt 2 γ", "[exact][delta_p]") {
+  // A triangle with every edge just under L = one pixel at D: vertex A at the bounding box's low
+  // corner, B and C at 15 degrees off the axes (then |BC| = L too), the ray just inside the box's
+  // far corner, A nearest the screen. The ray is sqrt(2) cos 15° L = (1 + sqrt 3)/2 L from A:
+  // the largest distance from a vertex to a point of the bounding box of a triangle of diameter L.
+  const int W = 256, H = 192;
+  const double D = 1.0;
+  host::CameraSpec cam;
+  cam.width = W;
+  cam.height = H;
+  const double p = 2.0 * std::tan(0.5 * cam.fov_deg * M_PI / 180.0) / W;
+  const double L = D * p, dl = L / 1024.0;  // a fine grid: quantisation < 1/2000 pixel
+  const host::Frame fr = frame_at({0, 0, 0}, {0, 0, -1}, W, H, 1, dl, {0.0, 0.0, -1.0});
+  const double gamma = 2.0 * std::atan(0.5 * fr.p_sub);
+  const double s = 1.0 - 1e-3, c15 = std::cos(M_PI / 12), s15 = std::sin(M_PI / 12);
+  // screen positions in pixels; ray (N_z, N_y) = (1, 1) is at (0.5, 0.5)
+  const double ax = 0.5 + 2e-3 - s * c15, ay = ax;
+  const double scr[3][2] = {{ax, ay}, {ax + s * c15, ay + s * s15}, {ax + s * s15, ay + s * c15}};
+  const double depth[3] = {D, D * (1 + 1e-5), D * (1 + 1e-5)};  // A nearest
+  std::array<std::array<int32_t, 3>, 3> tri;
+  glm::dvec3 vw[3];
+  for (int k = 0; k < 3; ++k) {
+    const glm::dvec3 w(scr[k][0] * p * depth[k], scr[k][1] * p * depth[k], -depth[k]);
+    for (int q = 0; q < 3; ++q) tri[k][q] = int32_t(std::llround((w[q] - fr.xf.origin[q]) / dl));
+    vw[k] = host::grid_to_world(fr.xf, tri[k].data());
+  }
+  for (int k = 0; k < 3; ++k) REQUIRE(glm::length(vw[k] - vw[(k + 1) % 3]) <= L);
+  exact::TriangleProbe probe(fr);
+  std::vector<exact::ProbeWrite> w;
+  probe.run(tri, w);
+  REQUIRE(w.size() == 1);
+  const uint32_t want = uint32_t((H / 2 - 1) * W + (W / 2));  // col W/2, row H/2 - 1: ray (1, 1)
+  CHECK(w[0].addr == want);
+  const double sharp = (1.0 + std::sqrt(3.0)) / 2.0;
+  INFO("δ_P / γ = " << w[0].delta_p / gamma);
+  CHECK(w[0].delta_p / gamma > sharp * 0.99);
+  CHECK(w[0].delta_p / gamma <= std::sqrt(2.0));
+}
