@@ -5,12 +5,18 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
+#include <memory>
 #include <iostream>
 #include <sstream>
+
+#include <glm/geometric.hpp>
 
 #include "host/camera.hpp"
 #include "host/scene.hpp"
 #include "host/uts.hpp"
+#include "host/uts_file.hpp"
+#include "models/fb/framebuffer.hpp"
 #include "models/cost/measure.hpp"
 #include "models/cost/opcost.hpp"
 #include "models/exact/exact.hpp"
@@ -289,6 +295,355 @@ nlohmann::json run_opcount(const OpcountOptions& opt) {
     }
     std::cout << md.str();
   }
+  return j;
+}
+
+// ---- ptp bench ------------------------------------------------------------------------------------
+
+namespace {
+
+struct BenchRow {
+  std::string scene, model, precision;
+  int width = 0, height = 0, n_sub = 1, m = 0;
+  double seconds = std::nan(""), build_seconds = std::nan(""), prep_seconds = std::nan("");
+  uint64_t triangles = 0;
+  exact::Metrics e;
+  bool has_error = false;
+  std::string sha, note;
+};
+
+const std::vector<std::string> BENCH_COLUMNS = {
+    "scene", "width", "height", "n_sub", "model", "precision", "m", "seconds", "build_seconds", "prep_seconds",
+    "triangles", "samples", "coverage_mismatch", "depth_rel_mean", "depth_rel_p99", "normal_deg_mean",
+    "normal_deg_p99", "silhouette_px_mean", "silhouette_px_p99", "fb_sha256", "note"};
+
+std::vector<std::string> row_fields(const BenchRow& r) {
+  auto f = [](double v) { return fmt(v, 6); };
+  const bool e = r.has_error;
+  return {r.scene, std::to_string(r.width), std::to_string(r.height), std::to_string(r.n_sub), r.model,
+          r.precision, r.m ? std::to_string(r.m) : "", f(r.seconds), f(r.build_seconds), f(r.prep_seconds),
+          std::to_string(r.triangles), e ? std::to_string(r.e.samples) : "",
+          e ? f(r.e.mismatch_fraction()) : "", e ? f(r.e.depth_rel.mean) : "", e ? f(r.e.depth_rel.p99) : "",
+          e ? f(r.e.normal_two_sided_deg.mean) : "", e ? f(r.e.normal_two_sided_deg.p99) : "",
+          e ? f(r.e.silhouette_a_to_b.mean) : "", e ? f(r.e.silhouette_a_to_b.p99) : "", r.sha, r.note};
+}
+
+double secs_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// The frame ptp render makes for a prepared scene (default camera at D_min, near D_min / 8).
+host::Frame render_frame(const host::PreparedScene& sc, host::CameraSpec cam, int k_max) {
+  host::place_default_camera(sc, cam);
+  host::FrameOptions fo;
+  fo.near = sc.uts.d_min / 8.0;
+  fo.k_max = k_max;
+  fo.object_radius = sc.stream.radius;
+  return host::make_frame(cam, sc.stream.xf, fo);
+}
+
+// The double-precision reference (models/reference) on the decoded UTS, as a sample buffer.
+exact::SampleBuffer reference_samples(const host::PreparedScene& sc, const host::Frame& fr, double* seconds) {
+  const ref::Config rc{fr.cam.eye, fr.f_w, fr.z_w, fr.y_w, fr.p_sub, fr.ws, fr.hs, sc.uts.d_min / 8.0, fr.regs.k_max};
+  std::vector<glm::dvec3> pos;
+  std::vector<std::array<uint32_t, 3>> tris;
+  for (const auto& t : host::decode_triangles(sc.stream.view())) {
+    const uint32_t b = uint32_t(pos.size());
+    for (int q = 0; q < 3; ++q) pos.push_back(host::grid_to_world(sc.stream.xf, t[q].data()));
+    tris.push_back({b, b + 1, b + 2});
+  }
+  ref::FrameBuffer rfb;
+  const auto t0 = std::chrono::steady_clock::now();
+  ref::render(rc, pos, tris, rfb);
+  *seconds = secs_since(t0);
+  exact::SampleBuffer sb;
+  sb.width = fr.cam.width;
+  sb.height = fr.cam.height;
+  sb.S = fr.S;
+  sb.source = "double";
+  sb.s.resize(rfb.t.size());
+  for (std::size_t i = 0; i < rfb.t.size(); ++i) {
+    if (!std::isfinite(rfb.t[i])) continue;
+    exact::Sample& x = sb.s[i];
+    x.hit = true;
+    x.dist = std::sqrt(rfb.t[i]);  // t = |h V_vm|^2 in world units^2
+    const int col = int(i % std::size_t(fr.ws)), row = int(i / std::size_t(fr.ws));
+    x.p = fr.cam.eye + x.dist * glm::normalize(fr.ray_dir(col, row));
+    x.ng = x.ns = glm::dvec3(rfb.n[i]);
+  }
+  return sb;
+}
+
+// A model run in a child process (`ptp render --uts`): SystemC elaborates once per process, and
+// a child keeps the bench's memory apart. Returns false (with the reason in note) on failure.
+bool child_render(const std::string& bin, const std::string& uts, const std::string& model, const host::CameraSpec& cam,
+                  int threads, const std::string& work, FrameBuffer* fb, nlohmann::json* summary, std::string* note) {
+  const std::string fbf = work + "/child.fb", js = work + "/child.json", log = work + "/child.log";
+  std::ostringstream cmd;
+  cmd << sweep::shell_quote(bin) << " render --uts " << sweep::shell_quote(uts) << " --model " << model << " --width "
+      << cam.width << " --height " << cam.height << " --fov " << fmt(cam.fov_deg, 17) << " --supersample " << cam.n_sub
+      << " --threads " << threads << " --png '' --fb " << sweep::shell_quote(fbf) << " --json " << sweep::shell_quote(js)
+      << " --no-cull --quiet > " << sweep::shell_quote(log) << " 2>&1";  // the processor's own frame, as fast
+  const int rc = std::system(cmd.str().c_str());
+  if (rc != 0) {
+    std::ifstream in(log);
+    std::string line, all;
+    while (std::getline(in, line)) all += line + " ";
+    *note = "ptp render --model " + model + " failed: " + all.substr(0, 200);
+    return false;
+  }
+  *fb = read_fb_file(fbf);
+  std::ifstream in(js);
+  *summary = nlohmann::json::parse(in);
+  std::remove(fbf.c_str());
+  std::remove(js.c_str());
+  std::remove(log.c_str());
+  return true;
+}
+
+}  // namespace
+
+const std::vector<std::string>& bench_columns() { return BENCH_COLUMNS; }
+
+nlohmann::json run_bench(const BenchOptions& in) {
+  BenchOptions opt = in;
+  if (opt.quick) {
+    opt.scenes = {"default"};
+    opt.width = 64;
+    opt.height = 48;
+    opt.n_sub = {1, 4};
+    opt.m = {32};
+    opt.cycle_max_nsub = 4;
+  }
+  if (opt.scenes.empty()) throw Error("bench: --scenes needs at least one scene");
+  if (opt.n_sub.empty()) throw Error("bench: --supersample needs at least one N_sub");
+  if (opt.m.empty()) throw Error("bench: --m needs at least one M");
+  for (int n : opt.n_sub) host::supersample_per_axis(n);
+  for (int m : opt.m)
+    if (m < 2 || m > 1024) throw Error("bench: M must lie in 2..1024 (got " + std::to_string(m) + ")");
+  for (const auto& mo : opt.models)
+    if (mo != "fast" && mo != "tlm" && mo != "cycle") throw Error("bench: unknown model '" + mo + "' (fast, tlm, cycle)");
+  for (const auto& s : opt.scenes)
+    if (s != "default" && !fs::exists(s)) throw Error("bench: cannot open scene '" + s + "'");
+  if (opt.threads < 0) throw Error("bench: --threads must be >= 0 (0 = one per core)");
+  if (opt.out.empty()) throw Error("bench: --out needs a directory");
+  host::CameraSpec cam0;
+  cam0.width = opt.width;
+  cam0.height = opt.height;
+  cam0.fov_deg = opt.fov_deg;
+  host::make_frame(cam0, host::ObjectTransform{}, host::FrameOptions{});  // validates the frame
+  fs::create_directories(opt.out);
+  const std::string work = (fs::path(opt.out) / "work").string();
+  fs::create_directories(work);
+  const std::string bin = fs::read_symlink("/proc/self/exe").string();
+  const int m_ref = std::find(opt.m.begin(), opt.m.end(), 32) != opt.m.end() ? 32 : opt.m.front();
+  const int k_max = 6;
+  auto say = [&](const std::string& s) {
+    if (!opt.quiet) std::cerr << "bench: " << s << "\n";
+  };
+
+  std::vector<BenchRow> rows;
+  for (const auto& scene : opt.scenes) {
+    const std::string label = scene_label(scene);
+    host::SceneOptions so;
+    so.mesh = scene == "default" ? "" : scene;
+    // the prepared scene per M (the refinement does not depend on M, the quantisation does)
+    std::vector<host::PreparedScene> prepared;
+    for (int m : opt.m) {
+      so.m = m;
+      say(label + ": prepare M = " + std::to_string(m));
+      prepared.push_back(host::prepare_scene(so, cam0));
+    }
+    const host::PreparedScene& ref_sc = prepared[std::size_t(std::find(opt.m.begin(), opt.m.end(), m_ref) - opt.m.begin())];
+    so.m = m_ref;
+    exact::Options eo;
+    eo.threads = opt.threads;
+    say(label + ": ground truth (finer refinement) and Embree scenes");
+    auto t0 = std::chrono::steady_clock::now();
+    const exact::Geometry g_truth = exact::truth_geometry(so, ref_sc.uts, ref_sc.uts_triangles, opt.truth_factor);
+    const double truth_prep = secs_since(t0);
+    const exact::Scene truth(g_truth, eo);
+    std::unique_ptr<exact::Geometry> g_uts, g_classic;
+    std::unique_ptr<exact::Scene> s_uts, s_classic;
+    if (opt.embree) {
+      g_uts = std::make_unique<exact::Geometry>(exact::uts_geometry(ref_sc.stream));
+      g_classic = std::make_unique<exact::Geometry>(exact::classic_geometry(so));
+      s_uts = std::make_unique<exact::Scene>(*g_uts, eo);
+      s_classic = std::make_unique<exact::Scene>(*g_classic, eo);
+    }
+    // .uts files for the child processes (tlm, cycle)
+    std::vector<std::string> uts_files;
+    const bool children = std::any_of(opt.models.begin(), opt.models.end(), [](const std::string& m) { return m != "fast"; });
+    for (std::size_t mi = 0; mi < opt.m.size(); ++mi) {
+      uts_files.push_back(work + "/" + label + "_m" + std::to_string(opt.m[mi]) + ".uts");
+      if (children) host::write_uts(prepared[mi], uts_files.back());
+    }
+    for (int n_sub : opt.n_sub) {
+      host::CameraSpec cam = cam0;
+      cam.n_sub = n_sub;
+      const host::Frame fr_ref = render_frame(ref_sc, cam, k_max);
+      say(label + ": N_sub = " + std::to_string(n_sub) + ": truth");
+      exact::Timing tt;
+      const exact::SampleBuffer truth_sb = truth.trace(fr_ref, &tt);
+      auto base = [&](const std::string& model, const std::string& prec, int m) {
+        BenchRow r;
+        r.scene = label;
+        r.model = model;
+        r.precision = prec;
+        r.width = cam.width;
+        r.height = cam.height;
+        r.n_sub = n_sub;
+        r.m = m;
+        return r;
+      };
+      {
+        BenchRow r = base("embree-truth", "float+double", 0);
+        r.build_seconds = truth.build_seconds();
+        r.seconds = truth.build_seconds() + tt.trace_seconds;
+        r.prep_seconds = truth_prep;
+        r.triangles = truth.triangles();
+        r.e = exact::compare(truth_sb, truth_sb);
+        r.has_error = true;
+        r.note = "the ground truth itself (refined to L_max / " + fmt(g_truth.refine_factor) + ")";
+        rows.push_back(r);
+      }
+      if (opt.embree) {
+        for (const exact::Scene* s : {s_uts.get(), s_classic.get()}) {
+          exact::Timing t;
+          const exact::SampleBuffer sb = s->trace(fr_ref, &t);
+          BenchRow r = base(s == s_uts.get() ? "embree-exact-uts" : "embree-classic", "float+double",
+                            s == s_uts.get() ? m_ref : 0);
+          r.build_seconds = s->build_seconds();
+          r.seconds = s->build_seconds() + t.trace_seconds;
+          r.prep_seconds = s == s_uts.get() ? g_uts->seconds : g_classic->seconds;
+          r.triangles = s->triangles();
+          r.e = exact::compare(sb, truth_sb);
+          r.has_error = true;
+          r.note = s == s_uts.get() ? "(a) the same UTS, exact intersections" : "(b) coarse mesh, Phong normals";
+          rows.push_back(r);
+        }
+      }
+      for (std::size_t mi = 0; mi < opt.m.size(); ++mi) {
+        const host::PreparedScene& sc = prepared[mi];
+        const int m = opt.m[mi];
+        const host::Frame fr = render_frame(sc, cam, k_max);
+        FrameBuffer fb;
+        fb.reset(cam.width, cam.height, fr.S);
+        fb.t_shift = fr.regs.t_shift;
+        fb.delta_l = sc.stream.xf.delta_l;
+        std::string fast_sha;
+        for (const auto& model : opt.models) {
+          if (model == "cycle" && (n_sub > opt.cycle_max_nsub || m != m_ref)) continue;
+          say(label + ": N_sub = " + std::to_string(n_sub) + ", M = " + std::to_string(m) + ": " + model);
+          BenchRow r = base(model, "fixed", m);
+          r.prep_seconds = sc.prep_seconds;
+          r.triangles = sc.stream.stats.triangles;
+          FrameBuffer mfb;
+          if (model == "fast") {
+            fb.reset(cam.width, cam.height, fr.S);
+            const fast::Result res = fast::run(fr.regs, sc.stream.view(), fb, opt.threads);
+            r.seconds = res.seconds;
+            mfb = fb;
+          } else {
+            nlohmann::json js;
+            if (!child_render(bin, uts_files[mi], model, cam, opt.threads, work, &mfb, &js, &r.note)) {
+              rows.push_back(r);
+              continue;
+            }
+            r.seconds = js.value("model_seconds", std::nan(""));
+            if (js.contains("bus_detail") && js["bus_detail"].contains("sim_wall_seconds"))
+              r.seconds += js["bus_detail"]["sim_wall_seconds"].get<double>();
+            if (js.contains("frame_seconds")) r.note = "simulated frame " + fmt(js["frame_seconds"].get<double>() * 1e3, 4) + " ms";
+          }
+          r.sha = fb_sha256(mfb);
+          if (model == "fast") fast_sha = r.sha;
+          else if (!fast_sha.empty() && r.sha != fast_sha) r.note += (r.note.empty() ? "" : "; ") + std::string("frame buffer differs from fast");
+          r.e = exact::compare(exact::from_fb(mfb, &fr, sc.stream.xf.rot, model), truth_sb);
+          r.has_error = true;
+          rows.push_back(r);
+        }
+        if (opt.reference && m == m_ref) {
+          say(label + ": N_sub = " + std::to_string(n_sub) + ", M = " + std::to_string(m) + ": double reference");
+          BenchRow r = base("reference", "double", m);
+          r.prep_seconds = sc.prep_seconds;
+          r.triangles = sc.stream.stats.triangles;
+          const exact::SampleBuffer sb = reference_samples(sc, fr, &r.seconds);
+          r.e = exact::compare(sb, truth_sb);
+          r.has_error = true;
+          r.note = "the same algorithm in double (one thread)";
+          rows.push_back(r);
+        }
+      }
+    }
+    for (const auto& f : uts_files) std::remove(f.c_str());
+  }
+  std::error_code ec;
+  fs::remove(work, ec);
+
+  // outputs: CSV, Markdown, JSON, one run-time-against-error chart per scene
+  nlohmann::json j;
+  j["width"] = opt.width;
+  j["height"] = opt.height;
+  j["rows"] = nlohmann::json::array();
+  for (const auto& r : rows) {
+    nlohmann::json o;
+    const auto f = row_fields(r);
+    for (std::size_t i = 0; i < BENCH_COLUMNS.size(); ++i) o[BENCH_COLUMNS[i]] = f[i];
+    j["rows"].push_back(o);
+  }
+  const std::string dir = opt.out;
+  write_file_atomic(dir + "/bench.csv", [&](std::ostream& o) {
+    o << sweep::csv_line(BENCH_COLUMNS) << "\n";
+    for (const auto& r : rows) o << sweep::csv_line(row_fields(r)) << "\n";
+  });
+  std::ostringstream md;
+  md << "| scene | frame | N_sub | model | precision | M | seconds | triangles | coverage mismatch | depth rel. mean | "
+        "normal ° mean | normal ° p99 | silhouette px mean | silhouette px p99 | note |\n"
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  for (const auto& r : rows) {
+    const bool e = r.has_error;
+    md << "| " << r.scene << " | " << r.width << "x" << r.height << " | " << r.n_sub << " | " << r.model << " | " << r.precision << " | "
+       << (r.m ? std::to_string(r.m) : "") << " | " << fmt(r.seconds) << " | " << r.triangles << " | "
+       << (e ? fmt(r.e.mismatch_fraction()) : "—") << " | " << (e ? fmt(r.e.depth_rel.mean) : "—") << " | "
+       << (e ? fmt(r.e.normal_two_sided_deg.mean) : "—") << " | " << (e ? fmt(r.e.normal_two_sided_deg.p99) : "—")
+       << " | " << (e ? fmt(r.e.silhouette_a_to_b.mean) : "—") << " | " << (e ? fmt(r.e.silhouette_a_to_b.p99) : "—")
+       << " | " << r.note << " |\n";
+  }
+  write_file_atomic(dir + "/bench.md", [&](std::ostream& o) { o << md.str(); });
+  write_file_atomic(dir + "/bench.json", [&](std::ostream& o) { o << j.dump(2) << "\n"; });
+  for (const auto& scene : opt.scenes) {
+    const std::string label = scene_label(scene);
+    std::vector<const BenchRow*> rs;
+    for (const auto& r : rows)
+      if (r.scene == label && r.has_error && std::isfinite(r.seconds) && r.model != "embree-truth") rs.push_back(&r);
+    if (rs.empty()) continue;
+    std::sort(rs.begin(), rs.end(), [](const BenchRow* a, const BenchRow* b) { return a->seconds < b->seconds; });
+    const std::vector<std::string> families = {"fast", "tlm", "cycle", "reference", "embree-exact-uts", "embree-classic"};
+    for (int metric = 0; metric < 2; ++metric) {
+      plot::Chart c;
+      c.title = label + ": " + (metric == 0 ? "normal error (two-sided, mean)" : "coverage mismatch") +
+                " against run time (x: configurations by run time)";
+      c.x_label = "configuration (N_sub, M) and seconds, fastest left";
+      c.y_label = metric == 0 ? "degrees" : "fraction of samples";
+      c.log_y = true;
+      for (const BenchRow* r : rs)
+        c.categories.push_back(std::to_string(r->n_sub) + "/" + (r->m ? std::to_string(r->m) : "-") + " " +
+                               fmt(r->seconds, 2) + "s");
+      for (std::size_t fi = 0; fi < families.size(); ++fi) {
+        plot::Series s{families[fi], plot::palette(fi), int(fi) % 6, {}};
+        bool any = false;
+        for (const BenchRow* r : rs) {
+          const double v = metric == 0 ? r->e.normal_two_sided_deg.mean : r->e.mismatch_fraction();
+          s.y.push_back(r->model == families[fi] && v > 0 ? v : std::nan(""));
+          any = any || r->model == families[fi];
+        }
+        if (any) c.series.push_back(s);
+      }
+      c.width = std::max(960, 70 * int(rs.size()) + 300);
+      plot::write(c, dir + "/bench_" + label + (metric == 0 ? "_normal.png" : "_coverage.png"));
+    }
+  }
+  if (!opt.quiet) std::cout << md.str();
   return j;
 }
 

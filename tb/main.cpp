@@ -177,6 +177,26 @@ int main(int argc, char** argv) {
   opcount->add_option("--png", oco.png, "K_op plot like Fig. 2 (also STEM_alu.png, STEM_mult.png)");
   opcount->add_flag("--quiet", oco.quiet, "no table on stdout");
 
+  ptp::BenchOptions bno;
+  std::string bn_scenes = "default", bn_nsub = "1,4,16,64", bn_m = "8,16,32,64", bn_models = "fast,tlm,cycle";
+  CLI::App* benchc = app.add_subcommand("bench", "run time against error: models, fixed vs double, M, N_sub, Embree (a)-(c)");
+  benchc->add_option("--scenes", bn_scenes, "comma list of default | mesh file")->capture_default_str();
+  benchc->add_option("--supersample", bn_nsub, "comma list of N_sub")->capture_default_str();
+  benchc->add_option("--m", bn_m, "comma list of M")->capture_default_str();
+  benchc->add_option("--models", bn_models, "comma list of fast, tlm, cycle")->capture_default_str();
+  benchc->add_option("--cycle-max-nsub", bno.cycle_max_nsub, "cycle model only up to this N_sub (and at M = 32)")->capture_default_str();
+  benchc->add_option("--width", bno.width, "pixels (even)")->capture_default_str();
+  benchc->add_option("--height", bno.height, "pixels (even)")->capture_default_str();
+  benchc->add_option("--fov", bno.fov_deg, "horizontal field of view, degrees")->capture_default_str();
+  benchc->add_option("--threads", bno.threads, "0: one per core")->capture_default_str();
+  benchc->add_option("--truth-factor", bno.truth_factor, "ground truth refined to L_max/factor (0: default)");
+  benchc->add_option("--out", bno.out, "directory: bench.csv, bench.md, bench.json, bench_*.png")->capture_default_str();
+  bool bn_no_ref = false, bn_no_embree = false;
+  benchc->add_flag("--no-reference", bn_no_ref, "skip the double-precision reference");
+  benchc->add_flag("--no-embree", bn_no_embree, "skip the Embree variants (a) and (b) (the truth is always traced)");
+  benchc->add_flag("--quick", bno.quick, "tiny frame of the default scene, M 32, N_sub 1 and 4 (seconds)");
+  benchc->add_flag("--quiet", bno.quiet, "no progress or table");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -214,6 +234,14 @@ int main(int argc, char** argv) {
       oco.classic_uts = !oc_no_uts;
       if (oco.threads < 0) throw ptp::Error("--threads must be >= 0 (0 = one per core)");
       ptp::run_opcount(oco);
+    } else if (*benchc) {
+      bno.scenes = ptp::sweep::parse_list("--scenes", bn_scenes);
+      bno.n_sub = ptp::sweep::parse_int_list("--supersample", bn_nsub);
+      bno.m = ptp::sweep::parse_int_list("--m", bn_m);
+      bno.models = ptp::sweep::parse_list("--models", bn_models);
+      bno.reference = !bn_no_ref;
+      bno.embree = !bn_no_embree;
+      ptp::run_bench(bno);
     } else if (*tables) {
       ptp::run_tables(to);
     } else if (*sweep) {
