@@ -6,6 +6,7 @@ add_library(ptp_host STATIC
   mesh.cpp
   default_scene.cpp
   scene.cpp
-  cull.cpp)
+  cull.cpp
+  scene_json.cpp)
 target_include_directories(ptp_host PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(ptp_host PUBLIC ptp_models glm::glm OpenMeshCore OpenSSL::Crypto)
+target_link_libraries(ptp_host PUBLIC ptp_models glm::glm OpenMeshCore OpenSSL::Crypto nlohmann_json::nlohmann_json)

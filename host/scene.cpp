@@ -3,13 +3,67 @@
 #include <chrono>
 #include <cmath>
 
+#include <glm/common.hpp>
+#include <glm/geometric.hpp>
+#include <glm/mat3x3.hpp>
+
 #include "host/default_scene.hpp"
 #include "models/util/error.hpp"
 
 namespace ptp::host {
 
+namespace {
+glm::dmat3 rotation(const glm::dvec3& deg) {
+  const glm::dvec3 r = deg * (M_PI / 180.0);
+  const double cx = std::cos(r.x), sx = std::sin(r.x), cy = std::cos(r.y), sy = std::sin(r.y), cz = std::cos(r.z),
+               sz = std::sin(r.z);
+  const glm::dmat3 rx(1, 0, 0, 0, cx, sx, 0, -sx, cx);  // column-major
+  const glm::dmat3 ry(cy, 0, -sy, 0, 1, 0, sy, 0, cy);
+  const glm::dmat3 rz(cz, sz, 0, -sz, cz, 0, 0, 0, 1);
+  return rz * ry * rx;
+}
+
+void check_placement(const Placement& p, const Deformation& d) {
+  for (int q = 0; q < 3; ++q)
+    if (!std::isfinite(p.translate[q]) || !std::isfinite(p.rotate_deg[q]))
+      throw Error("object placement must be finite");
+  if (!(p.scale > 0.0) || !std::isfinite(p.scale)) throw Error("object scale must be positive (got " + std::to_string(p.scale) + ")");
+  if (!(d.amplitude >= 0.0 && d.amplitude <= 0.2)) throw Error("deformation amplitude must lie in 0..0.2 of the object size");
+  if (!std::isfinite(d.phase)) throw Error("deformation phase must be finite");
+}
+
+// The travelling wave of Deformation on points of an object whose undeformed bounds are b:
+// displacement along the shortest axis, varying along the longest.
+struct Wave {
+  int along = 0, across = 2;
+  double lo = 0, len = 1, amp = 0, phase = 0;
+  Wave(const Bounds& b, const Deformation& d) {
+    const glm::dvec3 e = b.extent();
+    for (int q = 0; q < 3; ++q) {
+      if (e[q] > e[along]) along = q;
+      if (e[q] < e[across]) across = q;
+    }
+    if (across == along) across = (along + 1) % 3;
+    lo = b.lo[along];
+    len = std::max(e[along], 1e-12);
+    amp = d.amplitude * len;
+    phase = d.phase;
+  }
+  void apply(glm::dvec3& p) const { p[across] += amp * std::sin(2.0 * M_PI * ((p[along] - lo) / len - phase)); }
+  // Largest stretch of a short edge: 1 + |d(displacement)/d(along)|.
+  double stretch() const { return 1.0 + amp * 2.0 * M_PI / len; }
+};
+
+void place(Mesh& m, const Placement& p) {
+  if (p.identity()) return;
+  const glm::dmat3 r = rotation(p.rotate_deg);
+  for (auto& x : m.positions) x = r * (p.scale * x) + p.translate;
+}
+}  // namespace
+
 PreparedScene prepare_scene(const SceneOptions& opt, const CameraSpec& cam) {
   const auto t0 = std::chrono::steady_clock::now();
+  check_placement(opt.place, opt.deform);
   // 0 means "the default"; anything else must be a usable value (never a silent fallback).
   if (!(opt.d_min >= 0.0) || !std::isfinite(opt.d_min)) throw Error("D_min must be positive (got " + std::to_string(opt.d_min) + ")");
   if (!(opt.gamma >= 0.0) || !(opt.gamma < M_PI)) throw Error("gamma must lie in (0, pi) radians (got " + std::to_string(opt.gamma) + ")");
@@ -18,7 +72,12 @@ PreparedScene prepare_scene(const SceneOptions& opt, const CameraSpec& cam) {
   if (opt.mesh.empty()) {
     sc.name = "default (trefoil-knot tube)";
     // Size and area of the analytic surface from a fine sampling (no refinement needed for that).
-    const DefaultScene probe = make_default_scene(0.01);
+    DefaultScene probe = make_default_scene(0.01);
+    place(probe.mesh, opt.place);
+    if (opt.deform.amplitude > 0) {
+      const Wave w(bounds(probe.mesh), opt.deform);
+      for (auto& x : probe.mesh.positions) w.apply(x);
+    }
     sc.bounds = bounds(probe.mesh);
     sc.area = surface_area(probe.mesh);
     sc.input_triangles = 2 * 48 * 6;
@@ -26,6 +85,11 @@ PreparedScene prepare_scene(const SceneOptions& opt, const CameraSpec& cam) {
     sc.name = opt.mesh;
     sc.from_file = true;
     mesh = load_mesh(opt.mesh, &sc.load);
+    place(mesh, opt.place);
+    if (opt.deform.amplitude > 0) {  // before refinement: the refined surface meets eq. (1) as deformed
+      const Wave w(bounds(mesh), opt.deform);
+      for (auto& x : mesh.positions) w.apply(x);
+    }
     sc.bounds = bounds(mesh);
     sc.area = surface_area(mesh);
     sc.input_triangles = mesh.triangles.size();
@@ -41,9 +105,20 @@ PreparedScene prepare_scene(const SceneOptions& opt, const CameraSpec& cam) {
                 std::to_string(uint64_t(sc.uts.n_t_estimate)) + " triangles (limit " +
                 std::to_string(opt.max_triangles) + "); raise --dmin");
   if (opt.mesh.empty()) {
-    DefaultScene ds = make_default_scene(sc.uts.l_max, opt.max_triangles);
-    sc.longest_edge = ds.longest_edge;
+    // Generated on its parameter grid, then placed and deformed: refine for L_max shrunk by the
+    // deformation's largest stretch so the deformed edges still meet eq. (1).
+    Wave w(Bounds{}, opt.deform);
+    if (opt.deform.amplitude > 0) {
+      DefaultScene probe = make_default_scene(0.01);
+      place(probe.mesh, opt.place);
+      w = Wave(bounds(probe.mesh), opt.deform);
+    }
+    DefaultScene ds = make_default_scene(sc.uts.l_max / (opt.deform.amplitude > 0 ? w.stretch() : 1.0), opt.max_triangles);
     mesh = std::move(ds.mesh);
+    place(mesh, opt.place);
+    if (opt.deform.amplitude > 0)
+      for (auto& x : mesh.positions) w.apply(x);
+    sc.longest_edge = opt.place.identity() && opt.deform.amplitude == 0 ? ds.longest_edge : longest_edge(mesh);
   } else {
     refine_to_edge_length(mesh, sc.uts.l_max, opt.max_triangles, opt.refine);
     sc.longest_edge = longest_edge(mesh);
@@ -63,10 +138,90 @@ PreparedScene prepare_scene(const SceneOptions& opt, const CameraSpec& cam) {
   return sc;
 }
 
-void place_default_camera(const PreparedScene& sc, CameraSpec& cam) {
-  const glm::dvec3 c = sc.bounds.centre();
-  const glm::dvec3 ext = sc.bounds.extent();
-  cam.eye = c + glm::dvec3(0.0, 0.0, sc.uts.d_min + 0.5 * ext.z);
+ObjectExtent object_extent(const SceneOptions& opt) {
+  check_placement(opt.place, opt.deform);
+  Mesh m = opt.mesh.empty() ? make_default_scene(0.01).mesh : load_mesh(opt.mesh);
+  place(m, opt.place);
+  if (opt.deform.amplitude > 0) {
+    const Wave w(bounds(m), opt.deform);
+    for (auto& x : m.positions) w.apply(x);
+  }
+  return {bounds(m), surface_area(m)};
+}
+
+MultiScene prepare_objects(const std::vector<SceneOptions>& objects, const CameraSpec& cam, int levels,
+                           double d_min) {
+  const auto t0 = std::chrono::steady_clock::now();
+  if (objects.empty()) throw Error("a scene needs at least one object");
+  if (levels < 1 || levels > 6) throw Error("levels of detail must lie in 1..6 (got " + std::to_string(levels) + ")");
+  MultiScene ms;
+  if (d_min <= 0.0 && objects.size() == 1) {  // eq. (15) for the object: prepare_scene computes it
+    PreparedScene first = prepare_scene(objects[0], cam);
+    d_min = first.uts.d_min;
+    SceneObject ob;
+    ob.levels.push_back(std::move(first));
+    for (int k = 1; k < levels; ++k) {
+      SceneOptions o = objects[0];
+      o.d_min = std::ldexp(d_min, k);
+      ob.levels.push_back(prepare_scene(o, cam));
+    }
+    ob.name = ob.levels[0].name;
+    ob.bounds = ms.bounds = ob.levels[0].bounds;
+    ms.d_min = d_min;
+    ms.objects.push_back(std::move(ob));
+    ms.prep_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return ms;
+  }
+  if (d_min <= 0.0) {  // eq. (15) for the whole scene
+    Bounds u;
+    for (std::size_t i = 0; i < objects.size(); ++i) {
+      const Bounds b = object_extent(objects[i]).bounds;
+      u.lo = i ? glm::min(u.lo, b.lo) : b.lo;
+      u.hi = i ? glm::max(u.hi, b.hi) : b.hi;
+    }
+    const glm::dvec3 e = u.extent();
+    d_min = dmin_eq15(std::max(e.x, std::max(e.y, e.z)), cam);
+  }
+  ms.d_min = d_min;
+  for (std::size_t i = 0; i < objects.size(); ++i) {
+    SceneObject ob;
+    for (int k = 0; k < levels; ++k) {
+      SceneOptions o = objects[i];
+      o.d_min = std::ldexp(d_min, k);
+      try {
+        ob.levels.push_back(prepare_scene(o, cam));
+      } catch (const Error& e) {
+        throw Error("object " + std::to_string(i) + " (" + (o.mesh.empty() ? std::string("default") : o.mesh) +
+                    "): " + e.what());
+      }
+    }
+    ob.name = ob.levels[0].name;
+    ob.bounds = ob.levels[0].bounds;
+    ms.bounds.lo = i ? glm::min(ms.bounds.lo, ob.bounds.lo) : ob.bounds.lo;
+    ms.bounds.hi = i ? glm::max(ms.bounds.hi, ob.bounds.hi) : ob.bounds.hi;
+    ms.objects.push_back(std::move(ob));
+  }
+  ms.prep_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return ms;
+}
+
+int choose_level(double distance, double d_min, int S, int levels) {
+  int k = 0;
+  while (k + 1 < levels && std::ldexp(d_min, k + 1) * S <= distance) ++k;
+  return k;
+}
+
+double distance_to_box(const glm::dvec3& p, const Bounds& b) {
+  const glm::dvec3 d = glm::max(glm::max(b.lo - p, p - b.hi), glm::dvec3(0.0));
+  return glm::length(d);
+}
+
+void place_default_camera(const PreparedScene& sc, CameraSpec& cam) { place_default_camera(sc.bounds, sc.uts.d_min, cam); }
+
+void place_default_camera(const Bounds& b, double d_min, CameraSpec& cam) {
+  const glm::dvec3 c = b.centre();
+  const glm::dvec3 ext = b.extent();
+  cam.eye = c + glm::dvec3(0.0, 0.0, d_min + 0.5 * ext.z);
   cam.view = glm::dvec3(0.0, 0.0, -1.0);
   cam.up = glm::dvec3(0.0, 1.0, 0.0);
 }

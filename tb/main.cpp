@@ -67,6 +67,14 @@ int main(int argc, char** argv) {
   render->add_option("--max-triangles", ro.scene.max_triangles, "refuse UTS larger than this")
       ->capture_default_str();
   render->add_flag("--quiet", ro.quiet, "print nothing on success");
+  std::string scene_file;
+  double deform = 0.0;
+  render->add_option("--scene", scene_file, "scene file (JSON: objects, camera, path, levels; docs/scene.md)");
+  render->add_option("--levels", ro.levels, "levels of detail per object (level k: UTS for 2^k D_min)")
+      ->capture_default_str();
+  render->add_option("--frames", ro.frames, "render a sequence of N frames (camera path, deformation)")
+      ->capture_default_str();
+  render->add_option("--deform", deform, "dynamic surface: travelling-wave amplitude, fraction of the object size (0..0.2)");
   bool no_cull = false, no_backface = false;
   render->add_flag("--no-cull", no_cull, "send every chunk (no frustum or back-face culling before the bus)");
   render->add_flag("--no-backface", no_backface, "keep frustum culling but send back-facing chunks");
@@ -221,8 +229,29 @@ int main(int argc, char** argv) {
       if (!view.empty()) ro.view = parse_vec3("--view", view);
       if (!up.empty()) ro.cam.up = parse_vec3("--up", up);
       if (ro.look_at && ro.view) throw ptp::Error("give --look-at or --view, not both");
-      const ptp::RenderResult r = ptp::render(ro);
-      if (!ro.quiet) std::cout << ptp::format_summary(r.summary);
+      if (render->count("--deform")) {
+        if (!(deform >= 0.0 && deform <= 0.2)) throw ptp::Error("--deform must lie in 0..0.2 (fraction of the object size)");
+        ro.scene.deform.amplitude = deform;
+      }
+      if (!scene_file.empty()) {
+        if (!ro.uts.empty() || !ro.scene.mesh.empty()) throw ptp::Error("give --scene or --mesh/--uts, not both");
+        ptp::apply_scene_file(ptp::host::load_scene_json(scene_file), ro,
+                              [&](const char* name) { return render->count(name) > 0; });
+        if (render->count("--deform"))
+          for (auto& o : ro.objects) o.deform.amplitude = deform;
+      }
+      if (ro.frames != 1 || ro.scene.deform.amplitude > 0) {
+        const nlohmann::json j = ptp::render_sequence(ro);
+        if (!ro.quiet) std::cout << ptp::format_summary(j["totals"]);
+      } else {
+        if (!ro.camera_path.empty()) {
+          const ptp::host::CameraKey k = ptp::host::camera_at(ro.camera_path, 0);
+          ro.eye = k.eye;
+          ro.look_at = k.look_at;
+        }
+        const ptp::RenderResult r = ptp::render(ro);
+        if (!ro.quiet) std::cout << ptp::format_summary(r.summary);
+      }
     } else if (*bench) {
       const nlohmann::json j = ptp::bench_core(bo);
       std::cout << ptp::format_summary(j);

@@ -1,7 +1,9 @@
 #include "tb/render.hpp"
 
 #include <chrono>
+#include <cctype>
 #include <cmath>
+#include <cstdio>
 #include <sstream>
 
 #include <glm/geometric.hpp>
@@ -38,7 +40,24 @@ nlohmann::json formats_json() {
 }
 }  // namespace
 
-RenderResult render(const RenderOptions& opt) {
+host::MultiScene prepare_for(const RenderOptions& opt, const host::CameraSpec& cam) {
+  if (!opt.uts.empty()) {
+    host::MultiScene ms;
+    host::SceneObject ob;
+    ob.levels.push_back(host::read_uts(opt.uts));
+    ob.levels[0].name = opt.uts + " (" + ob.levels[0].name + ")";
+    ob.name = ob.levels[0].name;
+    ob.bounds = ms.bounds = ob.levels[0].bounds;
+    ms.d_min = ob.levels[0].uts.d_min;
+    ms.prep_seconds = ob.levels[0].prep_seconds;
+    ms.objects.push_back(std::move(ob));
+    return ms;
+  }
+  return host::prepare_objects(opt.objects.empty() ? std::vector<host::SceneOptions>{opt.scene} : opt.objects, cam,
+                               opt.levels, opt.scene.d_min);
+}
+
+RenderResult render(const RenderOptions& opt, const host::MultiScene* pre) {
   const auto t0 = std::chrono::steady_clock::now();
   if (opt.model != "fast" && opt.model != "tlm" && opt.model != "cycle")
     throw Error("unknown --model '" + opt.model + "' (choose fast, tlm or cycle)");
@@ -67,37 +86,76 @@ RenderResult render(const RenderOptions& opt) {
   host::make_frame(cam, host::ObjectTransform{}, host::FrameOptions{0.0, opt.k_max, 0.0});
 
   if (!opt.uts.empty() && !opt.scene.mesh.empty()) throw Error("give --mesh or --uts, not both");
-  host::PreparedScene sc = opt.uts.empty() ? host::prepare_scene(opt.scene, cam) : host::read_uts(opt.uts);
-  if (!opt.uts.empty()) sc.name = opt.uts + " (" + sc.name + ")";
-  host::place_default_camera(sc, cam);
+  if (!opt.objects.empty() && (!opt.uts.empty() || !opt.scene.mesh.empty()))
+    throw Error("give --scene or --mesh/--uts, not both");
+  if (opt.levels < 1 || opt.levels > 6) throw Error("--levels must lie in 1..6 (got " + std::to_string(opt.levels) + ")");
+  // The scene: one object (--uts, --mesh, the default) or several (--scene), each at opt.levels
+  // levels of detail, sharing D_min, gamma and M.
+  host::MultiScene own;
+  if (!pre) own = prepare_for(opt, cam);
+  const host::MultiScene& ms = pre ? *pre : own;
+  const host::PreparedScene& sc = ms.objects[0].levels[0];  // the first object: its UTS summary
+  host::place_default_camera(ms.bounds, ms.d_min, cam);
   if (opt.eye) cam.eye = *opt.eye;
   if (opt.view) cam.view = *opt.view;
   else if (opt.look_at) cam.view = *opt.look_at - cam.eye;
-  else if (opt.eye) cam.view = sc.bounds.centre() - cam.eye;
+  else if (opt.eye) cam.view = ms.bounds.centre() - cam.eye;
 
   host::FrameOptions fo;
-  fo.near = opt.near ? *opt.near : sc.uts.d_min / 8.0;
+  fo.near = opt.near ? *opt.near : ms.d_min / 8.0;
   fo.k_max = opt.k_max;
-  fo.object_radius = sc.stream.radius;
-  const host::Frame fr = host::make_frame(cam, sc.stream.xf, fo);
-  // Skip what the frame cannot use before it crosses the bus (host/cull.hpp).
+  // One draw per object: its level of detail for the distance, its frame registers (h and the
+  // plane normals in its own grid), and the chunks it needs (host/cull.hpp).
+  struct Draw {
+    std::size_t object = 0;
+    int level = 0;
+    double distance = 0.0;
+    const host::PreparedScene* lv = nullptr;
+    host::Frame fr;
+    host::CulledStream culled;
+  };
+  std::vector<Draw> draws;
   host::CullOptions cull_opt;
   cull_opt.frustum = opt.cull;
   cull_opt.backface = opt.cull && opt.cull_backface;
-  const host::CulledStream culled = host::cull_chunks(sc.stream, fr, fo.near, cull_opt);
-  const host::CullStats& cs = culled.stats;
-  const dp::StreamView view = culled.view(sc.stream);
+  const int S_axis = host::supersample_per_axis(cam.n_sub);
+  for (std::size_t i = 0; i < ms.objects.size(); ++i) {
+    const host::SceneObject& ob = ms.objects[i];
+    Draw d;
+    d.object = i;
+    d.distance = host::distance_to_box(cam.eye, ob.bounds);
+    d.level = opt.cull ? host::choose_level(d.distance, ms.d_min, S_axis, int(ob.levels.size())) : 0;
+    d.lv = &ob.levels[std::size_t(d.level)];
+    fo.object_radius = d.lv->stream.radius;
+    d.fr = host::make_frame(cam, d.lv->stream.xf, fo);
+    draws.push_back(std::move(d));
+  }
+  // One t scale for the frame: t in units of the finest grid step, so level k (grid step 2^k dl)
+  // shifts 2k bits less. A single draw keeps its own shift.
+  int t_common = 0;
+  for (const Draw& d : draws) t_common = std::max(t_common, d.fr.regs.t_shift + 2 * d.level);
+  for (Draw& d : draws) {
+    d.fr.regs.t_shift = t_common - 2 * d.level;
+    d.culled = host::cull_chunks(d.lv->stream, d.fr, fo.near, cull_opt);
+  }
+  const host::Frame& fr = draws[0].fr;
+  host::CullStats cs;
+  for (const Draw& d : draws) cs += d.culled.stats;
+  if (draws.size() > 1 && (!opt.reference.empty() || !opt.compare_to.empty() || opt.peer_speed > 0))
+    throw Error("--reference, --compare and --peer-speed take one object (not a --scene of several)");
 
   RenderResult rr;
   rr.fb.reset(cam.width, cam.height, fr.S);
-  rr.fb.t_shift = fr.regs.t_shift;
-  rr.fb.delta_l = sc.stream.xf.delta_l;
+  rr.fb.t_shift = t_common;
+  rr.fb.delta_l = ms.objects[0].levels[0].stream.xf.delta_l;
   // The frame: the functional pipeline (fast, tlm) or the SystemC modules clock by clock (cycle).
   fast::Result res;
   cycle::Result cyc;
   uint64_t pipeline_cycles = 0;
   uint32_t passes = 1;
   if (opt.model == "cycle") {
+    if (draws.size() != 1)
+      throw Error("--model cycle renders one object per run (a --scene of several: use --model fast or tlm)");
     bus::elaborate();  // both SystemC tops are built before the first sc_start
     cycle::Options co;
     co.units = opt.units;
@@ -107,14 +165,19 @@ RenderResult render(const RenderOptions& opt) {
     co.vcd_from = opt.vcd_from;
     co.vcd_to = opt.vcd_to;
     co.vcd_modules = opt.vcd_modules;
-    cyc = cycle::run(fr.regs, view, rr.fb, co);
+    cyc = cycle::run(fr.regs, draws[0].culled.view(draws[0].lv->stream), rr.fb, co);
     res.counters = cyc.counters;
     res.seconds = cyc.wall_seconds;
     res.threads = 1;
     pipeline_cycles = cyc.cycles_stream;
     passes = cyc.passes;
   } else {
-    res = fast::run(fr.regs, view, rr.fb, opt.threads);
+    for (const Draw& d : draws) {  // every object into the one frame buffer (the min-key rule)
+      const fast::Result r = fast::run(d.fr.regs, d.culled.view(d.lv->stream), rr.fb, opt.threads);
+      res.counters.add(r.counters);
+      res.seconds += r.seconds;
+      res.threads = r.threads;
+    }
     // The pipeline's cycle cost (tlm): one strip vertex per clock per processor (so a strip
     // start costs two clocks more than a step), a split's children issued `lanes` per clock,
     // plus the pipeline's fill. It leaves out the frame-buffer write conflicts of splits (see
@@ -137,7 +200,7 @@ RenderResult render(const RenderOptions& opt) {
   if (timed) {
     // The bus carries the encoded stream down and the frame buffer up; the processor consumes
     // at its measured (cycle) or modelled (tlm) rate.
-    to.bits_per_triangle = sc.stream.stats.bits_per_triangle();
+    to.bits_per_triangle = cs.triangles_sent ? double(cs.bits_sent) / double(cs.triangles_sent) : 0.0;
     to.triangles_per_clock = pipeline_cycles ? double(c.triangles_in) / double(pipeline_cycles) / opt.units : 0.0;
     const uint64_t stream_bytes = cs.bytes_sent() * passes;  // the chunks sent, once per frame-buffer pass
     const uint64_t fb_bytes = uint64_t(rr.fb.key.size()) * 8;
@@ -187,6 +250,25 @@ RenderResult render(const RenderOptions& opt) {
                {"stream_bytes", cs.bytes()},
                {"stream_bytes_sent", cs.bytes_sent()}};
   j["bus_bytes_saved"] = (cs.bytes() - cs.bytes_sent()) * passes;
+  j["levels"] = opt.levels;
+  {
+    nlohmann::json objs = nlohmann::json::array();
+    for (const Draw& d : draws) {
+      const host::CullStats& o = d.culled.stats;
+      objs.push_back({{"name", ms.objects[d.object].name},
+                      {"distance", d.distance},
+                      {"level", d.level},
+                      {"level_triangles", o.triangles},
+                      {"level0_triangles", ms.objects[d.object].levels[0].stream.stats.triangles},
+                      {"triangles_sent", o.triangles_sent},
+                      {"triangles_frustum", o.triangles_frustum},
+                      {"triangles_backface", o.triangles_backface},
+                      {"stream_bytes_sent", o.bytes_sent()},
+                      {"t_shift", d.fr.regs.t_shift},
+                      {"delta_l", d.lv->stream.xf.delta_l}});
+    }
+    j["objects"] = objs;
+  }
   j["triangles_split"] = c.triangles_split;
   j["split_children"] = c.split_children;
   j["split_limited"] = c.split_limited;
@@ -206,7 +288,7 @@ RenderResult render(const RenderOptions& opt) {
     j["bus"] = ft.bus;
     j["timing"] = opt.timing;
     j["bus_bytes"] = ft.bus_bytes;
-    j["bits_per_triangle"] = sc.stream.stats.bits_per_triangle();
+    j["bits_per_triangle"] = to.bits_per_triangle;
     j["bus_seconds"] = ft.bus_seconds;
     j["pipeline_cycles"] = pipeline_cycles;
     j["fb_passes"] = passes;
@@ -240,7 +322,7 @@ RenderResult render(const RenderOptions& opt) {
   }
 
   // --reference / --compare / --peer-speed: Embree (tb/compare.hpp); a reference replaces rr.fb
-  const nlohmann::json exact_j = exact_hook(opt, sc, fr, rr.fb);
+  const nlohmann::json exact_j = exact_hook(opt, *draws[0].lv, fr, rr.fb);
   for (auto it = exact_j.begin(); it != exact_j.end(); ++it) j[it.key()] = it.value();
   if (!opt.png.empty()) {
     write_png(shade(rr.fb, sc.stream.xf.rot, fr.f_w, fr.y_w, fr.z_w), opt.png);
@@ -251,7 +333,8 @@ RenderResult render(const RenderOptions& opt) {
     j["fb"] = opt.fb;
   }
   if (!opt.dump_uts.empty()) {
-    host::dump_uts_ply(sc.stream.view(), sc.stream.xf, opt.dump_uts);
+    if (draws.size() != 1) throw Error("--dump-uts takes one object (not a --scene of several)");
+    host::dump_uts_ply(draws[0].lv->stream.view(), draws[0].lv->stream.xf, opt.dump_uts);
     j["dump_uts"] = opt.dump_uts;
   }
   j["wall_seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -259,6 +342,139 @@ RenderResult render(const RenderOptions& opt) {
     write_file_atomic(opt.json, [&](std::ostream& out) { out << j.dump(2) << "\n"; });
   rr.summary = std::move(j);
   return rr;
+}
+
+namespace {
+// FILE.png -> FILE_0007.png; a path with a printf pattern (%d, %04d) takes the frame number there.
+std::string frame_path(const std::string& path, int f) {
+  if (path.empty()) return path;
+  const std::size_t pc = path.find('%');
+  if (pc != std::string::npos) {
+    char buf[4096];
+    std::snprintf(buf, sizeof buf, path.c_str(), f);
+    return buf;
+  }
+  char num[16];
+  std::snprintf(num, sizeof num, "_%04d", f);
+  const std::size_t dot = path.find_last_of('.');
+  const std::size_t slash = path.find_last_of('/');
+  if (dot == std::string::npos || (slash != std::string::npos && dot < slash)) return path + num;
+  return path.substr(0, dot) + num + path.substr(dot);
+}
+
+void check_frame_pattern(const std::string& path, const char* flag) {
+  const std::size_t pc = path.find('%');
+  if (pc == std::string::npos) return;
+  std::size_t i = pc + 1;
+  while (i < path.size() && (std::isdigit((unsigned char)path[i]) || path[i] == '0')) ++i;
+  if (i >= path.size() || path[i] != 'd' || path.find('%', i) != std::string::npos)
+    throw Error(std::string(flag) + ": a frame pattern must hold exactly one %d (got '" + path + "')");
+}
+}  // namespace
+
+nlohmann::json render_sequence(const RenderOptions& opt) {
+  const auto t0 = std::chrono::steady_clock::now();
+  if (opt.frames < 1 || opt.frames > 100000) throw Error("--frames must lie in 1..100000 (got " + std::to_string(opt.frames) + ")");
+  check_frame_pattern(opt.png, "--png");
+  check_frame_pattern(opt.fb, "--fb");
+  std::vector<host::SceneOptions> objs = opt.objects.empty() ? std::vector<host::SceneOptions>{opt.scene} : opt.objects;
+  bool dynamic = false;
+  for (const auto& o : objs) dynamic = dynamic || o.deform.amplitude > 0;
+  if (dynamic && !opt.uts.empty()) throw Error("a .uts stream cannot deform (give --mesh or --scene)");
+  host::MultiScene fixed;
+  if (!dynamic) fixed = prepare_for(opt, opt.cam);
+  nlohmann::json per = nlohmann::json::array();
+  double model_s = 0, prep_s = dynamic ? 0.0 : fixed.prep_seconds, frame_s = 0;
+  uint64_t sent = 0, stream = 0, bytes_sent = 0;
+  for (int f = 0; f < opt.frames; ++f) {
+    const auto tf = std::chrono::steady_clock::now();
+    RenderOptions o = opt;
+    o.png = frame_path(opt.png, f);
+    o.fb = frame_path(opt.fb, f);
+    o.json.clear();
+    o.dump_uts.clear();
+    if (!opt.camera_path.empty()) {
+      const host::CameraKey k = host::camera_at(opt.camera_path, f);
+      o.eye = k.eye;
+      o.look_at = k.look_at;
+      o.view.reset();
+    }
+    host::MultiScene moving;
+    if (dynamic) {
+      for (auto& ob : objs) ob.deform.phase = double(f) / double(opt.frames);
+      if (opt.objects.empty()) o.scene = objs[0];
+      else o.objects = objs;
+      moving = prepare_for(o, o.cam);
+      prep_s += moving.prep_seconds;
+    }
+    const RenderResult r = render(o, dynamic ? &moving : &fixed);
+    const nlohmann::json& j = r.summary;
+    nlohmann::json e = {{"frame", f},
+                        {"eye", j["camera"]["world"]["eye"]},
+                        {"fb_sha256", j["fb_sha256"]},
+                        {"triangles_stream", j["cull"]["triangles_stream"]},
+                        {"triangles_in", j["triangles_in"]},
+                        {"sent_fraction", j["cull"]["sent_fraction"]},
+                        {"samples_written", j["samples_written"]},
+                        {"prep_seconds", dynamic ? moving.prep_seconds : 0.0},
+                        {"model_seconds", j["model_seconds"]},
+                        {"objects", j["objects"]}};
+    for (const char* k : {"bus_bytes", "frame_seconds", "fps", "meets_frame_budget", "bound_by", "png", "fb", "peer_speed"})
+      if (j.contains(k)) e[k] = j[k];
+    e["wall_seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - tf).count();
+    model_s += j["model_seconds"].get<double>();
+    if (j.contains("frame_seconds")) frame_s += j["frame_seconds"].get<double>();
+    sent += j["triangles_in"].get<uint64_t>();
+    stream += j["cull"]["triangles_stream"].get<uint64_t>();
+    bytes_sent += j["cull"]["stream_bytes_sent"].get<uint64_t>();
+    if (!opt.quiet)
+      std::printf("frame %d/%d: %llu of %llu triangles sent, prep %.2f s, model %.3f s%s\n", f + 1, opt.frames,
+                  (unsigned long long)j["triangles_in"].get<uint64_t>(),
+                  (unsigned long long)j["cull"]["triangles_stream"].get<uint64_t>(),
+                  dynamic ? moving.prep_seconds : 0.0, j["model_seconds"].get<double>(),
+                  o.png.empty() ? "" : (", " + o.png).c_str());
+    per.push_back(std::move(e));
+  }
+  nlohmann::json out;
+  out["frames"] = opt.frames;
+  out["dynamic"] = dynamic;
+  out["model"] = opt.model;
+  out["per_frame"] = per;
+  out["totals"] = {{"prep_seconds", prep_s},
+                   {"model_seconds", model_s},
+                   {"triangles_stream", stream},
+                   {"triangles_sent", sent},
+                   {"stream_bytes_sent", bytes_sent},
+                   {"mean_prep_seconds_per_frame", dynamic ? prep_s / opt.frames : 0.0},
+                   {"mean_model_seconds_per_frame", model_s / opt.frames}};
+  if (opt.model != "fast") out["totals"]["frame_seconds"] = frame_s;
+  out["wall_seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (!opt.json.empty()) write_file_atomic(opt.json, [&](std::ostream& os) { os << out.dump(2) << "\n"; });
+  return out;
+}
+
+void apply_scene_file(const host::SceneFile& sf, RenderOptions& opt, const std::function<bool(const char*)>& given) {
+  opt.objects = sf.objects;
+  for (auto& o : opt.objects) {
+    o.max_triangles = opt.scene.max_triangles;
+    o.chunk_triangles = opt.scene.chunk_triangles;
+    o.chunk_cone_deg = opt.scene.chunk_cone_deg;
+    if (given("--m")) o.m = opt.scene.m;
+    if (given("--gamma")) o.gamma = opt.scene.gamma;
+    if (given("--dmin")) o.d_min = opt.scene.d_min;
+    if (given("--offset-bits")) o.offset_bits = opt.scene.offset_bits;
+  }
+  if (!given("--dmin")) opt.scene.d_min = sf.d_min;
+  if (!given("--levels")) opt.levels = sf.levels;
+  if (!given("--frames")) opt.frames = sf.frames;
+  if (sf.eye && !given("--eye")) opt.eye = *sf.eye;
+  if (sf.look_at && !given("--look-at") && !given("--view")) opt.look_at = *sf.look_at;
+  if (sf.up && !given("--up")) opt.cam.up = *sf.up;
+  if (sf.fov_deg && !given("--fov")) opt.cam.fov_deg = *sf.fov_deg;
+  if (sf.width && !given("--width")) opt.cam.width = *sf.width;
+  if (sf.height && !given("--height")) opt.cam.height = *sf.height;
+  if (sf.supersample && !given("--supersample")) opt.cam.n_sub = *sf.supersample;
+  if (!given("--eye") && !given("--look-at")) opt.camera_path = sf.camera_path;
 }
 
 nlohmann::json uts_summary(const host::PreparedScene& sc) {

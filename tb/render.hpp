@@ -1,5 +1,6 @@
 #pragma once
 // `ptp render`: scene → UTS → stream → model → frame buffer → picture and summary.
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -8,6 +9,7 @@
 
 #include "host/camera.hpp"
 #include "host/scene.hpp"
+#include "host/scene_json.hpp"
 #include "models/fb/framebuffer.hpp"
 
 namespace ptp {
@@ -37,6 +39,10 @@ struct RenderOptions {
   int threads = 0;
   int k_max = 6;
   std::optional<double> near;   // unset: D_min / 8
+  std::vector<host::SceneOptions> objects;  // --scene: several objects (empty: scene/uts above)
+  int levels = 1;               // levels of detail per object (level k: UTS for 2^k D_min)
+  int frames = 1;               // > 1: a sequence (render_sequence)
+  std::vector<host::CameraKey> camera_path;  // per-frame eye and look-at (empty: the fixed camera)
   bool cull = true;             // skip chunks the frame cannot use (--no-cull: off)
   bool cull_backface = true;    // ... including back-facing chunks of closed surfaces (--no-backface)
   bool quiet = false;
@@ -55,7 +61,22 @@ struct RenderResult {
 
 // Validates the options (throws ptp::Error naming the problem), renders, writes the requested
 // files (each atomically) and returns the frame buffer and summary.
-RenderResult render(const RenderOptions& opt);
+// pre: an already prepared scene to render (frames of a static scene); nullptr: prepare it.
+RenderResult render(const RenderOptions& opt, const host::MultiScene* pre = nullptr);
+
+// The scene the options describe (--uts, --scene objects, --mesh or the default), every level.
+host::MultiScene prepare_for(const RenderOptions& opt, const host::CameraSpec& cam);
+
+// A sequence of opt.frames frames: the camera follows opt.camera_path, deforming objects
+// (SceneOptions::deform) take phase f / frames and are prepared anew each frame (refined,
+// quantised, encoded: no acceleration structure survives a frame); static scenes are prepared once.
+// Per-frame outputs: --png/--fb paths get the frame number (FILE_0007.png, or a printf pattern
+// with %d); --json holds one summary per frame and the totals.
+nlohmann::json render_sequence(const RenderOptions& opt);
+
+// Applies a scene file to the options (objects, UTS parameters, levels, frames, camera and its
+// path); fields the command line gave explicitly (given(name) true) keep the command line's value.
+void apply_scene_file(const host::SceneFile& sf, RenderOptions& opt, const std::function<bool(const char*)>& given);
 
 // `ptp prepare`: scene → UTS → encoded stream → .uts file (and optionally a PLY dump).
 struct PrepareOptions {

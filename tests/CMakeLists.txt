@@ -40,6 +40,13 @@ ptp_cli_fails(bad_max_split "max-split" render --max-split 12)
 ptp_cli_fails(negative_threads "threads" render --threads -1)
 ptp_cli_fails(gz_mesh "decompress" render --mesh ${PROJECT_SOURCE_DIR}/../shared/meshes/conference.ply.gz)
 ptp_cli_fails(negative_near "--near must be" render --near -1)
+ptp_cli_fails(levels_zero "--levels must lie" render --levels 0 --width 64 --height 48)
+ptp_cli_fails(frames_zero "--frames must lie" render --frames 0 --width 64 --height 48)
+ptp_cli_fails(deform_huge "--deform must lie" render --deform 0.5)
+ptp_cli_fails(missing_scene "cannot open scene" render --scene /nonexistent/scene.json)
+ptp_cli_fails(scene_not_json "not valid JSON" render --scene ${PROJECT_SOURCE_DIR}/README.md)
+ptp_cli_fails(scene_and_mesh "--scene or --mesh" render --scene ${PROJECT_SOURCE_DIR}/scripts/scenes/knots_and_bunny.json --mesh a.obj)
+ptp_cli_fails(bad_frame_pattern "exactly one %d" render --frames 2 --width 64 --height 48 --png out_%s.png)
 
 # Three fidelities, one answer: tlm and cycle give fast's frame buffer and counters.
 function(ptp_same_fb name model)
