@@ -35,8 +35,10 @@ A=scripts/scenes/aircraft.json
 run human "$H" 2 1 whole 1.1e6
 run human "$H" 2 4 whole 4.4e6
 run human "$H" 5 4 whole 1.1e6 --eye 0,0.9,5.2 --view 0,0,-1
+run human "$H" 10 1 whole 1.1e6 --eye 0,0.9,10.18 --view 0,0,-1   # beyond Table 2: levels of detail
 run human "$H" 2 1 quarter 1.1e6 --eye 0.9,1.8,2.18 --view 0,0,-1
 run aircraft "$A" 20 1 whole 4.2e6
 run aircraft "$A" 45 4 whole 4.2e6 --eye -0.87,5.16,60.7 --view 0,0,-1
 run aircraft "$A" 90 16 whole 4.2e6 --eye -0.87,5.16,105.7 --view 0,0,-1
+run aircraft "$A" 90 1 whole 4.2e6 --eye -0.87,5.16,105.7 --view 0,0,-1   # beyond Table 2: levels
 run aircraft "$A" 20 1 quarter 4.2e6 --eye 16.5,9,35.7 --view 0,0,-1

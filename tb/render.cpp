@@ -278,8 +278,10 @@ RenderResult render(const RenderOptions& opt, const host::MultiScene* pre) {
   j["off_screen"] = c.off_screen;
   j["samples_written"] = rr.fb.samples_written();
   j["samples_total"] = rr.fb.key.size();
-  j["overflow_count"] = c.t_saturations;
-  j["overflow_by_stage"] = {{"t", c.t_saturations}};
+  // Every run-time saturation of a fixed-point format, by stage (docs/robustness.md): t (eq. 10)
+  // and the ray indices N_z, N_y (eqs. 4, 6). The other formats cannot overflow (docs/formats.md).
+  j["overflow_count"] = c.t_saturations + c.index_saturations;
+  j["overflow_by_stage"] = {{"t", c.t_saturations}, {"index", c.index_saturations}};
   j["fb_sha256"] = fb_sha256(rr.fb);
   j["model_seconds"] = res.seconds;
   j["threads"] = res.threads;

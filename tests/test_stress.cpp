@@ -2,15 +2,28 @@
 // geometry and of the formats, never a silent wrap, a crash or a hang.
 #include <catch2/catch.hpp>
 
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
 #include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <random>
 #include <set>
+#include <string>
 
 #include <glm/geometric.hpp>
 
 #include "host/camera.hpp"
 #include "hw/datapath/processor.hpp"
 #include "models/util/error.hpp"
+
+#ifndef PTP_BIN
+#define PTP_BIN "ptp"
+#endif
 
 using namespace ptp;
 using namespace ptp::dp;
@@ -186,4 +199,272 @@ TEST_CASE("stress: random triangles anywhere never break the accounting or the a
   CHECK(total.hits == writes);
   CHECK(bad_addr == 0);
   CHECK(total.split_limited > 0);  // the far ones are huge
+}
+
+// ---- Overflow counters by stage (issue 7): every run-time saturation is counted ----------------
+
+namespace {
+// ceil((2d + l) / 2l) without saturation: the index the formats would give with unbounded width.
+int64_t exact_index(int64_t d, int64_t l) {
+  const __int128 a = __int128(2) * d + l, b = __int128(2) * l;
+  __int128 q = a / b;  // truncates toward zero
+  if (q * b < a) ++q;  // ceiling
+  return int64_t(q);
+}
+struct ExactIndex {
+  int64_t z, y;
+};
+}  // namespace
+
+TEST_CASE("stress: a saturated ray index is counted (stage index) and changes no write", "[stress][overflow]") {
+  FrameRegs g = regs();
+  g.k_max = 3;  // small: children stay large, so some straddle the saturation bound
+  g.t_shift = 24;  // |r|^2 up to 3 * (8 * 10^7)^2: fits 32 bits after the shift (t is not under test)
+  std::mt19937_64 rng(11);
+  // triangles near h (e 100..400 grid units) spanning up to 10^7 grid units sideways: quotients of
+  // up to 64 * 10^7 / 100 sub-pixels, far past INDEX_SAT = 32767
+  std::uniform_int_distribution<int32_t> lateral(-5000000, 5000000), depth(100, 400), near_axis(-40, 40);
+  uint64_t counted = 0, expected = 0, writes = 0, with_sat_and_write = 0;
+  SplitScratch scr;
+  for (int n = 0; n < 3000; ++n) {
+    int32_t v[3][3];
+    for (int k = 0; k < 3; ++k) {
+      const bool far = (n + k) % 3 != 0;  // one vertex near the axis, two far off it
+      v[k][0] = far ? lateral(rng) : near_axis(rng);
+      v[k][1] = far ? lateral(rng) : near_axis(rng);
+      v[k][2] = depth(rng);
+    }
+    Counters c;
+    std::vector<std::pair<uint32_t, uint64_t>> got, want;
+    auto sink = [&](uint32_t addr, uint64_t key) { got.push_back({addr, key}); };
+    VertexState s[3];
+    VertexIndex ix[3];
+    for (int k = 0; k < 3; ++k) {
+      s[k] = stage1(g, v[k]);
+      ix[k] = s[k].l >= g.l_near ? ray_index(s[k]) : VertexIndex{0, 0};
+    }
+    process_triangle(g, v[0], v[1], v[2], s[0], s[1], s[2], ix[0], ix[1], ix[2], scr, c, sink);
+    counted += c.index_saturations;
+    CHECK(c.t_saturations == 0);
+    // The same triangle with unbounded indices, written out independently of processor.hpp's
+    // control flow: split depth by eq. (13), children on the barycentric grid, eq. (7), eq. (8).
+    const int64_t l_vm = std::min({s[0].l, s[1].l, s[2].l});
+    REQUIRE(l_vm >= g.l_near);
+    const Cross cross = face_cross(v[0], v[1], v[2]);
+    int kk = 0;
+    const int64_t dd = delta_d_max(s[0], s[1], s[2]);
+    while (kk < g.k_max && (dd >> kk) >= l_vm) ++kk;
+    if (cross.zero() && kk > 0) continue;  // nothing to split
+    const int nn = 1 << kk;
+    auto vert = [&](int i, int j) { return child_vertex(s[0], s[1], s[2], i, j, kk); };
+    auto emit = [&](const VertexState& a, const VertexState& b, const VertexState& cc) {
+      const VertexState* t[3] = {&a, &b, &cc};
+      ExactIndex e[3];
+      bool sat = false;
+      for (int q = 0; q < 3; ++q) {
+        e[q] = {exact_index(t[q]->d_z, t[q]->l), exact_index(t[q]->d_y, t[q]->l)};
+        sat = sat || std::llabs(e[q].z) >= INDEX_SAT || std::llabs(e[q].y) >= INDEX_SAT;
+      }
+      expected += sat;
+      const bool fact = (e[0].z != e[1].z || e[0].z != e[2].z) && (e[0].y != e[1].y || e[0].y != e[2].y);
+      if (!fact || cross.zero()) return;
+      const int64_t rz = std::min({e[0].z, e[1].z, e[2].z}), ry = std::min({e[0].y, e[1].y, e[2].y});
+      const int64_t col = rz - 1 + g.half_w, row = g.half_h - ry;
+      if (col < 0 || row < 0 || col >= 2 * g.half_w || row >= 2 * g.half_h) return;
+      const int m = nearest_vertex(a, b, cc);
+      bool ts;
+      const uint32_t tt = t_param(*t[m], g.t_shift, &ts);
+      want.push_back({uint32_t(row * 2 * g.half_w + col), fb_key(tt, normal_code(cross))});
+      with_sat_and_write += sat;
+    };
+    for (int j = 0; j < nn; ++j)
+      for (int i = 0; i + j < nn; ++i) {
+        emit(vert(i, j), vert(i + 1, j), vert(i, j + 1));
+        if (i + j + 1 < nn) emit(vert(i + 1, j), vert(i + 1, j + 1), vert(i, j + 1));
+      }
+    std::sort(got.begin(), got.end());
+    std::sort(want.begin(), want.end());
+    INFO("triangle " << n);
+    REQUIRE(got == want);
+    writes += got.size();
+  }
+  INFO("saturations " << counted << ", writes " << writes << ", writes of children with a saturated index "
+                      << with_sat_and_write);
+  CHECK(counted == expected);
+  CHECK(counted > 1000);             // the test really drives the saturation
+  CHECK(with_sat_and_write > 100);   // ... including children that still write (their ray is exact)
+}
+
+TEST_CASE("stress: an unsplit triangle far off axis saturates, is counted once, writes nothing", "[stress][overflow]") {
+  const FrameRegs g = regs();
+  const int32_t p[3] = {VERTEX_MAX, 0, 200}, q[3] = {VERTEX_MAX, 1, 200}, s[3] = {VERTEX_MAX - 1, 0, 200};
+  const Run r = run(g, p, q, s);
+  CHECK(r.n.triangles_split == 0);
+  CHECK(r.n.index_saturations == 1);
+  CHECK(r.writes.empty());
+  // the same shape on screen: no saturation
+  const int32_t a[3] = {0, 0, 6400}, b[3] = {150, 0, 6400}, c[3] = {0, 150, 6400};
+  CHECK(run(g, a, b, c).n.index_saturations == 0);
+}
+
+TEST_CASE("stress: t beyond its format saturates to T_MAX and is counted (stage t)", "[stress][overflow]") {
+  FrameRegs g = regs();
+  g.t_shift = 0;  // t in whole grid units^2: saturates from |r| >= 2^16 grid units
+  g.k_max = 0;
+  // at e = 70000 grid units (one sub-pixel = 1094 units) across the ray line at 547 units:
+  // |r|^2 = 4.9005e9 > T_MAX = 2^32 - 2
+  const int32_t a[3] = {500, 500, 70000}, b[3] = {600, 500, 70000}, c[3] = {500, 600, 70000};
+  const Run r = run(g, a, b, c);
+  REQUIRE(r.writes.size() == 1);
+  CHECK(r.n.t_saturations == 1);
+  CHECK(fb_key_t(r.writes.front().second) == T_MAX);
+  CHECK(fb_key_t(r.writes.front().second) != fb_key_t(FB_EMPTY));  // a saturated t is not "empty"
+  // with a coarser t register it fits: exact, not counted
+  g.t_shift = 2;
+  const Run r2 = run(g, a, b, c);
+  REQUIRE(r2.writes.size() == 1);
+  CHECK(r2.n.t_saturations == 0);
+  const uint64_t want = 500 * 500 * 2 + uint64_t(70000) * 70000;  // nearest: the first of equals
+  CHECK(fb_key_t(r2.writes.front().second) == want / 4);
+}
+
+TEST_CASE("stress: coordinates at the extremes of the vertex and eye formats never wrap", "[stress][overflow]") {
+  // |V| = VERTEX_MAX and |h| at the top of format H: stage 1 against 128-bit arithmetic.
+  FrameRegs g = regs();
+  const int64_t h_max = (int64_t(1) << (H.int_bits + H.frac_bits)) - 1;
+  const int64_t n_max = (int64_t(1) << (PLANE.int_bits + PLANE.frac_bits)) - 1;
+  const int64_t f_max = int64_t(1) << SCREEN.frac_bits;  // a unit vector's largest component
+  for (int sgn : {-1, 1}) {
+    for (int q = 0; q < 3; ++q) {
+      g.h[q] = -sgn * h_max;
+      g.n_z[q] = sgn * n_max;
+      g.n_y[q] = -sgn * n_max;
+      g.f[q] = sgn * f_max;
+    }
+    const int32_t v[3] = {sgn * VERTEX_MAX, sgn * VERTEX_MAX, sgn * VERTEX_MAX};
+    const VertexState s = stage1(g, v);
+    __int128 dz = 0, dy = 0, l = 0;
+    for (int q = 0; q < 3; ++q) {
+      const __int128 r = __int128(v[q]) * (1 << R.frac_bits) - g.h[q];
+      CHECK(s.r[q] == int64_t(r));
+      dz += r * g.n_z[q];
+      dy += r * g.n_y[q];
+      l += r * g.f[q];
+    }
+    CHECK(s.d_z == int64_t(dz));
+    CHECK(s.d_y == int64_t(dy));
+    CHECK(s.l == int64_t(l >> L_SHIFT));
+    CHECK(std::llabs(s.d_z) < (int64_t(1) << (D.int_bits + D.frac_bits)));
+    CHECK(std::llabs(s.l) < (int64_t(1) << (D.int_bits + D.frac_bits)));
+    // and the rest of the pipeline runs on them: t saturates (counted), indices stay in range
+    bool sat;
+    t_param(s, 0, &sat);
+    CHECK(sat);
+    if (s.l > 0) {
+      const VertexIndex ix = ray_index(s);
+      CHECK(std::abs(ix.n_z) <= INDEX_SAT);
+      CHECK(std::abs(ix.n_y) <= INDEX_SAT);
+    }
+  }
+}
+
+// ---- Same input, same output (issue 7 item 6) --------------------------------------------------
+
+namespace {
+std::string read_all(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+int run_cmd(const std::string& cmd) {
+  const int st = std::system(cmd.c_str());
+  return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+}
+std::string summary_value(const std::string& out, const std::string& key) {
+  const std::size_t at = out.find("\n" + key + ": ");
+  if (at == std::string::npos) return "";
+  const std::size_t from = at + key.size() + 3;
+  return out.substr(from, out.find('\n', from) - from);
+}
+// The VCD without its $date section (the wall clock of the run, the only field allowed to differ).
+std::string vcd_without_date(const std::string& v) {
+  const std::size_t a = v.find("$date");
+  const std::size_t b = a == std::string::npos ? a : v.find("$end", a);
+  return a == std::string::npos || b == std::string::npos ? v : v.substr(0, a) + v.substr(b + 4);
+}
+}  // namespace
+
+TEST_CASE("stress: same input, same output: fb, fb_sha256, overflow counts and the VCD repeat exactly", "[stress][determinism][cli]") {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / ("ptp_test_determinism_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const std::string scene = "render --width 96 --height 72 --supersample 4";
+  struct Variant {
+    const char* name;
+    const char* args;
+    bool vcd;
+  };
+  for (const Variant& v : {Variant{"fast", "--model fast --threads 2", false}, Variant{"tlm", "--model tlm --timing at", false},
+                           Variant{"cycle", "--model cycle --units 2", true}}) {
+    std::string fb[2], out[2], vcd[2];
+    for (int k = 0; k < 2; ++k) {
+      const std::string base = (dir / (std::string(v.name) + std::to_string(k))).string();
+      const std::string cmd = std::string(PTP_BIN) + " " + scene + " " + v.args + " --fb " + base + ".fb" +
+                              (v.vcd ? " --vcd " + base + ".vcd" : "") + " > " + base + ".txt 2>&1";
+      INFO(cmd);
+      REQUIRE(run_cmd(cmd) == 0);
+      fb[k] = read_all(base + ".fb");
+      out[k] = "\n" + read_all(base + ".txt");
+      if (v.vcd) vcd[k] = read_all(base + ".vcd");
+    }
+    INFO("model " << v.name);
+    REQUIRE(fb[0].size() > 64);
+    CHECK(fb[0] == fb[1]);  // byte for byte (a CHECK on the bool: the files are large)
+    CHECK(!summary_value(out[0], "fb_sha256").empty());
+    for (const char* key : {"fb_sha256", "triangles_in", "triangles_processed", "hits", "overflow_count",
+                            "overflow_by_stage.t", "overflow_by_stage.index", "samples_written"})
+      CHECK(summary_value(out[0], key) == summary_value(out[1], key));
+    if (v.vcd) {
+      REQUIRE(vcd[0].size() > 1000);
+      const bool same = vcd_without_date(vcd[0]) == vcd_without_date(vcd[1]);
+      CHECK(same);
+    }
+  }
+  fs::remove_all(dir);
+}
+
+TEST_CASE("stress: index saturations are counted identically by fast, tlm and cycle", "[stress][overflow][cli]") {
+  // A flat square seen from just above its plane through a 1-degree field of view: most of it lies
+  // far outside the screen, near h, where N_z and N_y saturate; the on-screen part is still drawn.
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / ("ptp_test_sat_models_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const std::string mesh = (dir / "square.obj").string();
+  std::ofstream(mesh) << "v -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\nf 1 2 3\nf 1 3 4\n";
+  const std::string common = std::string(PTP_BIN) + " render --mesh " + mesh +
+                             " --width 64 --height 48 --fov 1 --dmin 1 --gamma 0.05 --eye 0.01,0.02,0.05 "
+                             "--look-at 0.01,0.02,-1 --near 0.001 --max-split 2 --no-cull";
+  std::string out[3];
+  const char* models[3] = {"fast", "tlm", "cycle"};
+  for (int m = 0; m < 3; ++m) {
+    const std::string txt = (dir / (std::string(models[m]) + ".txt")).string();
+    const std::string cmd = common + " --model " + models[m] + " > " + txt + " 2>&1";
+    INFO(cmd << "\n" << read_all(txt));
+    REQUIRE(run_cmd(cmd) == 0);
+    out[m] = "\n" + read_all(txt);
+  }
+  INFO(out[0].substr(0, 3000));
+  const std::string sat = summary_value(out[0], "overflow_by_stage.index");
+  REQUIRE(!sat.empty());
+  CHECK(std::stoull(sat) > 100);
+  CHECK(summary_value(out[0], "overflow_by_stage.t") == "0");
+  CHECK(std::stoull(summary_value(out[0], "hits")) > 0);
+  for (int m = 1; m < 3; ++m)
+    for (const char* key : {"fb_sha256", "overflow_count", "overflow_by_stage.t", "overflow_by_stage.index", "hits",
+                            "off_screen", "triangles_in", "split_limited"}) {
+      INFO(models[m] << " " << key);
+      CHECK(summary_value(out[0], key) == summary_value(out[m], key));
+    }
+  fs::remove_all(dir);
 }

@@ -100,6 +100,19 @@ PTP_HOT VertexIndex ray_index(const VertexState& s) {
   return {ceil_div_sat_inv(2 * s.d_z + s.l, b, inv_b), ceil_div_sat_inv(2 * s.d_y + s.l, b, inv_b)};
 }
 
+// A ray index saturated at +-INDEX_SAT (an add per component, a max, an unsigned compare). The
+// screen lies inside (-INDEX_SAT, INDEX_SAT) with an index to spare, so a saturation never
+// changes eq. (7), eq. (8) or the address (docs/robustness.md); it is counted, as stage "index",
+// for every (child) triangle that meets the intersection fact with one.
+PTP_HOT bool index_saturated(const VertexIndex& x) {
+  constexpr uint32_t SPAN = 2 * uint32_t(INDEX_SAT) - 1;
+  const uint32_t z = uint32_t(x.n_z + INDEX_SAT - 1), y = uint32_t(x.n_y + INDEX_SAT - 1);
+  return (z > y ? z : y) >= SPAN;  // branch-free: a max and a compare
+}
+PTP_HOT bool index_saturated(const VertexIndex& a, const VertexIndex& b, const VertexIndex& c) {
+  return index_saturated(a) || index_saturated(b) || index_saturated(c);
+}
+
 // ---- Eq. (13): the Sierpinski split depth -----------------------------------------------------
 // Δd_max = max |d_i - d_j| over both axes; the triangle is split while Δd_max ≥ l_vm, and each
 // level halves Δd_max, so the depth is the smallest k with (Δd_max >> k) < l_vm, capped at k_max.

@@ -23,6 +23,8 @@ struct Counters {
   uint64_t off_screen = 0;         // eq. (7) held but the ray is outside the screen
   uint64_t hits = 0;               // eq. (7) held on screen: one frame-buffer write each
   uint64_t t_saturations = 0;      // t exceeded format T (an overflow, stage "t")
+  uint64_t index_saturations = 0;  // (child) triangles reaching eq. (7) with a saturated N_z/N_y
+                                   // (stage "index"; exact: no decision changes)
   uint64_t vertices_stage1 = 0;    // stage-1 evaluations (strip vertices + split grid vertices)
   int max_depth = 0;               // deepest split seen
   // Event counts the operation counts need (models/cost, docs/opcount.md); the fast model fills
@@ -47,6 +49,7 @@ struct Counters {
     off_screen += o.off_screen;
     hits += o.hits;
     t_saturations += o.t_saturations;
+    index_saturations += o.index_saturations;
     vertices_stage1 += o.vertices_stage1;
     split_vertices += o.split_vertices;
     culled_degenerate_split += o.culled_degenerate_split;
@@ -92,6 +95,20 @@ PTP_HOT void emit_triangle(const FrameRegs& g, const VertexState* s[3], const Ve
   sink(addr, fb_key(t, normal.get()));
 }
 
+// Children of a depth-k split that meet the fact with a saturated index (stage "index"; the slow
+// path, run only when some grid vertex saturated).
+inline uint64_t count_saturated_children(const SplitScratch& scratch, int k) {
+  const int nn = 1 << k;
+  uint64_t c = 0;
+  for (int j = 0; j < nn; ++j)
+    for (int i = 0; i + j < nn; ++i) {
+      const int p0 = grid_vertex(i, j, k), p1 = grid_vertex(i + 1, j, k), p2 = grid_vertex(i, j + 1, k);
+      c += index_saturated(scratch.idx[p0], scratch.idx[p1], scratch.idx[p2]);
+      if (i + j + 1 < nn) c += index_saturated(scratch.idx[p1], scratch.idx[grid_vertex(i + 1, j + 1, k)], scratch.idx[p2]);
+    }
+  return c;
+}
+
 // Sierpinski split to depth k (eqs. 13, 14): all grid vertices, then all 4^k children.
 template <class Sink>
 __attribute__((noinline)) void split_triangle(const FrameRegs& g, const VertexState& sa, const VertexState& sb,
@@ -100,11 +117,13 @@ __attribute__((noinline)) void split_triangle(const FrameRegs& g, const VertexSt
   ++n.triangles_split;
   if (k > n.max_depth) n.max_depth = k;
   const int nn = 1 << k;
+  bool grid_saturated = false;  // one flag per grid vertex: the child loop stays as it was
   for (int j = 0; j <= nn; ++j)
     for (int i = 0; i + j <= nn; ++i) {
       const int q = grid_vertex(i, j, k);
       scratch.s[q] = child_vertex(sa, sb, sc, i, j, k);
       scratch.idx[q] = ray_index(scratch.s[q]);
+      grid_saturated |= index_saturated(scratch.idx[q]);
     }
   n.vertices_stage1 += uint64_t(grid_vertex_count(k));
   n.split_vertices += uint64_t(grid_vertex_count(k));
@@ -120,6 +139,7 @@ __attribute__((noinline)) void split_triangle(const FrameRegs& g, const VertexSt
         emit_triangle(g, dn, scratch.idx[p1], scratch.idx[p3], scratch.idx[p2], code, n, sink);
       }
     }
+  if (__builtin_expect(grid_saturated, 0)) n.index_saturations += count_saturated_children(scratch, k);
 }
 
 // The whole processor for one decoded triangle (a, b, c) in the winding of the mesh: grid
@@ -130,7 +150,8 @@ template <class Sink>
 PTP_HOT void process_triangle_uncounted(const FrameRegs& g, const int32_t* va, const int32_t* vb,
                               const int32_t* vc, const VertexState& sa, const VertexState& sb,
                               const VertexState& sc, const VertexIndex& ia, const VertexIndex& ib,
-                              const VertexIndex& ic, SplitScratch& scratch, Counters& n, Sink& sink) {
+                              const VertexIndex& ic, SplitScratch& scratch, Counters& n, Sink& sink,
+                              bool maybe_saturated = true) {
   const int64_t l_vm = min64(sa.l, min64(sb.l, sc.l));
   if (l_vm < g.l_near) { ++n.culled_near; return; }
   bool limited;
@@ -138,6 +159,9 @@ PTP_HOT void process_triangle_uncounted(const FrameRegs& g, const int32_t* va, c
   if (k == 0) {
     // The normal unit runs beside stages 3-4; its zero flag (degenerate triangle) only matters
     // when a write would happen, so it is looked at only then.
+    // (maybe_saturated: false when the caller knows no vertex index saturated; the decoder path
+    // keeps one flag per strip vertex, so the check costs an OR per triangle)
+    if (__builtin_expect(maybe_saturated, 0) && index_saturated(ia, ib, ic)) ++n.index_saturations;
     if (!intersects(ia, ib, ic)) return;
     ++n.unsplit_fact_passes;
     const Cross cross = face_cross(va, vb, vc);
@@ -207,16 +231,19 @@ struct TripleVertex {
   int32_t v[3];
   VertexState s;
   VertexIndex idx;
+  bool saturated;  // idx saturated (the "index" overflow counter's per-vertex flag)
 };
 PTP_HOT void load_triple_vertex(const FrameRegs& g, TripleVertex& out) {
   stage1(g, out.v, out.s);
   out.idx = out.s.l >= g.l_near ? ray_index(out.s) : VertexIndex{0, 0};
+  out.saturated = index_saturated(out.idx);
 }
 
 template <class Sink>
 PTP_HOT void process_tri(const FrameRegs& g, const TripleVertex& a, const TripleVertex& b, const TripleVertex& c,
                          SplitScratch& scratch, Counters& n, Sink& sink) {
-  process_triangle_uncounted(g, a.v, b.v, c.v, a.s, b.s, c.s, a.idx, b.idx, c.idx, scratch, n, sink);
+  process_triangle_uncounted(g, a.v, b.v, c.v, a.s, b.s, c.s, a.idx, b.idx, c.idx, scratch, n, sink,
+                             a.saturated | b.saturated | c.saturated);
 }
 
 // Decodes and renders `strips` strips starting at the reader's position.

@@ -21,10 +21,11 @@ struct FactUnit : Stage<FactUnit<LANES>> {
 
   // status registers
   uint64_t culled_degenerate = 0, off_screen = 0, hits = 0, t_saturations = 0;
+  uint64_t index_saturations = 0;  // lanes arriving with a saturated N_z/N_y (stage "index")
 
   explicit FactUnit(sc_core::sc_module_name n) : Stage<FactUnit<LANES>>(n) {}
 
-  void reset_block() { culled_degenerate = off_screen = hits = t_saturations = 0; }
+  void reset_block() { culled_degenerate = off_screen = hits = t_saturations = index_saturations = 0; }
   void latch() { hold_ = in_data.read(); }
   // Returns whether the bundle produced a write (or carries the end of the pass).
   bool accept(bool from_skid) {
@@ -36,6 +37,7 @@ struct FactUnit : Stage<FactUnit<LANES>> {
     for (int q = 0; q < LANES; ++q) {
       if ((x.mask >> q) & 1u) {
         const TLane& l = x.lane[q];
+        if (cnt && dp::index_saturated(l.idx[0], l.idx[1], l.idx[2])) ++index_saturations;
         if (dp::intersects(l.idx[0], l.idx[1], l.idx[2])) {
           if (x.k0 && x.zero) {
             if (cnt) ++culled_degenerate;

@@ -331,6 +331,7 @@ struct Bench : BenchBase {
       n.off_screen += x.fact.off_screen;
       n.hits += x.fact.hits;
       n.t_saturations += x.fact.t_saturations;
+      n.index_saturations += x.fact.index_saturations;
       n.vertices_stage1 += x.vertex.vertices + x.splitter.split_vertices;
       if (x.splitter.max_depth > n.max_depth) n.max_depth = x.splitter.max_depth;
       r.splitter_child_cycles += x.splitter.child_cycles;
