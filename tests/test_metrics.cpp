@@ -3,7 +3,13 @@
 // (percentiles, the distance transform, frame-buffer conversion) against brute force.
 #include <catch2/catch.hpp>
 
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
 #include <random>
 
 #include <glm/geometric.hpp>
@@ -12,6 +18,11 @@
 #include "models/exact/exact.hpp"
 #include "models/exact/metrics.hpp"
 #include "models/util/error.hpp"
+#include "tb/image.hpp"
+
+#ifndef PTP_BIN
+#define PTP_BIN "ptp"
+#endif
 
 using namespace ptp;
 using exact::Sample;
@@ -220,4 +231,43 @@ TEST_CASE("metrics: the frame buffer converts to samples and back", "[metrics]")
   CHECK(bad_empty == 0);
   CHECK(bad_t == 0);
   CHECK(bad_n == 0);
+}
+
+TEST_CASE("ptp compare: the command line gives the render hook's metrics for the same pair", "[metrics][cli]") {
+  namespace fs = std::filesystem;
+  const fs::path d = fs::temp_directory_path() / ("ptp_test_compare_" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  fs::create_directories(d);
+  auto sh = [](const std::string& cmd) {
+    const int st = std::system(cmd.c_str());
+    return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  };
+  const std::string bin = PTP_BIN, f = " --width 96 --height 72 --png '' --quiet";
+  const std::string a = (d / "a.fb").string(), b = (d / "b.fb").string(), r = (d / "r.json").string(),
+                    m = (d / "m.json").string(), png = (d / "m").string();
+  REQUIRE(sh(bin + " render --fb " + a + f) == 0);
+  REQUIRE(sh(bin + " render --reference exact-uts --fb " + b + " --json " + r + f) == 0);
+  REQUIRE(sh(bin + " compare " + a + " " + b + " --json " + m + " --diff-png " + png + " > /dev/null") == 0);
+  nlohmann::json jr, jm;
+  std::ifstream(r) >> jr;
+  std::ifstream(m) >> jm;
+  // the reference written as .fb keeps its coverage exactly: the same coverage metrics
+  const nlohmann::json& cr = jr["reference"]["metrics_model_vs_reference"]["coverage"];
+  const nlohmann::json& cm = jm["metrics"]["coverage"];
+  for (const char* k : {"hit_a", "hit_b", "only_a", "only_b"}) CHECK(cr[k] == cm[k]);
+  CHECK(jm["metrics"]["depth_rel"]["mean"].get<double>() ==
+        Approx(jr["reference"]["metrics_model_vs_reference"]["depth_rel"]["mean"].get<double>()).epsilon(1e-3));
+  CHECK(jr["reference"]["fb_sha256"] != jr["fb_sha256"]);
+  const Image im = read_png(png + "_coverage.png");
+  CHECK(im.width == 96);
+  CHECK(im.height == 72);
+  CHECK(fs::exists(png + "_depth.png"));
+  CHECK(fs::exists(png + "_normal.png"));
+  // a frame compared with itself: no error at all
+  REQUIRE(sh(bin + " compare " + a + " " + a + " --json " + m + " > /dev/null") == 0);
+  nlohmann::json js;
+  std::ifstream(m) >> js;
+  CHECK(js["metrics"]["coverage"]["only_a"] == 0);
+  CHECK(js["metrics"]["depth_rel"]["max"].get<double>() == 0.0);
+  fs::remove_all(d);
 }
