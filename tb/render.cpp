@@ -165,6 +165,8 @@ RenderResult render(const RenderOptions& opt, const host::MultiScene* pre) {
     co.vcd_from = opt.vcd_from;
     co.vcd_to = opt.vcd_to;
     co.vcd_modules = opt.vcd_modules;
+    co.bus = &bus_spec;  // co-simulation: the bus model's FIFO feeds the decoders (docs/bus.md)
+    co.bus_timing = to;
     cyc = cycle::run(fr.regs, draws[0].culled.view(draws[0].lv->stream), rr.fb, co);
     res.counters = cyc.counters;
     res.seconds = cyc.wall_seconds;
@@ -204,7 +206,8 @@ RenderResult render(const RenderOptions& opt, const host::MultiScene* pre) {
     to.triangles_per_clock = pipeline_cycles ? double(c.triangles_in) / double(pipeline_cycles) / opt.units : 0.0;
     const uint64_t stream_bytes = cs.bytes_sent() * passes;  // the chunks sent, once per frame-buffer pass
     const uint64_t fb_bytes = uint64_t(rr.fb.key.size()) * 8;
-    ft = bus::simulate_frame(bus_spec, stream_bytes, fb_bytes, to);
+    if (cyc.cosim) ft = cyc.bus;  // the bus and the modules ran as one simulation
+    else ft = bus::simulate_frame(bus_spec, stream_bytes, fb_bytes, to);
   }
 
   nlohmann::json j;
@@ -319,7 +322,12 @@ RenderResult render(const RenderOptions& opt, const host::MultiScene* pre) {
                   {"lanes", cyc.lanes},
                   {"stages", stages},
                   {"elaboration_seconds", cyc.elaboration_seconds},
-                  {"vcd_bytes", cyc.vcd_bytes}};
+                  {"vcd_bytes", cyc.vcd_bytes},
+                  {"cosim", cyc.cosim},
+                  {"port_bytes", cyc.port_bytes},
+                  {"port_empty_cycles", cyc.port_empty_cycles},
+                  {"port_stall_cycles", cyc.port_stall_cycles},
+                  {"wall_seconds", cyc.wall_seconds}};
     if (!opt.vcd.empty()) j["vcd"] = opt.vcd;
   }
 

@@ -138,7 +138,7 @@ TEST_CASE("cycle: the synthesizable-subset check passes on hw/ and catches plant
 }
 
 TEST_CASE("cycle: per-module testbenches with random handshake stalls", "[cycle][module]") {
-  const char* cases[] = {"vertex --items 20000", "index --items 20000", "splitter --lanes 1 --items 8000 --seed 3",
+  const char* cases[] = {"decoder --items 20000 --seed 4", "decoder --items 6000 --seed 9", "vertex --items 20000", "index --items 20000", "splitter --lanes 1 --items 8000 --seed 3",
                          "splitter --lanes 4 --items 8000 --seed 3", "splitter --lanes 2 --items 8000 --seed 5",
                          "tn --lanes 4 --items 10000", "tn --lanes 1 --items 10000", "fact --lanes 4 --items 10000",
                          "fact --lanes 1 --items 10000", "fb --lanes 4 --items 8000 --seed 1",
@@ -183,8 +183,6 @@ TEST_CASE("cycle: units, lanes, tiles, N_sub 16 and the strip input leave the fr
   // one lane: children one per clock; N_sub = 16: depth-2 splits (16 children) on 16 lanes
   check_identical("--width 96 --height 72 --supersample 4 --lanes 1");
   check_identical("--width 64 --height 48 --supersample 16 --lanes 16 --units 2");
-  // standard strips (one triangle each) through the StripView input
-  check_identical("--width 96 --height 72 --supersample 4 --input strips");
 }
 
 TEST_CASE("cycle: a long non-splitting stream runs at one triangle per clock per unit", "[cycle][throughput]") {
@@ -198,8 +196,11 @@ TEST_CASE("cycle: a long non-splitting stream runs at one triangle per clock per
     const uint64_t tris = c["counters"]["triangles_in"], verts = r.j["vertices"];
     const uint64_t stream = c["cycles_stream"];
     // a strip of n vertices carries n - 2 triangles: the stream takes one clock per vertex per unit,
-    // plus the pipeline's fill (6 blocks) and the end-of-pass marker
-    CHECK(stream <= verts / uint64_t(units) + 64);
+    // plus the pipeline's fill (7 blocks) and the end-of-pass marker, and a few clocks per chunk
+    // (the decoder reads the chunk's descriptor and fills its window before the first start)
+    const uint64_t chunks = r.j["chunks"];
+    CHECK(chunks > 10);
+    CHECK(stream <= verts / uint64_t(units) + 64 + 8 * chunks);
     const double tpc = double(tris) / double(stream);
     CHECK(tpc >= 0.995 * units * double(tris) / double(verts));
     std::printf("sustained, %d unit(s): %llu triangles (%llu vertices) in %llu stream cycles = %.4f triangles/clock\n",
@@ -217,17 +218,19 @@ TEST_CASE("cycle: VCD of every stage, parsed back, with a cycle window and a mod
   REQUIRE(r.rc == 0);
   const Vcd v = parse_vcd(vcd);
   REQUIRE(v.ok);
-  // the five stages of Fig. 3 (and the index unit, the source, the read-back) with their handshakes
+  // the decoder and the five stages of Fig. 3 (and the index unit, the input port, the read-back)
+  // with their handshakes
   for (const char* s : {"top.u_0.vertex.out_valid", "top.u_0.vertex.in_ready", "top.u_0.vertex.out_l[61:0]",
                         "top.u_0.index.out_n_z[15:0]", "top.u_0.splitter.out_valid", "top.u_0.splitter.out_mask[3:0]",
                         "top.u_0.splitter.lane0_n_y2[15:0]", "top.u_0.tn.lane0_t[31:0]", "top.u_0.tn.out_ready",
                         "top.u_0.fact.lane0_hit", "top.u_0.fact.lane0_addr[31:0]", "top.fb.bank0_we",
-                        "top.fb.bank0_data[61:0]", "top.source.port_0.valid", "top.readback.valid", "top.clk"}) {
+                        "top.fb.bank0_data[61:0]", "top.port.valid", "top.port.ready", "top.u_0.decoder.out_valid",
+                        "top.u_0.decoder.in_ready", "top.u_0.decoder.r_phase[2:0]", "top.readback.valid", "top.clk"}) {
     INFO(s);
     CHECK(v.id_of.count(s) == 1);
   }
   // values move in every stage
-  for (const char* s : {"top.u_0.vertex.out_l[61:0]", "top.u_0.index.out_n_z[15:0]", "top.u_0.splitter.lane0_n_z0[15:0]",
+  for (const char* s : {"top.u_0.decoder.r_phase[2:0]", "top.u_0.vertex.out_l[61:0]", "top.u_0.index.out_n_z[15:0]", "top.u_0.splitter.lane0_n_z0[15:0]",
                         "top.u_0.tn.lane0_t[31:0]", "top.u_0.fact.lane0_hit", "top.fb.bank0_we"}) {
     INFO(s);
     CHECK(v.changes.count(v.id_of.at(s)) == 1);

@@ -16,6 +16,7 @@
 #include <systemc>
 
 #include "hw/datapath/datapath.hpp"
+#include "hw/datapath/decoder.hpp"
 
 namespace ptp::hw {
 
@@ -40,6 +41,7 @@ struct FrameCfg {
   uint32_t tile_samples = 0;   // tile_rows * ws
   uint32_t passes = 1;         // ceil(hs / tile_rows)
   bool clear_first = false;    // sweep the RAM to empty before the first pass
+  dp::StreamFormat fmt;        // the stream's constants (.uts header): the decoders' registers
 };
 inline bool operator==(const FrameCfg& a, const FrameCfg& b) {
   for (int q = 0; q < 3; ++q)
@@ -49,7 +51,9 @@ inline bool operator==(const FrameCfg& a, const FrameCfg& b) {
   return a.regs.l_near == b.regs.l_near && a.regs.half_w == b.regs.half_w && a.regs.half_h == b.regs.half_h &&
          a.regs.t_shift == b.regs.t_shift && a.regs.k_max == b.regs.k_max && a.total_samples == b.total_samples &&
          a.ws == b.ws && a.hs == b.hs && a.ws_magic == b.ws_magic && a.tile_rows == b.tile_rows &&
-         a.tile_samples == b.tile_samples && a.passes == b.passes && a.clear_first == b.clear_first;
+         a.tile_samples == b.tile_samples && a.passes == b.passes && a.clear_first == b.clear_first &&
+         a.fmt.n_v == b.fmt.n_v && a.fmt.n_off == b.fmt.n_off && a.fmt.base[0] == b.fmt.base[0] &&
+         a.fmt.base[1] == b.fmt.base[1] && a.fmt.base[2] == b.fmt.base[2];
 }
 inline std::ostream& operator<<(std::ostream& o, const FrameCfg& c) {
   return o << "FrameCfg{tile=" << c.tile_samples << " passes=" << c.passes << "}";
@@ -59,7 +63,36 @@ inline void sc_trace(sc_core::sc_trace_file* tf, const FrameCfg& c, const std::s
   sc_core::sc_trace(tf, c.passes, n + ".passes");
 }
 
-// --- stream source -> vertex unit: one strip vertex per transfer ---------------------------------
+// --- the processor's input port: the encoded stream in beats of two 64-bit words ----------------
+// What the host streams (over the bus, or from memory) is packets, one per chunk of the encoded
+// stream (its chunk table, docs/stream.md), and an end-of-stream packet per frame-buffer pass:
+//   chunk:  a descriptor beat {w[0] = PKT_CHUNK | first_bit << 2 | strips << 8, w[1] = beats}
+//           and then `beats` beats holding the stream words that contain the chunk's bits, from
+//           the word of its first bit to the word of its last (a word shared with the next chunk is
+//           sent in both packets; the last beat is padded with a zero word);
+//   end:    one beat {w[0] = PKT_END, w[1] = 0}.
+// The dispatcher (decoder.hpp) gives each chunk to one unit's decoder and the end to all of them.
+constexpr int BEAT_WORDS = 2;
+constexpr uint64_t PKT_CHUNK = 1, PKT_END = 2;
+struct StreamBeat {
+  uint64_t w[BEAT_WORDS] = {0, 0};
+};
+inline bool operator==(const StreamBeat& a, const StreamBeat& b) { return a.w[0] == b.w[0] && a.w[1] == b.w[1]; }
+inline std::ostream& operator<<(std::ostream& o, const StreamBeat& x) {
+  return o << "StreamBeat{" << x.w[0] << "," << x.w[1] << "}";
+}
+inline void sc_trace(sc_core::sc_trace_file* tf, const StreamBeat& x, const std::string& n) {
+  sc_core::sc_trace(tf, x.w[0], n + ".w0");
+  sc_core::sc_trace(tf, x.w[1], n + ".w1");
+}
+inline StreamBeat chunk_descriptor(uint64_t first_bit, uint64_t strips, uint64_t beats) {
+  StreamBeat b;
+  b.w[0] = PKT_CHUNK | ((first_bit & 63) << 2) | (strips << 8);
+  b.w[1] = beats;
+  return b;
+}
+
+// --- stream decoder -> vertex unit: one strip vertex per transfer ---------------------------------
 // A strip is a start triangle (first = its vertex 0; the next two complete it) followed by steps.
 // A step's vertex forms the next triangle with two of the current triple (x0, x1, x2) as the
 // decoder of hw/datapath/decoder.hpp defines: swap 0 -> (x0, x2, new), swap 1 -> (x2, x1, new).
@@ -246,7 +279,8 @@ struct StageActivity {
   uint64_t out = 0;    // output transfers (bundles; the FB writer: RAM writes)
   uint64_t stall = 0;  // cycles an output was held because the consumer was not ready
   uint64_t idle = 0;   // cycles with nothing to do (no input held or arriving, no work in progress)
-  void clear() { in = out = stall = idle = 0; }
+  uint64_t starve = 0; // decoder: cycles the output was free but the stream's next bits had not arrived
+  void clear() { in = out = stall = idle = starve = 0; }
 };
 
 }  // namespace ptp::hw

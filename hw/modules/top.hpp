@@ -1,8 +1,9 @@
 #pragma once
-// The special processor of Fig. 3 (Unit: five blocks in a pipeline) and the top that holds K of
-// them sharing the strip stream and one frame buffer.
+// The special processor of Fig. 3 (Unit: the stream decoder and five blocks in a pipeline) and the
+// top that holds K of them behind one stream dispatcher, sharing one frame buffer.
 //
-//   stream -> [1 VertexUnit] -> [IndexUnit] -> [2 Splitter] -> [3 TNUnit] -> [4 FactUnit] -> [5 FbWriter + RAM]
+//   packets -> [StreamDispatch] -> [StreamDecoder] -> [1 VertexUnit] -> [IndexUnit] -> [2 Splitter]
+//              -> [3 TNUnit] -> [4 FactUnit] -> [5 FbWriter + RAM]
 //
 // Each arrow is a valid/ready channel (channels.hpp), one register per block: an unsplit
 // triangle goes from its last strip vertex at the vertex unit's input to its frame-buffer write
@@ -12,6 +13,7 @@
 #include <systemc>
 
 #include "hw/modules/channels.hpp"
+#include "hw/modules/decoder.hpp"
 #include "hw/modules/fact_unit.hpp"
 #include "hw/modules/fb_writer.hpp"
 #include "hw/modules/index_unit.hpp"
@@ -28,14 +30,16 @@ struct Unit : sc_core::sc_module {
   sc_core::sc_in<FrameCfg> cfg;
   sc_core::sc_in<bool> count_en;
 
-  sc_core::sc_in<bool> in_valid;  // strip vertices
-  sc_core::sc_in<SrcVertex> in_data;
+  sc_core::sc_in<bool> in_valid;  // the unit's chunks of the stream, from the dispatcher
+  sc_core::sc_in<StreamBeat> in_data;
   sc_core::sc_out<bool> in_ready;
+  sc_core::sc_out<bool> chunk_done;
 
   sc_core::sc_out<bool> out_valid;  // writes to the frame buffer
   sc_core::sc_out<WBundle<LANES>> out_data;
   sc_core::sc_in<bool> out_ready;
 
+  StreamDecoder decoder;
   VertexUnit vertex;
   IndexUnit index;
   Splitter<LANES> splitter;
@@ -43,6 +47,8 @@ struct Unit : sc_core::sc_module {
   FactUnit<LANES> fact;
 
   // the links between the blocks
+  link<bool> d_valid, d_ready;
+  link<SrcVertex> d_data;
   link<bool> v_valid, v_ready;
   link<StageVertex> v_data;
   link<bool> i_valid, i_ready;
@@ -54,17 +60,28 @@ struct Unit : sc_core::sc_module {
   link<TBundle<LANES>> t_data;
 
   explicit Unit(sc_core::sc_module_name n)
-      : sc_core::sc_module(n), vertex("vertex"), index("index"), splitter("splitter"), tn("tn"), fact("fact"),
-        v_valid("v_valid"), v_ready("v_ready"), v_data("v_data"), i_valid("i_valid"), i_ready("i_ready"),
+      : sc_core::sc_module(n), decoder("decoder"), vertex("vertex"), index("index"), splitter("splitter"), tn("tn"), fact("fact"),
+        d_valid("d_valid"), d_ready("d_ready"), d_data("d_data"), v_valid("v_valid"), v_ready("v_ready"), v_data("v_data"), i_valid("i_valid"), i_ready("i_ready"),
         i_data("i_data"), s_valid("s_valid"), s_ready("s_ready"), s_hdr("s_hdr"), s_lane("s_lane", LANES),
         t_valid("t_valid"), t_ready("t_ready"), t_data("t_data") {
+    decoder.clk(clk);
+    decoder.rst(rst);
+    decoder.cfg(cfg);
+    decoder.in_valid(in_valid);
+    decoder.in_data(in_data);
+    decoder.in_ready(in_ready);
+    decoder.out_valid(d_valid);
+    decoder.out_data(d_data);
+    decoder.out_ready(d_ready);
+    decoder.chunk_done(chunk_done);
+
     vertex.clk(clk);
     vertex.rst(rst);
     vertex.cfg(cfg);
     vertex.count_en(count_en);
-    vertex.in_valid(in_valid);
-    vertex.in_data(in_data);
-    vertex.in_ready(in_ready);
+    vertex.in_valid(d_valid);
+    vertex.in_data(d_data);
+    vertex.in_ready(d_ready);
     vertex.out_valid(v_valid);
     vertex.out_data(v_data);
     vertex.out_ready(v_ready);
@@ -123,9 +140,9 @@ struct Top : sc_core::sc_module {
   sc_core::sc_in<bool> rst;
   sc_core::sc_in<FrameCfg> cfg;
 
-  sc_core::sc_vector<sc_core::sc_in<bool>> in_valid;  // one strip-vertex channel per unit
-  sc_core::sc_vector<sc_core::sc_in<SrcVertex>> in_data;
-  sc_core::sc_vector<sc_core::sc_out<bool>> in_ready;
+  sc_core::sc_in<bool> in_valid;  // the processor's input port: the host's packets
+  sc_core::sc_in<StreamBeat> in_data;
+  sc_core::sc_out<bool> in_ready;
 
   sc_core::sc_out<bool> rb_valid;
   sc_core::sc_out<ReadbackBeat> rb_data;
@@ -133,26 +150,40 @@ struct Top : sc_core::sc_module {
   sc_core::sc_out<bool> pass_done;
   sc_core::sc_out<bool> frame_done;
 
+  StreamDispatch dispatch;
   sc_core::sc_vector<Unit<LANES>> units;
   FbWriter<LANES> fb;
 
   link<bool> count_en;
+  sc_core::sc_vector<link<bool>> b_valid, b_ready, b_done;
+  sc_core::sc_vector<link<StreamBeat>> b_data;
   sc_core::sc_vector<link<bool>> w_valid, w_ready;
   sc_core::sc_vector<link<WBundle<LANES>>> w_data;
 
   Top(sc_core::sc_module_name n, int k)
-      : sc_core::sc_module(n), in_valid("in_valid", k), in_data("in_data", k), in_ready("in_ready", k),
-        units("u", k), fb("fb", k), count_en("count_en"), w_valid("w_valid", k), w_ready("w_ready", k),
-        w_data("w_data", k) {
+      : sc_core::sc_module(n), dispatch("dispatch", k), units("u", k), fb("fb", k), count_en("count_en"),
+        b_valid("b_valid", k), b_ready("b_ready", k), b_done("b_done", k),
+        b_data("b_data", k), w_valid("w_valid", k), w_ready("w_ready", k), w_data("w_data", k) {
+    dispatch.clk(clk);
+    dispatch.rst(rst);
+    dispatch.pass_done(pass_done);  // (the frame-buffer writer drives it)
+    dispatch.in_valid(in_valid);
+    dispatch.in_data(in_data);
+    dispatch.in_ready(in_ready);
     for (int u = 0; u < k; ++u) {
       Unit<LANES>& x = units[u];
       x.clk(clk);
       x.rst(rst);
       x.cfg(cfg);
       x.count_en(count_en);
-      x.in_valid(in_valid[u]);
-      x.in_data(in_data[u]);
-      x.in_ready(in_ready[u]);
+      x.in_valid(b_valid[u]);
+      x.in_data(b_data[u]);
+      x.in_ready(b_ready[u]);
+      x.chunk_done(b_done[u]);
+      dispatch.out_valid[u](b_valid[u]);
+      dispatch.out_data[u](b_data[u]);
+      dispatch.out_ready[u](b_ready[u]);
+      dispatch.chunk_done[u](b_done[u]);
       x.out_valid(w_valid[u]);
       x.out_data(w_data[u]);
       x.out_ready(w_ready[u]);

@@ -1,7 +1,7 @@
 # models/cycle: the cycle-accurate model over hw/modules (docs/hw.md), and its testbench executable.
 add_library(ptp_cycle STATIC cycle_model.cpp vcd_tracer.cpp)
 target_include_directories(ptp_cycle PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(ptp_cycle PUBLIC ptp_models ptp_hw_modules)
+target_link_libraries(ptp_cycle PUBLIC ptp_models ptp_hw_modules ptp_bus)
 
 # ptp_cycle_tb: whole-frame runs against the fast model, per-module testbenches, the toy
 # pipeline and the simulation-speed benchmark; the tests run it in child processes (one SystemC

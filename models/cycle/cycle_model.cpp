@@ -9,8 +9,9 @@
 
 #include "hw/modules/top.hpp"
 #include "models/cycle/gated_clock.hpp"
+#include "models/bus/frame_timing.hpp"
+#include "models/cycle/input_port.hpp"
 #include "models/cycle/readback_sink.hpp"
-#include "models/cycle/stream_source.hpp"
 #include "models/cycle/vcd_tracer.hpp"
 #include "models/util/error.hpp"
 
@@ -34,8 +35,34 @@ struct BenchBase {
   int units = 1, lanes = 4;
   double clock_mhz = 200.0;
   virtual ~BenchBase() = default;
-  virtual Result frame(const dp::FrameRegs& regs, FrameBuffer& fb, const Options& opt,
-                       const fast::StripView* strips, const dp::StreamView* enc) = 0;
+  virtual Result frame(const dp::FrameRegs& regs, FrameBuffer& fb, const Options& opt, const dp::StreamView& enc) = 0;
+};
+
+// The bus model's consumer in a co-simulation: a burst's bytes go to the input port, and the
+// bus target's consumer thread waits until the port has taken them (all but the beat it offers),
+// so the bus's FIFO holds the rest; a read-back burst waits until the hardware has read back the
+// rows it covers (their samples are then in the host's frame buffer) and carries their bytes.
+struct CosimSink : bus::StreamSink {
+  InputPort& port;
+  ReadbackSink& rb;
+  const FrameBuffer& fb;
+  uint32_t ws;
+  CosimSink(InputPort& p, ReadbackSink& r, const FrameBuffer& f, uint32_t w) : port(p), rb(r), fb(f), ws(w) {}
+  double consume(const uint8_t* data, std::size_t bytes) override {
+    if (!data) throw Error("cycle co-simulation: the bus must carry the stream's bytes");
+    port.push(data, bytes);
+    while (!port.drained()) sc_core::wait(port.drained_event());
+    return 0.0;
+  }
+  void read_frame_buffer(uint64_t offset, uint8_t* dst, std::size_t bytes) override {
+    if (bytes == 0) return;
+    const uint64_t need_rows = (offset + bytes - 1) / 8 / ws + 1;
+    while (!rb.done && rb.rows_done < need_rows) sc_core::wait(rb.progress_event());
+    for (std::size_t i = 0; i < bytes; ++i) {
+      const uint64_t a = offset + i;
+      dst[i] = uint8_t(fb.key[a / 8] >> (8 * (a % 8)));
+    }
+  }
 };
 
 template <int L>
@@ -43,21 +70,22 @@ struct Bench : BenchBase {
   GatedClock clk;
   link<bool> rst;
   link<hw::FrameCfg> cfg;
-  sc_vector<link<bool>> in_valid, in_ready;
-  sc_vector<link<hw::SrcVertex>> in_data;
+  link<bool> in_valid, in_ready;
+  link<hw::StreamBeat> in_data;
   link<bool> rb_valid, rb_ready, pass_done, frame_done;
   link<hw::ReadbackBeat> rb_data;
   hw::Top<L> top;
-  StreamSource src;
+  InputPort port;
   ReadbackSink sink;
   VcdTracer tracer;
   sc_time period;
   bool started = false;
+  std::vector<hw::StreamBeat> packets_;
 
   Bench(int k, double mhz)
-      : clk("clk", sc_time(1e6 / mhz, sc_core::SC_PS)), rst("rst"), cfg("cfg"), in_valid("in_valid", k),
-        in_ready("in_ready", k), in_data("in_data", k), rb_valid("rb_valid"), rb_ready("rb_ready"),
-        pass_done("pass_done"), frame_done("frame_done"), rb_data("rb_data"), top("top", k), src("src", k),
+      : clk("clk", sc_time(1e6 / mhz, sc_core::SC_PS)), rst("rst"), cfg("cfg"), in_valid("in_valid"),
+        in_ready("in_ready"), in_data("in_data"), rb_valid("rb_valid"), rb_ready("rb_ready"),
+        pass_done("pass_done"), frame_done("frame_done"), rb_data("rb_data"), top("top", k), port("port"),
         sink("sink"), tracer("tracer") {
     units = k;
     lanes = L;
@@ -66,17 +94,14 @@ struct Bench : BenchBase {
     top.clk(clk.sig);
     top.rst(rst);
     top.cfg(cfg);
-    src.clk(clk.sig);
-    src.rst(rst);
-    src.pass_done(pass_done);
-    for (int u = 0; u < k; ++u) {
-      top.in_valid[u](in_valid[u]);
-      top.in_data[u](in_data[u]);
-      top.in_ready[u](in_ready[u]);
-      src.out_valid[u](in_valid[u]);
-      src.out_data[u](in_data[u]);
-      src.out_ready[u](in_ready[u]);
-    }
+    port.clk(clk.sig);
+    port.rst(rst);
+    port.out_valid(in_valid);
+    port.out_data(in_data);
+    port.out_ready(in_ready);
+    top.in_valid(in_valid);
+    top.in_data(in_data);
+    top.in_ready(in_ready);
     top.rb_valid(rb_valid);
     top.rb_data(rb_data);
     top.rb_ready(rb_ready);
@@ -107,24 +132,37 @@ struct Bench : BenchBase {
 
   void add_probes(int k) {
     constexpr int D = dp::D.width(), N = dp::INDEX.width(), V = dp::VERTEX.width();
+    {  // the input port and the dispatcher
+      probe_bool("top.port", "valid", in_valid);
+      probe_bool("top.port", "ready", in_ready);
+      probe("top.port", "w0", 64, in_data, [](const hw::StreamBeat& a) { return a.w[0]; });
+      probe("top.port", "w1", 64, in_data, [](const hw::StreamBeat& a) { return a.w[1]; });
+      hw::StreamDispatch* d = &top.dispatch;
+      probe_reg("top.dispatch", "r_target", 4, [d]() { return d->r_target; });
+    }
     for (int u = 0; u < k; ++u) {
       const std::string us = "top.u_" + std::to_string(u);
       hw::Unit<L>& x = top.units[u];
-      // stream source -> block 1
-      {
-        const std::string s = "top.source.port_" + std::to_string(u);
-        probe_bool(s, "valid", in_valid[u]);
-        probe_bool(s, "ready", in_ready[u]);
+      {  // the stream decoder
+        const std::string s = us + ".decoder";
+        hw::StreamDecoder* dec = &x.decoder;
+        probe_bool(s, "in_valid", top.b_valid[u]);
+        probe_bool(s, "in_ready", top.b_ready[u]);
+        probe_bool(s, "out_valid", x.d_valid);
+        probe_bool(s, "out_ready", x.d_ready);
+        probe_bool(s, "chunk_done", top.b_done[u]);
+        probe_reg(s, "r_phase", 3, [dec]() { return dec->r_phase; });
+        probe_reg(s, "r_level", 13, [dec]() { return dec->r_level; });
       }
       {
         const std::string s = us + ".vertex";
-        probe_bool(s, "in_valid", in_valid[u]);
-        probe_bool(s, "in_ready", in_ready[u]);
+        probe_bool(s, "in_valid", x.d_valid);
+        probe_bool(s, "in_ready", x.d_ready);
         for (int q = 0; q < 3; ++q)
-          probe(s, "in_v" + std::to_string(q), V, in_data[u], [q](const hw::SrcVertex& a) { return a.v[q]; });
-        probe(s, "in_first", 1, in_data[u], [](const hw::SrcVertex& a) { return a.first; });
-        probe(s, "in_swap", 1, in_data[u], [](const hw::SrcVertex& a) { return a.swap; });
-        probe(s, "in_eop", 1, in_data[u], [](const hw::SrcVertex& a) { return a.eop; });
+          probe(s, "in_v" + std::to_string(q), V, x.d_data, [q](const hw::SrcVertex& a) { return a.v[q]; });
+        probe(s, "in_first", 1, x.d_data, [](const hw::SrcVertex& a) { return a.first; });
+        probe(s, "in_swap", 1, x.d_data, [](const hw::SrcVertex& a) { return a.swap; });
+        probe(s, "in_eop", 1, x.d_data, [](const hw::SrcVertex& a) { return a.eop; });
         probe_bool(s, "out_valid", x.v_valid);
         probe_bool(s, "out_ready", x.v_ready);
         probe(s, "out_l", D, x.v_data, [](const hw::StageVertex& a) { return a.s.l; });
@@ -213,17 +251,16 @@ struct Bench : BenchBase {
 
   // Everything that moves, summed: unchanged over a slice of clocks means a deadlock.
   uint64_t progress() const {
-    uint64_t p = src.vertices_sent + top.fb.act.in + top.fb.writes + top.fb.beats + top.fb.cycles_clear;
+    uint64_t p = port.beats_sent + top.dispatch.act.out + top.fb.act.in + top.fb.writes + top.fb.beats + top.fb.cycles_clear;
     for (int u = 0; u < units; ++u) {
       const hw::Unit<L>& x = top.units[u];
-      p += x.vertex.act.out + x.index.act.out + x.splitter.act.out + x.tn.act.out + x.fact.act.in;
+      p += x.decoder.act.in + x.decoder.act.out + x.vertex.act.out + x.index.act.out + x.splitter.act.out + x.tn.act.out + x.fact.act.in;
     }
     return p;
   }
 
   // --- one frame -------------------------------------------------------------------------------
-  Result frame(const dp::FrameRegs& regs, FrameBuffer& fb, const Options& opt, const fast::StripView* strips,
-               const dp::StreamView* enc) override {
+  Result frame(const dp::FrameRegs& regs, FrameBuffer& fb, const Options& opt, const dp::StreamView& enc) override {
     const uint64_t total = fb.key.size();
     if (total == 0 || total != uint64_t(4) * uint64_t(regs.half_w) * uint64_t(regs.half_h))
       throw Error("cycle model: the frame buffer (" + std::to_string(total) +
@@ -255,10 +292,15 @@ struct Bench : BenchBase {
     c.passes = (hs + tile_rows - 1) / tile_rows;
     const uint32_t tile = c.tile_samples;
     c.clear_first = opt.clear_first;
+    c.fmt = enc.fmt;
     std::fill(fb.key.begin(), fb.key.end(), dp::FB_EMPTY);
-    if (strips) src.set_stream(*strips);
-    else src.set_stream(*enc);
+    packets_ = make_packets(enc);
+    const bool cosim = opt.bus != nullptr;
+    if (cosim) port.feed_bus();
+    else port.feed_memory(&packets_, c.passes);
     sink.arm(&fb);
+    sink.pause_at_done = !cosim;  // co-simulation: the bus host ends the simulation segment
+    sink.stop_clock = cosim ? &clk : nullptr;
     if (!opt.vcd.empty())  // (throws on a bad file or filter before anything runs)
       tracer.open(opt.vcd, opt.vcd_from, opt.vcd_to, opt.vcd_modules, period, &sink.released, &sink.t_release);
     cfg.write(c);
@@ -269,24 +311,48 @@ struct Bench : BenchBase {
     const auto w0 = std::chrono::steady_clock::now();
     const double c0 = thread_cpu_seconds();
     rst.write(false);
-    // Until the read-back sink sees frame_done (it pauses the simulation there), in slices of 2^22
-    // clocks: a slice in which nothing moved anywhere is a deadlock, reported instead of hanging.
-    uint64_t last = ~uint64_t(0);
-    while (!sink.done) {
-      sc_core::sc_start(period * double(uint64_t(1) << 22));
-      const uint64_t now = progress();
-      if (!sink.done && now == last) {
-        clk.stop();
-        if (tracer.active()) tracer.close();
-        throw Error("cycle model: the pipeline made no progress for 2^22 clocks (internal error)");
+    bus::FrameTiming ft;
+    std::vector<uint8_t> bytes;
+    if (cosim) {
+      // One SystemC simulation: the bus model's host streams the packets' bytes (every pass) into
+      // the AT target's bounded FIFO; its consumer hands each burst to the input port and waits
+      // until the port has taken it (CosimSink); the read-back requests wait for the rows the
+      // hardware has read back. The bus host's sc_pause ends the segment.
+      bytes = packet_bytes(packets_, c.passes);
+      CosimSink cs(port, sink, fb, ws);
+      bus::TimingOptions to = opt.bus_timing;
+      to.sink = &cs;
+      to.stream_data = bytes.data();
+      to.fb_data = nullptr;
+      ft = bus::simulate_frame(*opt.bus, bytes.size(), total * 8, to);
+    } else {
+      // Until the read-back sink sees frame_done (it pauses the simulation there), in slices of 2^22
+      // clocks: a slice in which nothing moved anywhere is a deadlock, reported instead of hanging.
+      uint64_t last = ~uint64_t(0);
+      while (!sink.done) {
+        sc_core::sc_start(period * double(uint64_t(1) << 22));
+        const uint64_t now = progress();
+        if (!sink.done && now == last) {
+          clk.stop();
+          if (tracer.active()) tracer.close();
+          throw Error("cycle model: the pipeline made no progress for 2^22 clocks (internal error)");
+        }
+        last = now;
       }
-      last = now;
     }
     const auto w1 = std::chrono::steady_clock::now();
     clk.stop();  // an idle processor schedules nothing
     const double c1 = thread_cpu_seconds();
     Result r;
     r.cpu_seconds = c1 - c0;
+    r.cosim = cosim;
+    if (cosim) {
+      r.bus = ft;
+      r.port_bytes = bytes.size();
+    }
+    r.port_empty_cycles = port.empty_cycles;
+    r.port_stall_cycles = port.stall_cycles;
+    r.dispatch_wait_pass = top.dispatch.wait_pass;
     if (tracer.active()) r.vcd_bytes = tracer.close();
     if (!sink.done) throw Error("cycle model: the simulation stopped before frame_done (internal error)");
     r.units = units;
@@ -308,16 +374,18 @@ struct Bench : BenchBase {
     r.fb_conflict_cycles = f.conflict_cycles;
     r.fb_dropped_tile = f.dropped_tile;
     r.fb_combined = f.combined;
-    r.vertices_in = src.vertices_sent;
+    r.vertices_in = 0;
+    for (int u = 0; u < units; ++u) r.vertices_in += top.units[u].decoder.vertices;
     dp::Counters& n = r.counters;
-    const char* names[] = {"vertex", "index", "splitter", "tn", "fact", "fb"};
-    r.stages.resize(6);
-    for (int s = 0; s < 6; ++s) r.stages[s].name = names[s];
+    const char* names[] = {"decoder", "vertex", "index", "splitter", "tn", "fact", "fb"};
+    r.stages.resize(7);
+    for (int s = 0; s < 7; ++s) r.stages[s].name = names[s];
     auto add = [&](StageStats& to, const hw::StageActivity& a) {
       to.in += a.in;
       to.out += a.out;
       to.stall += a.stall;
       to.idle += a.idle;
+      to.starve += a.starve;
       to.cycles += r.cycles;
     };
     for (int u = 0; u < units; ++u) {
@@ -335,16 +403,17 @@ struct Bench : BenchBase {
       n.vertices_stage1 += x.vertex.vertices + x.splitter.split_vertices;
       if (x.splitter.max_depth > n.max_depth) n.max_depth = x.splitter.max_depth;
       r.splitter_child_cycles += x.splitter.child_cycles;
-      std::vector<StageStats> pu(5);
-      const hw::StageActivity* acts[] = {&x.vertex.act, &x.index.act, &x.splitter.act, &x.tn.act, &x.fact.act};
-      for (int s = 0; s < 5; ++s) {
+      std::vector<StageStats> pu(6);
+      const hw::StageActivity* acts[] = {&x.decoder.act, &x.vertex.act, &x.index.act, &x.splitter.act, &x.tn.act,
+                                         &x.fact.act};
+      for (int s = 0; s < 6; ++s) {
         pu[s].name = names[s];
         add(pu[s], *acts[s]);
         add(r.stages[s], *acts[s]);
       }
       r.per_unit.push_back(pu);
     }
-    add(r.stages[5], f.act);
+    add(r.stages[6], f.act);
     auto util = [](StageStats& s) {
       s.utilisation = s.cycles ? double(s.cycles - std::min(s.cycles, s.idle)) / double(s.cycles) : 0.0;
     };
@@ -377,6 +446,7 @@ BenchBase& bench(const Options& opt) {
       throw Error("cycle model: SystemC has already elaborated another design in this process");
     setenv("SYSTEMC_DISABLE_COPYRIGHT_MESSAGE", "1", 0);  // before the kernel exists
     g_bench = make_bench(opt);
+    bus::elaborate();  // the bus model's top too, so any frame may be co-simulated
   }
   BenchBase& b = *g_bench;
   if (b.units != opt.units || b.lanes != opt.lanes || b.clock_mhz != opt.clock_mhz)
@@ -387,11 +457,8 @@ BenchBase& bench(const Options& opt) {
 }
 }  // namespace
 
-Result run(const dp::FrameRegs& regs, const fast::StripView& stream, FrameBuffer& fb, const Options& opt) {
-  return bench(opt).frame(regs, fb, opt, &stream, nullptr);
-}
 Result run(const dp::FrameRegs& regs, const dp::StreamView& stream, FrameBuffer& fb, const Options& opt) {
-  return bench(opt).frame(regs, fb, opt, nullptr, &stream);
+  return bench(opt).frame(regs, fb, opt, stream);
 }
 
 bool elaborated(int* units, int* lanes, double* clock_mhz) {

@@ -13,6 +13,8 @@
 
 #include "hw/datapath/decoder.hpp"
 #include "hw/datapath/processor.hpp"
+#include "models/bus/bus_spec.hpp"
+#include "models/bus/frame_timing.hpp"
 #include "models/fast/fast_model.hpp"
 #include "models/fb/framebuffer.hpp"
 
@@ -30,11 +32,17 @@ struct Options {
   uint64_t vcd_from = 0;                 // first traced cycle
   uint64_t vcd_to = UINT64_MAX;          // one past the last traced cycle
   std::vector<std::string> vcd_modules;  // trace only scopes containing one of these; empty: all
+  // Co-simulation with a bus model (off when bus is null): the bus's host streams the packets of
+  // every pass into its AT target's bounded FIFO, which feeds the input port; the read-back goes
+  // over the bus too. One SystemC simulation; the result's `bus` holds the bus model's timing.
+  const bus::BusSpec* bus = nullptr;
+  bus::TimingOptions bus_timing;  // (sink, stream_data, fb_data are set by the model)
 };
 
 struct StageStats {
-  std::string name;      // vertex, index, splitter, tn, fact, fb
+  std::string name;      // decoder, vertex, index, splitter, tn, fact, fb
   uint64_t in = 0, out = 0, stall = 0, idle = 0;
+  uint64_t starve = 0;   // decoder: clocks its output was free but the stream's bits had not arrived
   uint64_t cycles = 0;   // cycles observed (summed over units)
   double utilisation = 0.0;  // (cycles - idle) / cycles
 };
@@ -48,7 +56,13 @@ struct Result {
   uint64_t fb_ram_bits = 0;      // on-chip frame-buffer RAM size
   uint64_t fb_writes = 0, fb_replaced = 0, fb_conflict_cycles = 0, fb_dropped_tile = 0, fb_combined = 0;
   uint64_t splitter_child_cycles = 0;
-  uint64_t vertices_in = 0;      // strip vertices the source sent (all passes)
+  uint64_t vertices_in = 0;      // strip vertices the decoders produced (all passes)
+  // the input port
+  uint64_t port_bytes = 0;       // co-simulation: packet bytes the bus carried (all passes)
+  uint64_t port_empty_cycles = 0, port_stall_cycles = 0;  // nothing to offer / offered, not taken
+  uint64_t dispatch_wait_pass = 0;  // clocks the dispatcher held the port for the next pass
+  bool cosim = false;
+  bus::FrameTiming bus;          // co-simulation: the bus model's frame timing
   std::vector<StageStats> stages;           // summed over units
   std::vector<std::vector<StageStats>> per_unit;
   int units = 1, lanes = 4;
@@ -63,11 +77,10 @@ struct Result {
   }
 };
 
-// Renders the stream into fb (which must already be reset to the frame's size), clock by clock.
-// Standard strips: one strip vertex per clock into each unit (swap 1, 0, 1, ...).
-Result run(const dp::FrameRegs& regs, const fast::StripView& stream, FrameBuffer& fb, const Options& opt);
-// The offset-encoded stream (eq. 2): the stream source decodes it with dp's decoder functions, one
-// vertex per clock per unit, each unit taking whole chunks.
+// Renders the offset-encoded stream (eq. 2) into fb (which must already be reset to the frame's
+// size), clock by clock: the stream goes to the processor's input port as packets (one per chunk,
+// docs/hw.md), the dispatcher gives each unit whole chunks, each unit's decoder block decodes them.
+// From memory, or over opt.bus (co-simulation).
 Result run(const dp::FrameRegs& regs, const dp::StreamView& stream, FrameBuffer& fb, const Options& opt);
 
 // Whether this process has already elaborated the hardware (and with which units, lanes, clock).

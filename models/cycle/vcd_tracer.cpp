@@ -63,7 +63,7 @@ void VcdTracer::open(const std::string& path, uint64_t from, uint64_t to, const 
   if (sel_.empty()) {
     std::string list;
     for (const std::string& m : modules) list += (list.empty() ? "" : ",") + m;
-    throw Error("VCD module filter '" + list + "' matches no traced block (blocks: source, vertex, index, "
+    throw Error("VCD module filter '" + list + "' matches no traced block (blocks: port, dispatch, decoder, vertex, index, "
                 "splitter, tn, fact, fb, readback; units u_0, u_1, ...)");
   }
   path_ = path;

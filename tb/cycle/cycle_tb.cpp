@@ -14,6 +14,8 @@
 #include "host/camera.hpp"
 #include "host/encode.hpp"
 #include "host/scene.hpp"
+#include "models/bus/bus_spec.hpp"
+#include "models/bus/frame_timing.hpp"
 #include "models/cycle/cycle_model.hpp"
 #include "models/fast/fast_model.hpp"
 #include "models/util/atomic_file.hpp"
@@ -38,7 +40,7 @@ bool same_counters(const dp::Counters& a, const dp::Counters& b) { return counte
 json stages_json(const std::vector<cycle::StageStats>& st) {
   json a = json::array();
   for (const cycle::StageStats& s : st)
-    a.push_back({{"stage", s.name}, {"in", s.in}, {"out", s.out}, {"stall", s.stall}, {"idle", s.idle},
+    a.push_back({{"stage", s.name}, {"in", s.in}, {"out", s.out}, {"stall", s.stall}, {"idle", s.idle}, {"starve", s.starve},
                  {"cycles", s.cycles}, {"utilisation", s.utilisation}});
   return a;
 }
@@ -79,6 +81,8 @@ json result_json(const cycle::Result& r) {
   j["cycles_per_cpu_second"] = r.cpu_seconds > 0 ? double(r.cycles) / r.cpu_seconds : 0.0;
   j["cycles_per_wall_second"] = r.wall_seconds > 0 ? double(r.cycles) / r.wall_seconds : 0.0;
   j["vcd_bytes"] = r.vcd_bytes;
+  j["port"] = {{"empty_cycles", r.port_empty_cycles}, {"stall_cycles", r.port_stall_cycles},
+               {"dispatch_wait_pass", r.dispatch_wait_pass}, {"bytes", r.port_bytes}};
   return j;
 }
 
@@ -127,30 +131,13 @@ FrameBuffer make_fb(const host::Frame& fr, int w, int h) {
   return fb;
 }
 
-// The stream's triangles as standard strips of one triangle each (the StripView input path on a
-// real scene: same triangles in the same winding as the encoded stream).
-struct OwnedStrips {
-  std::vector<int32_t> xyz;
-  std::vector<uint32_t> begin;
-  fast::StripView view() const { return {xyz.data(), begin.data(), begin.size() - 1}; }
-};
-OwnedStrips triangle_strips(const dp::StreamView& s) {
-  OwnedStrips o;
-  for (const auto& t : host::decode_triangles(s)) {
-    o.begin.push_back(uint32_t(o.xyz.size() / 3));
-    for (int k = 0; k < 3; ++k)
-      for (int q = 0; q < 3; ++q) o.xyz.push_back(t[k][q]);
-  }
-  o.begin.push_back(uint32_t(o.xyz.size() / 3));
-  return o;
-}
-
-// A long stream that never splits: a ribbon of sub-pixel triangles in rows of standard strips
-// across a 256 x 192 screen, facing the camera.
+// A long stream that never splits: a ribbon of sub-pixel triangles in rows (standard-strip
+// connectivity) across a 256 x 192 screen, facing the camera, encoded as the host encodes a mesh.
 struct Sustained {
-  OwnedStrips strips;
+  host::EncodedStream enc;
   host::Frame fr;
   int width = 256, height = 192;
+  uint64_t vertices() const { return enc.stats.triangles + 2 * enc.stats.strips; }  // strip vertices
 };
 Sustained sustained_stream(uint64_t triangles, int n_sub) {
   Sustained s;
@@ -170,17 +157,19 @@ Sustained sustained_stream(uint64_t triangles, int n_sub) {
   const int row_tris = 1600;
   const int rows = int((triangles + row_tris - 1) / row_tris);
   const double span_y = 2.0 * std::tan(22.5 * M_PI / 180.0) * 1000.0 * 192.0 / 256.0;
+  host::GridMesh gm;
+  gm.xf = xf;
   for (int r = 0; r < rows; ++r) {
-    s.strips.begin.push_back(uint32_t(s.strips.xyz.size() / 3));
+    const uint32_t base = uint32_t(gm.v.size());
     const int32_t y = int32_t(-span_y / 2 + (span_y - 2) * (r + 0.5) / rows);
     for (int i = 0; i < row_tris / 2 + 1; ++i)
-      for (int e = 0; e < 2; ++e) {
-        s.strips.xyz.push_back(int32_t(-row_tris / 4 + i));
-        s.strips.xyz.push_back(y + e);
-        s.strips.xyz.push_back(0);
-      }
+      for (int e = 0; e < 2; ++e) gm.v.push_back({int32_t(-row_tris / 4 + i), y + e, 0});
+    for (uint32_t t = 0; t < uint32_t(row_tris); ++t)  // strip triangle t, odd ones reversed (winding)
+      gm.tri.push_back((t & 1) ? std::array<uint32_t, 3>{base + t + 1, base + t, base + t + 2}
+                               : std::array<uint32_t, 3>{base + t, base + t + 1, base + t + 2});
   }
-  s.strips.begin.push_back(uint32_t(s.strips.xyz.size() / 3));
+  gm.radius = 1000.0;
+  s.enc = host::encode(gm, 6);
   return s;
 }
 
@@ -230,7 +219,7 @@ int main(int argc, char** argv) {
 
   SceneArgs sa;
   cycle::Options co;
-  std::string json_path, vcd_modules, input = "encoded";
+  std::string json_path, vcd_modules, bus_name, timing = "at";
   bool no_fast = false;
   int repeat = 1;
   auto add_hw = [&](CLI::App* c) {
@@ -252,8 +241,8 @@ int main(int argc, char** argv) {
   run->add_option("--height", sa.height)->capture_default_str();
   run->add_option("--supersample", sa.n_sub, "N_sub")->capture_default_str();
   run->add_option("--max-split", sa.k_max, "k_max")->capture_default_str();
-  run->add_option("--input", input, "encoded (the .uts stream, decoded by the source) or strips (one "
-                                    "standard strip per triangle)")->capture_default_str();
+  run->add_option("--bus", bus_name, "co-simulate with this bus model (NAME or FILE.json; off: from memory)");
+  run->add_option("--timing", timing, "the bus model's timing style (lt | at)")->capture_default_str();
   run->add_flag("--no-fast", no_fast, "skip the fast-model comparison");
   run->add_option("--repeat", repeat, "run the frame this many times in this process (one elaboration), then "
                                       "check that other hardware settings are refused")->capture_default_str();
@@ -269,7 +258,7 @@ int main(int argc, char** argv) {
   std::string module;
   uint64_t seed = 1, items = 20000;
   CLI::App* mod = app.add_subcommand("module", "per-module testbench with random stalls");
-  mod->add_option("name", module, "vertex | index | splitter | tn | fact | fb | processor")->required();
+  mod->add_option("name", module, "decoder | vertex | index | splitter | tn | fact | fb | processor")->required();
   mod->add_option("--seed", seed)->capture_default_str();
   mod->add_option("--items", items)->capture_default_str();
   mod->add_option("--lanes", co.lanes)->capture_default_str();
@@ -305,20 +294,24 @@ int main(int argc, char** argv) {
   try {
     co.vcd_modules = split_list(vcd_modules);
     if (*run) {
-      if (input != "encoded" && input != "strips") throw Error("--input must be encoded or strips");
+      bus::BusSpec spec;
+      if (!bus_name.empty()) {
+        spec = bus::load_bus(bus_name);
+        co.bus = &spec;
+        co.bus_timing.timing = bus::parse_timing(timing);
+        co.bus_timing.clock_mhz = co.clock_mhz;
+        co.bus_timing.units = co.units;
+      }
       const Scene s = prepare(sa);
       FrameBuffer cfb = make_fb(s.fr, sa.width, sa.height);
       const dp::StreamView sv = s.sc.stream.view();
-      OwnedStrips st;
-      if (input == "strips") st = triangle_strips(sv);
-      const cycle::Result cr = input == "strips" ? cycle::run(s.fr.regs, st.view(), cfb, co)
-                                                 : cycle::run(s.fr.regs, sv, cfb, co);
+      const cycle::Result cr = cycle::run(s.fr.regs, sv, cfb, co);
       json j;
       j["scene"] = s.sc.name;
       j["width"] = sa.width;
       j["height"] = sa.height;
       j["supersample"] = sa.n_sub;
-      j["input"] = input;
+      if (cr.cosim) j["bus"] = bus::to_json(cr.bus);
       j["stream_strips"] = s.sc.stream.stats.strips;
       j["stream_mean_strip_triangles"] = s.sc.stream.stats.mean_strip_triangles();
       j["cycle"] = result_json(cr);
@@ -326,8 +319,7 @@ int main(int argc, char** argv) {
         bool same = true;
         for (int k = 1; k < repeat; ++k) {
           FrameBuffer again = make_fb(s.fr, sa.width, sa.height);
-          const cycle::Result r2 = input == "strips" ? cycle::run(s.fr.regs, st.view(), again, co)
-                                                     : cycle::run(s.fr.regs, sv, again, co);
+          const cycle::Result r2 = cycle::run(s.fr.regs, sv, again, co);
           same = same && again.key == cfb.key && same_counters(r2.counters, cr.counters) && r2.cycles == cr.cycles;
         }
         j["repeats"] = repeat;
@@ -345,7 +337,7 @@ int main(int argc, char** argv) {
       }
       if (!no_fast) {
         FrameBuffer ffb = make_fb(s.fr, sa.width, sa.height);
-        const fast::Result fr = input == "strips" ? fast::run(s.fr.regs, st.view(), ffb, 1) : fast::run(s.fr.regs, sv, ffb, 1);
+        const fast::Result fr = fast::run(s.fr.regs, sv, ffb, 1);
         j["compare"] = compare_block(cr, cfb, fr, ffb);
       } else {
         j["cycle_fb_sha256"] = fb_sha256(cfb);
@@ -356,17 +348,18 @@ int main(int argc, char** argv) {
     if (*sus) {
       const Sustained s = sustained_stream(triangles, sa.n_sub);
       FrameBuffer cfb = make_fb(s.fr, s.width, s.height), ffb = make_fb(s.fr, s.width, s.height);
-      const cycle::Result cr = cycle::run(s.fr.regs, s.strips.view(), cfb, co);
+      const cycle::Result cr = cycle::run(s.fr.regs, s.enc.view(), cfb, co);
       json j;
-      j["stream"] = "sustained: rows of standard strips of sub-pixel triangles";
-      j["strips"] = s.strips.begin.size() - 1;
-      j["vertices"] = s.strips.xyz.size() / 3;
+      j["stream"] = "sustained: rows of sub-pixel triangles, encoded";
+      j["strips"] = s.enc.stats.strips;
+      j["chunks"] = s.enc.chunks.size();
+      j["vertices"] = s.vertices();
       j["cycle"] = result_json(cr);
       if (no_fast) {
         emit(j, json_path);
         return 0;
       }
-      const fast::Result fr = fast::run(s.fr.regs, s.strips.view(), ffb, 1);
+      const fast::Result fr = fast::run(s.fr.regs, s.enc.view(), ffb, 1);
       j["compare"] = compare_block(cr, cfb, fr, ffb);
       emit(j, json_path);
       return j["compare"]["identical"].get<bool>() ? 0 : 3;
@@ -402,7 +395,7 @@ int main(int argc, char** argv) {
             x = result_json(cycle::run(s.fr.regs, sv, fb, o));
           } else {
             FrameBuffer fb = make_fb(su.fr, su.width, su.height);
-            x = result_json(cycle::run(su.fr.regs, su.strips.view(), fb, o));
+            x = result_json(cycle::run(su.fr.regs, su.enc.view(), fb, o));
           }
           if (r.is_null() || x["wall_seconds"].get<double>() < r["wall_seconds"].get<double>()) r = x;
         }

@@ -15,13 +15,16 @@
 #include <systemc>
 
 #include "host/camera.hpp"
+#include "host/encode.hpp"
 #include "hw/datapath/processor.hpp"
+#include "hw/modules/decoder.hpp"
 #include "hw/modules/fact_unit.hpp"
 #include "hw/modules/fb_writer.hpp"
 #include "hw/modules/index_unit.hpp"
 #include "hw/modules/splitter.hpp"
 #include "hw/modules/tn_unit.hpp"
 #include "hw/modules/vertex_unit.hpp"
+#include "models/cycle/input_port.hpp"
 #include "models/cycle/readback_sink.hpp"
 #include "models/util/error.hpp"
 #include "tb/cycle/cycle_tb.hpp"
@@ -850,9 +853,186 @@ json dispatch(const std::string& m, uint64_t seed, uint64_t items) {
 }
 }  // namespace
 
+// ---- the processor's input: dispatcher + K stream decoders ---------------------------------------
+// A random surface (rows of jittered triangles with gaps, so strips restart, some starts are long
+// and chunks differ in size), encoded by the host's encoder into chunks of 97 triangles, sent as
+// packets (two passes) by a driver that withholds valid at random into the dispatcher and three
+// decoders whose monitors withhold ready at random. Every unit's vertices must be whole chunks,
+// each exactly the software decoder's vertices of that chunk (dp::read_strip_start / read_step on
+// the stream in memory), every chunk of a pass on exactly one unit, an eop per unit per pass, and
+// no held output may change.
+json tb_decoder(uint64_t seed, uint64_t items) {
+  constexpr int K = 3;
+  std::mt19937_64 rng(seed);
+  host::GridMesh gm;
+  const uint64_t target = std::max<uint64_t>(items, 200);
+  while (gm.tri.size() < target) {
+    const int len = 2 + int(rng() % 60);
+    const bool wide = rng() % 4 == 0;  // edges the offsets cannot hold: long starts and restarts
+    const int32_t x = int32_t(rng() % 4000) - 2000, y = int32_t(rng() % 4000) - 2000, dy = wide ? 500 : 3;
+    const uint32_t base = uint32_t(gm.v.size());
+    for (int i = 0; i <= len; ++i)
+      for (int e = 0; e < 2; ++e)
+        gm.v.push_back({x + 3 * i + int32_t(rng() % 3), y + dy * e + int32_t(rng() % 2), int32_t(rng() % 5)});
+    for (uint32_t t = 0; t + 2 < uint32_t(2 * (len + 1)); ++t)
+      gm.tri.push_back((t & 1) ? std::array<uint32_t, 3>{base + t + 1, base + t, base + t + 2}
+                               : std::array<uint32_t, 3>{base + t, base + t + 1, base + t + 2});
+  }
+  host::EncodeOptions eo;
+  eo.chunk_triangles = 97;
+  const host::EncodedStream es = host::encode(gm, eo);
+  const dp::StreamView sv = es.view();
+  // golden: each chunk's strip vertices, decoded in software from memory
+  std::vector<std::vector<hw::SrcVertex>> want(sv.n_chunks);
+  uint64_t long_starts = 0;
+  for (uint64_t c = 0; c < sv.n_chunks; ++c) {
+    dp::BitReader br{sv.words, sv.chunks[c].bit};
+    for (uint64_t st = 0; st < sv.chunks[c].strips; ++st) {
+      int32_t x[3][3];
+      const uint64_t p0 = br.pos;
+      const uint32_t steps = dp::read_strip_start(br, sv.fmt, x);
+      long_starts += br.pos - p0 == uint64_t(dp::start_bits_long(sv.fmt));
+      for (int k = 0; k < 3; ++k) {
+        hw::SrcVertex v;
+        for (int q = 0; q < 3; ++q) v.v[q] = x[k][q];
+        v.first = k == 0;
+        want[c].push_back(v);
+      }
+      for (uint32_t i = 0; i < steps; ++i) {
+        const dp::Step s = dp::read_step(br, sv.fmt);
+        int32_t n[3];
+        for (int q = 0; q < 3; ++q) n[q] = x[dp::step_reference(s)][q] + s.d[q];
+        for (int q = 0; q < 3; ++q) {  // the triple as processor.hpp keeps it
+          if (s.swap) x[0][q] = x[2][q];
+          else x[1][q] = x[2][q];
+          x[2][q] = n[q];
+        }
+        hw::SrcVertex v;
+        for (int q = 0; q < 3; ++q) v.v[q] = n[q];
+        v.swap = s.swap != 0;
+        want[c].push_back(v);
+      }
+    }
+  }
+  const std::vector<hw::StreamBeat> pk = cycle::make_packets(sv);
+  Clocked& c = *new Clocked;  // SystemC objects live until the process ends
+  hw::StreamDispatch& disp = *new hw::StreamDispatch("dispatch", K);
+  Driver<hw::StreamBeat>& drv = *new Driver<hw::StreamBeat>("drv", seed + 1);
+  drv.p_idle = 0.2;
+  for (int pass = 0; pass < 2; ++pass) drv.items.insert(drv.items.end(), pk.begin(), pk.end());
+  sc_signal<bool>& iv = *new sc_signal<bool>("iv");
+  sc_signal<bool>& ir = *new sc_signal<bool>("ir");
+  sc_signal<hw::StreamBeat>& id = *new sc_signal<hw::StreamBeat>("id");
+  sc_signal<bool>& pd = *new sc_signal<bool>("pd");
+  drv.clk(c.clk); drv.rst(c.rst); drv.valid(iv); drv.data(id); drv.ready(ir);
+  disp.clk(c.clk); disp.rst(c.rst); disp.pass_done(pd); disp.in_valid(iv); disp.in_data(id); disp.in_ready(ir);
+  std::vector<hw::StreamDecoder*> dec;
+  std::vector<Monitor<hw::SrcVertex>*> mon;
+  for (int u = 0; u < K; ++u) {
+    const std::string n = std::to_string(u);
+    hw::StreamDecoder& d = *new hw::StreamDecoder(("decoder" + n).c_str());
+    Monitor<hw::SrcVertex>& m = *new Monitor<hw::SrcVertex>(("mon" + n).c_str(), seed + 10 + u);
+    m.p_stall = 0.2 + 0.2 * u;  // unequal consumers: the dispatcher must balance
+    auto& bv = *new sc_signal<bool>(("bv" + n).c_str());
+    auto& br = *new sc_signal<bool>(("br" + n).c_str());
+    auto& bd = *new sc_signal<hw::StreamBeat>(("bd" + n).c_str());
+    auto& cd = *new sc_signal<bool>(("cd" + n).c_str());
+    auto& ov = *new sc_signal<bool>(("ov" + n).c_str());
+    auto& orr = *new sc_signal<bool>(("or" + n).c_str());
+    auto& od = *new sc_signal<hw::SrcVertex>(("od" + n).c_str());
+    disp.out_valid[u](bv); disp.out_data[u](bd); disp.out_ready[u](br); disp.chunk_done[u](cd);
+    d.clk(c.clk); d.rst(c.rst); d.cfg(c.cfg); d.in_valid(bv); d.in_data(bd); d.in_ready(br);
+    d.out_valid(ov); d.out_data(od); d.out_ready(orr); d.chunk_done(cd);
+    m.clk(c.clk); m.rst(c.rst); m.valid(ov); m.data(od); m.ready(orr);
+    dec.push_back(&d);
+    mon.push_back(&m);
+  }
+  hw::FrameCfg cfg;
+  cfg.fmt = sv.fmt;
+  c.cfg.write(cfg);
+  pd.write(false);
+  auto eops = [&](int u) {
+    uint64_t n = 0;
+    for (const hw::SrcVertex& v : mon[u]->got) n += v.eop;
+    return n;
+  };
+  // pass_done (one clock) once every unit has delivered the first pass's end
+  c.rst.write(true);
+  sc_start(sc_time(15, SC_NS));
+  c.rst.write(false);
+  uint64_t cyc = 0;
+  bool pulsed = false;
+  const uint64_t limit = 60 * uint64_t(pk.size()) + 20 * target + 10000;
+  auto all = [&](uint64_t n) {
+    for (int u = 0; u < K; ++u)
+      if (eops(u) < n) return false;
+    return true;
+  };
+  while (!all(2) && cyc < limit) {
+    sc_start(sc_time(5, SC_NS));
+    ++cyc;
+    if (!pulsed && all(1)) {
+      pd.write(true);
+      sc_start(sc_time(5, SC_NS));
+      ++cyc;
+      pd.write(false);
+      pulsed = true;
+    }
+  }
+  sc_start(sc_time(5 * 64, SC_NS));
+  // match: each pass's chunks in stream order, each found whole at the read position of one unit
+  std::size_t posn[K] = {0, 0, 0};
+  uint64_t matched = 0, unmatched = 0, protocol = 0, eop_ok = 0;
+  std::vector<uint64_t> per_unit(K, 0);
+  for (int pass = 0; pass < 2; ++pass) {
+    for (uint64_t ch = 0; ch < sv.n_chunks; ++ch) {
+      bool found = false;
+      for (int u = 0; u < K && !found; ++u) {
+        const auto& g = mon[u]->got;
+        if (posn[u] + want[ch].size() > g.size()) continue;
+        bool same = true;
+        for (std::size_t i = 0; i < want[ch].size() && same; ++i) same = g[posn[u] + i] == want[ch][i];
+        if (same) {
+          posn[u] += want[ch].size();
+          found = true;
+          ++per_unit[u];
+        }
+      }
+      matched += found;
+      unmatched += !found;
+    }
+    for (int u = 0; u < K; ++u) {  // then the end of the pass
+      const auto& g = mon[u]->got;
+      if (posn[u] < g.size() && g[posn[u]].eop) {
+        ++eop_ok;
+        ++posn[u];
+      }
+    }
+  }
+  uint64_t leftover = 0, fifo_max = 0, starve = 0;
+  for (int u = 0; u < K; ++u) {
+    leftover += mon[u]->got.size() - posn[u];
+    protocol += mon[u]->protocol_errors;
+    fifo_max = std::max<uint64_t>(fifo_max, dec[u]->max_level);
+    starve += dec[u]->act.starve;
+  }
+  json j{{"module", "decoder"}, {"units", K}, {"chunks", sv.n_chunks}, {"strips", es.stats.strips},
+         {"long_starts", long_starts}, {"triangles", es.stats.triangles}, {"beats", pk.size()},
+         {"chunks_matched", matched}, {"chunks_unmatched", unmatched}, {"eops", eop_ok}, {"leftover_vertices", leftover},
+         {"chunks_per_unit", per_unit}, {"cycles", cyc}, {"protocol_errors", protocol},
+         {"dispatch_wait_pass", disp.wait_pass}, {"decoder_fifo_max", fifo_max}, {"decoder_starve", starve}};
+  bool balanced = true;
+  for (int u = 0; u < K; ++u) balanced = balanced && per_unit[u] > 0;
+  const bool ok = unmatched == 0 && matched == 2 * sv.n_chunks && eop_ok == 2 * K && leftover == 0 && protocol == 0 &&
+                  long_starts > 0 && balanced && sv.n_chunks > 10 && disp.wait_pass > 0;
+  return verdict(j, ok, "decoded vertices differ from the software decoder, chunks were lost, split or duplicated, "
+                        "or a held output changed");
+}
+
 json module_tb(const std::string& module, uint64_t seed, uint64_t items, int lanes) {
   if (module == "vertex") return tb_vertex(seed, items);
   if (module == "index") return tb_index(seed, items);
+  if (module == "decoder") return tb_decoder(seed, items);
   switch (lanes) {
     case 1: return dispatch<1>(module, seed, items);
     case 2: return dispatch<2>(module, seed, items);

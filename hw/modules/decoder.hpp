@@ -1,0 +1,355 @@
+#pragma once
+// The processor's input side (Fig. 3's first block): the stream dispatcher and one stream decoder
+// per special processor.
+//
+// StreamDispatch takes the host's packets (channels.hpp: a descriptor beat per chunk of the encoded
+// stream, then the chunk's words; an end packet per pass) one 128-bit beat per clock and hands
+// each chunk whole to the unit with the fewest chunks outstanding (lowest number after the last
+// one chosen on a tie), and the end of the pass to every unit. After the end packet it takes
+// nothing more until the frame buffer's pass_done: the next pass's stream waits at the port (on
+// the bus, that back-pressures the host), so every unit's blocks see one pass at a time.
+//
+// StreamDecoder is the offset decoder of eq. (2) in hardware: a FIFO of DEC_FIFO_BEATS beats, a
+// window of DEC_WINDOW_WORDS words in front of the bit reader, and the strip state (three vertex
+// registers and which holds x0, x1, x2). Per clock it moves one beat from the FIFO into the
+// window and hands one strip vertex {v, first, swap, eop} to the vertex unit: a strip start
+// (dp::read_strip_start) gives three vertices in three clocks, a step (dp::read_step,
+// dp::step_reference, dp::step_slots) one. It decodes a start only with dp::start_bits_long bits
+// in the window and a step only with dp::step_bits (or with the chunk's last word in), so a field
+// never reads past what has arrived. At the end of a chunk it drops the window and toggles
+// chunk_done for the dispatcher.
+#include <systemc>
+
+#include "hw/datapath/decoder.hpp"
+#include "hw/modules/channels.hpp"
+
+namespace ptp::hw {
+
+constexpr int DEC_FIFO_BEATS = 4096;  // per decoder: 64 KiB, about 1.5 chunks of 2^14 triangles
+constexpr int DEC_WINDOW_WORDS = 6;   // a long strip start (12 + 1 + 9 x 24 bits) from any bit of word 0
+static_assert((DEC_FIFO_BEATS & (DEC_FIFO_BEATS - 1)) == 0, "the FIFO depth is a power of two");
+
+struct StreamDecoder : sc_core::sc_module {
+  sc_core::sc_in<bool> clk;
+  sc_core::sc_in<bool> rst;
+  sc_core::sc_in<FrameCfg> cfg;
+
+  sc_core::sc_in<bool> in_valid;  // beats from the dispatcher
+  sc_core::sc_in<StreamBeat> in_data;
+  sc_core::sc_out<bool> in_ready;
+
+  sc_core::sc_out<bool> out_valid;  // strip vertices to the vertex unit
+  sc_core::sc_out<SrcVertex> out_data;
+  sc_core::sc_in<bool> out_ready;
+
+  sc_core::sc_out<bool> chunk_done;  // toggles when a chunk has been decoded
+
+  enum Phase { DESC = 0, START = 1, SV1 = 2, SV2 = 3, STEP = 4, EOPV = 5 };
+
+  // status registers
+  StageActivity act;     // in: beats, out: vertices, starve: clocks waiting for the stream's bits
+  uint64_t chunks = 0, strips = 0, vertices = 0;
+  uint32_t max_level = 0;  // most beats the FIFO held
+  // registers exposed to the trace
+  int r_phase = DESC;
+  uint32_t r_level = 0;
+
+  SC_HAS_PROCESS(StreamDecoder);
+  explicit StreamDecoder(sc_core::sc_module_name n) : sc_core::sc_module(n) {
+    SC_CTHREAD(run, clk.pos());
+    reset_signal_is(rst, true);
+  }
+
+ private:
+  uint64_t fifo_[DEC_FIFO_BEATS][BEAT_WORDS];
+  uint64_t win_[DEC_WINDOW_WORDS];
+  int32_t x_[3][3];  // the strip's three vertex registers
+  int slot_[3] = {0, 1, 2};
+  dp::StreamFormat fmt_;
+
+ public:
+  void run() {
+    uint32_t head = 0, tail = 0, count = 0, beats_left = 0, steps_left = 0;
+    uint64_t strips_left = 0;
+    int nwin = 0, pos = 0, phase = DESC;
+    bool out_v = false, rdy = true, done_t = false;
+    act.clear();
+    chunks = strips = vertices = 0;
+    max_level = 0;
+    for (int q = 0; q < DEC_WINDOW_WORDS; ++q) win_[q] = 0;
+    fmt_ = cfg.read().fmt;  // the stream registers are stable from reset to frame_done
+    const int start_need = dp::start_bits_long(fmt_), step_need = dp::step_bits(fmt_);
+    in_ready.write(true);
+    out_valid.write(false);
+    chunk_done.write(false);
+    bool ov_q = false, rdy_q = true;  // what the output signals hold (written only on a change)
+    r_phase = DESC;
+    r_level = 0;
+    wait();
+    while (true) {
+      if (out_v && out_ready.read()) {
+        out_v = false;
+        ++act.out;
+      }
+      if (out_v) ++act.stall;
+      // the FIFO's write port: one beat per clock
+      if (rdy && in_valid.read()) {
+        const StreamBeat& b = in_data.read();
+        fifo_[tail][0] = b.w[0];
+        fifo_[tail][1] = b.w[1];
+        tail = (tail + 1) & uint32_t(DEC_FIFO_BEATS - 1);
+        ++count;
+        ++act.in;
+        if (count > max_level) max_level = count;
+      }
+      // the output register: the next strip vertex
+      if (!out_v) {
+        SrcVertex o;
+        bool emit = false, strip_end = false;
+        if (phase == EOPV) {
+          o.eop = true;
+          emit = true;
+          phase = DESC;
+        } else if (phase == SV1 || phase == SV2) {
+          const int r = slot_[phase == SV1 ? 1 : 2];
+          for (int q = 0; q < 3; ++q) o.v[q] = x_[r][q];
+          emit = true;
+          phase = phase == SV1 ? SV2 : STEP;
+          if (phase == STEP && steps_left == 0) strip_end = true;
+        } else if (phase == START || phase == STEP) {
+          const int avail = nwin * 64 - pos;
+          if (avail >= (phase == START ? start_need : step_need) || beats_left == 0) {
+            dp::BitReader br{win_, uint64_t(pos)};
+            if (phase == START) {
+              steps_left = dp::read_strip_start(br, fmt_, x_);
+              slot_[0] = 0;
+              slot_[1] = 1;
+              slot_[2] = 2;
+              for (int q = 0; q < 3; ++q) o.v[q] = x_[0][q];
+              o.first = true;
+              phase = SV1;
+              ++strips;
+            } else {
+              const dp::Step s = dp::read_step(br, fmt_);
+              const int ref = slot_[dp::step_reference(s)];
+              int32_t nv[3];
+              for (int q = 0; q < 3; ++q) nv[q] = x_[ref][q] + s.d[q];
+              const int fresh = dp::step_slots(s.swap, slot_);  // the swap rule
+              for (int q = 0; q < 3; ++q) {
+                x_[fresh][q] = nv[q];
+                o.v[q] = nv[q];
+              }
+              o.swap = s.swap != 0;
+              --steps_left;
+              if (steps_left == 0) strip_end = true;
+            }
+            emit = true;
+            pos = int(br.pos);
+            for (int q = 0; q < DEC_WINDOW_WORDS - 1; ++q) {  // drop the words read to the end
+              if (pos >= 64) {
+                for (int r = 0; r < DEC_WINDOW_WORDS - 1; ++r) win_[r] = win_[r + 1];
+                win_[DEC_WINDOW_WORDS - 1] = 0;
+                pos -= 64;
+                --nwin;
+              }
+            }
+          } else {
+            ++act.starve;
+          }
+        } else if (count == 0) {
+          ++act.idle;
+        }
+        if (strip_end) {
+          --strips_left;
+          if (strips_left > 0) {
+            phase = START;
+          } else {  // the chunk is done: what is left of its last word belongs to the next chunk
+            phase = DESC;
+            nwin = 0;
+            pos = 0;
+            for (int q = 0; q < DEC_WINDOW_WORDS; ++q) win_[q] = 0;
+            ++chunks;
+            done_t = !done_t;
+            chunk_done.write(done_t);
+          }
+        }
+        if (emit) {
+          if (!o.eop) ++vertices;
+          out_data.write(o);
+          out_v = true;
+        }
+      }
+      // the FIFO's read port: a descriptor, or a beat into the window
+      if (count > 0) {
+        if (phase == DESC) {
+          const uint64_t w0 = fifo_[head][0];
+          if ((w0 & 3u) == PKT_END) {
+            phase = EOPV;
+          } else {
+            pos = int((w0 >> 2) & 63u);
+            strips_left = w0 >> 8;
+            beats_left = uint32_t(fifo_[head][1]);
+            nwin = 0;
+            phase = strips_left ? START : DESC;
+          }
+          head = (head + 1) & uint32_t(DEC_FIFO_BEATS - 1);
+          --count;
+        } else if (phase != EOPV && beats_left > 0 && nwin <= DEC_WINDOW_WORDS - BEAT_WORDS) {
+          win_[nwin] = fifo_[head][0];
+          win_[nwin + 1] = fifo_[head][1];
+          nwin += BEAT_WORDS;
+          --beats_left;
+          head = (head + 1) & uint32_t(DEC_FIFO_BEATS - 1);
+          --count;
+        }
+      }
+      r_phase = phase;
+      r_level = count;
+      rdy = count < uint32_t(DEC_FIFO_BEATS);  // registered: at most one beat arrives per clock
+      if (out_v != ov_q) {
+        out_valid.write(out_v);
+        ov_q = out_v;
+      }
+      if (rdy != rdy_q) {
+        in_ready.write(rdy);
+        rdy_q = rdy;
+      }
+      wait();
+    }
+  }
+};
+
+struct StreamDispatch : sc_core::sc_module {
+  sc_core::sc_in<bool> clk;
+  sc_core::sc_in<bool> rst;
+  sc_core::sc_in<bool> pass_done;  // the frame buffer's next pass: take the replayed stream
+
+  sc_core::sc_in<bool> in_valid;  // the host's packets
+  sc_core::sc_in<StreamBeat> in_data;
+  sc_core::sc_out<bool> in_ready;
+
+  sc_core::sc_vector<sc_core::sc_out<bool>> out_valid;  // one beat channel per unit's decoder
+  sc_core::sc_vector<sc_core::sc_out<StreamBeat>> out_data;
+  sc_core::sc_vector<sc_core::sc_in<bool>> out_ready;
+  sc_core::sc_vector<sc_core::sc_in<bool>> chunk_done;
+
+  // status registers
+  StageActivity act;          // in/out: beats; idle: clocks with nothing at the port
+  uint64_t chunks = 0;        // chunk packets handed out (all passes)
+  uint64_t wait_pass = 0;     // clocks the port was held after an end packet, waiting for pass_done
+  uint64_t chunks_to[MAX_UNITS] = {};
+  // registers exposed to the trace
+  int r_target = 0;
+
+  SC_HAS_PROCESS(StreamDispatch);
+  StreamDispatch(sc_core::sc_module_name n, int units)
+      : sc_core::sc_module(n), out_valid("out_valid", units), out_data("out_data", units),
+        out_ready("out_ready", units), chunk_done("chunk_done", units), units_(units) {
+    SC_CTHREAD(run, clk.pos());
+    reset_signal_is(rst, true);
+  }
+
+ private:
+  const int units_;
+  StreamBeat fifo_[2];  // the input register and its skid entry
+  uint32_t load_[MAX_UNITS] = {};
+  bool done_q_[MAX_UNITS] = {};
+  bool vq_[MAX_UNITS] = {};
+
+ public:
+  void run() {
+    uint32_t head = 0, count = 0, left = 0;
+    int target = 0, bcast = 0, rr = 0, out_u = 0;
+    bool out_v = false, rdy = true, rdy_q = true, waiting = false;
+    act.clear();
+    chunks = wait_pass = 0;
+    for (int u = 0; u < MAX_UNITS; ++u) {
+      load_[u] = 0;
+      done_q_[u] = false;
+      vq_[u] = false;
+      chunks_to[u] = 0;
+      if (u < units_) out_valid[u].write(false);
+    }
+    in_ready.write(true);
+    r_target = 0;
+    wait();
+    while (true) {
+      if (out_v && out_ready[out_u].read()) {
+        out_v = false;
+        ++act.out;
+      }
+      if (out_v) ++act.stall;
+      if (rdy && in_valid.read()) {
+        fifo_[(head + count) & 1u] = in_data.read();
+        ++count;
+        ++act.in;
+      }
+      for (int u = 0; u < MAX_UNITS; ++u) {  // chunks finished by the decoders
+        if (u >= units_) break;
+        const bool d = chunk_done[u].read();
+        if (d != done_q_[u]) {
+          done_q_[u] = d;
+          --load_[u];
+        }
+      }
+      if (pass_done.read()) waiting = false;
+      if (waiting) ++wait_pass;
+      if (!out_v && count > 0 && !waiting) {
+        const StreamBeat& b = fifo_[head];
+        bool pop = true;
+        if (left > 0) {  // a word beat of the current chunk
+          out_u = target;
+          --left;
+        } else if ((b.w[0] & 3u) == PKT_END) {  // the end of the pass, to every unit in turn
+          out_u = bcast;
+          ++bcast;
+          pop = bcast >= units_;
+          if (pop) {
+            bcast = 0;
+            waiting = true;
+          }
+        } else {  // a chunk descriptor: the unit with the fewest chunks outstanding
+          int best = rr;
+          for (int i = 0; i < MAX_UNITS; ++i) {
+            if (i >= units_) break;
+            int u = rr + i;
+            if (u >= units_) u -= units_;
+            if (load_[u] < load_[best]) best = u;
+          }
+          target = best;
+          rr = best + 1 >= units_ ? 0 : best + 1;
+          ++load_[best];
+          ++chunks;
+          ++chunks_to[best];
+          left = uint32_t(b.w[1]);
+          out_u = best;
+        }
+        out_data[out_u].write(b);
+        out_v = true;
+        if (pop) {
+          head ^= 1u;
+          --count;
+        }
+      } else if (!out_v && count == 0) {
+        ++act.idle;
+      }
+      r_target = target;
+      rdy = count < 2;
+      if (rdy != rdy_q) {
+        in_ready.write(rdy);
+        rdy_q = rdy;
+      }
+      for (int u = 0; u < MAX_UNITS; ++u) {
+        if (u >= units_) break;
+        const bool v = out_v && out_u == u;
+        if (v != vq_[u]) {
+          out_valid[u].write(v);
+          vq_[u] = v;
+        }
+      }
+      wait();
+    }
+  }
+};
+
+}  // namespace ptp::hw

@@ -1,0 +1,190 @@
+#pragma once
+// The host side of the processor's input port (testbench): the encoded stream as packets
+// (hw/modules/channels.hpp: a descriptor beat and the words of each chunk, an end packet per
+// pass) and the driver that offers them to the hardware one 128-bit beat per clock.
+//
+// Two feeds:
+//   memory: the whole packet stream, replayed once per frame-buffer pass, available at once (the
+//           processor reads it from a memory port as fast as it can take it);
+//   bus:    beats arrive as the bus model's bursts are consumed (push(), from the bus target's
+//           consumer thread, which then waits in wait_drained() until the port has taken all but
+//           the beat it is offering: the bus's bounded FIFO holds the rest, so pipeline
+//           back-pressure stalls the bus and an empty port starves the pipeline).
+#include <cstdint>
+#include <cstring>
+#include <deque>
+#include <vector>
+
+#include <systemc>
+
+#include "hw/datapath/decoder.hpp"
+#include "hw/modules/channels.hpp"
+
+namespace ptp::cycle {
+
+// One past the last bit of chunk c: its strips' headers walked (steps have a fixed size). The
+// view may list only some of the stream's chunks (the host's culling), so the next entry's start
+// is not the end.
+inline uint64_t chunk_end_bit(const dp::StreamView& s, uint64_t c) {
+  dp::BitReader br{s.words, s.chunks[c].bit};
+  for (uint64_t st = 0; st < s.chunks[c].strips; ++st) {
+    int32_t x[3][3];
+    const uint32_t steps = dp::read_strip_start(br, s.fmt, x);
+    br.pos += uint64_t(steps) * uint64_t(dp::step_bits(s.fmt));
+  }
+  return br.pos;
+}
+
+// The packets of one pass of the stream (the chunks the view lists), in stream order.
+inline std::vector<hw::StreamBeat> make_packets(const dp::StreamView& s) {
+  std::vector<hw::StreamBeat> out;
+  for (uint64_t c = 0; c < s.n_chunks; ++c) {
+    const uint64_t b0 = s.chunks[c].bit;
+    const uint64_t b1 = chunk_end_bit(s, c);
+    const uint64_t w0 = b0 >> 6, w1 = b1 > b0 ? (b1 - 1) >> 6 : w0;
+    const uint64_t words = w1 - w0 + 1, beats = (words + hw::BEAT_WORDS - 1) / hw::BEAT_WORDS;
+    out.push_back(hw::chunk_descriptor(b0 & 63, s.chunks[c].strips, beats));
+    for (uint64_t i = 0; i < beats; ++i) {
+      hw::StreamBeat b;
+      for (int q = 0; q < hw::BEAT_WORDS; ++q) {
+        const uint64_t w = w0 + i * hw::BEAT_WORDS + uint64_t(q);
+        b.w[q] = w <= w1 ? s.words[w] : 0;
+      }
+      out.push_back(b);
+    }
+  }
+  hw::StreamBeat end;
+  end.w[0] = hw::PKT_END;
+  out.push_back(end);
+  return out;
+}
+
+// Beats as the bytes the host puts on the bus (little-endian words) and back.
+constexpr std::size_t BEAT_BYTES = 8 * hw::BEAT_WORDS;
+inline std::vector<uint8_t> packet_bytes(const std::vector<hw::StreamBeat>& p, uint32_t passes) {
+  std::vector<uint8_t> out(p.size() * BEAT_BYTES * passes);
+  for (uint32_t k = 0; k < passes; ++k)
+    for (std::size_t i = 0; i < p.size(); ++i)
+      for (int q = 0; q < hw::BEAT_WORDS; ++q)
+        for (int b = 0; b < 8; ++b)
+          out[(k * p.size() + i) * BEAT_BYTES + std::size_t(q) * 8 + std::size_t(b)] = uint8_t(p[i].w[q] >> (8 * b));
+  return out;
+}
+
+class InputPort : public sc_core::sc_module {
+ public:
+  sc_core::sc_in<bool> clk;
+  sc_core::sc_in<bool> rst;
+  sc_core::sc_out<bool> out_valid;
+  sc_core::sc_out<hw::StreamBeat> out_data;
+  sc_core::sc_in<bool> out_ready;
+
+  uint64_t beats_sent = 0;    // all passes
+  uint64_t empty_cycles = 0;  // clocks with nothing to offer (bus feed: starvation at the port)
+  uint64_t stall_cycles = 0;  // clocks a beat was offered and not taken (back-pressure)
+
+  SC_HAS_PROCESS(InputPort);
+  explicit InputPort(sc_core::sc_module_name n) : sc_core::sc_module(n) {
+    SC_METHOD(tick);
+    sensitive << clk.pos();
+    dont_initialize();
+  }
+
+  // Memory feed: `passes` replays of `packets`.
+  void feed_memory(const std::vector<hw::StreamBeat>* packets, uint32_t passes) {
+    mem_ = packets;
+    passes_ = passes;
+    bus_ = false;
+    clear();
+  }
+  // Bus feed: beats come through push().
+  void feed_bus() {
+    mem_ = nullptr;
+    bus_ = true;
+    clear();
+  }
+  // Bus feed: the bytes of a consumed burst (whole beats are queued; a partial one waits).
+  void push(const uint8_t* data, std::size_t bytes) {
+    for (std::size_t i = 0; i < bytes; ++i) {
+      part_[part_n_++] = data[i];
+      if (part_n_ == BEAT_BYTES) {
+        hw::StreamBeat b;
+        for (int q = 0; q < hw::BEAT_WORDS; ++q) {
+          uint64_t w = 0;
+          for (int k = 7; k >= 0; --k) w = (w << 8) | part_[std::size_t(q) * 8 + std::size_t(k)];
+          b.w[q] = w;
+        }
+        queue_.push_back(b);
+        part_n_ = 0;
+      }
+    }
+  }
+  bool drained() const { return queue_.empty(); }
+  const sc_core::sc_event& drained_event() const { return drained_ev_; }
+  // Nothing queued and nothing offered: the port is empty.
+  bool empty() const { return queue_.empty() && !valid_ && (bus_ || !mem_ || k_ >= passes_); }
+
+ private:
+  const std::vector<hw::StreamBeat>* mem_ = nullptr;
+  uint32_t passes_ = 1, k_ = 0;
+  std::size_t i_ = 0;
+  bool bus_ = false, valid_ = false, sig_ = false;
+  std::deque<hw::StreamBeat> queue_;
+  uint8_t part_[BEAT_BYTES] = {};
+  std::size_t part_n_ = 0;
+  sc_core::sc_event drained_ev_;
+
+  void clear() {
+    k_ = 0;
+    i_ = 0;
+    valid_ = false;
+    queue_.clear();
+    part_n_ = 0;
+    beats_sent = empty_cycles = stall_cycles = 0;
+  }
+  bool next(hw::StreamBeat& b) {
+    if (bus_) {
+      if (queue_.empty()) return false;
+      b = queue_.front();
+      queue_.pop_front();
+      if (queue_.empty()) drained_ev_.notify(sc_core::SC_ZERO_TIME);
+      return true;
+    }
+    if (!mem_ || k_ >= passes_) return false;
+    b = (*mem_)[i_];
+    if (++i_ >= mem_->size()) {
+      i_ = 0;
+      ++k_;
+    }
+    return true;
+  }
+  void tick() {
+    if (rst.read()) {
+      valid_ = false;
+      if (sig_) out_valid.write(false);
+      sig_ = false;
+      return;
+    }
+    if (valid_ && out_ready.read()) {
+      valid_ = false;
+      ++beats_sent;
+    }
+    if (!valid_) {
+      hw::StreamBeat b;
+      if (next(b)) {
+        out_data.write(b);
+        valid_ = true;
+      } else {
+        ++empty_cycles;
+      }
+    } else {
+      ++stall_cycles;
+    }
+    if (valid_ != sig_) {
+      out_valid.write(valid_);
+      sig_ = valid_;
+    }
+  }
+};
+
+}  // namespace ptp::cycle
