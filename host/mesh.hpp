@@ -64,15 +64,15 @@ void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles = 20
 // Area-weighted vertex normals (zero for vertices of degenerate faces only).
 std::vector<glm::dvec3> vertex_normals(const Mesh& m);
 
-// Standard triangle strips: strip s covers indices[begin[s] .. begin[s+1]); triangle i of a strip
-// is (v_i, v_{i+1}, v_{i+2}) with the winding of odd i reversed, so every decoded triangle keeps
-// the mesh's orientation. Every mesh triangle appears in exactly one strip.
+// Standard triangle strips (the default scene's parameter-grid rows; the stream itself uses the
+// generalized strips of host/encode.hpp): strip s covers indices[begin[s] .. begin[s+1]); triangle
+// i of a strip is (v_i, v_{i+1}, v_{i+2}) with the winding of odd i reversed, so every decoded
+// triangle keeps the mesh's orientation.
 struct Strips {
   std::vector<uint32_t> indices;
   std::vector<std::size_t> begin;  // size = strip count + 1
   std::size_t count() const { return begin.empty() ? 0 : begin.size() - 1; }
 };
-Strips stripify(const Mesh& m);
 
 // nbr[3t + k]: the triangle across edge (T[t][k], T[t][k+1]) when that edge is manifold and both
 // triangles wind it oppositely (consistently oriented); UINT32_MAX otherwise (boundary,

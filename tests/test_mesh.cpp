@@ -254,40 +254,6 @@ std::string tetra_stl_binary() {
   return s;
 }
 
-// Rotation-canonical oriented triangle (smallest index first, cyclic order kept).
-Tri canon(Tri t) {
-  const int r = int(std::min_element(t.begin(), t.end()) - t.begin());
-  return {t[r], t[(r + 1) % 3], t[(r + 2) % 3]};
-}
-
-// Decodes strips and checks: every mesh triangle exactly once, with the mesh's orientation.
-void check_strips(const Mesh& m, const ptp::host::Strips& s) {
-  REQUIRE(!s.begin.empty());
-  REQUIRE(s.begin.front() == 0);
-  REQUIRE(s.begin.back() == s.indices.size());
-  std::vector<Tri> decoded;
-  decoded.reserve(m.triangles.size());
-  for (std::size_t k = 0; k < s.count(); ++k) {
-    const std::size_t b = s.begin[k], e = s.begin[k + 1];
-    REQUIRE(e >= b + 3);
-    for (std::size_t i = 0; i + 2 < e - b; ++i) {
-      const uint32_t* v = &s.indices[b + i];
-      decoded.push_back(canon(i % 2 == 0 ? Tri{v[0], v[1], v[2]} : Tri{v[1], v[0], v[2]}));
-    }
-  }
-  std::vector<Tri> expected;
-  expected.reserve(m.triangles.size());
-  for (const auto& t : m.triangles) expected.push_back(canon(t));
-  std::sort(decoded.begin(), decoded.end());
-  std::sort(expected.begin(), expected.end());
-  REQUIRE(decoded.size() == expected.size());
-  CHECK(decoded == expected);
-}
-
-double mean_strip_length(const ptp::host::Strips& s, const Mesh& m) {
-  return s.count() ? double(m.triangles.size()) / double(s.count()) : 0.0;
-}
-
 // Refinement invariants that hold for any input.
 void check_refined(const Mesh& before, const Mesh& after, double l_max) {
   REQUIRE(indices_valid(after));
@@ -776,78 +742,10 @@ TEST_CASE("refine the Stanford bunny (boundary and orientation preserved)", "[me
   // Euler characteristic is a topological invariant of conforming refinement.
   CHECK(long(m.positions.size()) - long(e1.edges) + long(m.triangles.size()) ==
         long(bunny.positions.size()) - long(e0.edges) + long(bunny.triangles.size()));
-  const ptp::host::Strips s = ptp::host::stripify(m);
-  check_strips(m, s);
 }
 
-// =============================================================================================
-// Strips
-// =============================================================================================
-
-TEST_CASE("stripify small meshes", "[mesh][strips]") {
-  SECTION("single triangle") {
-    Mesh m;
-    m.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
-    m.triangles = {{0, 1, 2}};
-    const auto s = ptp::host::stripify(m);
-    CHECK(s.count() == 1);
-    check_strips(m, s);
-  }
-  SECTION("empty") {
-    const auto s = ptp::host::stripify(Mesh{});
-    CHECK(s.count() == 0);
-    CHECK(s.indices.empty());
-  }
-  SECTION("octahedron and tetrahedron") {
-    for (const Mesh& m : {octahedron(), tetrahedron()}) check_strips(m, ptp::host::stripify(m));
-  }
-  SECTION("grid: long strips") {
-    Mesh m;
-    const int n = 40;
-    for (int j = 0; j <= n; ++j)
-      for (int i = 0; i <= n; ++i) m.positions.push_back({i, j, 0});
-    auto id = [&](int i, int j) { return uint32_t(j * (n + 1) + i); };
-    for (int j = 0; j < n; ++j)
-      for (int i = 0; i < n; ++i) {
-        m.triangles.push_back({id(i, j), id(i + 1, j), id(i + 1, j + 1)});
-        m.triangles.push_back({id(i, j), id(i + 1, j + 1), id(i, j + 1)});
-      }
-    const auto s = ptp::host::stripify(m);
-    check_strips(m, s);
-    CHECK(mean_strip_length(s, m) >= 20.0);
-  }
-  SECTION("dirty topology: non-manifold fan, flipped neighbour, repeated-index triangle") {
-    Mesh m;
-    m.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {1, 1, 0}, {2, 0, 0}};
-    m.triangles = {{0, 1, 2}, {1, 0, 3}, {0, 1, 4},  // edge {0,1} shared by three triangles
-                   {2, 1, 5},                        // consistent neighbour of the first
-                   {1, 5, 6},                        // inconsistently oriented w.r.t. {2,1,5}
-                   {6, 6, 1},                        // repeated index
-                   {0, 1, 2}};                       // exact duplicate
-    check_strips(m, ptp::host::stripify(m));
-  }
-  SECTION("bad index") {
-    Mesh m = octahedron();
-    m.triangles.push_back({0, 1, 6});
-    CHECK_THROWS_AS(ptp::host::stripify(m), ptp::Error);
-  }
-}
-
-TEST_CASE("stripify the shared meshes", "[mesh][strips]") {
-  REQUIRE(fs::is_directory(shared_meshes()));
-  for (const char* f : {"stanford_bunny.obj", "stanford_dragon_res3.obj", "utah_teapot.obj"}) {
-    SECTION(f) {
-      const Mesh m = ptp::host::load_mesh((shared_meshes() / f).string());
-      const auto s = ptp::host::stripify(m);
-      check_strips(m, s);
-      INFO("mean strip length " << mean_strip_length(s, m));
-      CHECK(mean_strip_length(s, m) > 5.0);
-    }
-  }
-}
-
-// Hidden benchmark (run with the tag "[perf]"): bunny refined to ~3 M triangles, then stripified.
-TEST_CASE("benchmark: bunny to ~3M triangles, refine + stripify", "[.][perf]") {
+// Hidden benchmark (run with the tag "[perf]"): bunny refined to ~3 M triangles.
+TEST_CASE("benchmark: bunny to ~3M triangles, refine", "[.][perf]") {
   REQUIRE(fs::is_directory(shared_meshes()));
   using clock = std::chrono::steady_clock;
   auto t0 = clock::now();
@@ -858,20 +756,9 @@ TEST_CASE("benchmark: bunny to ~3M triangles, refine + stripify", "[.][perf]") {
   const double l_max = 3.2e-4;
   ptp::host::refine_to_edge_length(m, l_max);
   auto t2 = clock::now();
-  const auto s = ptp::host::stripify(m);
-  auto t3 = clock::now();
-  const auto sb = ptp::host::stripify(bunny);
-  auto t4 = clock::now();
   auto ms = [](clock::duration d) { return std::chrono::duration<double, std::milli>(d).count(); };
   std::printf("load bunny: %.1f ms (%zu triangles)\n", ms(t1 - t0), bunny.triangles.size());
   std::printf("refine l_max=%g: %.1f ms -> %zu triangles, %zu vertices\n", l_max, ms(t2 - t1), m.triangles.size(),
               m.positions.size());
-  std::printf("stripify refined: %.1f ms, %zu strips, mean %.2f triangles/strip, %.3f indices/triangle\n",
-              ms(t3 - t2), s.count(), mean_strip_length(s, m), double(s.indices.size()) / double(m.triangles.size()));
-  std::printf("stripify bunny: %.1f ms, %zu strips, mean %.2f triangles/strip, %.3f indices/triangle\n",
-              ms(t4 - t3), sb.count(), mean_strip_length(sb, bunny),
-              double(sb.indices.size()) / double(bunny.triangles.size()));
   check_refined(bunny, m, l_max);
-  check_strips(m, s);
-  check_strips(bunny, sb);
 }
