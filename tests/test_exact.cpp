@@ -264,7 +264,8 @@ TEST_CASE("exact: δ_P against eq. (11) with the splitter (N_sub 4, pixel-sized 
   INFO("writes " << r.writes << " max δ_P/γ_sub " << r.max_ratio << " split " << r.split);
   CHECK(r.writes > 10000);
   CHECK(r.over == 0);
-  WARN("N_sub 4: " << r.writes << " writes, max δ_P = " << r.max_ratio << " γ_sub, split " << r.split);
+  WARN("N_sub 4: " << r.writes << " writes, max δ_P = " << r.max_ratio << " γ_sub, split " << r.split << ", "
+                   << r.missed_hit << " of " << r.exact_hits << " exact hits unclaimed");
 }
 
 TEST_CASE("exact: the δ_P pass reproduces the fast model's frame buffer", "[exact][delta_p]") {
