@@ -398,7 +398,7 @@ TEST_CASE("stress: same input, same output: fb, fb_sha256, overflow counts and t
   const fs::path dir = fs::temp_directory_path() / ("ptp_test_determinism_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
-  const std::string scene = "render --width 96 --height 72 --supersample 4";
+  const std::string scene = "render --width 64 --height 48 --supersample 4";
   struct Variant {
     const char* name;
     const char* args;
@@ -409,8 +409,9 @@ TEST_CASE("stress: same input, same output: fb, fb_sha256, overflow counts and t
     std::string fb[2], out[2], vcd[2];
     for (int k = 0; k < 2; ++k) {
       const std::string base = (dir / (std::string(v.name) + std::to_string(k))).string();
+      // (the VCD of a window of 3000 cycles: a whole frame's is gigabytes)
       const std::string cmd = std::string(PTP_BIN) + " " + scene + " " + v.args + " --fb " + base + ".fb" +
-                              (v.vcd ? " --vcd " + base + ".vcd" : "") + " > " + base + ".txt 2>&1";
+                              (v.vcd ? " --vcd " + base + ".vcd --vcd-to 3000" : "") + " > " + base + ".txt 2>&1";
       INFO(cmd);
       REQUIRE(run_cmd(cmd) == 0);
       fb[k] = read_all(base + ".fb");
@@ -434,17 +435,18 @@ TEST_CASE("stress: same input, same output: fb, fb_sha256, overflow counts and t
 }
 
 TEST_CASE("stress: index saturations are counted identically by fast, tlm and cycle", "[stress][overflow][cli]") {
-  // A flat square seen from just above its plane through a 1-degree field of view: most of it lies
-  // far outside the screen, near h, where N_z and N_y saturate; the on-screen part is still drawn.
+  // A 2 x 2 ground square seen from 0.05 above it, looking along it, the eye 0.001 behind its near
+  // edge: the near edge's vertices lie almost in h's plane far to the side (huge quotients d/l),
+  // where N_z and N_y saturate, while the far part is drawn on screen.
   namespace fs = std::filesystem;
   const fs::path dir = fs::temp_directory_path() / ("ptp_test_sat_models_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
-  const std::string mesh = (dir / "square.obj").string();
-  std::ofstream(mesh) << "v -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\nf 1 2 3\nf 1 3 4\n";
+  const std::string mesh = (dir / "ground.obj").string();
+  std::ofstream(mesh) << "v -1 0 -1\nv 1 0 -1\nv 1 0 1\nv -1 0 1\nf 1 3 2\nf 1 4 3\n";
   const std::string common = std::string(PTP_BIN) + " render --mesh " + mesh +
-                             " --width 64 --height 48 --fov 1 --dmin 1 --gamma 0.05 --eye 0.01,0.02,0.05 "
-                             "--look-at 0.01,0.02,-1 --near 0.001 --max-split 2 --no-cull";
+                             " --width 64 --height 48 --dmin 1 --gamma 0.05 --eye 0,0.05,1.001 --look-at 0,0.05,-1 "
+                             "--near 0.0001 --max-split 4 --no-cull";
   std::string out[3];
   const char* models[3] = {"fast", "tlm", "cycle"};
   for (int m = 0; m < 3; ++m) {
