@@ -61,6 +61,9 @@ ptp_same_fb(tlm_default_at tlm --width 128 --height 96 --supersample 4 --timing 
 ptp_same_fb(cycle_default cycle --width 128 --height 96)
 ptp_same_fb(cycle_default_nsub4 cycle --width 128 --height 96 --supersample 4 --units 2)
 ptp_same_fb(cycle_bunny cycle --mesh ${PROJECT_SOURCE_DIR}/../shared/meshes/stanford_bunny.obj --width 96 --height 72)
+# --model cycle is co-simulated with the bus model (LT by default): AT, units, other buses, a mesh
+ptp_same_fb(cycle_bus_at cycle --width 96 --height 72 --supersample 4 --timing at --bus pcie16 --units 2)
+ptp_same_fb(cycle_bus_teapot cycle --mesh ${PROJECT_SOURCE_DIR}/../shared/meshes/utah_teapot.obj --width 96 --height 72 --timing at --bus agp8x --units 3)
 
 # Fuzz targets: replayed over the seed corpus and the regression inputs on every build; with
 # -DPTP_FUZZ=ON (clang) also built as libFuzzer binaries (scripts/fuzz.sh).

@@ -280,3 +280,65 @@ TEST_CASE("cycle: one elaboration per process, frames repeat after a reset", "[c
   // the on-chip frame buffer: 2^20 samples of 62 bits
   CHECK(r.j["cycle"]["fb_ram_bits"].get<uint64_t>() == (uint64_t(1) << 20) * 62u);
 }
+
+TEST_CASE("cycle: co-simulated with the bus, back-pressure stalls the bus and an empty bus starves the pipeline",
+          "[cycle][bus]") {
+  // a fast bus (FB-DIMM, 21.5 GB/s) into one unit: the processor is the bottleneck, the bus's FIFO
+  // fills (END_REQ withheld) and the port holds beats; the frame is the hardware's time
+  const Run f = tb("run --width 128 --height 96 --bus fbdimm667 --timing at");
+  INFO(f.out.substr(0, 3000));
+  REQUIRE(f.rc == 0);
+  CHECK(f.j["compare"]["identical"].get<bool>());
+  const json& fb = f.j["bus"];
+  CHECK(fb["fifo_full_count"].get<uint64_t>() > 100);
+  CHECK(f.j["cycle"]["port"]["stall_cycles"].get<uint64_t>() > 1000);
+  CHECK(fb["down_received_bytes"] == fb["down_sent_bytes"]);
+  CHECK(fb["payload_consumed"] == f.j["cycle"]["port"]["bytes"]);  // every packet byte reached the port
+  const double hw_s = f.j["cycle"]["cycles"].get<double>() / 200e6;
+  CHECK(fb["frame_seconds"].get<double>() >= hw_s);
+  CHECK(fb["frame_seconds"].get<double>() < hw_s * 1.2);
+  // a slow bus (8 bits at 100 MT/s = 100 MB/s): the decoders wait for the stream's bits and the
+  // frame takes the bus's time
+  const std::string slow = "ptp_test_slow_bus.json";
+  {
+    std::ofstream o(slow);
+    o << R"({"name": "slow", "width_bits": 8, "transfer_rate_mts": 100})";
+  }
+  const Run s = tb("run --width 128 --height 96 --bus " + slow + " --timing at");
+  INFO(s.out.substr(0, 3000));
+  REQUIRE(s.rc == 0);
+  CHECK(s.j["compare"]["identical"].get<bool>());
+  uint64_t starve = 0;
+  for (const json& st : s.j["cycle"]["stages"])
+    if (st["stage"] == "decoder") starve = st["starve"];
+  CHECK(starve > 10000);
+  CHECK(s.j["cycle"]["port"]["empty_cycles"].get<uint64_t>() > 10000);
+  const double bytes = s.j["bus"]["bus_bytes"].get<double>();
+  CHECK(s.j["bus"]["frame_seconds"].get<double>() >= bytes / 100e6);
+  CHECK(s.j["bus"]["frame_seconds"].get<double>() < bytes / 100e6 * 1.05);
+  std::remove(slow.c_str());
+  // LT gives the same frame buffer
+  const Run lt = tb("run --width 96 --height 72 --supersample 4 --units 2 --bus pcie16 --timing lt");
+  INFO(lt.out.substr(0, 2000));
+  REQUIRE(lt.rc == 0);
+  CHECK(lt.j["compare"]["identical"].get<bool>());
+}
+
+TEST_CASE("cycle: the simulator skips untouched frame-buffer tiles and the idle clock, with the same frame",
+          "[cycle][skip]") {
+  const Run a = tb("run --width 160 --height 120 --supersample 4 --bus agp8x --timing at");
+  const Run b = tb("run --width 160 --height 120 --supersample 4 --bus agp8x --timing at --read-all --keep-clock");
+  INFO(a.out.substr(0, 1500) << "\n" << b.out.substr(0, 1500));
+  REQUIRE(a.rc == 0);
+  REQUIRE(b.rc == 0);
+  CHECK(a.j["compare"]["identical"].get<bool>());
+  CHECK(b.j["compare"]["identical"].get<bool>());
+  // the dirty tiles: fewer read-back clocks, some runs skipped; every run read without them
+  CHECK(a.j["cycle"]["fb_tiles_skipped"].get<uint64_t>() > 0);
+  CHECK(b.j["cycle"]["fb_tiles_skipped"].get<uint64_t>() == 0);
+  CHECK(a.j["cycle"]["cycles_readback"].get<uint64_t>() < b.j["cycle"]["cycles_readback"].get<uint64_t>());
+  CHECK(b.j["cycle"]["cycles_readback"].get<uint64_t>() == 320u * 240u / 4u + 1u);  // one beat per 2 x 2 block
+  // the bus reads the whole frame buffer either way; the frame ends when the bus read-back does
+  CHECK(a.j["bus"]["fb_payload_received"] == b.j["bus"]["fb_payload_received"]);
+  CHECK(a.j["bus"]["frame_seconds"].get<double>() <= b.j["bus"]["frame_seconds"].get<double>() + 1e-9);
+}

@@ -37,10 +37,12 @@ struct FrameCfg {
   uint32_t total_samples = 0;  // W*S * H*S
   uint32_t ws = 0, hs = 0;     // sample columns (the row pitch) and rows
   uint64_t ws_magic = 0;       // fb_row_magic(ws): the row of an address by a multiply (fb_ram.hpp)
+  uint64_t ws2_magic = 0;      // fb_row_magic(ws / 2): the row pair of a bank word (read-back)
   uint32_t tile_rows = 0;      // rows per frame-buffer pass (even)
   uint32_t tile_samples = 0;   // tile_rows * ws
   uint32_t passes = 1;         // ceil(hs / tile_rows)
   bool clear_first = false;    // sweep the RAM to empty before the first pass
+  bool read_all = false;       // read back every word, touched or not (to measure the dirty tiles)
   dp::StreamFormat fmt;        // the stream's constants (.uts header): the decoders' registers
 };
 inline bool operator==(const FrameCfg& a, const FrameCfg& b) {
@@ -50,8 +52,8 @@ inline bool operator==(const FrameCfg& a, const FrameCfg& b) {
       return false;
   return a.regs.l_near == b.regs.l_near && a.regs.half_w == b.regs.half_w && a.regs.half_h == b.regs.half_h &&
          a.regs.t_shift == b.regs.t_shift && a.regs.k_max == b.regs.k_max && a.total_samples == b.total_samples &&
-         a.ws == b.ws && a.hs == b.hs && a.ws_magic == b.ws_magic && a.tile_rows == b.tile_rows &&
-         a.tile_samples == b.tile_samples && a.passes == b.passes && a.clear_first == b.clear_first &&
+         a.ws == b.ws && a.hs == b.hs && a.ws_magic == b.ws_magic && a.ws2_magic == b.ws2_magic && a.tile_rows == b.tile_rows &&
+         a.tile_samples == b.tile_samples && a.passes == b.passes && a.clear_first == b.clear_first && a.read_all == b.read_all &&
          a.fmt.n_v == b.fmt.n_v && a.fmt.n_off == b.fmt.n_off && a.fmt.base[0] == b.fmt.base[0] &&
          a.fmt.base[1] == b.fmt.base[1] && a.fmt.base[2] == b.fmt.base[2];
 }

@@ -48,6 +48,14 @@ inline void fb_place(uint32_t rel, uint32_t ws, uint64_t magic, uint32_t* bank, 
 }
 static_assert(FB_BANKS == 4, "the 2 x 2 interleave needs four banks");
 
+// Dirty tiles: the read-back reads (and clears) only the runs of FB_DIRTY_WORDS consecutive bank
+// words that a write touched since the last read-back; the others are still empty. One flag per
+// run: FB_DIRTY_TILES register bits (a run is 64 column pairs of a row pair, wrapping to the next
+// row pair on narrow frames).
+constexpr int FB_DIRTY_SHIFT = 6;
+constexpr uint32_t FB_DIRTY_WORDS = uint32_t(1) << FB_DIRTY_SHIFT;
+constexpr uint32_t FB_DIRTY_TILES = FB_BANK_WORDS >> FB_DIRTY_SHIFT;
+
 inline uint64_t fb_pack(uint64_t key) {
   return (uint64_t(dp::fb_key_t(key)) << FB_CODE_BITS) | (uint64_t(dp::fb_key_normal(key)) & FB_CODE_MASK);
 }

@@ -53,6 +53,7 @@ struct FbWriter : sc_core::sc_module {
   uint64_t bank_writes[FB_BANKS] = {};
   uint64_t cycles_clear = 0, cycles_stream = 0, cycles_readback = 0;
   uint64_t beats = 0;
+  uint64_t tiles_skipped = 0;   // clean runs of FB_DIRTY_WORDS words the read-back passed over in a clock
   StageActivity act;
   // registers exposed to the trace
   int r_phase = CLEAR;
@@ -83,6 +84,7 @@ struct FbWriter : sc_core::sc_module {
   uint32_t word_[MAX_UNITS][LANES] = {};
   uint64_t key_[MAX_UNITS][LANES] = {};
   bool rdy_[MAX_UNITS] = {};
+  bool dirty_[FB_DIRTY_TILES];  // a write touched this run of words since the last read-back
   bool rdy_q_[MAX_UNITS] = {};
   FrameCfg cfg_;
 
@@ -107,7 +109,8 @@ struct FbWriter : sc_core::sc_module {
       r_word[b] = 0;
       r_data[b] = 0;
     }
-    cycles_clear = cycles_stream = cycles_readback = beats = 0;
+    cycles_clear = cycles_stream = cycles_readback = beats = tiles_skipped = 0;
+    for (uint32_t t = 0; t < FB_DIRTY_TILES; ++t) dirty_[t] = false;  // reset: the RAM is empty
     act.clear();
     for (int u = 0; u < MAX_UNITS; ++u) pend_[u] = 0;
     cfg_ = cfg.read();  // the frame registers are stable from reset to frame_done
@@ -167,6 +170,7 @@ struct FbWriter : sc_core::sc_module {
                     ++combined;
                   } else {
                     fb_place(x.addr[q] - base, c.ws, c.ws_magic, &bank_[u][q], &word_[u][q]);
+                    dirty_[word_[u][q] >> FB_DIRTY_SHIFT] = true;
                     key_[u][q] = fb_pack(x.key[q]);
                     pend_[u] |= 1u << q;
                   }
@@ -232,17 +236,18 @@ struct FbWriter : sc_core::sc_module {
           rb_v = false;
           ++w;
           ++beats;
-          ++rb_c;
-          if (rb_c >= (c.ws >> 1)) {
-            rb_c = 0;
-            ++rb_r;
-          }
         }
         const uint32_t rows_left = c.hs - row0;
         const uint32_t rows = rows_left < c.tile_rows ? rows_left : c.tile_rows;
         const uint32_t n_beats = (rows >> 1) * (c.ws >> 1);
         if (!rb_v) {
-          if (w < n_beats) {
+          if (w < n_beats && !c.read_all && !dirty_[w >> FB_DIRTY_SHIFT]) {
+            // an untouched run: still empty, nothing to read or clear; the next run's first word
+            w = (w | (FB_DIRTY_WORDS - 1)) + 1;
+            ++tiles_skipped;
+          } else if (w < n_beats) {
+            rb_r = uint32_t((uint64_t(w) * c.ws2_magic) >> FB_DIV_SHIFT);  // the row pair: w / (ws / 2)
+            rb_c = w - rb_r * (c.ws >> 1);
             ReadbackBeat beat;
             beat.addr = base + (2 * rb_r) * c.ws + 2 * rb_c;
             for (int b = 0; b < FB_BANKS; ++b) {
@@ -254,6 +259,7 @@ struct FbWriter : sc_core::sc_module {
           } else {
             ++pass;
             w = rb_r = rb_c = 0;
+            for (uint32_t t = 0; t < FB_DIRTY_TILES; ++t) dirty_[t] = false;  // all read back: empty
             if (pass < c.passes) {
               base += c.tile_samples;
               row0 += c.tile_rows;

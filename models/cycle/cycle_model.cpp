@@ -287,11 +287,13 @@ struct Bench : BenchBase {
     c.ws = ws;
     c.hs = hs;
     c.ws_magic = hw::fb_row_magic(ws);
+    c.ws2_magic = hw::fb_row_magic(ws / 2);
     c.tile_rows = tile_rows;
     c.tile_samples = tile_rows * ws;
     c.passes = (hs + tile_rows - 1) / tile_rows;
     const uint32_t tile = c.tile_samples;
     c.clear_first = opt.clear_first;
+    c.read_all = opt.fb_read_all;
     c.fmt = enc.fmt;
     std::fill(fb.key.begin(), fb.key.end(), dp::FB_EMPTY);
     packets_ = make_packets(enc);
@@ -300,7 +302,7 @@ struct Bench : BenchBase {
     else port.feed_memory(&packets_, c.passes);
     sink.arm(&fb);
     sink.pause_at_done = !cosim;  // co-simulation: the bus host ends the simulation segment
-    sink.stop_clock = cosim ? &clk : nullptr;
+    sink.stop_clock = cosim && !opt.keep_clock ? &clk : nullptr;
     if (!opt.vcd.empty())  // (throws on a bad file or filter before anything runs)
       tracer.open(opt.vcd, opt.vcd_from, opt.vcd_to, opt.vcd_modules, period, &sink.released, &sink.t_release);
     cfg.write(c);
@@ -374,6 +376,7 @@ struct Bench : BenchBase {
     r.fb_conflict_cycles = f.conflict_cycles;
     r.fb_dropped_tile = f.dropped_tile;
     r.fb_combined = f.combined;
+    r.fb_tiles_skipped = f.tiles_skipped;
     r.vertices_in = 0;
     for (int u = 0; u < units; ++u) r.vertices_in += top.units[u].decoder.vertices;
     dp::Counters& n = r.counters;

@@ -27,6 +27,9 @@ struct Options {
   uint32_t fb_tile_samples = 0;  // samples per frame-buffer pass, rounded down to an even number of
                                  // whole rows; 0: as many rows as the RAM (2^20 samples) holds
   bool clear_first = false;      // sweep the RAM before the first pass
+  bool fb_read_all = false;      // read back untouched tiles too (the saving of the dirty tiles, measured)
+  bool keep_clock = false;       // co-simulation: keep clocking the idle processor after frame_done
+                                 // while the bus reads back (the saving of stopping it, measured)
   // VCD (off when vcd is empty)
   std::string vcd;
   uint64_t vcd_from = 0;                 // first traced cycle
@@ -56,6 +59,7 @@ struct Result {
   uint64_t fb_ram_bits = 0;      // on-chip frame-buffer RAM size
   uint64_t fb_writes = 0, fb_replaced = 0, fb_conflict_cycles = 0, fb_dropped_tile = 0, fb_combined = 0;
   uint64_t splitter_child_cycles = 0;
+  uint64_t fb_tiles_skipped = 0;  // untouched runs of the RAM the read-back passed over (one clock each)
   uint64_t vertices_in = 0;      // strip vertices the decoders produced (all passes)
   // the input port
   uint64_t port_bytes = 0;       // co-simulation: packet bytes the bus carried (all passes)

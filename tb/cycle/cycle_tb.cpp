@@ -65,6 +65,7 @@ json result_json(const cycle::Result& r) {
   j["fb_conflict_cycles"] = r.fb_conflict_cycles;
   j["fb_dropped_tile"] = r.fb_dropped_tile;
   j["fb_combined"] = r.fb_combined;
+  j["fb_tiles_skipped"] = r.fb_tiles_skipped;
   j["splitter_child_cycles"] = r.splitter_child_cycles;
   j["vertices_in"] = r.vertices_in;
   j["stages"] = stages_json(r.stages);
@@ -228,6 +229,8 @@ int main(int argc, char** argv) {
     c->add_option("--clock-mhz", co.clock_mhz, "clock (cycles to seconds)")->capture_default_str();
     c->add_option("--tile", co.fb_tile_samples, "frame-buffer samples per pass (0: the whole RAM)")->capture_default_str();
     c->add_flag("--clear-first", co.clear_first, "sweep the frame-buffer RAM before the first pass");
+    c->add_flag("--read-all", co.fb_read_all, "read back untouched frame-buffer tiles too (measures the saving)");
+    c->add_flag("--keep-clock", co.keep_clock, "co-simulation: clock the idle processor during the bus read-back");
     c->add_option("--vcd", co.vcd, "write a VCD trace");
     c->add_option("--vcd-from", co.vcd_from, "first traced cycle")->capture_default_str();
     c->add_option("--vcd-to", co.vcd_to, "one past the last traced cycle");

@@ -793,6 +793,7 @@ json tb_fb(uint64_t seed, uint64_t items) {
   cfg.ws = 96;
   cfg.hs = 64;
   cfg.ws_magic = hw::fb_row_magic(cfg.ws);
+  cfg.ws2_magic = hw::fb_row_magic(cfg.ws / 2);
   cfg.tile_rows = 18;
   cfg.tile_samples = cfg.tile_rows * cfg.ws;
   cfg.passes = (cfg.hs + cfg.tile_rows - 1) / cfg.tile_rows;
