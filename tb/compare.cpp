@@ -175,6 +175,10 @@ nlohmann::json exact_hook(const RenderOptions& opt, const host::PreparedScene& s
                        {"embree_build_low_seconds", ps.build_low_seconds},
                        {"embree_trace_low_seconds", ps.trace_low_seconds},
                        {"embree_dynamic_seconds", ps.dynamic_seconds()},
+                       {"embree_refit_seconds", ps.refit_seconds},
+                       {"embree_trace_refit_seconds", ps.trace_refit_seconds},
+                       {"embree_refit_dynamic_seconds", ps.refit_dynamic_seconds()},
+                       {"fast_speedup_refit", ps.fast_seconds > 0 ? ps.refit_dynamic_seconds() / ps.fast_seconds : 0.0},
                        {"embree_static_seconds", ps.static_seconds()},
                        {"fast_speedup_dynamic", ps.speedup_dynamic()},
                        {"fast_speedup_static", ps.speedup_static()}};

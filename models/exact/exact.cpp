@@ -157,6 +157,8 @@ struct Scene::Impl {
   double build_s = 0.0;
   int threads = 1;
   std::string error;
+  unsigned geom_id = 0;
+  float* vb = nullptr;
   ~Impl() {
     if (scene) rtcReleaseScene(scene);
     if (dev) rtcReleaseDevice(dev);
@@ -197,6 +199,10 @@ Scene::Scene(const Geometry& g, const Options& opt) : impl_(new Impl) {
   rtcSetSceneBuildQuality(m.scene, opt.low_quality ? RTC_BUILD_QUALITY_LOW : RTC_BUILD_QUALITY_MEDIUM);
   RTCGeometry geom = rtcNewGeometry(m.dev, RTC_GEOMETRY_TYPE_TRIANGLE);
   if (opt.low_quality) rtcSetGeometryBuildQuality(geom, RTC_BUILD_QUALITY_LOW);
+  if (opt.refit) {
+    rtcSetSceneFlags(m.scene, RTCSceneFlags(RTC_SCENE_FLAG_DYNAMIC | (opt.robust ? RTC_SCENE_FLAG_ROBUST : 0)));
+    rtcSetGeometryBuildQuality(geom, RTC_BUILD_QUALITY_REFIT);
+  }
   auto* vb = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
                                                          3 * sizeof(float), g.positions.size()));
   auto* ib = static_cast<unsigned*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
@@ -211,7 +217,8 @@ Scene::Scene(const Geometry& g, const Options& opt) : impl_(new Impl) {
   for (std::size_t i = 0; i < g.triangles.size(); ++i)
     for (int k = 0; k < 3; ++k) ib[3 * i + k] = g.triangles[i][k];
   rtcCommitGeometry(geom);
-  rtcAttachGeometry(m.scene, geom);
+  m.geom_id = rtcAttachGeometry(m.scene, geom);
+  m.vb = vb;
   rtcReleaseGeometry(geom);
   rtcCommitScene(m.scene);
   m.check("building the BVH");
@@ -219,6 +226,24 @@ Scene::Scene(const Geometry& g, const Options& opt) : impl_(new Impl) {
 }
 
 Scene::~Scene() = default;
+
+double Scene::refit() {
+  Impl& m = *impl_;
+  const Geometry& g = *m.g;
+  const auto t0 = clock_type::now();
+  for (std::size_t i = 0; i < g.positions.size(); ++i) {
+    const glm::dvec3 q = g.positions[i] - m.ref;
+    m.vb[3 * i] = float(q.x);
+    m.vb[3 * i + 1] = float(q.y);
+    m.vb[3 * i + 2] = float(q.z);
+  }
+  RTCGeometry geom = rtcGetGeometry(m.scene, m.geom_id);
+  rtcUpdateGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0);
+  rtcCommitGeometry(geom);
+  rtcCommitScene(m.scene);
+  m.check("refitting the BVH");
+  return since(t0);
+}
 double Scene::build_seconds() const { return impl_->build_s; }
 std::size_t Scene::triangles() const { return impl_->g->triangles.size(); }
 
@@ -581,7 +606,7 @@ PeerSpeed peer_speed(const host::PreparedScene& sc, const host::Frame& fr, int t
   ps.repeat = repeat;
   const double inf = std::numeric_limits<double>::infinity();
   ps.fast_seconds = ps.decode_seconds = ps.build_seconds = ps.build_low_seconds = inf;
-  ps.trace_seconds = ps.trace_low_seconds = inf;
+  ps.trace_seconds = ps.trace_low_seconds = ps.refit_seconds = ps.trace_refit_seconds = inf;
   FrameBuffer fb;
   for (int r = 0; r < repeat; ++r) {
     fb.reset(fr.cam.width, fr.cam.height, fr.S);
@@ -607,6 +632,19 @@ PeerSpeed peer_speed(const host::PreparedScene& sc, const host::Frame& fr, int t
       double ts = 0;
       s.trace_only(fr, &ts);
       t = std::min(t, ts);
+    }
+  }
+  {
+    Options o;
+    o.threads = ps.threads;
+    o.refit = true;
+    o.robust = false;
+    Scene s(g, o);
+    for (int r = 0; r < repeat; ++r) {
+      ps.refit_seconds = std::min(ps.refit_seconds, s.refit());
+      double ts = 0;
+      s.trace_only(fr, &ts);
+      ps.trace_refit_seconds = std::min(ps.trace_refit_seconds, ts);
     }
   }
   return ps;

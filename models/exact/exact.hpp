@@ -91,6 +91,7 @@ struct Options {
   int threads = 0;          // tracing threads and Embree's build threads; 0: one per core
   bool robust = true;       // RTC_SCENE_FLAG_ROBUST
   bool low_quality = false; // RTC_BUILD_QUALITY_LOW (a dynamic surface's fast build) instead of MEDIUM
+  bool refit = false;       // a dynamic scene whose geometry is refitted (RTC_BUILD_QUALITY_REFIT): Scene::refit
 };
 
 struct Timing {
@@ -115,6 +116,9 @@ class Scene {
   // buffer): what the speed comparison times. Returns the number of hits.
   std::size_t trace_only(const host::Frame& fr, double* seconds) const;
   double build_seconds() const;
+  // A deforming surface of fixed topology (Options::refit): rewrites the float vertices from the
+  // geometry's positions and refits the BVH; returns the seconds (conversion included).
+  double refit();
   std::size_t triangles() const;
 
   struct Impl;  // (public only so Embree's C error callback can name it)
@@ -191,7 +195,10 @@ struct PeerSpeed {
   double build_low_seconds = 0.0;   // Embree BVH build, LOW quality (a dynamic surface), not robust
   double trace_seconds = 0.0;       // lean trace on the MEDIUM BVH (best)
   double trace_low_seconds = 0.0;   // lean trace on the LOW BVH (best)
+  double refit_seconds = 0.0;       // a deforming surface of fixed topology: vertex update + BVH refit (best)
+  double trace_refit_seconds = 0.0; // lean trace on the refitted BVH (best)
   double dynamic_seconds() const;   // min over the two builds of build + its trace
+  double refit_dynamic_seconds() const { return refit_seconds + trace_refit_seconds; }
   double static_seconds() const;    // min of the two traces
   double speedup_dynamic() const { return fast_seconds > 0 ? dynamic_seconds() / fast_seconds : 0; }
   double speedup_static() const { return fast_seconds > 0 ? static_seconds() / fast_seconds : 0; }
