@@ -224,6 +224,23 @@ nlohmann::json run_opcount(const OpcountOptions& opt) {
     js["formula_32x32"] = {{"eq21a", ops_json(p32)}, {"eq21b", ops_json(c32)}, {"k_op", k_op(c32, p32)},
                            {"t_ray_proposed", t_ray_p}, {"t_ray_classic", t_ray_c},
                            {"note", "formula only (eq. 21 with Table 3's costs): the datapath splits at most S = 16"}};
+    // The same formula scaled to this scene's measured counts: the proposed count grows from the
+    // finest measured point as eq. (21a) does, the classic count in proportion to the rays (its
+    // cost per ray is fixed by the geometry).
+    if (last.S == 16) {
+      const cost::Ops p16 = cost::eq21a(double(last.counters.triangles_in), 4, t_ray_p, R, 256.0);
+      const cost::Ops ps = (p32.total() / p16.total()) * last.proposed.total();
+      const cost::Ops cs = (R * s32 / double(last.rays)) * last.saarcor_coarse();
+      js["scaled_32x32"] = {{"proposed", ops_json(ps)}, {"classic_coarse", ops_json(cs)}, {"k_op", k_op(cs, ps)},
+                            {"note", "formula-scaled: measured 16x16 x eq. (21a) growth 16x16 -> 32x32; classic x 4"}};
+      ya[5] = ratio(cs.total(), ps.total());
+      yl[5] = ratio(cs.alu(), ps.alu());
+      ym[5] = ratio(cs.mult(), ps.mult());
+      csv.push_back({scene_label(scene), "32", "1024", "formula-scaled", fmt(R * s32, 12), fmt(ps.add, 12),
+                     fmt(ps.mul, 12), fmt(ps.div, 12), fmt(ps.cmp, 12), fmt(ps.shift, 12), fmt(ps.total(), 12),
+                     fmt(cs.total(), 12), "", fmt(ratio(cs.total(), ps.total()), 6), fmt(ratio(cs.alu(), ps.alu()), 6),
+                     fmt(ratio(cs.mult(), ps.mult()), 6), "", "", "", "", "", ""});
+    }
     csv.push_back({scene_label(scene), "32", "1024", "formula", fmt(R * s32, 12), fmt(p32.add, 12), fmt(p32.mul, 12),
                    fmt(p32.div, 12), fmt(p32.cmp, 12), fmt(p32.shift, 12), fmt(p32.total(), 12),
                    fmt(c32.total(), 12), "", fmt(ratio(c32.total(), p32.total()), 6),
@@ -248,7 +265,7 @@ nlohmann::json run_opcount(const OpcountOptions& opt) {
       plot::Chart c;
       c.title = std::string("K_op = classic / proposed, ") + titles[kind] + " (" + std::to_string(opt.width) + "x" +
                 std::to_string(opt.height) + ")";
-      c.x_label = "supersampling (32x32: formula only)";
+      c.x_label = "supersampling (32x32: formula only; real scenes formula-scaled from 16x16)";
       c.y_label = "K_op";
       c.log_y = true;
       for (int S = 1; S <= 32; S *= 2) c.categories.push_back(per_axis_label(S));
@@ -292,6 +309,12 @@ nlohmann::json run_opcount(const OpcountOptions& opt) {
       md << "| " << s["scene"].get<std::string>() << " | 32x32 (formula) | " << fmt(f["eq21a"]["total"]) << " | | "
          << fmt(f["eq21b"]["total"]) << " | " << fmt(f["k_op"]["all"]) << " | " << fmt(f["k_op"]["alu"]) << " | "
          << fmt(f["k_op"]["mult"]) << " | | | | |\n";
+      if (s.contains("scaled_32x32")) {
+        const auto& g = s["scaled_32x32"];
+        md << "| " << s["scene"].get<std::string>() << " | 32x32 (formula-scaled) | " << fmt(g["proposed"]["total"])
+           << " | | " << fmt(g["classic_coarse"]["total"]) << " | " << fmt(g["k_op"]["all"]) << " | "
+           << fmt(g["k_op"]["alu"]) << " | " << fmt(g["k_op"]["mult"]) << " | | | | |\n";
+      }
     }
     std::cout << md.str();
   }
