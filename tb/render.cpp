@@ -188,7 +188,10 @@ RenderResult render(const RenderOptions& opt, const host::MultiScene* pre) {
     const uint64_t lanes = uint64_t(std::max(1, opt.lanes));
     const uint64_t child_cycles = (k.split_children + lanes - 1) / lanes;
     constexpr uint64_t FILL = 7;  // measured on the cycle model: cycles - vertices at N_sub = 1
-    const uint64_t work = k.triangles_in + 2 * cs.strips_sent - k.triangles_split + child_cycles;
+    // the decoder block: about 1.7 clocks per chunk (descriptor, window fill; measured on the cycle
+    // model, docs/bus.md)
+    const uint64_t work = k.triangles_in + 2 * cs.strips_sent - k.triangles_split + child_cycles +
+                          (17 * cs.chunks_sent + 9) / 10;
     pipeline_cycles = (work + uint64_t(opt.units) - 1) / uint64_t(opt.units) + FILL;
     // A frame larger than the on-chip frame-buffer RAM is rendered in bands of whole even rows,
     // the stream replayed for each (docs/hw.md): the same passes as the cycle model.
@@ -204,7 +207,12 @@ RenderResult render(const RenderOptions& opt, const host::MultiScene* pre) {
     // at its measured (cycle) or modelled (tlm) rate.
     to.bits_per_triangle = cs.triangles_sent ? double(cs.bits_sent) / double(cs.triangles_sent) : 0.0;
     to.triangles_per_clock = pipeline_cycles ? double(c.triangles_in) / double(pipeline_cycles) / opt.units : 0.0;
-    const uint64_t stream_bytes = cs.bytes_sent() * passes;  // the chunks sent, once per frame-buffer pass
+    // the chunks sent as the processor's input packets (docs/hw.md), once per frame-buffer pass
+    uint64_t port_bytes = 0;
+    for (const Draw& d : draws) port_bytes += cycle::port_bytes(d.culled.view(d.lv->stream));
+    const uint64_t stream_bytes = port_bytes * passes;
+    // the pipeline consumes the packets: their bytes per triangle, not the raw stream's
+    if (cs.triangles_sent) to.bits_per_triangle = 8.0 * double(port_bytes) / double(cs.triangles_sent);
     const uint64_t fb_bytes = uint64_t(rr.fb.key.size()) * 8;
     if (cyc.cosim) ft = cyc.bus;  // the bus and the modules ran as one simulation
     else ft = bus::simulate_frame(bus_spec, stream_bytes, fb_bytes, to);

@@ -472,6 +472,8 @@ bool elaborated(int* units, int* lanes, double* clock_mhz) {
   return true;
 }
 
+uint64_t port_bytes(const dp::StreamView& stream) { return make_packets(stream).size() * BEAT_BYTES; }
+
 uint64_t fb_ram_bits() { return hw::FB_RAM_BITS; }
 uint32_t fb_capacity_samples() { return hw::FB_CAPACITY_SAMPLES; }
 

@@ -90,6 +90,10 @@ Result run(const dp::FrameRegs& regs, const dp::StreamView& stream, FrameBuffer&
 // Whether this process has already elaborated the hardware (and with which units, lanes, clock).
 bool elaborated(int* units = nullptr, int* lanes = nullptr, double* clock_mhz = nullptr);
 
+// Bytes of one pass of the stream at the processor's input port: the chunk packets (a descriptor
+// beat and the chunk's words, 16-byte beats) and the end packet (docs/hw.md).
+uint64_t port_bytes(const dp::StreamView& stream);
+
 // The on-chip frame buffer's size in bits and samples (fixed hardware).
 uint64_t fb_ram_bits();
 uint32_t fb_capacity_samples();
