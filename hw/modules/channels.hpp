@@ -27,6 +27,16 @@ namespace ptp::hw {
 template <class T>
 using link = sc_core::sc_signal<T, sc_core::SC_UNCHECKED_WRITERS>;
 
+// A registered output written only when its value changes (`shadow` is what the signal holds): a
+// write that changes nothing still costs the simulation kernel an update.
+template <class Port, class T>
+inline void write_on_change(Port& port, const T& v, T& shadow) {
+  if (v != shadow) {
+    port.write(v);
+    shadow = v;
+  }
+}
+
 // Most units a top can hold and most splitter lanes (static loop bounds of the shared blocks).
 constexpr int MAX_UNITS = 16;
 constexpr int MAX_LANES = 16;

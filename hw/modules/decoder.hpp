@@ -206,14 +206,8 @@ struct StreamDecoder : sc_core::sc_module {
       r_phase = phase;
       r_level = count;
       rdy = count < uint32_t(DEC_FIFO_BEATS);  // registered: at most one beat arrives per clock
-      if (out_v != ov_q) {
-        out_valid.write(out_v);
-        ov_q = out_v;
-      }
-      if (rdy != rdy_q) {
-        in_ready.write(rdy);
-        rdy_q = rdy;
-      }
+      write_on_change(out_valid, out_v, ov_q);
+      write_on_change(in_ready, rdy, rdy_q);
       wait();
     }
   }
@@ -335,17 +329,10 @@ struct StreamDispatch : sc_core::sc_module {
       }
       r_target = target;
       rdy = count < 2;
-      if (rdy != rdy_q) {
-        in_ready.write(rdy);
-        rdy_q = rdy;
-      }
+      write_on_change(in_ready, rdy, rdy_q);
       for (int u = 0; u < MAX_UNITS; ++u) {
         if (u >= units_) break;
-        const bool v = out_v && out_u == u;
-        if (v != vq_[u]) {
-          out_valid[u].write(v);
-          vq_[u] = v;
-        }
+        write_on_change(out_valid[u], out_v && out_u == u, vq_[u]);
       }
       wait();
     }

@@ -279,19 +279,10 @@ struct FbWriter : sc_core::sc_module {
       r_pass = pass;
       for (int u = 0; u < MAX_UNITS; ++u) {
         if (u >= units_) break;
-        if (rdy_[u] != rdy_q_[u]) {
-          in_ready[u].write(rdy_[u]);
-          rdy_q_[u] = rdy_[u];
-        }
+        write_on_change(in_ready[u], rdy_[u], rdy_q_[u]);
       }
-      if (rb_v != rb_q) {
-        rb_valid.write(rb_v);
-        rb_q = rb_v;
-      }
-      if (pulse != pulse_q) {
-        pass_done.write(pulse);
-        pulse_q = pulse;
-      }
+      write_on_change(rb_valid, rb_v, rb_q);
+      write_on_change(pass_done, pulse, pulse_q);
       wait();
     }
   }

@@ -95,14 +95,8 @@ struct Stage : sc_core::sc_module {
         hold_v = true;
       }
       rdy = !hold_v;
-      if (out_v != ov_q) {
-        out_valid.write(out_v);
-        ov_q = out_v;
-      }
-      if (rdy != rdy_q) {
-        in_ready.write(rdy);
-        rdy_q = rdy;
-      }
+      write_on_change(out_valid, out_v, ov_q);
+      write_on_change(in_ready, rdy, rdy_q);
       wait();
     }
   }
