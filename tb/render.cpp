@@ -1,6 +1,10 @@
 #include "tb/render.hpp"
 
+#include <unistd.h>
+
+#include <cerrno>
 #include <chrono>
+#include <cstring>
 #include <cctype>
 #include <cmath>
 #include <cstdio>
@@ -57,6 +61,15 @@ host::MultiScene prepare_for(const RenderOptions& opt, const host::CameraSpec& c
                                opt.levels, opt.scene.d_min);
 }
 
+namespace {
+void check_output_dir(const std::string& path) {
+  const std::size_t slash = path.find_last_of('/');
+  const std::string dir = slash == std::string::npos ? "." : (slash == 0 ? "/" : path.substr(0, slash));
+  if (::access(dir.c_str(), W_OK | X_OK) != 0)
+    throw Error("cannot write " + path + ": directory '" + dir + "': " + std::strerror(errno));
+}
+}  // namespace
+
 RenderResult render(const RenderOptions& opt, const host::MultiScene* pre) {
   const auto t0 = std::chrono::steady_clock::now();
   if (opt.model != "fast" && opt.model != "tlm" && opt.model != "cycle")
@@ -79,6 +92,10 @@ RenderResult render(const RenderOptions& opt, const host::MultiScene* pre) {
   if (!opt.vcd.empty() && opt.model != "cycle") throw Error("--vcd needs --model cycle");
   if (opt.threads < 0) throw Error("--threads must be >= 0 (0 = one per core)");
   validate_exact_options(opt);
+  // Outputs are written at the end, each whole (write_file_atomic); an output whose directory
+  // cannot take a file fails here, before any of them is written (docs/robustness.md).
+  for (const std::string* out : {&opt.png, &opt.fb, &opt.json, &opt.dump_uts, &opt.vcd})
+    if (!out->empty()) check_output_dir(*out);
   if (opt.near && (!std::isfinite(*opt.near) || *opt.near < 0))
     throw Error("--near must be a non-negative distance (got " + std::to_string(*opt.near) + ")");
   host::CameraSpec cam = opt.cam;
