@@ -6,6 +6,16 @@ target_link_libraries(ptp_tests PRIVATE ptp_tb Catch2::Catch2)
 target_compile_definitions(ptp_tests PRIVATE PTP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 catch_discover_tests(ptp_tests WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 
+# ptp_tests_core: the suite's tests that need neither SystemC nor the ptp binary (datapath,
+# formats, stress, property, mesh loading, streams and .uts files, bus JSON), for the sanitizer
+# stage of scripts/test.sh (scripts/test-sanitize.sh --core; docs/robustness.md). Not built by
+# default: the full suite above holds the same tests.
+add_executable(ptp_tests_core EXCLUDE_FROM_ALL main.cpp test_datapath.cpp test_formats.cpp test_stress.cpp
+               test_fixed_vs_double.cpp test_mesh.cpp test_stream.cpp test_bus_spec.cpp
+               ${PROJECT_SOURCE_DIR}/models/bus/bus_spec.cpp)
+target_link_libraries(ptp_tests_core PRIVATE ptp_host ptp_models nlohmann_json::nlohmann_json Catch2::Catch2)
+target_compile_definitions(ptp_tests_core PRIVATE PTP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
 # The command line: bad input gets a clear message and a non-zero exit.
 set(PTP_BIN $<TARGET_FILE:ptp>)
 # PASS_REGULAR_EXPRESSION alone ignores the exit code; the wrapper script checks both.
@@ -67,7 +77,7 @@ ptp_same_fb(cycle_bus_teapot cycle --mesh ${PROJECT_SOURCE_DIR}/../shared/meshes
 
 # Fuzz targets: replayed over the seed corpus and the regression inputs on every build; with
 # -DPTP_FUZZ=ON (clang) also built as libFuzzer binaries (scripts/fuzz.sh).
-foreach(target uts mesh)
+foreach(target uts mesh scene)
   add_executable(ptp_fuzz_replay_${target} fuzz/fuzz_${target}.cpp fuzz/replay_main.cpp)
   target_link_libraries(ptp_fuzz_replay_${target} PRIVATE ptp_host)
   file(GLOB corpus CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus/${target}/*)
@@ -78,6 +88,19 @@ foreach(target uts mesh)
     target_link_options(ptp_fuzz_${target} PRIVATE -fsanitize=fuzzer)
   endif()
 endforeach()
+
+# The bus JSON loader (load_bus): bus_spec.cpp compiled in directly, without the SystemC models.
+add_executable(ptp_fuzz_replay_bus fuzz/fuzz_bus.cpp fuzz/replay_main.cpp ${PROJECT_SOURCE_DIR}/models/bus/bus_spec.cpp)
+target_include_directories(ptp_fuzz_replay_bus PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(ptp_fuzz_replay_bus PRIVATE nlohmann_json::nlohmann_json)
+file(GLOB corpus_bus CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus/bus/*)
+add_test(NAME fuzz_replay.bus COMMAND ptp_fuzz_replay_bus ${corpus_bus})
+if(PTP_FUZZ)
+  add_executable(ptp_fuzz_bus fuzz/fuzz_bus.cpp ${PROJECT_SOURCE_DIR}/models/bus/bus_spec.cpp)
+  target_include_directories(ptp_fuzz_bus PRIVATE ${PROJECT_SOURCE_DIR})
+  target_link_libraries(ptp_fuzz_bus PRIVATE nlohmann_json::nlohmann_json)
+  target_link_options(ptp_fuzz_bus PRIVATE -fsanitize=fuzzer)
+endif()
 
 # tests/test_cycle.cpp runs the cycle model in child processes of ptp_cycle_tb (SystemC
 # elaborates once per process).

@@ -46,7 +46,7 @@ TEST_CASE("stage 1 is exact at the corners of its formats", "[formats]") {
     const VertexState s = stage1(g, v);
     i128 dz = 0, dy = 0, e = 0;
     for (int i = 0; i < 3; ++i) {
-      const i128 ri = (i128(v[i]) << R.frac_bits) - g.h[i];
+      const i128 ri = i128(v[i]) * (i128(1) << R.frac_bits) - g.h[i];  // (a multiply: << of a negative is UB)
       CHECK(i128(s.r[i]) == ri);
       dz += ri * g.n_z[i];
       dy += ri * g.n_y[i];
