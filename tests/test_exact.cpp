@@ -87,7 +87,7 @@ TEST_CASE("exact: Embree agrees with an analytic sphere", "[exact]") {
   exact::Timing tm;
   const exact::SampleBuffer sb = exact::render(g, fr, {}, &tm);
   REQUIRE(sb.ws() == 320);
-  int grazing = 0, cov_bad = 0, dist_bad = 0, normal_bad = 0, hits = 0;
+  int grazing = 0, cov_bad = 0, dist_bad = 0, normal_bad = 0, point_bad = 0, hits = 0;
   double worst_rel = 0, worst_n = 0;
   for (int row = 0; row < fr.hs; ++row)
     for (int col = 0; col < fr.ws; ++col) {
@@ -115,7 +115,7 @@ TEST_CASE("exact: Embree agrees with an analytic sphere", "[exact]") {
       const double ang = std::acos(std::min(1.0, glm::dot(n, s.ns)));
       worst_n = std::max(worst_n, ang);
       normal_bad += ang > 1e-3;  // interpolated vertex normals on a 0.5-degree tessellation
-      CHECK(glm::length(s.p - (o + s.dist * d)) < 1e-9);
+      point_bad += !(glm::length(s.p - (o + s.dist * d)) < 1e-9);
     }
   INFO("hits " << hits << " grazing " << grazing << " worst rel " << worst_rel << " worst normal " << worst_n);
   CHECK(hits > 20000);
@@ -123,6 +123,7 @@ TEST_CASE("exact: Embree agrees with an analytic sphere", "[exact]") {
   CHECK(cov_bad == 0);
   CHECK(dist_bad == 0);
   CHECK(normal_bad == 0);
+  CHECK(point_bad == 0);
   CHECK(tm.triangles == sphere.triangles.size());
   CHECK(tm.rays == std::size_t(fr.ws) * fr.hs);
 }
