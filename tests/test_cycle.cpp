@@ -2,6 +2,7 @@
 // so every simulation runs in a child process of ptp_cycle_tb, which prints a JSON report.
 #include <catch2/catch.hpp>
 
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <map>
@@ -341,4 +342,26 @@ TEST_CASE("cycle: the simulator skips untouched frame-buffer tiles and the idle 
   // the bus reads the whole frame buffer either way; the frame ends when the bus read-back does
   CHECK(a.j["bus"]["fb_payload_received"] == b.j["bus"]["fb_payload_received"]);
   CHECK(a.j["bus"]["frame_seconds"].get<double>() <= b.j["bus"]["frame_seconds"].get<double>() + 1e-9);
+  // a slow bus (100 MB/s): the processor empties between bursts and the clock sleeps until the next
+  // one; the same frame, the same frame time to a clock (a burst landing exactly on an edge may be
+  // seen at that edge), idle clocks counted as if simulated
+  const std::string slow = "ptp_test_slow_bus2.json";
+  {
+    std::ofstream o(slow);
+    o << R"({"name": "slow", "width_bits": 8, "transfer_rate_mts": 100})";
+  }
+  const Run c = tb("run --width 96 --height 72 --bus " + slow + " --timing at");
+  const Run d = tb("run --width 96 --height 72 --bus " + slow + " --timing at --keep-clock");
+  std::remove(slow.c_str());
+  INFO(c.out.substr(0, 1500) << "\n" << d.out.substr(0, 1500));
+  REQUIRE(c.rc == 0);
+  REQUIRE(d.rc == 0);
+  CHECK(c.j["compare"]["identical"].get<bool>());
+  CHECK(c.j["cycle"]["port"]["clocks_skipped"].get<uint64_t>() > 10000);
+  CHECK(d.j["cycle"]["port"]["clocks_skipped"].get<uint64_t>() == 0);
+  const double fc = c.j["bus"]["frame_seconds"], fd = d.j["bus"]["frame_seconds"];
+  CHECK(std::abs(fc - fd) <= 5e-9 * 2);
+  const int64_t cc = c.j["cycle"]["cycles"], cd = d.j["cycle"]["cycles"];
+  CHECK(std::abs(cc - cd) <= 2);
+  CHECK(c.j["cycle"]["cycles_stream"].get<int64_t>() - d.j["cycle"]["cycles_stream"].get<int64_t>() <= 2);
 }

@@ -259,6 +259,52 @@ struct Bench : BenchBase {
     return p;
   }
 
+  // --- sleeping through idle clocks (co-simulation) ---------------------------------------------
+  // Every block counts an idle clock (the decoders also a starved one) exactly when it is empty
+  // and has nothing arriving: when each of them counted one in each of the last two clocks, the
+  // decoders' FIFOs are empty and the port has nothing, the hardware stays as it is until the bus
+  // delivers. The port then stops the clock; on waking the skipped clocks go to the counters
+  // they would have gone to.
+  uint64_t idle_sum() const {
+    uint64_t s = top.dispatch.act.idle + top.fb.act.idle;
+    for (int u = 0; u < units; ++u) {
+      const hw::Unit<L>& x = top.units[u];
+      s += x.decoder.act.idle + x.decoder.act.starve + x.vertex.act.idle + x.index.act.idle + x.splitter.act.idle +
+           x.tn.act.idle + x.fact.act.idle;
+    }
+    return s;
+  }
+  uint64_t idle_last_ = 0, idle_tick_ = 0;
+  int idle_run_ = 0;
+  bool asleep_ok(uint64_t tick) {
+    const uint64_t s = idle_sum(), blocks = 2 + 6 * uint64_t(units);
+    const bool all = tick == idle_tick_ + 1 && s - idle_last_ == blocks;
+    idle_last_ = s;
+    idle_tick_ = tick;
+    idle_run_ = all ? idle_run_ + 1 : 0;
+    if (idle_run_ < 2) return false;
+    for (int u = 0; u < units; ++u)
+      if (top.units[u].decoder.r_level != 0) return false;
+    return true;
+  }
+  void woke(uint64_t n) {
+    top.dispatch.act.idle += n;
+    top.fb.act.idle += n;
+    top.fb.cycles_stream += n;  // (the writer counts idle clocks only in the stream phase)
+    for (int u = 0; u < units; ++u) {
+      hw::Unit<L>& x = top.units[u];
+      if (x.decoder.r_phase == hw::StreamDecoder::DESC) x.decoder.act.idle += n;
+      else x.decoder.act.starve += n;
+      x.vertex.act.idle += n;
+      x.index.act.idle += n;
+      x.splitter.act.idle += n;
+      x.tn.act.idle += n;
+      x.fact.act.idle += n;
+    }
+    idle_run_ = 0;
+    idle_tick_ = 0;
+  }
+
   // --- one frame -------------------------------------------------------------------------------
   Result frame(const dp::FrameRegs& regs, FrameBuffer& fb, const Options& opt, const dp::StreamView& enc) override {
     const uint64_t total = fb.key.size();
@@ -300,6 +346,12 @@ struct Bench : BenchBase {
     const bool cosim = opt.bus != nullptr;
     if (cosim) port.feed_bus();
     else port.feed_memory(&packets_, c.passes);
+    idle_run_ = 0;
+    idle_tick_ = 0;
+    if (cosim && !opt.keep_clock)
+      port.sleep_when_idle(&clk, [this](uint64_t t) { return asleep_ok(t); }, [this](uint64_t n) { woke(n); });
+    else
+      port.sleep_when_idle(nullptr, nullptr, nullptr);
     sink.arm(&fb);
     sink.pause_at_done = !cosim;  // co-simulation: the bus host ends the simulation segment
     sink.stop_clock = cosim && !opt.keep_clock ? &clk : nullptr;
@@ -353,6 +405,7 @@ struct Bench : BenchBase {
       r.port_bytes = bytes.size();
     }
     r.port_empty_cycles = port.empty_cycles;
+    r.clocks_skipped = port.clocks_skipped;
     r.port_stall_cycles = port.stall_cycles;
     r.dispatch_wait_pass = top.dispatch.wait_pass;
     if (tracer.active()) r.vcd_bytes = tracer.close();

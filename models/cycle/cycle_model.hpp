@@ -28,8 +28,8 @@ struct Options {
                                  // whole rows; 0: as many rows as the RAM (2^20 samples) holds
   bool clear_first = false;      // sweep the RAM before the first pass
   bool fb_read_all = false;      // read back untouched tiles too (the saving of the dirty tiles, measured)
-  bool keep_clock = false;       // co-simulation: keep clocking the idle processor after frame_done
-                                 // while the bus reads back (the saving of stopping it, measured)
+  bool keep_clock = false;       // co-simulation: clock the idle processor anyway (while the bus reads
+                                 // back after frame_done, and while it is empty waiting for the bus)
   // VCD (off when vcd is empty)
   std::string vcd;
   uint64_t vcd_from = 0;                 // first traced cycle
@@ -65,6 +65,8 @@ struct Result {
   uint64_t port_bytes = 0;       // co-simulation: packet bytes the bus carried (all passes)
   uint64_t port_empty_cycles = 0, port_stall_cycles = 0;  // nothing to offer / offered, not taken
   uint64_t dispatch_wait_pass = 0;  // clocks the dispatcher held the port for the next pass
+  uint64_t clocks_skipped = 0;   // co-simulation: idle clocks not simulated (the hardware empty, the
+                                 // port waiting for the bus); counted as idle where they would be
   bool cosim = false;
   bus::FrameTiming bus;          // co-simulation: the bus model's frame timing
   std::vector<StageStats> stages;           // summed over units

@@ -34,6 +34,20 @@ class GatedClock : public sc_core::sc_module {
     }
   }
   void stop() { run_ = false; }  // no rising edge after this
+  // After stop(): run again from the next rising edge on the clock's period grid (after the last
+  // one), so the clocks are where they would have been. Returns the clocks that were not simulated.
+  uint64_t resume() {
+    if (run_) return 0;
+    run_ = true;
+    if (pending_) return 0;  // the falling edge is still to come and schedules the next rising one
+    const sc_core::sc_time now = sc_core::sc_time_stamp();
+    uint64_t k = 1;
+    if (now > last_rise_ + period_) k = uint64_t((now - last_rise_) / period_ - 1e-9) + 1;
+    const sc_core::sc_time next = last_rise_ + period_ * double(k);
+    edge_.notify(next > now ? next - now : sc_core::SC_ZERO_TIME);
+    pending_ = true;
+    return k - 1;
+  }
 
  private:
   void tick() {
@@ -47,6 +61,7 @@ class GatedClock : public sc_core::sc_module {
       }
     } else if (run_) {
       level_ = true;
+      last_rise_ = sc_core::sc_time_stamp();
       sig.write(true);
       edge_.notify(sc_core::SC_ZERO_TIME);
       pending_ = true;
@@ -54,6 +69,7 @@ class GatedClock : public sc_core::sc_module {
   }
   sc_core::sc_time period_;
   sc_core::sc_event edge_;
+  sc_core::sc_time last_rise_;
   bool run_ = false, level_ = false, pending_ = false;
 };
 

@@ -13,12 +13,14 @@
 #include <cstdint>
 #include <cstring>
 #include <deque>
+#include <functional>
 #include <vector>
 
 #include <systemc>
 
 #include "hw/datapath/decoder.hpp"
 #include "hw/modules/channels.hpp"
+#include "models/cycle/gated_clock.hpp"
 
 namespace ptp::cycle {
 
@@ -118,7 +120,23 @@ class InputPort : public sc_core::sc_module {
         part_n_ = 0;
       }
     }
+    if (asleep_ && !queue_.empty()) {
+      asleep_ = false;
+      const uint64_t n = clock_->resume();
+      clocks_skipped += n;
+      empty_cycles += n;
+      if (on_wake_) on_wake_(n);
+    }
   }
+  // Bus feed: when the port has nothing and `asleep_ok` says the hardware is empty and waiting
+  // for input, the port stops the clock; the next push() resumes it on the period grid and
+  // `on_wake` is told how many clocks were not simulated (the hardware's idle counters add them).
+  void sleep_when_idle(GatedClock* c, std::function<bool(uint64_t)> asleep_ok, std::function<void(uint64_t)> on_wake) {
+    clock_ = c;
+    asleep_ok_ = std::move(asleep_ok);
+    on_wake_ = std::move(on_wake);
+  }
+  uint64_t clocks_skipped = 0;
   bool drained() const { return queue_.empty(); }
   const sc_core::sc_event& drained_event() const { return drained_ev_; }
   // Nothing queued and nothing offered: the port is empty.
@@ -133,8 +151,15 @@ class InputPort : public sc_core::sc_module {
   uint8_t part_[BEAT_BYTES] = {};
   std::size_t part_n_ = 0;
   sc_core::sc_event drained_ev_;
+  GatedClock* clock_ = nullptr;
+  std::function<bool(uint64_t)> asleep_ok_;  // (called with the clock's number)
+  uint64_t ticks_ = 0;
+  std::function<void(uint64_t)> on_wake_;
+  bool asleep_ = false;
 
   void clear() {
+    asleep_ = false;
+    clocks_skipped = 0;
     k_ = 0;
     i_ = 0;
     valid_ = false;
@@ -159,6 +184,7 @@ class InputPort : public sc_core::sc_module {
     return true;
   }
   void tick() {
+    ++ticks_;
     if (rst.read()) {
       valid_ = false;
       if (sig_) out_valid.write(false);
@@ -176,6 +202,10 @@ class InputPort : public sc_core::sc_module {
         valid_ = true;
       } else {
         ++empty_cycles;
+        if (bus_ && clock_ && asleep_ok_ && asleep_ok_(ticks_)) {
+          clock_->stop();
+          asleep_ = true;
+        }
       }
     } else {
       ++stall_cycles;

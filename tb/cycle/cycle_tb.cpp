@@ -82,7 +82,7 @@ json result_json(const cycle::Result& r) {
   j["cycles_per_cpu_second"] = r.cpu_seconds > 0 ? double(r.cycles) / r.cpu_seconds : 0.0;
   j["cycles_per_wall_second"] = r.wall_seconds > 0 ? double(r.cycles) / r.wall_seconds : 0.0;
   j["vcd_bytes"] = r.vcd_bytes;
-  j["port"] = {{"empty_cycles", r.port_empty_cycles}, {"stall_cycles", r.port_stall_cycles},
+  j["port"] = {{"empty_cycles", r.port_empty_cycles}, {"clocks_skipped", r.clocks_skipped}, {"stall_cycles", r.port_stall_cycles},
                {"dispatch_wait_pass", r.dispatch_wait_pass}, {"bytes", r.port_bytes}};
   return j;
 }
