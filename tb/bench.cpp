@@ -413,6 +413,7 @@ bool child_render(const std::string& bin, const std::string& uts, const std::str
     std::string line, all;
     while (std::getline(in, line)) all += line + " ";
     *note = "ptp render --model " + model + " failed: " + all.substr(0, 200);
+    for (const std::string& f : {fbf, js, log}) std::remove(f.c_str());
     return false;
   }
   *fb = read_fb_file(fbf);
@@ -455,6 +456,14 @@ nlohmann::json run_bench(const BenchOptions& in) {
   cam0.height = opt.height;
   cam0.fov_deg = opt.fov_deg;
   host::make_frame(cam0, host::ObjectTransform{}, host::FrameOptions{});  // validates the frame
+  // The truth's, a model's and a variant's sample buffers are held at once: refuse a frame that
+  // cannot fit before any work (1024x768 at N_sub 64 would need about 13 GB).
+  const int n_max = *std::max_element(opt.n_sub.begin(), opt.n_sub.end());
+  const double gb = 3.0 * double(opt.width) * double(opt.height) * double(n_max) * double(sizeof(exact::Sample)) / 1e9;
+  if (gb > opt.max_memory_gb)
+    throw Error("bench: " + std::to_string(opt.width) + "x" + std::to_string(opt.height) + " at N_sub " +
+                std::to_string(n_max) + " needs about " + fmt(gb, 3) + " GB of sample buffers (limit --max-memory-gb " +
+                fmt(opt.max_memory_gb, 3) + "): lower the resolution or N_sub");
   fs::create_directories(opt.out);
   const std::string work = (fs::path(opt.out) / "work").string();
   fs::create_directories(work);

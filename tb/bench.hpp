@@ -43,6 +43,7 @@ struct BenchOptions {
   int cycle_max_nsub = 4;
   int threads = 0;
   double truth_factor = 0.0;                   // 0: exact::truth_geometry's default
+  double max_memory_gb = 8.0;                  // refuse frames whose sample buffers need more
   std::string out = "bench";                   // directory: bench.csv, bench.md, bench.json, bench.png
   bool quick = false;                          // tiny frame, default scene, one M, N_sub 1 and 4
   bool quiet = false;

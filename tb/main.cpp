@@ -198,6 +198,7 @@ int main(int argc, char** argv) {
   benchc->add_option("--fov", bno.fov_deg, "horizontal field of view, degrees")->capture_default_str();
   benchc->add_option("--threads", bno.threads, "0: one per core")->capture_default_str();
   benchc->add_option("--truth-factor", bno.truth_factor, "ground truth refined to L_max/factor (0: default)");
+  benchc->add_option("--max-memory-gb", bno.max_memory_gb, "refuse frames whose sample buffers need more")->capture_default_str();
   benchc->add_option("--out", bno.out, "directory: bench.csv, bench.md, bench.json, bench_*.png")->capture_default_str();
   bool bn_no_ref = false, bn_no_embree = false;
   benchc->add_flag("--no-reference", bn_no_ref, "skip the double-precision reference");

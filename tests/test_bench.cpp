@@ -131,6 +131,8 @@ TEST_CASE("ptp bench and opcount refuse bad input before any work", "[bench]") {
   CHECK(sh(std::string(PTP_BIN) + " bench --quiet --models fast,warp --out " + d.string() + " 2> /dev/null") == 2);
   CHECK(sh(std::string(PTP_BIN) + " bench --quiet --supersample 8 --out " + d.string() + " 2> /dev/null") == 2);
   CHECK(sh(std::string(PTP_BIN) + " bench --quiet --m 1 --out " + d.string() + " 2> /dev/null") == 2);
+  // 1024x768 at N_sub 64: three 50-M-sample buffers would not fit the default 8 GB
+  CHECK(sh(std::string(PTP_BIN) + " bench --quiet --supersample 1,64 --out " + d.string() + " 2> /dev/null") == 2);
   CHECK(sh(std::string(PTP_BIN) + " opcount --quiet --scenes /nonexistent.obj 2> /dev/null") == 2);
   CHECK(sh(std::string(PTP_BIN) + " opcount --quiet --max-rays 0 2> /dev/null") == 2);
   CHECK_FALSE(fs::exists(d));
