@@ -410,7 +410,7 @@ TEST_CASE("stress: same input, same output: fb, fb_sha256, overflow counts and t
     for (int k = 0; k < 2; ++k) {
       const std::string base = (dir / (std::string(v.name) + std::to_string(k))).string();
       // (the VCD of a window of 3000 cycles: a whole frame's is gigabytes)
-      const std::string cmd = std::string(PTP_BIN) + " " + scene + " " + v.args + " --fb " + base + ".fb" +
+      const std::string cmd = std::string(v.vcd ? "SOURCE_DATE_EPOCH=1700000000 " : "") + PTP_BIN + " " + scene + " " + v.args + " --fb " + base + ".fb" +
                               (v.vcd ? " --vcd " + base + ".vcd --vcd-to 3000" : "") + " > " + base + ".txt 2>&1";
       INFO(cmd);
       REQUIRE(run_cmd(cmd) == 0);
@@ -429,6 +429,10 @@ TEST_CASE("stress: same input, same output: fb, fb_sha256, overflow counts and t
       REQUIRE(vcd[0].size() > 1000);
       const bool same = vcd_without_date(vcd[0]) == vcd_without_date(vcd[1]);
       CHECK(same);
+      // with SOURCE_DATE_EPOCH the header's date is fixed too: the files are identical byte for byte
+      const bool identical = vcd[0] == vcd[1];
+      CHECK(identical);
+      CHECK(vcd[0].find("$date 2023-11-14 22:13:20 $end") != std::string::npos);
     }
   }
   fs::remove_all(dir);

@@ -2,6 +2,7 @@
 
 #include <cerrno>
 #include <cstring>
+#include <cstdlib>
 #include <ctime>
 
 #include "models/util/error.hpp"
@@ -82,7 +83,14 @@ void VcdTracer::open(const std::string& path, uint64_t from, uint64_t to, const 
   last_.assign(probes_.size(), 0);
   buf_.clear();
   // header: one $scope per dotted component, probes sorted by scope as registered
+  // The wall clock, or SOURCE_DATE_EPOCH (the reproducible-builds convention) when it is set, so
+  // two runs of the same input can give byte-identical VCD files.
   std::time_t now = std::time(nullptr);
+  if (const char* epoch = std::getenv("SOURCE_DATE_EPOCH")) {
+    char* end = nullptr;
+    const long long e = std::strtoll(epoch, &end, 10);
+    if (end != epoch && *end == '\0' && e >= 0) now = std::time_t(e);
+  }
   char date[64];
   std::strftime(date, sizeof date, "%Y-%m-%d %H:%M:%S", std::gmtime(&now));
   buf_ += "$date ";
