@@ -16,6 +16,7 @@
 #include "models/exact/metrics.hpp"
 #include "models/fast/fast_model.hpp"
 #include "models/util/error.hpp"
+#include "test_util.hpp"
 
 using namespace ptp;
 
@@ -275,13 +276,10 @@ TEST_CASE("exact: the δ_P pass reproduces the fast model's frame buffer", "[exa
     cam.width = 128;
     cam.height = 96;
     cam.n_sub = n_sub;
-    host::SceneOptions so;
-    const host::PreparedScene sc = host::prepare_scene(so, cam);
-    host::place_default_camera(sc, cam);
-    host::FrameOptions fo;
-    fo.near = sc.uts.d_min / 8;
-    fo.object_radius = sc.stream.radius;
-    const host::Frame fr = host::make_frame(cam, sc.stream.xf, fo);
+    const test::DefaultView view = test::default_view(cam);
+    const host::PreparedScene& sc = view.sc;
+    cam = view.cam;
+    const host::Frame& fr = view.fr;
     FrameBuffer fb;
     fb.reset(cam.width, cam.height, fr.S);
     fast::run(fr.regs, sc.stream.view(), fb, 2);
@@ -300,13 +298,10 @@ TEST_CASE("exact: the UTS traced exactly against the fast model", "[exact]") {
   host::CameraSpec cam;
   cam.width = 192;
   cam.height = 144;
-  host::SceneOptions so;
-  const host::PreparedScene sc = host::prepare_scene(so, cam);
-  host::place_default_camera(sc, cam);
-  host::FrameOptions fo;
-  fo.near = sc.uts.d_min / 8;
-  fo.object_radius = sc.stream.radius;
-  const host::Frame fr = host::make_frame(cam, sc.stream.xf, fo);
+  const test::DefaultView view = test::default_view(cam);
+  const host::PreparedScene& sc = view.sc;
+  cam = view.cam;
+  const host::Frame& fr = view.fr;
   FrameBuffer fb;
   fb.reset(cam.width, cam.height, fr.S);
   fb.t_shift = fr.regs.t_shift;

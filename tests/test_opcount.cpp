@@ -13,6 +13,7 @@
 #include "models/cost/measure.hpp"
 #include "models/cost/opcost.hpp"
 #include "models/fast/fast_model.hpp"
+#include "test_util.hpp"
 
 using namespace ptp;
 using cost::Ops;
@@ -152,13 +153,10 @@ TEST_CASE("opcount: the counting run gives the fast model's counters", "[opcount
   cam.width = 64;
   cam.height = 48;
   cam.n_sub = 4;
-  host::SceneOptions so;
-  host::PreparedScene sc = host::prepare_scene(so, cam);
-  host::place_default_camera(sc, cam);
-  host::FrameOptions fo;
-  fo.near = sc.uts.d_min / 8;
-  fo.object_radius = sc.stream.radius;
-  const host::Frame fr = host::make_frame(cam, sc.stream.xf, fo);
+  const test::DefaultView view = test::default_view(cam);
+  const host::PreparedScene& sc = view.sc;
+  cam = view.cam;
+  const host::Frame& fr = view.fr;
   FrameBuffer fb;
   fb.reset(cam.width, cam.height, fr.S);
   const fast::Result r = fast::run(fr.regs, sc.stream.view(), fb, 2);

@@ -125,14 +125,11 @@ TEST_CASE("fast model against the double reference on the whole default scene", 
     o.png.clear();
     const RenderResult r = render(o);
     // Same frame, same grid triangles, double arithmetic.
-    host::SceneOptions so;
-    host::CameraSpec cam = o.cam;
-    const host::PreparedScene sc = host::prepare_scene(so, cam);
-    host::place_default_camera(sc, cam);
-    host::FrameOptions fo;
-    fo.near = sc.uts.d_min / 8;
-    fo.object_radius = sc.stream.radius;
-    const host::Frame fr = host::make_frame(cam, sc.stream.xf, fo);
+    const test::DefaultView view = test::default_view(o.cam);
+    const host::PreparedScene& sc = view.sc;
+    const host::CameraSpec& cam = view.cam;
+    const host::FrameOptions& fo = view.fo;
+    const host::Frame& fr = view.fr;
     ref::Config rc{cam.eye, fr.f_w, fr.z_w, fr.y_w, fr.p_sub, fr.ws, fr.hs, fo.near, fo.k_max};
     // the exact triangles the processor decodes from the stream, in world coordinates
     std::vector<glm::dvec3> pos;

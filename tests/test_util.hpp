@@ -1,6 +1,9 @@
 #pragma once
 #include <string>
 
+#include "host/camera.hpp"
+#include "host/scene.hpp"
+
 #ifndef PTP_SOURCE_DIR
 #define PTP_SOURCE_DIR "."
 #endif
@@ -9,5 +12,24 @@ namespace ptp::test {
 // The shared meshes live beside the repository (../shared/meshes); never copied into it.
 inline std::string shared_mesh(const std::string& name) {
   return std::string(PTP_SOURCE_DIR) + "/../shared/meshes/" + name;
+}
+
+// The default scene prepared for cam and seen as `ptp render` sees it by default: the camera placed
+// in front of the object at D_min, near = D_min / 8, the whole (unculled) stream's radius.
+struct DefaultView {
+  host::PreparedScene sc;
+  host::CameraSpec cam;
+  host::FrameOptions fo;
+  host::Frame fr;
+};
+inline DefaultView default_view(const host::CameraSpec& cam) {
+  DefaultView v;
+  v.cam = cam;
+  v.sc = host::prepare_scene(host::SceneOptions{}, v.cam);
+  host::place_default_camera(v.sc, v.cam);
+  v.fo.near = v.sc.uts.d_min / 8;
+  v.fo.object_radius = v.sc.stream.radius;
+  v.fr = host::make_frame(v.cam, v.sc.stream.xf, v.fo);
+  return v;
 }
 }  // namespace ptp::test
