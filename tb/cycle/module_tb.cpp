@@ -118,6 +118,30 @@ struct Clocked {
   sc_signal<bool> count_en{"count_en"};
 };
 
+// A block with one valid/ready input channel and one output channel, between a driver and a
+// monitor that stall at random, on the common clock, reset and frame registers (the set-up of the
+// vertex, index and fact testbenches). SystemC objects live until the process ends.
+template <class Dut, class In, class Out>
+struct ChannelBench {
+  Clocked& c = *new Clocked;
+  Dut& dut;
+  Driver<In>& drv;
+  Monitor<Out>& mon;
+  ChannelBench(const char* name, uint64_t seed)
+      : dut(*new Dut(name)), drv(*new Driver<In>("drv", seed + 1)), mon(*new Monitor<Out>("mon", seed + 2)) {
+    sc_signal<bool>& iv = *new sc_signal<bool>("iv");
+    sc_signal<bool>& ir = *new sc_signal<bool>("ir");
+    sc_signal<bool>& ov = *new sc_signal<bool>("ov");
+    sc_signal<bool>& orr = *new sc_signal<bool>("or");
+    sc_signal<In>& id = *new sc_signal<In>("id");
+    sc_signal<Out>& od = *new sc_signal<Out>("od");
+    dut.clk(c.clk); dut.rst(c.rst); dut.cfg(c.cfg); dut.count_en(c.count_en);
+    dut.in_valid(iv); dut.in_data(id); dut.in_ready(ir); dut.out_valid(ov); dut.out_data(od); dut.out_ready(orr);
+    drv.clk(c.clk); drv.rst(c.rst); drv.valid(iv); drv.data(id); drv.ready(ir);
+    mon.clk(c.clk); mon.rst(c.rst); mon.valid(ov); mon.data(od); mon.ready(orr);
+  }
+};
+
 // Runs until done() or the cycle limit; returns cycles.
 uint64_t run_until(Clocked& c, const std::function<bool()>& done, uint64_t limit) {
   c.rst.write(true);
@@ -207,20 +231,11 @@ std::string cfg_summary(const dp::FrameRegs& g) {
 // ---- vertex unit ------------------------------------------------------------------------------
 json tb_vertex(uint64_t seed, uint64_t items) {
   std::mt19937_64 rng(seed);
-  Clocked& c = *new Clocked;  // SystemC objects live until the process ends
-  hw::VertexUnit& dut = *new hw::VertexUnit("vertex");
-  Driver<hw::SrcVertex>& drv = *new Driver<hw::SrcVertex>("drv", seed + 1);
-  Monitor<hw::StageVertex>& mon = *new Monitor<hw::StageVertex>("mon", seed + 2);
-  sc_signal<bool>& iv = *new sc_signal<bool>("iv");
-  sc_signal<bool>& ir = *new sc_signal<bool>("ir");
-  sc_signal<bool>& ov = *new sc_signal<bool>("ov");
-  sc_signal<bool>& orr = *new sc_signal<bool>("or");
-  sc_signal<hw::SrcVertex>& id = *new sc_signal<hw::SrcVertex>("id");
-  sc_signal<hw::StageVertex>& od = *new sc_signal<hw::StageVertex>("od");
-  dut.clk(c.clk); dut.rst(c.rst); dut.cfg(c.cfg); dut.count_en(c.count_en);
-  dut.in_valid(iv); dut.in_data(id); dut.in_ready(ir); dut.out_valid(ov); dut.out_data(od); dut.out_ready(orr);
-  drv.clk(c.clk); drv.rst(c.rst); drv.valid(iv); drv.data(id); drv.ready(ir);
-  mon.clk(c.clk); mon.rst(c.rst); mon.valid(ov); mon.data(od); mon.ready(orr);
+  auto& b = *new ChannelBench<hw::VertexUnit, hw::SrcVertex, hw::StageVertex>("vertex", seed);
+  Clocked& c = b.c;
+  hw::VertexUnit& dut = b.dut;
+  Driver<hw::SrcVertex>& drv = b.drv;
+  Monitor<hw::StageVertex>& mon = b.mon;
   hw::FrameCfg cfg;
   cfg.regs = random_frame(rng, 4);
   c.cfg.write(cfg);
@@ -259,20 +274,10 @@ json tb_vertex(uint64_t seed, uint64_t items) {
 // ---- index unit -------------------------------------------------------------------------------
 json tb_index(uint64_t seed, uint64_t items) {
   std::mt19937_64 rng(seed);
-  Clocked& c = *new Clocked;  // SystemC objects live until the process ends
-  hw::IndexUnit& dut = *new hw::IndexUnit("index");
-  Driver<hw::StageVertex>& drv = *new Driver<hw::StageVertex>("drv", seed + 1);
-  Monitor<hw::StageVertex>& mon = *new Monitor<hw::StageVertex>("mon", seed + 2);
-  sc_signal<bool>& iv = *new sc_signal<bool>("iv");
-  sc_signal<bool>& ir = *new sc_signal<bool>("ir");
-  sc_signal<bool>& ov = *new sc_signal<bool>("ov");
-  sc_signal<bool>& orr = *new sc_signal<bool>("or");
-  sc_signal<hw::StageVertex>& id = *new sc_signal<hw::StageVertex>("id");
-  sc_signal<hw::StageVertex>& od = *new sc_signal<hw::StageVertex>("od");
-  dut.clk(c.clk); dut.rst(c.rst); dut.cfg(c.cfg); dut.count_en(c.count_en);
-  dut.in_valid(iv); dut.in_data(id); dut.in_ready(ir); dut.out_valid(ov); dut.out_data(od); dut.out_ready(orr);
-  drv.clk(c.clk); drv.rst(c.rst); drv.valid(iv); drv.data(id); drv.ready(ir);
-  mon.clk(c.clk); mon.rst(c.rst); mon.valid(ov); mon.data(od); mon.ready(orr);
+  auto& b = *new ChannelBench<hw::IndexUnit, hw::StageVertex, hw::StageVertex>("index", seed);
+  Clocked& c = b.c;
+  Driver<hw::StageVertex>& drv = b.drv;
+  Monitor<hw::StageVertex>& mon = b.mon;
   hw::FrameCfg cfg;
   cfg.regs = random_frame(rng, 4);
   c.cfg.write(cfg);
@@ -647,20 +652,11 @@ json tb_tn(uint64_t seed, uint64_t items) {
 template <int L>
 json tb_fact(uint64_t seed, uint64_t items) {
   std::mt19937_64 rng(seed);
-  Clocked& c = *new Clocked;  // SystemC objects live until the process ends
-  hw::FactUnit<L>& dut = *new hw::FactUnit<L>("fact");
-  Driver<hw::TBundle<L>>& drv = *new Driver<hw::TBundle<L>>("drv", seed + 1);
-  Monitor<hw::WBundle<L>>& mon = *new Monitor<hw::WBundle<L>>("mon", seed + 2);
-  sc_signal<bool>& iv = *new sc_signal<bool>("iv");
-  sc_signal<bool>& ir = *new sc_signal<bool>("ir");
-  sc_signal<bool>& ov = *new sc_signal<bool>("ov");
-  sc_signal<bool>& orr = *new sc_signal<bool>("or");
-  sc_signal<hw::TBundle<L>>& id = *new sc_signal<hw::TBundle<L>>("id");
-  sc_signal<hw::WBundle<L>>& od = *new sc_signal<hw::WBundle<L>>("od");
-  dut.clk(c.clk); dut.rst(c.rst); dut.cfg(c.cfg); dut.count_en(c.count_en);
-  dut.in_valid(iv); dut.in_data(id); dut.in_ready(ir); dut.out_valid(ov); dut.out_data(od); dut.out_ready(orr);
-  drv.clk(c.clk); drv.rst(c.rst); drv.valid(iv); drv.data(id); drv.ready(ir);
-  mon.clk(c.clk); mon.rst(c.rst); mon.valid(ov); mon.data(od); mon.ready(orr);
+  auto& b = *new ChannelBench<hw::FactUnit<L>, hw::TBundle<L>, hw::WBundle<L>>("fact", seed);
+  Clocked& c = b.c;
+  hw::FactUnit<L>& dut = b.dut;
+  Driver<hw::TBundle<L>>& drv = b.drv;
+  Monitor<hw::WBundle<L>>& mon = b.mon;
   hw::FrameCfg cfg;
   cfg.regs = random_frame(rng, 4);
   c.cfg.write(cfg);
