@@ -21,30 +21,8 @@
 using nlohmann::json;
 
 namespace {
-struct Run {
-  int rc = -1;
-  std::string out;
-  json j;
-};
-
-Run run(const std::string& cmd) {
-  Run r;
-  std::FILE* p = popen((cmd + " 2>&1").c_str(), "r");
-  REQUIRE(p);
-  char buf[4096];
-  std::size_t n;
-  while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) r.out.append(buf, n);
-  const int st = pclose(p);
-  r.rc = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-  const std::size_t brace = r.out.find('{');
-  if (brace != std::string::npos) {
-    try {
-      r.j = json::parse(r.out.substr(brace));
-    } catch (const std::exception&) {
-    }
-  }
-  return r;
-}
+using ptp::test::Run;
+using ptp::test::run;
 Run tb(const std::string& args) { return run(std::string("'") + PTP_CYCLE_TB + "' " + args); }
 
 // One frame through the cycle model against the fast model: same frame buffer, same counters.

@@ -1,5 +1,10 @@
 #pragma once
+#include <cstdio>
 #include <string>
+
+#include <catch2/catch.hpp>
+#include <nlohmann/json.hpp>
+#include <sys/wait.h>
 
 #include "host/camera.hpp"
 #include "host/scene.hpp"
@@ -9,6 +14,32 @@
 #endif
 
 namespace ptp::test {
+// A child process (SystemC elaborates once per process): its exit code, its output (stdout and
+// stderr) and the JSON object in it, if any.
+struct Run {
+  int rc = -1;
+  std::string out;
+  nlohmann::json j;
+};
+inline Run run(const std::string& cmd) {
+  Run r;
+  std::FILE* p = popen((cmd + " 2>&1").c_str(), "r");
+  REQUIRE(p);
+  char buf[4096];
+  std::size_t n;
+  while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) r.out.append(buf, n);
+  const int st = pclose(p);
+  r.rc = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  const std::size_t brace = r.out.find('{');
+  if (brace != std::string::npos) {
+    try {
+      r.j = nlohmann::json::parse(r.out.substr(brace));
+    } catch (const std::exception&) {
+    }
+  }
+  return r;
+}
+
 // The shared meshes live beside the repository (../shared/meshes); never copied into it.
 inline std::string shared_mesh(const std::string& name) {
   return std::string(PTP_SOURCE_DIR) + "/../shared/meshes/" + name;

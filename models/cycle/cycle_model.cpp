@@ -1,18 +1,20 @@
 #include "models/cycle/cycle_model.hpp"
 
 #include <chrono>
+#include <cstring>
 #include <cstdlib>
 #include <ctime>
 #include <memory>
 
 #include <systemc>
 
-#include "hw/modules/top.hpp"
-#include "models/cycle/gated_clock.hpp"
+#include <tlm>
+#include <tlm_utils/simple_initiator_socket.h>
+
 #include "models/bus/frame_timing.hpp"
-#include "models/cycle/input_port.hpp"
-#include "models/cycle/readback_sink.hpp"
+#include "models/cycle/core.hpp"
 #include "models/cycle/vcd_tracer.hpp"
+#include "models/ip/processor_ip.hpp"
 #include "models/util/error.hpp"
 
 // libsystemc references sc_main; the executables have their own main(). Weak, so a real sc_main
@@ -38,82 +40,78 @@ struct BenchBase {
   virtual Result frame(const dp::FrameRegs& regs, FrameBuffer& fb, const Options& opt, const dp::StreamView& enc) = 0;
 };
 
-// The bus model's consumer in a co-simulation: a burst's bytes go to the input port, and the
-// bus target's consumer thread waits until the port has taken them (all but the beat it offers),
-// so the bus's FIFO holds the rest; a read-back burst waits until the hardware has read back the
-// rows it covers (their samples are then in the host's frame buffer) and carries their bytes.
+// The cycle model's side of the processor's register map (models/ip/processor_ip.hpp): a host
+// initiator whose accesses take no time of their own.
+struct MapPort : sc_core::sc_module {
+  tlm_utils::simple_initiator_socket<MapPort> isock;
+  tlm::tlm_generic_payload t;
+  explicit MapPort(sc_core::sc_module_name n) : sc_core::sc_module(n), isock("isock") {}
+  void access(tlm::tlm_command cmd, uint64_t addr, uint8_t* data, std::size_t n) {
+    t.set_command(cmd);
+    t.set_address(addr);
+    t.set_data_ptr(data);
+    t.set_data_length(unsigned(n));
+    t.set_streaming_width(unsigned(n));
+    t.set_byte_enable_ptr(nullptr);
+    t.set_dmi_allowed(false);
+    t.set_response_status(tlm::TLM_INCOMPLETE_RESPONSE);
+    sc_time d = sc_core::SC_ZERO_TIME;
+    isock->b_transport(t, d);
+    if (!t.is_response_ok())
+      throw Error("cycle model: the processor refused an access at " + std::to_string(addr) + " (" +
+                  t.get_response_string() + ")");
+  }
+  void write32(uint32_t off, uint32_t v) {
+    uint8_t b[4];
+    std::memcpy(b, &v, 4);
+    access(tlm::TLM_WRITE_COMMAND, off, b, 4);
+  }
+};
+
+// The bus model's consumer in a co-simulation: a burst's bytes are written into the processor's
+// stream window (the write returns when the input port has taken them, all but the beat it
+// offers, so the bus's FIFO holds the rest); a read-back burst is read from the frame-buffer
+// window (the read waits until the hardware has read back the rows it covers).
 struct CosimSink : bus::StreamSink {
-  InputPort& port;
-  ReadbackSink& rb;
-  const FrameBuffer& fb;
-  uint32_t ws;
-  CosimSink(InputPort& p, ReadbackSink& r, const FrameBuffer& f, uint32_t w) : port(p), rb(r), fb(f), ws(w) {}
+  MapPort& map;
+  explicit CosimSink(MapPort& m) : map(m) {}
   double consume(const uint8_t* data, std::size_t bytes) override {
     if (!data) throw Error("cycle co-simulation: the bus must carry the stream's bytes");
-    port.push(data, bytes);
-    while (!port.drained()) sc_core::wait(port.drained_event());
+    map.access(tlm::TLM_WRITE_COMMAND, ip::STREAM_BASE, const_cast<uint8_t*>(data), bytes);
     return 0.0;
   }
   void read_frame_buffer(uint64_t offset, uint8_t* dst, std::size_t bytes) override {
-    if (bytes == 0) return;
-    const uint64_t need_rows = (offset + bytes - 1) / 8 / ws + 1;
-    while (!rb.done && rb.rows_done < need_rows) sc_core::wait(rb.progress_event());
-    for (std::size_t i = 0; i < bytes; ++i) {
-      const uint64_t a = offset + i;
-      dst[i] = uint8_t(fb.key[a / 8] >> (8 * (a % 8)));
-    }
+    if (bytes) map.access(tlm::TLM_READ_COMMAND, ip::FB_BASE + offset, dst, bytes);
   }
 };
 
 template <int L>
 struct Bench : BenchBase {
-  GatedClock clk;
-  link<bool> rst;
-  link<hw::FrameCfg> cfg;
-  link<bool> in_valid, in_ready;
-  link<hw::StreamBeat> in_data;
-  link<bool> rb_valid, rb_ready, pass_done, frame_done;
-  link<hw::ReadbackBeat> rb_data;
-  hw::Top<L> top;
-  InputPort port;
-  ReadbackSink sink;
+  ip::Processor ip;
+  Core<L>& core;
+  MapPort map;
+  link<bool> irq;
   VcdTracer tracer;
   sc_time period;
-  bool started = false;
   std::vector<hw::StreamBeat> packets_;
+  // (the VCD probes name the core's parts as before)
+  hw::Top<L>& top;
+  link<bool>&in_valid, &in_ready, &rb_valid, &rb_ready, &pass_done, &frame_done;
+  link<hw::StreamBeat>& in_data;
+  link<hw::ReadbackBeat>& rb_data;
 
   Bench(int k, double mhz)
-      : clk("clk", sc_time(1e6 / mhz, sc_core::SC_PS)), rst("rst"), cfg("cfg"), in_valid("in_valid"),
-        in_ready("in_ready"), in_data("in_data"), rb_valid("rb_valid"), rb_ready("rb_ready"),
-        pass_done("pass_done"), frame_done("frame_done"), rb_data("rb_data"), top("top", k), port("port"),
-        sink("sink"), tracer("tracer") {
+      : ip("ip", ip::Config{k, L, mhz}), core(static_cast<Core<L>&>(ip.core())), map("host"), irq("irq"),
+        tracer("tracer"), top(core.top), in_valid(core.in_valid), in_ready(core.in_ready), rb_valid(core.rb_valid),
+        rb_ready(core.rb_ready), pass_done(core.pass_done), frame_done(core.done), in_data(core.in_data),
+        rb_data(core.rb_data) {
     units = k;
     lanes = L;
     clock_mhz = mhz;
-    period = clk.period();
-    top.clk(clk.sig);
-    top.rst(rst);
-    top.cfg(cfg);
-    port.clk(clk.sig);
-    port.rst(rst);
-    port.out_valid(in_valid);
-    port.out_data(in_data);
-    port.out_ready(in_ready);
-    top.in_valid(in_valid);
-    top.in_data(in_data);
-    top.in_ready(in_ready);
-    top.rb_valid(rb_valid);
-    top.rb_data(rb_data);
-    top.rb_ready(rb_ready);
-    top.pass_done(pass_done);
-    top.frame_done(frame_done);
-    sink.clk(clk.sig);
-    sink.rst(rst);
-    sink.rb_valid(rb_valid);
-    sink.rb_data(rb_data);
-    sink.rb_ready(rb_ready);
-    sink.frame_done(frame_done);
-    tracer.clk(clk.sig);
+    period = core.clk.period();
+    map.isock.bind(ip.tsock);
+    ip.irq(irq);
+    tracer.clk(core.clk.sig);
     add_probes(k);
   }
 
@@ -249,62 +247,6 @@ struct Bench : BenchBase {
     }
   }
 
-  // Everything that moves, summed: unchanged over a slice of clocks means a deadlock.
-  uint64_t progress() const {
-    uint64_t p = port.beats_sent + top.dispatch.act.out + top.fb.act.in + top.fb.writes + top.fb.beats + top.fb.cycles_clear;
-    for (int u = 0; u < units; ++u) {
-      const hw::Unit<L>& x = top.units[u];
-      p += x.decoder.act.in + x.decoder.act.out + x.vertex.act.out + x.index.act.out + x.splitter.act.out + x.tn.act.out + x.fact.act.in;
-    }
-    return p;
-  }
-
-  // --- sleeping through idle clocks (co-simulation) ---------------------------------------------
-  // Every block counts an idle clock (the decoders also a starved one) exactly when it is empty
-  // and has nothing arriving: when each of them counted one in each of the last two clocks, the
-  // decoders' FIFOs are empty and the port has nothing, the hardware stays as it is until the bus
-  // delivers. The port then stops the clock; on waking the skipped clocks go to the counters
-  // they would have gone to.
-  uint64_t idle_sum() const {
-    uint64_t s = top.dispatch.act.idle + top.fb.act.idle;
-    for (int u = 0; u < units; ++u) {
-      const hw::Unit<L>& x = top.units[u];
-      s += x.decoder.act.idle + x.decoder.act.starve + x.vertex.act.idle + x.index.act.idle + x.splitter.act.idle +
-           x.tn.act.idle + x.fact.act.idle;
-    }
-    return s;
-  }
-  uint64_t idle_last_ = 0, idle_tick_ = 0;
-  int idle_run_ = 0;
-  bool asleep_ok(uint64_t tick) {
-    const uint64_t s = idle_sum(), blocks = 2 + 6 * uint64_t(units);
-    const bool all = tick == idle_tick_ + 1 && s - idle_last_ == blocks;
-    idle_last_ = s;
-    idle_tick_ = tick;
-    idle_run_ = all ? idle_run_ + 1 : 0;
-    if (idle_run_ < 2) return false;
-    for (int u = 0; u < units; ++u)
-      if (top.units[u].decoder.r_level != 0) return false;
-    return true;
-  }
-  void woke(uint64_t n) {
-    top.dispatch.act.idle += n;
-    top.fb.act.idle += n;
-    top.fb.cycles_stream += n;  // (the writer counts idle clocks only in the stream phase)
-    for (int u = 0; u < units; ++u) {
-      hw::Unit<L>& x = top.units[u];
-      if (x.decoder.r_phase == hw::StreamDecoder::DESC) x.decoder.act.idle += n;
-      else x.decoder.act.starve += n;
-      x.vertex.act.idle += n;
-      x.index.act.idle += n;
-      x.splitter.act.idle += n;
-      x.tn.act.idle += n;
-      x.fact.act.idle += n;
-    }
-    idle_run_ = 0;
-    idle_tick_ = 0;
-  }
-
   // --- one frame -------------------------------------------------------------------------------
   Result frame(const dp::FrameRegs& regs, FrameBuffer& fb, const Options& opt, const dp::StreamView& enc) override {
     const uint64_t total = fb.key.size();
@@ -312,82 +254,68 @@ struct Bench : BenchBase {
       throw Error("cycle model: the frame buffer (" + std::to_string(total) +
                   " samples) does not match the frame registers (W*S x H*S = " +
                   std::to_string(uint64_t(4) * uint64_t(regs.half_w) * uint64_t(regs.half_h)) + ")");
-    if (total >= (uint64_t(1) << 32)) throw Error("cycle model: frames of 2^32 samples or more are not supported");
-    // Passes: bands of an even number of whole rows that fit the RAM (or the requested tile).
     const uint32_t ws = uint32_t(2 * regs.half_w), hs = uint32_t(2 * regs.half_h);
     if (uint32_t(fb.ws()) != ws || uint32_t(fb.hs()) != hs)
       throw Error("cycle model: the frame buffer is " + std::to_string(fb.ws()) + " x " + std::to_string(fb.hs()) +
                   " samples, the frame registers say " + std::to_string(ws) + " x " + std::to_string(hs));
-    const uint32_t want = opt.fb_tile_samples ? opt.fb_tile_samples : hw::FB_CAPACITY_SAMPLES;
-    if (want > hw::FB_CAPACITY_SAMPLES)
-      throw Error("cycle model: the frame-buffer tile can hold at most " + std::to_string(hw::FB_CAPACITY_SAMPLES) +
-                  " samples (the on-chip RAM)");
-    uint32_t tile_rows = (want / ws) & ~1u;
-    if (tile_rows < 2)
-      throw Error("cycle model: a frame-buffer tile of " + std::to_string(want) + " samples holds less than two rows of " +
-                  std::to_string(ws) + " samples");
-    if (tile_rows > hs) tile_rows = hs;
-    hw::FrameCfg c;
-    c.regs = regs;
-    c.total_samples = uint32_t(total);
-    c.ws = ws;
-    c.hs = hs;
-    c.ws_magic = hw::fb_row_magic(ws);
-    c.ws2_magic = hw::fb_row_magic(ws / 2);
-    c.tile_rows = tile_rows;
-    c.tile_samples = tile_rows * ws;
-    c.passes = (hs + tile_rows - 1) / tile_rows;
+    // Passes: bands of an even number of whole rows that fit the RAM (or the requested tile).
+    const hw::FrameCfg c = frame_cfg(regs, enc.fmt, opt.fb_tile_samples, opt.clear_first, opt.fb_read_all);
     const uint32_t tile = c.tile_samples;
-    c.clear_first = opt.clear_first;
-    c.read_all = opt.fb_read_all;
-    c.fmt = enc.fmt;
     std::fill(fb.key.begin(), fb.key.end(), dp::FB_EMPTY);
     packets_ = make_packets(enc);
     const bool cosim = opt.bus != nullptr;
-    if (cosim) port.feed_bus();
-    else port.feed_memory(&packets_, c.passes);
-    idle_run_ = 0;
-    idle_tick_ = 0;
-    if (cosim && !opt.keep_clock)
-      port.sleep_when_idle(&clk, [this](uint64_t t) { return asleep_ok(t); }, [this](uint64_t n) { woke(n); });
-    else
-      port.sleep_when_idle(nullptr, nullptr, nullptr);
-    sink.arm(&fb);
-    sink.pause_at_done = !cosim;  // co-simulation: the bus host ends the simulation segment
-    sink.stop_clock = cosim && !opt.keep_clock ? &clk : nullptr;
     if (!opt.vcd.empty())  // (throws on a bad file or filter before anything runs)
-      tracer.open(opt.vcd, opt.vcd_from, opt.vcd_to, opt.vcd_modules, period, &sink.released, &sink.t_release);
-    cfg.write(c);
-    rst.write(true);
-    clk.start();
+      tracer.open(opt.vcd, opt.vcd_from, opt.vcd_to, opt.vcd_modules, period, &core.sink.released, &core.sink.t_release);
     const auto e0 = std::chrono::steady_clock::now();
+    if (cosim) {
+      // One way in: the frame goes to the processor through its register map, as any platform's
+      // host drives it (models/ip/processor_ip.hpp); the stream and the read-back through its
+      // windows, below.
+      if (sc_core::sc_get_status() == sc_core::SC_ELABORATION) sc_core::sc_start(sc_core::SC_ZERO_TIME);
+      ip.keep_clock(opt.keep_clock);
+      for (const auto& w : ip::frame_register_writes(regs, enc.fmt)) map.write32(w.first, w.second);
+      map.write32(ip::reg::TILE_SAMPLES, opt.fb_tile_samples);
+      map.write32(ip::reg::CTRL, ip::ctrl::START | (opt.clear_first ? ip::ctrl::CLEAR_FIRST : 0u) |
+                                     (opt.fb_read_all ? ip::ctrl::READ_ALL : 0u));
+    } else {
+      // From memory: the port replays the packets itself (a memory port, not the stream window).
+      core.port.feed_memory(&packets_, c.passes);
+      core.sleep_when_idle(false);
+      core.sink.arm(&fb);
+      core.sink.pause_at_done = true;
+      core.sink.stop_clock = nullptr;
+      core.cfg.write(c);
+      core.rst.write(true);
+      core.clk.start();
+    }
     sc_core::sc_start(3 * period);  // (the first call elaborates) a few clocks in reset
     const auto w0 = std::chrono::steady_clock::now();
     const double c0 = thread_cpu_seconds();
-    rst.write(false);
+    if (!cosim) core.rst.write(false);
     bus::FrameTiming ft;
     std::vector<uint8_t> bytes;
     if (cosim) {
       // One SystemC simulation: the bus model's host streams the packets' bytes (every pass) into
-      // the AT target's bounded FIFO; its consumer hands each burst to the input port and waits
-      // until the port has taken it (CosimSink); the read-back requests wait for the rows the
-      // hardware has read back. The bus host's sc_pause ends the segment.
+      // the AT target's bounded FIFO; its consumer writes each burst into the stream window
+      // (CosimSink); the read-back reads the frame-buffer window into the host's frame buffer.
+      // The bus host's sc_pause ends the segment.
+      static_assert(__BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__, "the window's bytes are the keys' little-endian bytes");
       bytes = packet_bytes(packets_, c.passes);
-      CosimSink cs(port, sink, fb, ws);
+      CosimSink cs(map);
       bus::TimingOptions to = opt.bus_timing;
       to.sink = &cs;
       to.stream_data = bytes.data();
-      to.fb_data = nullptr;
+      to.fb_data = reinterpret_cast<uint8_t*>(fb.key.data());
       ft = bus::simulate_frame(*opt.bus, bytes.size(), total * 8, to);
     } else {
       // Until the read-back sink sees frame_done (it pauses the simulation there), in slices of 2^22
       // clocks: a slice in which nothing moved anywhere is a deadlock, reported instead of hanging.
       uint64_t last = ~uint64_t(0);
-      while (!sink.done) {
+      while (!core.sink.done) {
         sc_core::sc_start(period * double(uint64_t(1) << 22));
-        const uint64_t now = progress();
-        if (!sink.done && now == last) {
-          clk.stop();
+        const uint64_t now = core.progress();
+        if (!core.sink.done && now == last) {
+          core.clk.stop();
           if (tracer.active()) tracer.close();
           throw Error("cycle model: the pipeline made no progress for 2^22 clocks (internal error)");
         }
@@ -395,7 +323,7 @@ struct Bench : BenchBase {
       }
     }
     const auto w1 = std::chrono::steady_clock::now();
-    clk.stop();  // an idle processor schedules nothing
+    core.clk.stop();  // an idle processor schedules nothing
     const double c1 = thread_cpu_seconds();
     Result r;
     r.cpu_seconds = c1 - c0;
@@ -404,11 +332,12 @@ struct Bench : BenchBase {
       r.bus = ft;
       r.port_bytes = bytes.size();
     }
-    r.port_empty_cycles = port.empty_cycles;
-    r.clocks_skipped = port.clocks_skipped;
-    r.port_stall_cycles = port.stall_cycles;
+    r.port_empty_cycles = core.port.empty_cycles;
+    r.clocks_skipped = core.port.clocks_skipped;
+    r.port_stall_cycles = core.port.stall_cycles;
     r.dispatch_wait_pass = top.dispatch.wait_pass;
     if (tracer.active()) r.vcd_bytes = tracer.close();
+    const ReadbackSink& sink = core.sink;
     if (!sink.done) throw Error("cycle model: the simulation stopped before frame_done (internal error)");
     r.units = units;
     r.lanes = L;

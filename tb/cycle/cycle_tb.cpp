@@ -1,6 +1,7 @@
 // ptp_cycle_tb: whole frames through the cycle model against the fast model, the sustained-rate
 // stream, per-module testbenches, the toy pipeline and the simulation-speed benchmark.
 // Every subcommand prints one JSON object on stdout (and to --json FILE).
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cmath>
@@ -18,6 +19,7 @@
 #include "models/bus/frame_timing.hpp"
 #include "models/cycle/cycle_model.hpp"
 #include "models/fast/fast_model.hpp"
+#include "models/ip/processor_ip.hpp"
 #include "models/util/atomic_file.hpp"
 #include "models/util/error.hpp"
 #include "tb/cycle/cycle_tb.hpp"
@@ -267,6 +269,15 @@ int main(int argc, char** argv) {
   mod->add_option("--lanes", co.lanes)->capture_default_str();
   mod->add_option("--json", json_path);
 
+  SceneArgs ia;
+  ia.width = 64;
+  ia.height = 48;
+  CLI::App* ipc = app.add_subcommand("ip", "the processor's register map through its TLM-2.0 socket, and one frame");
+  ipc->add_option("--width", ia.width)->capture_default_str();
+  ipc->add_option("--height", ia.height)->capture_default_str();
+  ipc->add_option("--supersample", ia.n_sub, "N_sub")->capture_default_str();
+  ipc->add_option("--json", json_path);
+
   uint64_t toy_cycles = 2000000;
   CLI::App* toy = app.add_subcommand("toy", "the bare 5-stage SC_CTHREAD pipeline (yardstick)");
   toy->add_option("--cycles", toy_cycles)->capture_default_str();
@@ -347,6 +358,21 @@ int main(int argc, char** argv) {
       }
       emit(j, json_path);
       return (!no_fast && !j["compare"]["identical"].get<bool>()) ? 3 : 0;
+    }
+    if (*ipc) {
+      const Scene s = prepare(ia);
+      cycle_tb::IpFrame f;
+      f.regs = s.fr.regs;
+      f.fmt = s.sc.stream.fmt;
+      f.packets = ip::stream_packets(s.sc.stream.view());
+      FrameBuffer ffb = make_fb(s.fr, ia.width, ia.height);
+      fast::run(s.fr.regs, s.sc.stream.view(), ffb, 1);
+      f.samples = ffb.key.size();
+      f.expected = ffb.key;
+      json j = cycle_tb::ip_tb(f);
+      j["frame"]["fast_hits"] = std::count_if(ffb.key.begin(), ffb.key.end(), [](uint64_t k) { return k != dp::FB_EMPTY; });
+      emit(j, json_path);
+      return 0;
     }
     if (*sus) {
       const Sustained s = sustained_stream(triangles, sa.n_sub);

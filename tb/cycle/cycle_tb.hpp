@@ -3,8 +3,12 @@
 // every subcommand elaborates at most one design).
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
+
+#include "hw/datapath/datapath.hpp"
+#include "hw/datapath/decoder.hpp"
 
 namespace ptp::cycle_tb {
 
@@ -15,5 +19,16 @@ nlohmann::json module_tb(const std::string& module, uint64_t seed, uint64_t item
 
 // The bare 5-stage SC_CTHREAD pipeline (toy.cpp): the simulator's raw cycle rate.
 nlohmann::json toy_pipeline(uint64_t cycles);
+
+// The register map (ip_tb.cpp): a host drives ptp::ip::Processor through its socket. `frame` is
+// one frame to render through the map, with the frame buffer the fast model gives.
+struct IpFrame {
+  dp::FrameRegs regs;
+  dp::StreamFormat fmt;
+  std::vector<uint8_t> packets;    // one pass (ip::stream_packets)
+  std::size_t samples = 0;
+  std::vector<uint64_t> expected;  // fast::run's frame buffer
+};
+nlohmann::json ip_tb(const IpFrame& frame);
 
 }  // namespace ptp::cycle_tb
