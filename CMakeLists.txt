@@ -47,11 +47,23 @@ else()
   add_library(ptp_systemc INTERFACE)
   target_link_libraries(ptp_systemc INTERFACE PkgConfig::SYSTEMC)
 endif()
+set(PTP_SYSTEMC_CONFIG ${SystemCLanguage_FOUND})  # how ptpConfig.cmake finds SystemC again
+
+# Headers are included by their path from the repository root ("hw/datapath/datapath.hpp"); the
+# installed package keeps the same paths under include/ptp (docs/package.md).
+include(GNUInstallDirs)
+set(PTP_INSTALL_INCLUDEDIR ${CMAKE_INSTALL_INCLUDEDIR}/ptp)
+set(PTP_INCLUDE_INTERFACE $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}> $<INSTALL_INTERFACE:${PTP_INSTALL_INCLUDEDIR}>)
 
 add_subdirectory(hw)
 add_subdirectory(host)
 add_subdirectory(models)
 add_subdirectory(tb)
+
+# The CMake package: find_package(ptp CONFIG) gives ptp::datapath, ptp::hw, ptp::models, ptp::bus,
+# ptp::cycle, ptp::host, ptp::ip (docs/package.md; tests/package_test.cmake builds
+# tb/example_platform against an installed copy).
+include(scripts/cmake/ptp_package.cmake)
 
 if(PTP_TESTS)
   find_package(Catch2 2 REQUIRED)

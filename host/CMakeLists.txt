@@ -8,5 +8,5 @@ add_library(ptp_host STATIC
   scene.cpp
   cull.cpp
   scene_json.cpp)
-target_include_directories(ptp_host PUBLIC ${PROJECT_SOURCE_DIR})
+target_include_directories(ptp_host PUBLIC ${PTP_INCLUDE_INTERFACE})
 target_link_libraries(ptp_host PUBLIC ptp_models glm::glm OpenMeshCore OpenSSL::Crypto nlohmann_json::nlohmann_json)

@@ -137,3 +137,11 @@ ptp_cli_fails(reference_unknown "unknown reference" render --reference bogus)
 ptp_cli_fails(reference_needs_source "needs the source surface" render --uts x.uts --compare truth)
 ptp_cli_fails(diff_png_needs_pair "needs --reference or --compare" render --diff-png d)
 ptp_cli_fails(truth_factor_small "truth-factor" render --compare truth --truth-factor 0.5)
+
+# The CMake package (docs/package.md): install into a temporary prefix, build the out-of-tree
+# example platform against it and check its frame (a broken export fails here).
+add_test(NAME package.example_platform
+         COMMAND ${CMAKE_COMMAND} -DBUILD=${PROJECT_BINARY_DIR} -DSRC=${PROJECT_SOURCE_DIR}
+                 -DWORK=${CMAKE_CURRENT_BINARY_DIR}/package_test -DBIN=${PTP_BIN}
+                 -DLAUNCHER=${CMAKE_CXX_COMPILER_LAUNCHER} -P ${CMAKE_CURRENT_SOURCE_DIR}/package_test.cmake)
+set_tests_properties(package.example_platform PROPERTIES TIMEOUT 600)
