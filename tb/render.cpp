@@ -188,7 +188,8 @@ RenderResult render(const RenderOptions& opt, const host::MultiScene* pre) {
     res.counters = cyc.counters;
     res.seconds = cyc.wall_seconds;
     res.threads = 1;
-    pipeline_cycles = cyc.cycles_stream;
+    // co-simulated: the hardware's demand, as the bus model accounts it (tlm: the modelled cycles)
+    pipeline_cycles = cyc.cosim ? cyc.bus.pipeline_cycles : cyc.cycles_stream;
     passes = cyc.passes;
   } else {
     for (const Draw& d : draws) {  // every object into the one frame buffer (the min-key rule)

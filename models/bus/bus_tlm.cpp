@@ -163,10 +163,19 @@ struct Processor : sc_module {
   double acc_prev = kNegInf, done_prev = 0;
   std::vector<double> pops;  // ring of the last D pop times (LT)
   // AT
-  std::deque<tlm_generic_payload*> fifo, reads;
+  // A burst in the FIFO: the AT transaction (null in LT, where the host reuses its payload), and
+  // its bytes.
+  struct Item {
+    tlm_generic_payload* t;
+    const uint8_t* data;
+    uint32_t bytes;
+    double at;  // when it is in the FIFO (LT: its annotated acceptance, possibly ahead of now)
+  };
+  std::deque<Item> fifo;
+  std::deque<tlm_generic_payload*> reads;
   tlm_generic_payload* pending = nullptr;
   bool idle = true;
-  sc_event fifo_ev, idle_ev, read_ev;
+  sc_event fifo_ev, idle_ev, read_ev, slot_ev;
 
   void reset(const Segment& s) {
     n_writes = 0;
@@ -183,13 +192,13 @@ struct Processor : sc_module {
     s.r.down_received_bytes += s.wire_bytes(t.get_data_length());
     if (acc <= s.budget + g_eps) s.r.bytes_by_budget += t.get_data_length();
   }
-  double consume(Segment& s, tlm_generic_payload& t, double pop) {
+  double consume(Segment& s, const uint8_t* data, uint32_t bytes, double pop) {
     // pop: when the burst leaves the FIFO; returns done.
-    const double busy = s.sink->consume(s.opt.stream_data ? t.get_data_ptr() : nullptr, t.get_data_length());
+    const double busy = s.sink->consume(s.opt.stream_data ? data : nullptr, bytes);
     const double start = later(pop, s.now());  // the sink may have wait()ed (AT/LT both allow it)
     const double done = start + busy;
     s.pipeline_busy += done - pop;
-    s.r.payload_consumed += t.get_data_length();
+    s.r.payload_consumed += bytes;
     s.done_last = done;
     done_prev = done;
     return done;
@@ -202,6 +211,7 @@ struct Processor : sc_module {
   // LT: the recurrences, evaluated at the arrival time now + delay.
   void b_transport(tlm_generic_payload& t, sc_time& delay) {
     Segment& s = *g_seg;
+    if (s.sink->timed()) return b_transport_timed(s, t, delay);
     const double arr = s.rel(sc_time_stamp() + delay);
     if (t.is_write()) {
       const uint64_t i = n_writes++;
@@ -212,7 +222,7 @@ struct Processor : sc_module {
       accepted(s, t, acc);
       const double pop = later(acc, done_prev);
       slot = pop;
-      consume(s, t, pop);  // may wait() inside the sink; 'now' moves with it
+      consume(s, t.get_data_ptr(), t.get_data_length(), pop);
       delay = s.until(acc);
     } else {
       const double acc = later(arr, acc_prev);
@@ -224,13 +234,51 @@ struct Processor : sc_module {
     t.set_response_status(tlm::TLM_OK_RESPONSE);
   }
 
+  // LT with a consumer in simulated time: the burst is queued in the FIFO at its arrival time
+  // (annotated, so the host keeps its temporal decoupling). The FIFO counts every burst not yet
+  // taken by the consumer, landed or still on the way; while it is full the call waits for a slot
+  // in simulated time. The consumer thread takes each burst when it has landed, as in AT. A read
+  // is served once the FIFO and the consumer are empty.
+  void b_transport_timed(Segment& s, tlm_generic_payload& t, sc_time& delay) {
+    const double arr = s.rel(sc_time_stamp() + delay);
+    if (t.is_write()) {
+      if (fifo.size() >= s.fifo) {
+        // Back-pressure is what the burst waits for room once it is off the wires (arr -
+        // latency; in AT that is where its END_REQ would have returned a credit). The host runs
+        // ahead of simulated time by up to a quantum, so a FIFO that looks full may have room by
+        // then: only a wait past that moment is a FIFO-full event and stall time.
+        const double from = std::max(arr - s.latency, s.now());
+        while (fifo.size() >= s.fifo) wait(slot_ev);
+        if (s.now() > from + g_eps) {
+          ++s.r.fifo_full_count;
+          s.stall += s.now() - from;
+        }
+      }
+      const double acc = later(arr, s.now());
+      fifo.push_back({nullptr, t.get_data_ptr(), t.get_data_length(), acc});
+      accepted(s, t, acc);
+      fifo_ev.notify(SC_ZERO_TIME);
+      delay = s.until(acc);
+    } else {
+      if (!(idle && fifo.empty())) {  // (once the stream is consumed, reads keep their annotations)
+        wait(delay);
+        delay = SC_ZERO_TIME;
+        while (!(idle && fifo.empty())) wait(idle_ev);
+      }
+      const double q = later(later(arr, s.now()), done_prev);
+      serve_read(s, t, q);  // (the sink may wait for the data)
+      delay = s.until(q);
+    }
+    t.set_response_status(tlm::TLM_OK_RESPONSE);
+  }
+
   // AT
   tlm_sync_enum nb_transport_fw(tlm_generic_payload& t, tlm_phase& ph, sc_time& delay) {
     Segment& s = *g_seg;
     if (ph == tlm::BEGIN_REQ) {
       if (t.is_write()) {
         if (fifo.size() < s.fifo) {
-          fifo.push_back(&t);
+          fifo.push_back({&t, t.get_data_ptr(), t.get_data_length(), s.now()});
           accepted(s, t, s.now());
           fifo_ev.notify(SC_ZERO_TIME);
           ph = tlm::END_REQ;
@@ -262,21 +310,23 @@ struct Processor : sc_module {
       }
       idle = false;
       Segment& s = *g_seg;
-      tlm_generic_payload* t = fifo.front();
+      if (s.at(fifo.front().at) > sc_time_stamp()) wait(s.until(fifo.front().at));  // (LT: not there yet)
+      const Item it = fifo.front();
       fifo.pop_front();
+      slot_ev.notify(SC_ZERO_TIME);
       const double pop = later(done_prev, s.now());
       if (pending) {  // a slot freed: accept the withheld request
         tlm_generic_payload* p = pending;
         pending = nullptr;
-        fifo.push_back(p);
+        fifo.push_back({p, p->get_data_ptr(), p->get_data_length(), s.now()});
         accepted(s, *p, s.now());
         tlm_phase ph = tlm::END_REQ;
         sc_time d = SC_ZERO_TIME;
         tsock->nb_transport_bw(*p, ph, d);
       }
-      const double done = consume(s, *t, pop);
+      const double done = consume(s, it.data, it.bytes, pop);
       wait(s.until(done));
-      respond(*t);
+      if (it.t) respond(*it.t);  // (LT: the host had its answer at acceptance)
     }
   }
   void read_server() {
@@ -712,7 +762,8 @@ FrameTiming simulate_frame(const BusSpec& spec, uint64_t stream_bytes, uint64_t 
   r.bus_bytes = r.down_sent_bytes + r.up_sent_bytes;
   r.wire_seconds = s.wire_busy;
   r.stall_seconds = s.stall;
-  r.pipeline_seconds = s.pipeline_busy;
+  // The consumer's busy time: what it says it needed, or what bursts spent being consumed.
+  r.pipeline_seconds = s.sink->busy_seconds() >= 0 ? s.sink->busy_seconds() : s.pipeline_busy;
   r.pipeline_cycles = s.sink->cycles();
   const double stream_phase = stream_bytes ? s.last_landed : 0;
   const double read_phase = fb_bytes ? s.last_read_at_host - s.first_read_served : 0;

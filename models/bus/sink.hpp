@@ -21,6 +21,14 @@ struct StreamSink {
   virtual void read_frame_buffer(std::uint64_t offset, std::uint8_t* dst, std::size_t bytes) {}
   // Clock cycles consumed so far in this frame (0 if the sink has no clock).
   virtual std::uint64_t cycles() const { return 0; }
+  // A consumer that lives in simulated time (it wait()s until it has taken a burst: the
+  // co-simulated hardware) rather than returning its busy time. In LT the target then
+  // synchronises each burst to its arrival and queues it in the FIFO for its consumer thread, as
+  // in AT, so back-pressure (FIFO full, credits) is counted the same way in both styles.
+  virtual bool timed() const { return false; }
+  // The seconds the consumer needed for the stream, were it never starved (the pipeline's
+  // demand, what bound_by compares with the bus); negative: the time bursts spent being consumed.
+  virtual double busy_seconds() const { return -1; }
 };
 
 // A consumer of fixed byte rate: units x triangles/clock x clock x bits/triangle / 8 bytes per

@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cstring>
+#include <functional>
 #include <cstdlib>
 #include <ctime>
 #include <memory>
@@ -72,9 +73,18 @@ struct MapPort : sc_core::sc_module {
 // stream window (the write returns when the input port has taken them, all but the beat it
 // offers, so the bus's FIFO holds the rest); a read-back burst is read from the frame-buffer
 // window (the read waits until the hardware has read back the rows it covers).
+// The bus model accounts for it as for its rate consumer (one account of a frame, docs/bus.md):
+// its busy time is the hardware's demand, the stream-phase clocks in which the busiest unit's
+// decoder was neither idle nor starved for bits (what the pipeline needs when never starved), and
+// in LT each burst is synchronised to its arrival and queued in the target's FIFO (timed()).
 struct CosimSink : bus::StreamSink {
   MapPort& map;
-  explicit CosimSink(MapPort& m) : map(m) {}
+  std::function<uint64_t()> demand;  // clocks
+  double clock_hz;
+  CosimSink(MapPort& m, std::function<uint64_t()> d, double hz) : map(m), demand(std::move(d)), clock_hz(hz) {}
+  bool timed() const override { return true; }
+  uint64_t cycles() const override { return demand(); }
+  double busy_seconds() const override { return double(demand()) / clock_hz; }
   double consume(const uint8_t* data, std::size_t bytes) override {
     if (!data) throw Error("cycle co-simulation: the bus must carry the stream's bytes");
     map.access(tlm::TLM_WRITE_COMMAND, ip::STREAM_BASE, const_cast<uint8_t*>(data), bytes);
@@ -247,6 +257,19 @@ struct Bench : BenchBase {
     }
   }
 
+  // The stream-phase clocks the busiest unit had work: the frame-buffer writer's stream clocks
+  // less the clocks its decoder was idle (no chunk) or starved (bits not yet arrived).
+  uint64_t demand_cycles() const {
+    const uint64_t stream = top.fb.cycles_stream;
+    uint64_t most = 0;
+    for (int u = 0; u < units; ++u) {
+      const hw::StageActivity& a = top.units[u].decoder.act;
+      const uint64_t waited = std::min(stream, a.idle + a.starve);
+      most = std::max(most, stream - waited);
+    }
+    return most;
+  }
+
   // --- one frame -------------------------------------------------------------------------------
   Result frame(const dp::FrameRegs& regs, FrameBuffer& fb, const Options& opt, const dp::StreamView& enc) override {
     const uint64_t total = fb.key.size();
@@ -301,7 +324,7 @@ struct Bench : BenchBase {
       // The bus host's sc_pause ends the segment.
       static_assert(__BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__, "the window's bytes are the keys' little-endian bytes");
       bytes = packet_bytes(packets_, c.passes);
-      CosimSink cs(map);
+      CosimSink cs(map, [this]() { return demand_cycles(); }, clock_mhz * 1e6);
       bus::TimingOptions to = opt.bus_timing;
       to.sink = &cs;
       to.stream_data = bytes.data();
