@@ -113,6 +113,7 @@ nlohmann::json run_opcount(const OpcountOptions& opt) {
   std::vector<int> per_axis;
   for (int n : opt.n_sub) per_axis.push_back(host::supersample_per_axis(n));
   if (opt.max_rays == 0) throw Error("opcount: --max-rays must be positive");
+  if (!opt.png.empty()) plot::require_gnuplot();
   for (const auto& s : opt.scenes)
     if (s != "default" && !fs::exists(s)) throw Error("opcount: cannot open scene '" + s + "'");
   host::CameraSpec cam;
@@ -269,8 +270,8 @@ nlohmann::json run_opcount(const OpcountOptions& opt) {
       c.y_label = "K_op";
       c.log_y = true;
       for (int S = 1; S <= 32; S *= 2) c.categories.push_back(per_axis_label(S));
-      plot::Series paper{"ideal, eq. 21 (Table 3 costs)", plot::palette(0), 0, {}};
-      plot::Series ours{"ideal, this processor's costs", plot::palette(1), 1, {}};
+      plot::Series paper{"ideal, eq. 21 (Table 3 costs)", plot::palette(0), 0, {}, {}, {}};
+      plot::Series ours{"ideal, this processor's costs", plot::palette(1), 1, {}, {}, {}};
       for (const auto& row : j["ideal"]) {
         paper.y.push_back(row["paper"]["k_op"][kinds[kind]].get<double>());
         ours.y.push_back(row["ours"]["k_op"][kinds[kind]].get<double>());
@@ -278,7 +279,7 @@ nlohmann::json run_opcount(const OpcountOptions& opt) {
       c.series.push_back(paper);
       c.series.push_back(ours);
       for (std::size_t si = 0; si < labels.size(); ++si) {
-        plot::Series s{labels[si] + " (measured, coarse mesh)", plot::palette(si + 2), int(si + 2) % 6, {}};
+        plot::Series s{labels[si] + " (measured, coarse mesh)", plot::palette(si + 2), int(si + 2) % 6, {}, {}, {}};
         s.y = kind == 0 ? k_all[si] : kind == 1 ? k_alu[si] : k_mult[si];
         c.series.push_back(s);
       }
@@ -442,6 +443,7 @@ nlohmann::json run_bench(const BenchOptions& in) {
   if (opt.scenes.empty()) throw Error("bench: --scenes needs at least one scene");
   if (opt.n_sub.empty()) throw Error("bench: --supersample needs at least one N_sub");
   if (opt.m.empty()) throw Error("bench: --m needs at least one M");
+  plot::require_gnuplot();  // its plots (before any run)
   for (int n : opt.n_sub) host::supersample_per_axis(n);
   for (int m : opt.m)
     if (m < 2 || m > 1024) throw Error("bench: M must lie in 2..1024 (got " + std::to_string(m) + ")");
@@ -662,7 +664,7 @@ nlohmann::json run_bench(const BenchOptions& in) {
         c.categories.push_back(std::to_string(r->n_sub) + "/" + (r->m ? std::to_string(r->m) : "-") + " " +
                                fmt(r->seconds, 2) + "s");
       for (std::size_t fi = 0; fi < families.size(); ++fi) {
-        plot::Series s{families[fi], plot::palette(fi), int(fi) % 6, {}};
+        plot::Series s{families[fi], plot::palette(fi), int(fi) % 6, {}, {}, {}};
         bool any = false;
         for (const BenchRow* r : rs) {
           const double v = metric == 0 ? r->e.normal_two_sided_deg.mean : r->e.mismatch_fraction();

@@ -1,13 +1,13 @@
 #pragma once
-// A small chart rasteriser for `ptp sweep` (no plotting library): categorical x axis, linear or
-// log10 y axis with numbered ticks (a built-in 5x7 bitmap font), one polyline with markers per
-// series, a legend, and dashed horizontal reference lines (the frame budget).
+// The charts of `ptp sweep`, `ptp opcount` and `ptp bench`, drawn by gnuplot (Debian package
+// gnuplot-nox; docs/dependencies.md) as PNG and SVG: a categorical x axis, a linear or log10 y
+// axis, one line with markers per series, a legend, and dashed horizontal reference lines (the
+// frame budget). The gnuplot program is kept beside the pictures (NAME.gp, its data inline), so a
+// chart can be restyled and redrawn without the run.
 #include <array>
 #include <cstdint>
 #include <string>
 #include <vector>
-
-#include "tb/image.hpp"
 
 namespace ptp::plot {
 
@@ -18,6 +18,10 @@ struct Series {
   Rgb colour{0, 0, 0};
   int marker = 0;          // 0 circle, 1 square, 2 triangle, 3 diamond, 4 cross, 5 plus (mod 6)
   std::vector<double> y;   // one value per category; NaN (or <= 0 on a log axis): no point
+  // Read from Chart::data_file instead, when set: a gnuplot `using` clause giving the category
+  // index and the value, for the rows where the gnuplot condition `where` holds (the rows of the
+  // series). y then only tells whether the series has data.
+  std::string source, where;
 };
 
 struct RefLine {           // drawn dashed across the plot
@@ -33,20 +37,26 @@ struct Chart {
   std::vector<RefLine> lines;
   bool log_y = false;
   int width = 960, height = 600;
+  std::string data_file;   // a CSV with a header line the series with a `source` read
+  std::string data_setup;  // gnuplot commands before the plot (functions the sources call)
 };
 
-// The picture (throws ptp::Error on a chart without categories or a bad size).
-Image render(const Chart& c);
-// render() then write_png (atomic).
-void write(const Chart& c, const std::string& path);
+// The gnuplot program that draws the chart into png_path and svg_path (throws ptp::Error on a
+// chart without categories or a bad size).
+std::string script(const Chart& c, const std::string& png_path, const std::string& svg_path);
 
-// Axis helpers, exposed for the tests.
-// "Nice" linear ticks (1, 2, 2.5, 5 x 10^k steps) covering [lo, hi]; at least two.
-std::vector<double> nice_ticks(double lo, double hi, int target = 6);
+// Draws the chart: PATH (.png) and the same name with .svg, each written whole or not at all, and
+// the program as the same name with .gp. Throws ptp::Error naming the problem when gnuplot is
+// missing or fails.
+void write(const Chart& c, const std::string& png_path);
+
+// The gnuplot command: $PTP_GNUPLOT if set, else "gnuplot" from PATH.
+std::string gnuplot_command();
+// Throws ptp::Error with the install hint unless gnuplot runs (checked once per process).
+void require_gnuplot();
+
 // A compact label: 0, 0.25, 12, 140, 2.5k, 1.3M, 4G.
 std::string tick_label(double v);
-// Pixel width of text at a scale (6 px per character at scale 1, 7 px tall).
-int text_width(const std::string& s, int scale = 1);
 // A distinguishable colour for series i (a fixed palette, then repeats).
 Rgb palette(std::size_t i);
 

@@ -320,6 +320,7 @@ int run(const Options& opt) {
   if (!(opt.frame_ms > 0) || !std::isfinite(opt.frame_ms)) throw Error("--frame-ms must be positive");
   if (!(opt.dmin >= 0) || !std::isfinite(opt.dmin)) throw Error("--dmin must be positive");
   if (opt.out.empty()) throw Error("--out needs a directory");
+  plot::require_gnuplot();  // the plots: before any run, so a missing gnuplot costs nothing
   Axes ax;
   ax.buses = parse_list("--buses", opt.buses);
   ax.scenes = parse_list("--scenes", opt.scenes);
@@ -462,6 +463,7 @@ int run(const Options& opt) {
 // ---------------------------------------------------------------------------------------------
 std::size_t collect(const std::string& dir, const std::map<std::string, int>& exit_codes, bool quiet) {
   const fs::path d(dir);
+  plot::require_gnuplot();
   nlohmann::json plan;
   try {
     plan = nlohmann::json::parse(read_text((d / "plan.json").string()));
@@ -575,6 +577,35 @@ std::size_t collect(const std::string& dir, const std::map<std::string, int>& ex
     if (!by_key.count(k)) keys.push_back(k);
     by_key[k].push_back(&r);
   }
+  // Each series is read by gnuplot from sweep.csv itself: the rows whose status is ok and whose
+  // scene and other axes are the series' (the first row of its key holds them), x = the bus's
+  // place in --buses.
+  const fs::path csv_path = fs::absolute(d / "sweep.csv");
+  auto col = [&](const std::string& name) {
+    return std::to_string(std::find(cols.begin(), cols.end(), name) - cols.begin() + 1);
+  };
+  auto gq = [](const std::string& v) {  // a gnuplot string literal
+    std::string o = "'";
+    for (char ch : v) o += ch == '\'' ? std::string("''") : std::string(1, ch);
+    return o + "'";
+  };
+  std::string bus_x = "bus_x(b) = ";
+  for (std::size_t i = 0; i < buses.size(); ++i) bus_x += "b eq " + gq(buses[i]) + " ? " + std::to_string(i) + " : ";
+  bus_x += "NaN";
+  auto from_csv = [&](plot::Chart& c, const std::string& y_column) {
+    c.data_file = csv_path.string();
+    c.data_setup = bus_x;
+    const std::string y = "column(" + col(y_column) + ")";
+    for (std::size_t k = 0; k < keys.size(); ++k) {
+      const Row& r = *by_key[keys[k]][0];
+      std::string cond = "strcol(" + col("status") + ") eq 'ok'";
+      for (const char* axis : {"scene", "distance", "supersample", "units", "timing"})
+        cond += " && strcol(" + col(axis) + ") eq " + gq(r.f.at(axis));
+      if (c.log_y) cond += " && " + y + " > 0";
+      c.series[k].source = "(bus_x(strcol(" + col("bus") + "))):(" + y + ")";
+      c.series[k].where = cond;
+    }
+  };
   auto make_series = [&](double Row::*field) {
     std::vector<plot::Series> out;
     std::map<std::string, int> per_scene;
@@ -615,6 +646,7 @@ std::size_t collect(const std::string& dir, const std::map<std::string, int>& ex
     c.series = make_series(&Row::fps);
     c.lines.push_back({1000.0 / frame_ms, "budget " + budget + " = " + num(std::round(10000.0 / frame_ms) / 10) + " fps"});
     c.log_y = wants_log(c.series, 1000.0 / frame_ms);
+    from_csv(c, "fps");
     plot::write(c, (d / "fps.png").string());
   }
   {
@@ -629,6 +661,7 @@ std::size_t collect(const std::string& dir, const std::map<std::string, int>& ex
     c.series = ss;
     c.lines.push_back({frame_ms, "frame budget " + budget});
     c.log_y = wants_log(c.series, frame_ms);
+    from_csv(c, "frame_ms");
     plot::write(c, (d / "frame_ms.png").string());
   }
   {
@@ -651,11 +684,12 @@ std::size_t collect(const std::string& dir, const std::map<std::string, int>& ex
     }
     c.log_y = wants_log(c.series, extra);
     for (const auto& l : c.lines) c.log_y = c.log_y || wants_log(c.series, l.y);
+    from_csv(c, "triangles_per_budget");
     plot::write(c, (d / "triangles.png").string());
   }
   if (!quiet)
     std::cerr << "sweep: " << rows.size() - bad << "/" << rows.size() << " runs ok; " << (d / "sweep.csv").string()
-              << ", fps.png, frame_ms.png, triangles.png\n";
+              << ", fps, frame_ms and triangles .png/.svg (gnuplot; the .gp files redraw them)\n";
   return bad;
 }
 

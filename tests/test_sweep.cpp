@@ -6,6 +6,8 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <cstdio>
+#include <iterator>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -136,41 +138,83 @@ TEST_CASE("sweep: shell quoting and CSV round trip", "[sweep]") {
     CHECK(std::find(cols.begin(), cols.end(), c) != cols.end());
 }
 
-TEST_CASE("plot: ticks, labels and a rendered chart", "[sweep][plot]") {
-  const auto t = plot::nice_ticks(0, 147);
-  REQUIRE(t.size() >= 2);
-  CHECK(t.front() <= 0);
-  CHECK(t.back() >= 147);
-  for (std::size_t i = 2; i < t.size(); ++i) CHECK(std::abs((t[i] - t[i - 1]) - (t[1] - t[0])) < 1e-9);
+TEST_CASE("plot: labels, the gnuplot program, and a chart drawn as PNG and SVG", "[sweep][plot]") {
   CHECK(plot::tick_label(0) == "0");
   CHECK(plot::tick_label(150) == "150");
   CHECK(plot::tick_label(1000) == "1000");
   CHECK(plot::tick_label(0.25) == "0.25");
   CHECK(plot::tick_label(2.5e6) == "2.5M");
   CHECK(plot::tick_label(20000) == "20k");
-  CHECK(plot::text_width("abc") == 17);
 
   plot::Chart c;
-  c.title = "test";
+  c.title = "test: it's a_b^c";
   c.categories = {"agp8x", "pcie16", "pcie32"};
-  c.series.push_back({"one", {200, 0, 0}, 0, {10, 20, NAN}});
+  c.series.push_back({"one", {200, 0, 0}, 0, {10, 20, NAN}, {}, {}});
   c.lines.push_back({15, "budget", {0, 0, 200}});
-  const Image img = plot::render(c);
-  CHECK(img.width == c.width);
-  CHECK(img.height == c.height);
-  std::size_t red = 0, blue = 0;
-  for (std::size_t i = 0; i < img.rgb.size(); i += 3) {
-    red += img.rgb[i] == 200 && img.rgb[i + 1] == 0 && img.rgb[i + 2] == 0;
-    blue += img.rgb[i] == 0 && img.rgb[i + 1] == 0 && img.rgb[i + 2] == 200;
-  }
-  CHECK(red > 50);   // the series line and markers
-  CHECK(blue > 50);  // the dashed budget line
+  const std::string g = plot::script(c, "x.png", "x.svg");
+  CHECK(g.find("set title 'test: it''s a_b^c'") != std::string::npos);  // quoted, shown as written
+  CHECK(g.find("noenhanced") != std::string::npos);
+  CHECK(g.find("set xtics ('agp8x' 0, 'pcie16' 1, 'pcie32' 2)") != std::string::npos);
+  CHECK(g.find("$S0 << EOD\n0 10\n1 20\n2 NaN\nEOD") != std::string::npos);  // the missing point
+  CHECK(g.find("lc rgb '#c80000' title 'one'") != std::string::npos);
+  CHECK(g.find("15 with lines dt 2 lw 2 lc rgb '#0000c8' title 'budget'") != std::string::npos);
+  CHECK(g.find("set output 'x.png'") != std::string::npos);
+  CHECK(g.find("set terminal svg") != std::string::npos);
+  CHECK(g.find("logscale") == std::string::npos);
   c.log_y = true;
-  CHECK_NOTHROW(plot::render(c));
-  c.series[0].y = {NAN, NAN, NAN};  // every run failed: axes, legend and "no data"
-  CHECK_NOTHROW(plot::render(c));
+  c.series[0].y = {10, -1, 0};  // not on a log axis
+  const std::string gl = plot::script(c, "x.png", "x.svg");
+  CHECK(gl.find("set logscale y") != std::string::npos);
+  CHECK(gl.find("0 10\n1 NaN\n2 NaN") != std::string::npos);
   c.categories.clear();
-  CHECK_THROWS_AS(plot::render(c), Error);
+  CHECK_THROWS_AS(plot::script(c, "x.png", "x.svg"), Error);
+
+  // drawn by gnuplot: a PNG of the chart's size, an SVG, the program beside them
+  const fs::path d = fresh_dir("plot");
+  fs::create_directories(d);
+  plot::Chart real;
+  real.title = "real";
+  real.categories = {"a", "b", "c", "d"};
+  real.series.push_back({"s", plot::palette(0), 1, {1, 4, 2, 8}, {}, {}});
+  real.series.push_back({"all failed", plot::palette(1), 2, {NAN, NAN, NAN, NAN}, {}, {}});
+  real.lines.push_back({3, "ref", {200, 30, 30}});
+  real.width = 640;
+  real.height = 400;
+  plot::write(real, (d / "chart.png").string());
+  const Image img = read_png((d / "chart.png").string());
+  CHECK(img.width == 640);
+  CHECK(img.height == 400);
+  std::ifstream svg(d / "chart.svg");
+  std::string text((std::istreambuf_iterator<char>(svg)), std::istreambuf_iterator<char>());
+  CHECK(text.find("<svg") != std::string::npos);
+  CHECK(text.find("all failed (no data)") != std::string::npos);
+  CHECK(fs::exists(d / "chart.gp"));
+  CHECK_FALSE(fs::exists(d / "chart.png.tmp"));
+  // every series without data: axes, legend and "no data", still a picture
+  for (auto& x : real.series) x.y = {NAN, NAN, NAN, NAN};
+  real.lines.clear();
+  CHECK_NOTHROW(plot::write(real, (d / "empty.png").string()));
+  CHECK(read_png((d / "empty.png").string()).width == 640);
+  fs::remove_all(d);
+}
+
+TEST_CASE("plot: without gnuplot the sweep stops before any run and says how to install it", "[sweep][plot]") {
+  const fs::path d = fresh_dir("nognuplot");
+  fs::remove_all(d);
+  const std::string cmd = "PTP_GNUPLOT=/nonexistent/gnuplot " + std::string(PTP_BIN) +
+                          " sweep --buses pcie16 --width 64 --height 48 --quiet --out " + d.string() + " 2>&1";
+  std::FILE* p = popen(cmd.c_str(), "r");
+  REQUIRE(p);
+  std::string out;
+  char buf[512];
+  std::size_t n;
+  while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) out.append(buf, n);
+  const int st = pclose(p);
+  INFO(out);
+  CHECK(WEXITSTATUS(st) != 0);
+  CHECK(out.find("gnuplot") != std::string::npos);
+  CHECK(out.find("apt-get install gnuplot-nox") != std::string::npos);
+  CHECK_FALSE(fs::exists(d / "sweep.csv"));
 }
 
 TEST_CASE("sweep: a tiny real sweep through the binary (CSV, plots, plan)", "[sweep][slow]") {
@@ -195,10 +239,15 @@ TEST_CASE("sweep: a tiny real sweep through the binary (CSV, plots, plan)", "[sw
   // The same frame at both buses, a faster bus never slower.
   CHECK(rows[1][column(h, "fb_sha256")] == rows[2][column(h, "fb_sha256")]);
   CHECK(std::stod(rows[1][column(h, "fps")]) >= std::stod(rows[2][column(h, "fps")]));
-  for (const char* png : {"fps.png", "frame_ms.png", "triangles.png"}) {
-    const Image img = read_png((d / png).string());
+  for (const char* name : {"fps", "frame_ms", "triangles"}) {
+    const Image img = read_png((d / (std::string(name) + ".png")).string());
     CHECK(img.width == 960);
     CHECK(img.height == 600);
+    CHECK(fs::exists(d / (std::string(name) + ".svg")));
+    // drawn by gnuplot from sweep.csv itself
+    std::ifstream gp(d / (std::string(name) + ".gp"));
+    const std::string prog((std::istreambuf_iterator<char>(gp)), std::istreambuf_iterator<char>());
+    CHECK(prog.find("sweep.csv' skip 1 using (bus_x(strcol(4)))") != std::string::npos);
   }
   const auto plan = nlohmann::json::parse(std::ifstream(d / "plan.json"));
   CHECK(plan["runs"].size() == 2);
