@@ -26,8 +26,7 @@ endforeach()
 
 install(TARGETS ${PTP_PACKAGE_TARGETS} EXPORT ptpTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
-        LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
-        INCLUDES DESTINATION ${PTP_INSTALL_INCLUDEDIR})
+        LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})  # (the include directory comes with each target)
 # The public headers: everything the exported libraries' headers include, and nothing of the
 # testbenches (tb/) or of the tools that are not exported (models/cost, models/exact).
 foreach(dir hw/datapath hw/modules host models/bus models/cycle models/fast models/fb models/reference models/util
