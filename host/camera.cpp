@@ -101,6 +101,7 @@ Frame make_frame(const CameraSpec& cam, const ObjectTransform& xf, const FrameOp
   if (opt.k_max < 0 || opt.k_max > dp::K_MAX_LIMIT)
     throw Error("--max-split must lie in 0.." + std::to_string(dp::K_MAX_LIMIT));
   g.k_max = opt.k_max;
+  g.coverage_exact = opt.coverage_exact ? 1 : 0;
   // t_shift: the farthest point of the object from h must fit T (32 bits) in grid units^2.
   const double dmax = glm::length(fr.h_o) + opt.object_radius / xf.delta_l + 2.0;
   const double tmax = dmax * dmax;

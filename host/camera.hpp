@@ -33,6 +33,7 @@ struct FrameOptions {
   double near = 0.0;  // world distance along the view axis below which a vertex culls its triangle
   int k_max = 6;      // deepest Sierpinski split
   double object_radius = 0.0;  // world radius of a sphere about origin holding the object (t_shift)
+  bool coverage_exact = false; // --coverage exact: the exact edge test on the eq. (8) ray (dp::claims)
 };
 
 // Everything derived from the camera for one frame.

@@ -138,7 +138,7 @@ nlohmann::json exact_hook(const RenderOptions& opt, const host::PreparedScene& s
     exact::SampleBuffer ref = exact::render(g, fr, eo, &tm);
     nlohmann::json r = {{"variant", exact::variant_name(v)}, {"samples_hit", ref.hits()}};
     r.update(timing_json(g, tm));
-    const exact::Metrics m = exact::compare(written, ref);
+    const exact::Metrics m = exact::compare(written, ref, sc.uts.l_max);
     r["metrics_model_vs_reference"] = exact::to_json(m);
     if (v == exact::Variant::uts) r["delta_p"] = delta_p();
     diff = exact::diff_fields(written, ref);
@@ -156,7 +156,7 @@ nlohmann::json exact_hook(const RenderOptions& opt, const host::PreparedScene& s
     const exact::SampleBuffer other = exact::render(g, fr, eo, &tm);
     nlohmann::json c = {{"variant", exact::variant_name(v)}, {"written", written.source}};
     c.update(timing_json(g, tm));
-    c["metrics"] = exact::to_json(exact::compare(written, other));
+    c["metrics"] = exact::to_json(exact::compare(written, other, sc.uts.l_max));
     if (opt.reference.empty() && v == exact::Variant::uts) c["delta_p"] = delta_p();
     diff = exact::diff_fields(written, other);
     have_diff = true;

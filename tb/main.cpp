@@ -62,6 +62,10 @@ int main(int argc, char** argv) {
   render->add_option("--threads", ro.threads, "worker threads of the fast model (0: one per core)")
       ->capture_default_str();
   render->add_option("--max-split", ro.k_max, "deepest Sierpinski split k_max")->capture_default_str();
+  render->add_option("--coverage", ro.coverage,
+                     "bbox (the paper's bounding-box test, eq. 7) | exact (integer edge test on the eq. 8 ray)")
+      ->check(CLI::IsMember({"bbox", "exact"}))
+      ->capture_default_str();
   double near_opt = 0.0;
   render->add_option("--near", near_opt, "near distance, world units (default D_min/8)");
   render->add_option("--max-triangles", ro.scene.max_triangles, "refuse UTS larger than this")

@@ -121,6 +121,7 @@ RenderResult render(const RenderOptions& opt, const host::MultiScene* pre) {
   host::FrameOptions fo;
   fo.near = opt.near ? *opt.near : ms.d_min / 8.0;
   fo.k_max = opt.k_max;
+  fo.coverage_exact = opt.coverage == "exact";
   // One draw per object: its level of detail for the distance, its frame registers (h and the
   // plane normals in its own grid), and the chunks it needs (host/cull.hpp).
   struct Draw {
@@ -257,7 +258,8 @@ RenderResult render(const RenderOptions& opt, const host::MultiScene* pre) {
   if (sc.from_file)
     j["mesh_load"] = mesh_load_json(sc.load);
   j["fixed_point"] = {{"formats", formats_json()}, {"t_shift", fr.regs.t_shift}, {"k_max", fr.regs.k_max},
-                      {"l_near_raw", fr.regs.l_near}};
+                      {"l_near_raw", fr.regs.l_near}, {"coverage_exact", fr.regs.coverage_exact}};
+  j["coverage"] = fr.regs.coverage_exact ? "exact" : "bbox";
   j["near"] = fo.near;
   j["triangles_in"] = c.triangles_in;
   j["triangles_processed"] = c.triangles_processed();
@@ -305,6 +307,7 @@ RenderResult render(const RenderOptions& opt, const host::MultiScene* pre) {
   j["vertices_stage1"] = c.vertices_stage1;
   j["hits"] = c.hits;
   j["off_screen"] = c.off_screen;
+  j["exact_rejected"] = c.exact_rejected;
   j["samples_written"] = rr.fb.samples_written();
   j["samples_total"] = rr.fb.key.size();
   // Every run-time saturation of a fixed-point format, by stage (docs/robustness.md): t (eq. 10)

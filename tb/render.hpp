@@ -38,6 +38,7 @@ struct RenderOptions {
   std::string json;             // empty: no JSON file
   int threads = 0;
   int k_max = 6;
+  std::string coverage = "bbox";  // bbox (eq. 7, the paper) | exact (dp::covers_exact)
   std::optional<double> near;   // unset: D_min / 8
   std::vector<host::SceneOptions> objects;  // --scene: several objects (empty: scene/uts above)
   int levels = 1;               // levels of detail per object (level k: UTS for 2^k D_min)

@@ -136,6 +136,12 @@ TEST_CASE("cycle: bit-identical to the fast model on the default scene, N_sub 1 
   check_identical("--width 160 --height 120 --supersample 4");
 }
 
+TEST_CASE("cycle: bit-identical to the fast model in exact coverage mode, N_sub 1, 4 and 16", "[cycle][identical][issue13]") {
+  check_identical("--width 160 --height 120 --supersample 1 --coverage exact");
+  check_identical("--width 160 --height 120 --supersample 4 --coverage exact");
+  check_identical("--width 64 --height 48 --supersample 16 --coverage exact");
+}
+
 TEST_CASE("cycle: bit-identical on the Stanford bunny, N_sub 1 and 4", "[cycle][identical][mesh]") {
   check_identical("--width 160 --height 120 --supersample 1 " + mesh("stanford_bunny.obj"));
   check_identical("--width 160 --height 120 --supersample 4 " + mesh("stanford_bunny.obj"));

@@ -162,3 +162,51 @@ TEST_CASE("cycle forms: the frame buffer's 2 x 2 banking maps every tile one to 
   CHECK(fb_pack(ptp::dp::FB_EMPTY) == FB_WORD_EMPTY);
   CHECK(FB_RAM_BITS == (uint64_t(1) << 20) * 62);
 }
+
+TEST_CASE("cycle forms: child_index_hw equals the software form, and the 64-bit and wide paths agree",
+          "[cycle][forms][eq14][issue13]") {
+  std::mt19937_64 rng(14);
+  uint64_t wide = 0, checked = 0;
+  for (int n = 0; n < 20000; ++n) {
+    VertexState p[3];
+    const int shift = int(rng() % 30);
+    for (auto& s : p) {
+      s.l = int64_t(1 + (rng() >> (21 + shift)));  // up to 2^43
+      const int64_t x = int64_t(rng() % 70000) - 35000;  // sample offset from the axis (some saturate)
+      s.d_z = x * s.l + int64_t(rng() % uint64_t(s.l)) * ((rng() & 1) ? 1 : -1);
+      s.d_y = (int64_t(rng() % 2000) - 1000) * s.l + ((n & 3) ? int64_t(rng() % uint64_t(s.l)) : 0);
+      s.r[0] = s.r[1] = s.r[2] = 0;
+    }
+    const int k = int(rng() % (K_MAX_LIMIT + 1));
+    const bool fits = cover_fits64(p[0], p[1], p[2], k);
+    wide += !fits;
+    const int nn = 1 << k;
+    for (int t = 0; t < 8; ++t) {
+      const int i = int(rng() % uint64_t(nn + 1)), j = int(rng() % uint64_t(nn + 1 - i));
+      VertexFrac fs{}, fh{}, fw{};
+      const VertexIndex s = child_index_with(p[0], p[1], p[2], i, j, k, fits, &fs,
+                                             [](const VertexState& u) { return ray_index(u); });
+      const VertexIndex h = child_index_hw(p[0], p[1], p[2], i, j, k, fits, &fh);
+      const VertexIndex w = child_index_with(p[0], p[1], p[2], i, j, k, false, &fw,
+                                             [](const VertexState& u) { return ray_index(u); });  // wide path
+      REQUIRE(h.n_z == s.n_z);
+      REQUIRE(h.n_y == s.n_y);
+      REQUIRE(w.n_z == s.n_z);
+      REQUIRE(w.n_y == s.n_y);
+      auto same = [](const VertexFrac& a, const VertexFrac& b) {
+        return a.rho_z == b.rho_z && a.rho_y == b.rho_y && a.b == b.b;
+      };
+      REQUIRE(same(fh, fs));
+      if (!index_saturated(s)) {
+        REQUIRE(same(fw, fs));
+        REQUIRE(fs.rho_z >= 0);
+        REQUIRE(fs.rho_z < fs.b);
+        REQUIRE(fs.rho_y >= 0);
+        REQUIRE(fs.rho_y < fs.b);
+      }
+      ++checked;
+    }
+  }
+  INFO(checked << " grid vertices, " << wide << " parents on the wide path");
+  CHECK(wide > 100);
+}

@@ -205,8 +205,8 @@ TEST_CASE("stress: random triangles anywhere never break the accounting or the a
 
 namespace {
 // ceil((2d + l) / 2l) without saturation: the index the formats would give with unbounded width.
-int64_t exact_index(int64_t d, int64_t l) {
-  const __int128 a = __int128(2) * d + l, b = __int128(2) * l;
+int64_t exact_index(__int128 d, __int128 l) {
+  const __int128 a = 2 * d + l, b = 2 * l;
   __int128 q = a / b;  // truncates toward zero
   if (q * b < a) ++q;  // ceiling
   return int64_t(q);
@@ -247,22 +247,45 @@ TEST_CASE("stress: a saturated ray index is counted (stage index) and changes no
     counted += c.index_saturations;
     CHECK(c.t_saturations == 0);
     // The same triangle with unbounded indices, written out independently of processor.hpp's
-    // control flow: split depth by eq. (13), children on the barycentric grid, eq. (7), eq. (8).
+    // control flow: split depth by eq. (13) with the issue-13 margin (on the saturated indices, as
+    // the hardware has them), children on the barycentric grid (unrounded for the indices,
+    // child_vertex for V_vm), eq. (7), eq. (8).
     const int64_t l_vm = std::min({s[0].l, s[1].l, s[2].l});
     REQUIRE(l_vm >= g.l_near);
     const Cross cross = face_cross(v[0], v[1], v[2]);
     int kk = 0;
-    const int64_t dd = delta_d_max(s[0], s[1], s[2]);
+    __int128 dd = 0;
+    auto spread = [](int64_t a, int64_t b, int64_t c) { return __int128(std::max({a, b, c})) - std::min({a, b, c}); };
+    const bool one = spread(ix[0].n_z, ix[1].n_z, ix[2].n_z) <= 1 && spread(ix[0].n_y, ix[1].n_y, ix[2].n_y) <= 1;
+    const __int128 dl = spread(s[0].l, s[1].l, s[2].l);
+    for (int ax = 0; ax < 2; ++ax) {
+      auto d = [&](int q) { return ax ? s[q].d_y : s[q].d_z; };
+      auto nx = [&](int q) { return int64_t(ax ? ix[q].n_y : ix[q].n_z); };
+      const int64_t x = std::max({nx(0), nx(1), nx(2), 2 - nx(0), 2 - nx(1), 2 - nx(2)});
+      dd = std::max(dd, spread(d(0), d(1), d(2)) + (one ? 0 : x * dl));
+    }
     while (kk < g.k_max && (dd >> kk) >= l_vm) ++kk;
     if (cross.zero() && kk > 0) continue;  // nothing to split
     const int nn = 1 << kk;
-    auto vert = [&](int i, int j) { return child_vertex(s[0], s[1], s[2], i, j, kk); };
-    auto emit = [&](const VertexState& a, const VertexState& b, const VertexState& cc) {
+    struct Kid {
+      VertexState s;
+      __int128 dz, dy, l;
+    };
+    auto ub = [&](int64_t a, int64_t b, int64_t c, int i, int j) {
+      return __int128(a) * nn + __int128(b - a) * i + __int128(c - a) * j;
+    };
+    auto vert = [&](int i, int j) {
+      return Kid{child_vertex(s[0], s[1], s[2], i, j, kk), ub(s[0].d_z, s[1].d_z, s[2].d_z, i, j),
+                 ub(s[0].d_y, s[1].d_y, s[2].d_y, i, j), ub(s[0].l, s[1].l, s[2].l, i, j)};
+    };
+    auto emit = [&](const Kid& ka, const Kid& kb, const Kid& kc) {
+      const VertexState &a = ka.s, &b = kb.s, &cc = kc.s;
       const VertexState* t[3] = {&a, &b, &cc};
+      const Kid* kt[3] = {&ka, &kb, &kc};
       ExactIndex e[3];
       bool sat = false;
       for (int q = 0; q < 3; ++q) {
-        e[q] = {exact_index(t[q]->d_z, t[q]->l), exact_index(t[q]->d_y, t[q]->l)};
+        e[q] = {exact_index(kt[q]->dz, kt[q]->l), exact_index(kt[q]->dy, kt[q]->l)};
         sat = sat || std::llabs(e[q].z) >= INDEX_SAT || std::llabs(e[q].y) >= INDEX_SAT;
       }
       expected += sat;

@@ -22,6 +22,8 @@ struct FrameRegs {
   int32_t half_h = 0;           // H*S/2
   int32_t t_shift = 0;          // t register shift (format T)
   int32_t k_max = 0;            // deepest split (<= K_MAX_LIMIT)
+  int32_t coverage_exact = 0;   // coverage mode: 0 = the paper's bounding-box test (eq. 7, `--coverage
+                                // bbox`), 1 = the exact edge test on the eq. (8) ray (`--coverage exact`)
 };
 
 // Stage 1 result for one vertex: r = V - h and the scaled distances.
@@ -129,6 +131,41 @@ PTP_HOT int64_t delta_d_max(const VertexState& a, const VertexState& b, const Ve
   return max64(z, y);
 }
 
+// The split measure (issue 13; docs/accuracy.md "No lost sample" proves it). A (child) triangle
+// claims every ray it should by eqs. (7), (8) exactly when its half-open box [min N, max N) holds
+// at most one ray per axis, i.e. max N - min N <= 1 on both axes (span_one). Eq. (13)'s Δd_max
+// bounds lateral distances, not projections, so a child may still span two rays. Therefore:
+//   - the parent spans at most one ray per axis: eq. (13) as the paper has it (the children lie
+//     inside the parent's box, so they cannot span two rays either);
+//   - otherwise the measure M = max over axes of (Δd + X·Δl), X = max(max N, 2 - min N) >= |d/l|
+//     of every vertex and Δl = max l - min l: a child of a depth-k split then projects to less
+//     than M / (2^k l_vm) samples, so M < 2^k l_vm makes every child span at most one ray.
+// The depth is the smallest k with (measure >> k) < l_vm (split_depth). One multiplier X·Δl
+// (17 x 45 bits) and two index compares beside eq. (13)'s subtractors.
+PTP_HOT bool span_one(const VertexIndex& a, const VertexIndex& b, const VertexIndex& c) {
+  const int32_t z0 = a.n_z < b.n_z ? a.n_z : b.n_z, z1 = a.n_z < b.n_z ? b.n_z : a.n_z;
+  const int32_t y0 = a.n_y < b.n_y ? a.n_y : b.n_y, y1 = a.n_y < b.n_y ? b.n_y : a.n_y;
+  const int32_t zmin = z0 < c.n_z ? z0 : c.n_z, zmax = z1 > c.n_z ? z1 : c.n_z;
+  const int32_t ymin = y0 < c.n_y ? y0 : c.n_y, ymax = y1 > c.n_y ? y1 : c.n_y;
+  return zmax - zmin <= 1 && ymax - ymin <= 1;
+}
+
+PTP_HOT int64_t axis_measure(int64_t da, int64_t db, int64_t dc, int32_t na, int32_t nb, int32_t nc,
+                             int64_t dl) {
+  const int64_t dd = max64(da, max64(db, dc)) - min64(da, min64(db, dc));
+  const int64_t nmax = max64(na, max64(nb, nc)), nmin = min64(na, min64(nb, nc));
+  const int64_t x = max64(nmax, 2 - nmin);  // >= |d/l| of each vertex: x_i lies in (N_i - 1.5, N_i - 0.5]
+  return dd + x * dl;                       // < 2^60 + 2^15 * 2^45 < 2^61
+}
+
+PTP_HOT int64_t split_measure(const VertexState& a, const VertexState& b, const VertexState& c,
+                              const VertexIndex& ia, const VertexIndex& ib, const VertexIndex& ic) {
+  if (span_one(ia, ib, ic)) return delta_d_max(a, b, c);
+  const int64_t dl = max64(a.l, max64(b.l, c.l)) - min64(a.l, min64(b.l, c.l));
+  return max64(axis_measure(a.d_z, b.d_z, c.d_z, ia.n_z, ib.n_z, ic.n_z, dl),
+               axis_measure(a.d_y, b.d_y, c.d_y, ia.n_y, ib.n_y, ic.n_y, dl));
+}
+
 PTP_HOT int split_depth(int64_t delta_d, int64_t l_vm, int k_max, bool* limited) {
   int k = 0;
   while (k < k_max && (delta_d >> k) >= l_vm) ++k;
@@ -158,6 +195,127 @@ PTP_HOT VertexState child_vertex(const VertexState& a, const VertexState& b, con
   s.d_z = bary(a.d_z, b.d_z, c.d_z, i, j, k);
   s.d_y = bary(a.d_y, b.d_y, c.d_y, i, j, k);
   return s;
+}
+
+// ---- The children's coverage: exact grid points of the parent (issue 13) -----------------------
+// child_vertex rounds l, d_z, d_y once (floor), which moves the children's outer edges off the
+// parent's: slivers between a split triangle and its neighbour could hold a ray. For the
+// coverage decisions (eqs. 4, 6, 7, 8 and the exact test) the splitter instead keeps the k extra
+// bits: D = d_a n + (d_b - d_a) i + (d_c - d_a) j and L likewise, n = 2^k, unrounded. D / L is the
+// projection of the exact point of the parent's plane, so the children tile the parent exactly
+// and share its edges with the neighbours (docs/accuracy.md). r, and the l that picks V_vm
+// (eq. 9), stay as child_vertex makes them. Only adds and shifts; the words are k bits wider.
+//
+// The per-vertex position between rays, for the exact test: the remainders of eqs. (4), (6),
+// rho = N b - (2d + l) in [0, b), b = 2l, when N does not saturate (a divider's by-product).
+struct VertexFrac {
+  int64_t rho_z, rho_y, b;
+};
+// For a strip vertex (l < 2^45 and |2d + l| < 2^61 by the formats: no overflow).
+PTP_HOT VertexFrac vertex_frac(const VertexState& s, const VertexIndex& n) {
+  const int64_t b = 2 * s.l;
+  return {int64_t(n.n_z) * b - (2 * s.d_z + s.l), int64_t(n.n_y) * b - (2 * s.d_y + s.l), b};
+}
+
+// ceil(a / b) saturated to ±INDEX_SAT for wide words (b > 0): the same function as ceil_div_sat.
+// ceil(a/b) > SAT exactly when a > SAT b, and <= -SAT exactly when a <= -SAT b.
+PTP_HOT int32_t ceil_div_sat_wide(__int128 a, __int128 b) {
+  const __int128 lim = __int128(INDEX_SAT) * b;
+  if (a > lim) return INDEX_SAT;
+  if (a <= -lim) return -INDEX_SAT;
+  __int128 q = a / b;  // truncates toward zero; |q| <= INDEX_SAT
+  q += (q * b < a) ? 1 : 0;
+  return int32_t(q);
+}
+
+// The 64-bit path applies when every unrounded value keeps ceil_div_sat's preconditions
+// (|2D + L| < 2^62, 2L < 2^47): max |d| << k < 2^60 and max l << k < 2^45. One compare per split.
+PTP_HOT bool cover_fits64(const VertexState& a, const VertexState& b, const VertexState& c, int k) {
+  const int64_t d = max64(max64(abs64(a.d_z), abs64(b.d_z)), max64(abs64(c.d_z), max64(abs64(a.d_y),
+                          max64(abs64(b.d_y), abs64(c.d_y)))));
+  const int64_t l = max64(a.l, max64(b.l, c.l));
+  return (d >> (60 - k)) == 0 && (l >> (45 - k)) == 0;
+}
+
+PTP_HOT int64_t bary_exact64(int64_t a, int64_t b, int64_t c, int i, int j, int k) {
+  return a * (int64_t(1) << k) + (b - a) * i + (c - a) * j;  // |.| < 2^60 when cover_fits64
+}
+PTP_HOT __int128 bary_exact(int64_t a, int64_t b, int64_t c, int i, int j, int k) {
+  return __int128(a) * (int64_t(1) << k) + __int128(b - a) * i + __int128(c - a) * j;
+}
+
+// Ray indices (and, when frac is given, the remainders) of grid vertex (i, j) of a depth-k split.
+// `ceil_index` is the index divider (ray_index: the software form, ray_index_hw: the hardware form).
+template <class Divider>
+PTP_HOT VertexIndex child_index_with(const VertexState& a, const VertexState& b, const VertexState& c, int i, int j,
+                                     int k, bool fits64, VertexFrac* frac, Divider ceil_index) {
+  if (fits64) {
+    VertexState u;
+    u.l = bary_exact64(a.l, b.l, c.l, i, j, k);
+    u.d_z = bary_exact64(a.d_z, b.d_z, c.d_z, i, j, k);
+    u.d_y = bary_exact64(a.d_y, b.d_y, c.d_y, i, j, k);
+    const VertexIndex n = ceil_index(u);
+    if (frac) *frac = vertex_frac(u, n);
+    return n;
+  }
+  const __int128 l = bary_exact(a.l, b.l, c.l, i, j, k);  // < 2^53
+  const __int128 az = 2 * bary_exact(a.d_z, b.d_z, c.d_z, i, j, k) + l;
+  const __int128 ay = 2 * bary_exact(a.d_y, b.d_y, c.d_y, i, j, k) + l;
+  const VertexIndex n{ceil_div_sat_wide(az, 2 * l), ceil_div_sat_wide(ay, 2 * l)};
+  if (frac) *frac = {int64_t(__int128(n.n_z) * (2 * l) - az), int64_t(__int128(n.n_y) * (2 * l) - ay), int64_t(2 * l)};
+  return n;
+}
+
+// ---- Exact coverage (`--coverage exact`, issue 13) ---------------------------------------------
+// A (child) triangle whose box spans at most one ray per axis has one candidate, the eq. (8) ray
+// p. It passes through the triangle T under the tie rule "p belongs to T when p + ε(1, δ) lies in
+// T for all small ε > 0, δ infinitesimally smaller" (ties go to the triangle on the +Z side, on a
+// horizontal edge to the one on the +Y side): a ray on an edge shared by two triangles is then
+// claimed exactly once, a ray on a shared vertex by exactly one triangle of the fan.
+// With a_q = (p - V_q) = (A_q, B_q) / b_q, A_q = rho_z - b_q (N_z,q - N_z(p)) (the remainder, or
+// the remainder less b: |A_q| <= b_q < 2^54), the edge function of edge q -> q' at p has the sign
+// of A_q B_q' - A_q' B_q (two 54 x 54 products). Inside: all nonzero edge signs equal (that sign
+// is the projected winding); an edge through p (sign 0) admits p only if (1, δ) points into T:
+// with e = V_q' - V_q, s (-e_y) > 0, or e_y = 0 and s e_x > 0 (two more products, only on a tie).
+// precondition: span_one of the three indices, p = ray_of, no index saturated.
+PTP_HOT int sign128(__int128 x) { return (x > 0) - (x < 0); }
+
+PTP_HOT bool covers_exact(const VertexIndex* n[3], const VertexFrac* f[3], const VertexIndex& p) {
+  __int128 A[3], B[3], W[3];
+  for (int q = 0; q < 3; ++q) {
+    A[q] = __int128(f[q]->rho_z) - __int128(f[q]->b) * (n[q]->n_z - p.n_z);
+    B[q] = __int128(f[q]->rho_y) - __int128(f[q]->b) * (n[q]->n_y - p.n_y);
+    W[q] = f[q]->b;
+  }
+  int e[3];
+  int s = 0;
+  bool outside = false;
+  for (int q = 0; q < 3; ++q) {
+    const int r = q == 2 ? 0 : q + 1;
+    e[q] = sign128(A[q] * B[r] - A[r] * B[q]);
+    outside = outside || (e[q] != 0 && s != 0 && e[q] != s);
+    s = s == 0 ? e[q] : s;
+  }
+  if (outside || s == 0) return false;  // outside, or p on all three edge lines (zero area)
+  bool ok = true;
+  for (int q = 0; q < 3; ++q) {
+    const int r = q == 2 ? 0 : q + 1;
+    if (e[q] == 0) {  // p on the line of edge q -> r: e = V_r - V_q = a_q - a_r
+      const int ey = sign128(B[q] * W[r] - B[r] * W[q]);
+      const int ex = sign128(A[q] * W[r] - A[r] * W[q]);
+      ok = ok && (s * -ey > 0 || (ey == 0 && s * ex > 0));
+    }
+  }
+  return ok;
+}
+
+// The claim of one (child) triangle once eq. (7) holds and its eq. (8) ray p is on screen: the
+// bounding-box test claims p; the exact mode claims it only if p passes through the triangle.
+// A box spanning more than one ray per axis (a split stopped by k_max, or a saturated index) has
+// no single candidate: there the exact mode keeps the box's claim (counted as split_limited).
+PTP_HOT bool claims(const FrameRegs& g, const VertexIndex* n[3], const VertexFrac* f[3], const VertexIndex& p) {
+  if (!g.coverage_exact || !span_one(*n[0], *n[1], *n[2])) return true;
+  return covers_exact(n, f, p);
 }
 
 // Child triangles of a depth-k split, as corner indices into the barycentric vertex grid.

@@ -34,6 +34,14 @@ PTP_HOT VertexIndex ray_index_hw(const VertexState& s) {
   return {ceil_div_sat_hw(2 * s.d_z + s.l, b), ceil_div_sat_hw(2 * s.d_y + s.l, b)};
 }
 
+// Indices and remainders of a split grid vertex from the unrounded grid point (dp::child_index_with
+// with the hardware divider; the remainder is the divider's). Always computed: the remainders
+// cost nothing beyond the divider.
+PTP_HOT VertexIndex child_index_hw(const VertexState& a, const VertexState& b, const VertexState& c, int i, int j,
+                                   int k, bool fits64, VertexFrac* frac) {
+  return child_index_with(a, b, c, i, j, k, fits64, frac, [](const VertexState& u) { return ray_index_hw(u); });
+}
+
 // Eq. (13): the smallest k with (delta_d >> k) < l_vm, capped at k_max. precondition:
 // 0 <= k_max <= K_MAX_LIMIT (the frame set-up's bound on the register). In RTL: K_MAX_LIMIT
 // shifted compares side by side and a priority encoder.

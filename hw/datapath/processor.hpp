@@ -3,6 +3,8 @@
 // The fast model calls process_triangle in a loop; the TLM model calls it behind its bus model;
 // the SystemC modules call the same stage functions of datapath.hpp one stage per module.
 #include <cstdint>
+#include <type_traits>
+#include <utility>
 #include <vector>
 
 #include "hw/datapath/datapath.hpp"
@@ -22,6 +24,7 @@ struct Counters {
   uint64_t split_children = 0;     // children the splits produced (4^k each)
   uint64_t off_screen = 0;         // eq. (7) held but the ray is outside the screen
   uint64_t hits = 0;               // eq. (7) held on screen: one frame-buffer write each
+  uint64_t exact_rejected = 0;     // --coverage exact: eq. (7) held on screen, the ray misses the triangle
   uint64_t t_saturations = 0;      // t exceeded format T (an overflow, stage "t")
   uint64_t index_saturations = 0;  // (child) triangles reaching eq. (7) with a saturated N_z/N_y
                                    // (stage "index"; exact: no decision changes)
@@ -48,6 +51,7 @@ struct Counters {
     split_children += o.split_children;
     off_screen += o.off_screen;
     hits += o.hits;
+    exact_rejected += o.exact_rejected;
     t_saturations += o.t_saturations;
     index_saturations += o.index_saturations;
     vertices_stage1 += o.vertices_stage1;
@@ -63,12 +67,16 @@ struct Counters {
 struct SplitScratch {
   std::vector<VertexState> s;
   std::vector<VertexIndex> idx;
-  SplitScratch() : s(grid_vertex_count(K_MAX_LIMIT)), idx(grid_vertex_count(K_MAX_LIMIT)) {}
+  std::vector<VertexFrac> frac;  // the remainders of the unrounded grid points (exact coverage only)
+  SplitScratch()
+      : s(grid_vertex_count(K_MAX_LIMIT)), idx(grid_vertex_count(K_MAX_LIMIT)), frac(grid_vertex_count(K_MAX_LIMIT)) {}
 };
 
-// Stages 3-5 for one (child) triangle: fact, ray, t, address, write.
+// Stages 3-5 for one (child) triangle: fact, ray, address, the claim (dp::claims: the exact test in
+// exact mode), t, write. f: the vertices' remainders (read only in exact mode).
 // The normal code is formed from the cross product on the first write of a triangle (it is the
-// same for all its children).
+// same for all its children). A sink with a member probe(const VertexState&) is told V_vm of each
+// write before it (models/exact's δ_P uses it).
 struct LazyNormal {
   const Cross& cross;
   uint32_t code = 0;
@@ -78,20 +86,28 @@ struct LazyNormal {
   }
 };
 
+template <class S, class = void>
+struct HasProbe : std::false_type {};
+template <class S>
+struct HasProbe<S, decltype(std::declval<S&>().probe(std::declval<const VertexState&>()))> : std::true_type {};
+
 template <class Sink>
 PTP_HOT void emit_triangle(const FrameRegs& g, const VertexState* s[3], const VertexIndex& ia,
-                           const VertexIndex& ib, const VertexIndex& ic, LazyNormal& normal,
-                           Counters& n, Sink& sink) {
+                           const VertexIndex& ib, const VertexIndex& ic, const VertexFrac* f[3],
+                           LazyNormal& normal, Counters& n, Sink& sink) {
   if (!intersects(ia, ib, ic)) return;
   const VertexIndex ray = ray_of(ia, ib, ic);
   uint32_t addr;
   if (!fb_address(g, ray, &addr)) { ++n.off_screen; return; }
+  const VertexIndex* ix[3] = {&ia, &ib, &ic};
+  if (!claims(g, ix, f, ray)) { ++n.exact_rejected; return; }
   const int m = nearest_vertex(*s[0], *s[1], *s[2]);
   bool sat;
   const uint32_t t = t_param(*s[m], g.t_shift, &sat);
   if (sat) ++n.t_saturations;
   ++n.hits;
   n.normals_coded += normal.code == 0;
+  if constexpr (HasProbe<Sink>::value) sink.probe(*s[m]);
   sink(addr, fb_key(t, normal.get()));
 }
 
@@ -118,11 +134,14 @@ __attribute__((noinline)) void split_triangle(const FrameRegs& g, const VertexSt
   if (k > n.max_depth) n.max_depth = k;
   const int nn = 1 << k;
   bool grid_saturated = false;  // one flag per grid vertex: the child loop stays as it was
+  const bool fits = cover_fits64(sa, sb, sc, k);
+  const bool exact = g.coverage_exact != 0;
+  auto divider = [](const VertexState& u) { return ray_index(u); };
   for (int j = 0; j <= nn; ++j)
     for (int i = 0; i + j <= nn; ++i) {
       const int q = grid_vertex(i, j, k);
       scratch.s[q] = child_vertex(sa, sb, sc, i, j, k);
-      scratch.idx[q] = ray_index(scratch.s[q]);
+      scratch.idx[q] = child_index_with(sa, sb, sc, i, j, k, fits, exact ? &scratch.frac[q] : nullptr, divider);
       grid_saturated |= index_saturated(scratch.idx[q]);
     }
   n.vertices_stage1 += uint64_t(grid_vertex_count(k));
@@ -132,11 +151,13 @@ __attribute__((noinline)) void split_triangle(const FrameRegs& g, const VertexSt
     for (int i = 0; i + j < nn; ++i) {
       const int p0 = grid_vertex(i, j, k), p1 = grid_vertex(i + 1, j, k), p2 = grid_vertex(i, j + 1, k);
       const VertexState* up[3] = {&scratch.s[p0], &scratch.s[p1], &scratch.s[p2]};
-      emit_triangle(g, up, scratch.idx[p0], scratch.idx[p1], scratch.idx[p2], code, n, sink);
+      const VertexFrac* fu[3] = {&scratch.frac[p0], &scratch.frac[p1], &scratch.frac[p2]};
+      emit_triangle(g, up, scratch.idx[p0], scratch.idx[p1], scratch.idx[p2], fu, code, n, sink);
       if (i + j + 1 < nn) {
         const int p3 = grid_vertex(i + 1, j + 1, k);
         const VertexState* dn[3] = {&scratch.s[p1], &scratch.s[p3], &scratch.s[p2]};
-        emit_triangle(g, dn, scratch.idx[p1], scratch.idx[p3], scratch.idx[p2], code, n, sink);
+        const VertexFrac* fd[3] = {&scratch.frac[p1], &scratch.frac[p3], &scratch.frac[p2]};
+        emit_triangle(g, dn, scratch.idx[p1], scratch.idx[p3], scratch.idx[p2], fd, code, n, sink);
       }
     }
   if (__builtin_expect(grid_saturated, 0)) n.index_saturations += count_saturated_children(scratch, k);
@@ -155,7 +176,7 @@ PTP_HOT void process_triangle_uncounted(const FrameRegs& g, const int32_t* va, c
   const int64_t l_vm = min64(sa.l, min64(sb.l, sc.l));
   if (l_vm < g.l_near) { ++n.culled_near; return; }
   bool limited;
-  const int k = split_depth(delta_d_max(sa, sb, sc), l_vm, g.k_max, &limited);
+  const int k = split_depth(split_measure(sa, sb, sc, ia, ib, ic), l_vm, g.k_max, &limited);
   if (k == 0) {
     // The normal unit runs beside stages 3-4; its zero flag (degenerate triangle) only matters
     // when a write would happen, so it is looked at only then.
@@ -168,7 +189,14 @@ PTP_HOT void process_triangle_uncounted(const FrameRegs& g, const int32_t* va, c
     if (cross.zero()) { ++n.culled_degenerate; return; }
     LazyNormal code{cross};
     const VertexState* s[3] = {&sa, &sb, &sc};
-    emit_triangle(g, s, ia, ib, ic, code, n, sink);
+    VertexFrac fr[3];
+    if (g.coverage_exact) {
+      fr[0] = vertex_frac(sa, ia);
+      fr[1] = vertex_frac(sb, ib);
+      fr[2] = vertex_frac(sc, ic);
+    }
+    const VertexFrac* f[3] = {&fr[0], &fr[1], &fr[2]};
+    emit_triangle(g, s, ia, ib, ic, f, code, n, sink);
     return;
   }
   const Cross cross = face_cross(va, vb, vc);

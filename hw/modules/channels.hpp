@@ -143,6 +143,9 @@ inline bool operator==(const dp::VertexState& a, const dp::VertexState& b) {
   return a.r[0] == b.r[0] && a.r[1] == b.r[1] && a.r[2] == b.r[2] && a.l == b.l && a.d_z == b.d_z &&
          a.d_y == b.d_y;
 }
+inline bool operator==(const dp::VertexFrac& a, const dp::VertexFrac& b) {
+  return a.rho_z == b.rho_z && a.rho_y == b.rho_y && a.b == b.b;
+}
 inline bool operator==(const dp::VertexIndex& a, const dp::VertexIndex& b) {
   return a.n_z == b.n_z && a.n_y == b.n_y;
 }
@@ -188,10 +191,11 @@ inline void sc_trace(sc_core::sc_trace_file* tf, const SplitHeader& x, const std
 struct TriLane {  // one (child) triangle in the parent's winding order
   dp::VertexState s[3]{};
   dp::VertexIndex idx[3]{};
+  dp::VertexFrac f[3]{};  // the index dividers' remainders (read by the exact coverage test only)
 };
 inline bool operator==(const TriLane& a, const TriLane& b) {
   return a.s[0] == b.s[0] && a.s[1] == b.s[1] && a.s[2] == b.s[2] && a.idx[0] == b.idx[0] && a.idx[1] == b.idx[1] &&
-         a.idx[2] == b.idx[2];
+         a.idx[2] == b.idx[2] && a.f[0] == b.f[0] && a.f[1] == b.f[1] && a.f[2] == b.f[2];
 }
 inline std::ostream& operator<<(std::ostream& o, const TriLane& x) {
   return o << "TriLane{N=(" << x.idx[0].n_z << "," << x.idx[0].n_y << ")(" << x.idx[1].n_z << "," << x.idx[1].n_y
@@ -207,6 +211,7 @@ inline void sc_trace(sc_core::sc_trace_file* tf, const TriLane& x, const std::st
 // --- t/normal unit -> intersection-fact comparator ----------------------------------------------
 struct TLane {
   dp::VertexIndex idx[3]{};
+  dp::VertexFrac f[3]{};  // remainders for the exact coverage test
   uint32_t t = 0;
   bool sat = false;  // t saturated (format T)
 };
@@ -220,7 +225,8 @@ struct TBundle {
   TLane lane[LANES]{};
 };
 inline bool operator==(const TLane& a, const TLane& b) {
-  return a.idx[0] == b.idx[0] && a.idx[1] == b.idx[1] && a.idx[2] == b.idx[2] && a.t == b.t && a.sat == b.sat;
+  return a.idx[0] == b.idx[0] && a.idx[1] == b.idx[1] && a.idx[2] == b.idx[2] && a.f[0] == b.f[0] && a.f[1] == b.f[1] &&
+         a.f[2] == b.f[2] && a.t == b.t && a.sat == b.sat;
 }
 // Bundles compare equal when everything a consumer may look at is equal: the flags and the valid
 // lanes (what an invalid lane holds is not part of the value), so a write that changes only dead

@@ -4,7 +4,9 @@
 //     an unsplit triangle with a zero cross product is culled as degenerate (processor.hpp looks
 //     at the zero flag only here, when a write would happen);
 //     otherwise eq. (8) gives the ray (dp::ray_of) and dp::fb_address its sample: off screen it is
-//     counted and dropped, on screen it is a hit and becomes a write of dp::fb_key(t, code).
+//     counted and dropped; on screen dp::claims decides (always in bbox mode; in exact mode the
+//     edge test dp::covers_exact on the remainders: rejected rays are counted as exact_rejected),
+//     and a claimed ray is a hit and becomes a write of dp::fb_key(t, code).
 // Bundles without a write are not passed on. The handshake is the shared stage wrapper (stage.hpp).
 #include <systemc>
 
@@ -20,12 +22,12 @@ struct FactUnit : Stage<FactUnit<LANES>> {
   sc_core::sc_out<WBundle<LANES>> out_data;
 
   // status registers
-  uint64_t culled_degenerate = 0, off_screen = 0, hits = 0, t_saturations = 0;
+  uint64_t culled_degenerate = 0, off_screen = 0, hits = 0, t_saturations = 0, exact_rejected = 0;
   uint64_t index_saturations = 0;  // lanes arriving with a saturated N_z/N_y (stage "index")
 
   explicit FactUnit(sc_core::sc_module_name n) : Stage<FactUnit<LANES>>(n) {}
 
-  void reset_block() { culled_degenerate = off_screen = hits = t_saturations = index_saturations = 0; }
+  void reset_block() { culled_degenerate = off_screen = hits = t_saturations = index_saturations = exact_rejected = 0; }
   void latch() { hold_ = in_data.read(); }
   // Returns whether the bundle produced a write (or carries the end of the pass).
   bool accept(bool from_skid) {
@@ -44,7 +46,13 @@ struct FactUnit : Stage<FactUnit<LANES>> {
           } else {
             const dp::VertexIndex ray = dp::ray_of(l.idx[0], l.idx[1], l.idx[2]);
             uint32_t addr = 0;
-            if (dp::fb_address(g, ray, &addr)) {
+            const dp::VertexIndex* ix[3] = {&l.idx[0], &l.idx[1], &l.idx[2]};
+            const dp::VertexFrac* fx[3] = {&l.f[0], &l.f[1], &l.f[2]};
+            if (!dp::fb_address(g, ray, &addr)) {
+              if (cnt) ++off_screen;
+            } else if (!dp::claims(g, ix, fx, ray)) {
+              if (cnt) ++exact_rejected;
+            } else {
               if (cnt) {
                 ++hits;
                 if (l.sat) ++t_saturations;
@@ -52,8 +60,6 @@ struct FactUnit : Stage<FactUnit<LANES>> {
               o_.addr[q] = addr;
               o_.key[q] = dp::fb_key(l.t, x.code);
               o_.mask |= 1u << q;
-            } else if (cnt) {
-              ++off_screen;
             }
           }
         }

@@ -7,13 +7,15 @@
 // bit (the rule of hw/datapath/decoder.hpp), so every triangle keeps the mesh's winding.
 //
 // Per triangle, in the order of dp::process_triangle (so the counters match the fast model):
-//   near cull (l_vm < l_near) -> split depth k (eq. 13, dp::split_depth_hw) -> face cross product
+//   near cull (l_vm < l_near) -> split depth k (eq. 13 with the issue-13 margin: dp::split_measure,
+//   dp::split_depth_hw) -> face cross product
 //   (the normal block's multiplier half, from the grid vertices, in parallel with stage 1);
 //   k = 0: the triangle goes on as lane 0 of a bundle (its degenerate check comes in the
 //          intersection-fact block, where processor.hpp makes it: only if eq. 7 holds);
 //   k > 0: a zero cross product culls it as degenerate (nothing to split), otherwise the 4^k
-//          children (eq. 14, dp::child_vertex composed k times, one floor) leave LANES per clock,
-//          each lane with its three child vertices' indices (eqs. 4, 6, dp::ray_index_hw).
+//          children (eq. 14, dp::child_vertex composed k times, one floor, for r and V_vm) leave
+//          LANES per clock, each lane with its three child vertices' indices and remainders from
+//          the unrounded grid points (eqs. 4, 6, dp::child_index_hw).
 // While children are issued the block takes no new vertex (one may wait in the skid buffer).
 // The handshake is the shared stage wrapper (stage.hpp); the child-corner pattern, the child order
 // and the swap rule are dp::child_corners, dp::next_child and dp::step_slots.
@@ -81,6 +83,7 @@ struct Splitter : Stage<Splitter<LANES>> {
   dp::Cross cross_{{0, 0, 0}};
   int k_ = 0, n_ = 1, ci_ = 0, cj_ = 0;
   bool cdown_ = false, busy_ = false;
+  bool fits_ = true;  // the unrounded grid points fit 64-bit words (dp::cover_fits64)
 
   // LANES children (or what is left) into the output register.
   void emit_children() {
@@ -93,7 +96,7 @@ struct Splitter : Stage<Splitter<LANES>> {
         TriLane lane;
         for (int c = 0; c < 3; ++c) {
           lane.s[c] = dp::child_vertex(pa_, pb_, pc_, ci[c], cj[c], k_);
-          lane.idx[c] = dp::ray_index_hw(lane.s[c]);
+          lane.idx[c] = dp::child_index_hw(pa_, pb_, pc_, ci[c], cj[c], k_, fits_, &lane.f[c]);
         }
         out_lane[q].write(lane);
         h.mask |= 1u << q;
@@ -113,7 +116,7 @@ struct Splitter : Stage<Splitter<LANES>> {
       return false;
     }
     bool limited = false;
-    const int k = dp::split_depth_hw(dp::delta_d_max(a.s, b.s, c.s), l_vm, g.k_max, &limited);
+    const int k = dp::split_depth_hw(dp::split_measure(a.s, b.s, c.s, a.idx, b.idx, c.idx), l_vm, g.k_max, &limited);
     const dp::Cross cross = dp::face_cross(a.v, b.v, c.v);
     if (k == 0) {
       TriLane lane;
@@ -123,6 +126,11 @@ struct Splitter : Stage<Splitter<LANES>> {
       lane.idx[0] = a.idx;
       lane.idx[1] = b.idx;
       lane.idx[2] = c.idx;
+      if (g.coverage_exact) {  // the index unit's remainders (here recomputed from d, l and N)
+        lane.f[0] = dp::vertex_frac(a.s, a.idx);
+        lane.f[1] = dp::vertex_frac(b.s, b.idx);
+        lane.f[2] = dp::vertex_frac(c.s, c.idx);
+      }
       out_lane[0].write(lane);
       SplitHeader h;
       h.mask = 1;
@@ -142,6 +150,7 @@ struct Splitter : Stage<Splitter<LANES>> {
       split_children += uint64_t(dp::child_count(k));
       split_vertices += uint64_t(dp::grid_vertex_count(k));
     }
+    fits_ = dp::cover_fits64(a.s, b.s, c.s, k);
     pa_ = a.s;
     pb_ = b.s;
     pc_ = c.s;

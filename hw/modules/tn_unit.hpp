@@ -4,7 +4,7 @@
 //             t = |h V_vm|^2 >> t_shift with its saturation flag (eq. 10, dp::t_param);
 //   per bundle: the packed face normal of the parent (dp::normal_code, the shifter half of the
 //             normal block; the cross product came from the splitter) and its zero flag.
-// The position indices ride along unchanged to the intersection-fact block. The handshake is the
+// The position indices and their remainders ride along unchanged to the intersection-fact block. The handshake is the
 // shared stage wrapper (stage.hpp).
 #include <systemc>
 
@@ -46,6 +46,7 @@ struct TNUnit : Stage<TNUnit<LANES>> {
         o_.lane[q].idx[0] = x.idx[0];
         o_.lane[q].idx[1] = x.idx[1];
         o_.lane[q].idx[2] = x.idx[2];
+        for (int c = 0; c < 3; ++c) o_.lane[q].f[c] = x.f[c];
       }
     }
     out_data.write(o_);

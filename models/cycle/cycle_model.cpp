@@ -406,6 +406,7 @@ struct Bench : BenchBase {
       n.split_children += x.splitter.split_children;
       n.off_screen += x.fact.off_screen;
       n.hits += x.fact.hits;
+      n.exact_rejected += x.fact.exact_rejected;
       n.t_saturations += x.fact.t_saturations;
       n.index_saturations += x.fact.index_saturations;
       n.vertices_stage1 += x.vertex.vertices + x.splitter.split_vertices;

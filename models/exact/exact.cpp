@@ -445,57 +445,22 @@ FrameBuffer to_fb(const SampleBuffer& sb, const FrameBuffer& like, const glm::dm
 
 // ---- δ_P ------------------------------------------------------------------------------------------
 namespace {
-// r of the nearest vertex of the write the datapath made at `addr` with key `key` for the triangle
-// whose stage-1 states are sa, sb, sc (the splitter's children enumerated as dp::split_triangle
-// does, every decision by the datapath's own functions).
-bool find_vm(const dp::FrameRegs& g, const dp::VertexState& sa, const dp::VertexState& sb, const dp::VertexState& sc,
-             uint32_t addr, uint64_t key, dp::SplitScratch& scratch, int64_t out[3]) {
-  const int64_t l_vm = dp::min64(sa.l, dp::min64(sb.l, sc.l));
-  bool limited;
-  const int k = dp::split_depth(dp::delta_d_max(sa, sb, sc), l_vm, g.k_max, &limited);
-  const uint32_t want_t = dp::fb_key_t(key);
-  auto try_child = [&](const dp::VertexState* s[3], const dp::VertexIndex& ia, const dp::VertexIndex& ib,
-                       const dp::VertexIndex& ic) {
-    if (!dp::intersects(ia, ib, ic)) return false;
-    uint32_t a;
-    if (!dp::fb_address(g, dp::ray_of(ia, ib, ic), &a) || a != addr) return false;
-    const int m = dp::nearest_vertex(*s[0], *s[1], *s[2]);
-    bool sat;
-    if (dp::t_param(*s[m], g.t_shift, &sat) != want_t) return false;
-    for (int q = 0; q < 3; ++q) out[q] = s[m]->r[q];
-    return true;
-  };
-  if (k == 0) {
-    const dp::VertexState* s[3] = {&sa, &sb, &sc};
-    return try_child(s, dp::ray_index(sa), dp::ray_index(sb), dp::ray_index(sc));
-  }
-  const int nn = 1 << k;
-  for (int j = 0; j <= nn; ++j)
-    for (int i = 0; i + j <= nn; ++i) {
-      const int q = dp::grid_vertex(i, j, k);
-      scratch.s[q] = dp::child_vertex(sa, sb, sc, i, j, k);
-      scratch.idx[q] = dp::ray_index(scratch.s[q]);
-    }
-  for (int j = 0; j < nn; ++j)
-    for (int i = 0; i + j < nn; ++i) {
-      const int p0 = dp::grid_vertex(i, j, k), p1 = dp::grid_vertex(i + 1, j, k), p2 = dp::grid_vertex(i, j + 1, k);
-      const dp::VertexState* up[3] = {&scratch.s[p0], &scratch.s[p1], &scratch.s[p2]};
-      if (try_child(up, scratch.idx[p0], scratch.idx[p1], scratch.idx[p2])) return true;
-      if (i + j + 1 < nn) {
-        const int p3 = dp::grid_vertex(i + 1, j + 1, k);
-        const dp::VertexState* dn[3] = {&scratch.s[p1], &scratch.s[p3], &scratch.s[p2]};
-        if (try_child(dn, scratch.idx[p1], scratch.idx[p3], scratch.idx[p2])) return true;
-      }
-    }
-  return false;
-}
+// The datapath's writes of one triangle with V_vm of each: dp::emit_triangle tells a sink with a
+// probe() member the nearest vertex before each write, so every decision is the datapath's own.
+struct ProbeSink {
+  std::vector<std::pair<uint32_t, uint64_t>>& writes;
+  std::vector<std::array<int64_t, 3>>& vm;
+  void probe(const dp::VertexState& s) { vm.push_back({s.r[0], s.r[1], s.r[2]}); }
+  void operator()(uint32_t addr, uint64_t key) { writes.emplace_back(addr, key); }
+};
 }  // namespace
 
 struct TriangleProbe::Impl {
   const host::Frame& fr;
-  dp::SplitScratch scratch, scratch2;
+  dp::SplitScratch scratch;
   dp::Counters n;
   std::vector<std::pair<uint32_t, uint64_t>> writes;
+  std::vector<std::array<int64_t, 3>> vm;
   double hq[3];
   explicit Impl(const host::Frame& f) : fr(f) {
     const double frac = std::ldexp(1.0, -dp::R.frac_bits);
@@ -519,13 +484,13 @@ void TriangleProbe::run(const std::array<std::array<int32_t, 3>, 3>& tri, std::v
     ix[k] = s[k].l >= g.l_near ? dp::ray_index(s[k]) : dp::VertexIndex{0, 0};  // as dp::load_vertex
   }
   L.writes.clear();
-  auto sink = [&](uint32_t addr, uint64_t key) { L.writes.emplace_back(addr, key); };
+  L.vm.clear();
+  ProbeSink sink{L.writes, L.vm};
   dp::process_triangle(g, v[0], v[1], v[2], s[0], s[1], s[2], ix[0], ix[1], ix[2], L.scratch, L.n, sink);
   const double frac = std::ldexp(1.0, -dp::R.frac_bits);
-  for (const auto& w : L.writes) {
-    int64_t r[3];
-    if (!find_vm(g, s[0], s[1], s[2], w.first, w.second, L.scratch2, r))
-      throw Error("delta_p: a datapath write could not be traced to its nearest vertex (internal error)");
+  for (std::size_t wi = 0; wi < L.writes.size(); ++wi) {
+    const auto& w = L.writes[wi];
+    const std::array<int64_t, 3>& r = L.vm[wi];
     ProbeWrite pw;
     pw.addr = w.first;
     pw.key = w.second;

@@ -113,13 +113,14 @@ std::vector<uint8_t> coverage_edges(const std::vector<uint8_t>& hit, int w, int 
   return e;
 }
 
-Metrics compare(const SampleBuffer& a, const SampleBuffer& b) {
+Metrics compare(const SampleBuffer& a, const SampleBuffer& b, double l_max) {
   if (a.width != b.width || a.height != b.height || a.S != b.S || a.s.size() != b.s.size())
     throw Error("compare: the two frames differ in size (" + std::to_string(a.width) + "x" +
                 std::to_string(a.height) + " S " + std::to_string(a.S) + " against " + std::to_string(b.width) +
                 "x" + std::to_string(b.height) + " S " + std::to_string(b.S) + ")");
   Metrics m;
   m.samples = a.s.size();
+  m.l_max = l_max;
   std::vector<double> depth, nrm, nrm2;
   double signed_sum = 0;
   const int w = a.ws(), h = a.hs();
@@ -134,6 +135,7 @@ Metrics compare(const SampleBuffer& a, const SampleBuffer& b) {
     if (!x.hit && y.hit) ++m.only_b;
     if (!(x.hit && y.hit)) continue;
     ++m.both;
+    if (l_max > 0 && std::fabs(x.dist - y.dist) > l_max) ++m.depth_beyond_lmax;
     const double rel = y.dist > 0 ? (x.dist - y.dist) / y.dist : 0.0;
     depth.push_back(std::fabs(rel));
     signed_sum += rel;
@@ -145,6 +147,19 @@ Metrics compare(const SampleBuffer& a, const SampleBuffer& b) {
   m.depth_rel = stat_of(depth);
   m.normal_deg = stat_of(nrm);
   m.normal_two_sided_deg = stat_of(nrm2);
+  for (int yy = 0; yy < h; ++yy)
+    for (int xx = 0; xx < w; ++xx) {
+      const std::size_t i = std::size_t(yy) * std::size_t(w) + std::size_t(xx);
+      if (!hb[i] || ha[i]) continue;
+      bool inside = true;
+      for (int dy = -1; dy <= 1 && inside; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          const int u = xx + dx, v = yy + dy;
+          if (u < 0 || v < 0 || u >= w || v >= h) continue;
+          if (!hb[std::size_t(v) * std::size_t(w) + std::size_t(u)]) { inside = false; break; }
+        }
+      m.holes_inside += inside;
+    }
   const std::vector<uint8_t> ea = coverage_edges(ha, w, h), eb = coverage_edges(hb, w, h);
   for (uint8_t e : ea) m.edge_a += e;
   for (uint8_t e : eb) m.edge_b += e;
@@ -169,8 +184,11 @@ nlohmann::json to_json(const Metrics& m) {
             {"only_b", m.only_b},
             {"mismatch_fraction", m.mismatch_fraction()},
             {"only_a_fraction_of_b", m.hit_b ? double(m.only_a) / double(m.hit_b) : 0.0},
-            {"only_b_fraction_of_b", m.hit_b ? double(m.only_b) / double(m.hit_b) : 0.0}}},
+            {"only_b_fraction_of_b", m.hit_b ? double(m.only_b) / double(m.hit_b) : 0.0},
+            {"holes_inside", m.holes_inside}}},
           {"depth_rel", stat_json(m.depth_rel)},
+          {"depth_beyond_lmax", {{"l_max", m.l_max}, {"count", m.depth_beyond_lmax},
+                                 {"fraction_of_both", m.depth_beyond_lmax_fraction()}}},
           {"depth_rel_signed_mean", m.depth_rel_signed_mean},
           {"normal_deg", stat_json(m.normal_deg)},
           {"normal_two_sided_deg", stat_json(m.normal_two_sided_deg)},

@@ -22,10 +22,17 @@ struct Metrics {
   std::size_t hit_a = 0, hit_b = 0, both = 0;
   std::size_t only_a = 0;   // hit by A, missed by B (coverage A adds)
   std::size_t only_b = 0;   // hit by B, missed by A (coverage A loses)
+  // Holes inside the surface: only_b samples whose 8 neighbours (inside the frame) B also hits —
+  // a sample A leaves empty in the middle of B's surface, not at a silhouette (issue 13).
+  std::size_t holes_inside = 0;
   double mismatch_fraction() const { return samples ? double(only_a + only_b) / double(samples) : 0.0; }
   // Depth: |dist_A - dist_B| / dist_B over samples both hit; and the signed mean (A farther > 0).
   Stat depth_rel;
   double depth_rel_signed_mean = 0.0;
+  // |dist_A - dist_B| > l_max (world units, the UTS's L_max; 0: not computed) over samples both hit.
+  double l_max = 0.0;
+  std::size_t depth_beyond_lmax = 0;
+  double depth_beyond_lmax_fraction() const { return both ? double(depth_beyond_lmax) / double(both) : 0.0; }
   // Displayed normals (SampleBuffer::normal): angle in degrees over samples both hit; oriented
   // (a flipped normal is 180) and two-sided (min(θ, 180 - θ): what two-sided shading shows).
   Stat normal_deg, normal_two_sided_deg;
@@ -37,7 +44,8 @@ struct Metrics {
 };
 
 // Throws ptp::Error when the two buffers are not the same frame (size, S).
-Metrics compare(const SampleBuffer& a, const SampleBuffer& b);
+// l_max > 0: also count the samples whose depth differs by more than l_max (world units).
+Metrics compare(const SampleBuffer& a, const SampleBuffer& b, double l_max = 0.0);
 nlohmann::json to_json(const Metrics& m);
 
 // Per-sample fields for difference images (same layout as the buffers): coverage class

@@ -66,8 +66,20 @@ void triangle(const Config& c, const glm::dvec3& a, const glm::dvec3& b, const g
   const double dd = std::max({std::fabs(va.dz - vb.dz), std::fabs(va.dz - vc.dz), std::fabs(vc.dz - vb.dz),
                               std::fabs(va.dy - vb.dy), std::fabs(va.dy - vc.dy), std::fabs(vc.dy - vb.dy)});
   const double l_vm = e_vm * c.p_sub;
-  int k = 0;  // eq. (13): split while Δd_max / 2^k >= l_vm
-  while (k < c.k_max && std::ldexp(dd, -k) >= l_vm) ++k;
+  // eq. (13) with the margin of dp::split_measure (docs/accuracy.md): a parent spanning more than
+  // one ray on an axis is split by max over axes of Δd + X Δl, X = max(max N, 2 - min N)
+  double m = dd;
+  if (!dp::span_one(va.idx, vb.idx, vc.idx)) {
+    const double dl = c.p_sub * (std::max({va.e, vb.e, vc.e}) - e_vm);
+    auto axis = [&](double a0, double a1, double a2, int32_t n0, int32_t n1, int32_t n2) {
+      const double x = std::max(std::max({n0, n1, n2}), 2 - std::min({n0, n1, n2}));
+      return std::max({a0, a1, a2}) - std::min({a0, a1, a2}) + x * dl;
+    };
+    m = std::max(axis(va.dz, vb.dz, vc.dz, va.idx.n_z, vb.idx.n_z, vc.idx.n_z),
+                 axis(va.dy, vb.dy, vc.dy, va.idx.n_y, vb.idx.n_y, vc.idx.n_y));
+  }
+  int k = 0;  // split while M / 2^k >= l_vm
+  while (k < c.k_max && std::ldexp(m, -k) >= l_vm) ++k;
   if (k == 0) {
     ++n.triangles_processed;
     const V* v[3] = {&va, &vb, &vc};

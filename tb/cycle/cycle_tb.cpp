@@ -34,6 +34,7 @@ json counters_json(const dp::Counters& c) {
           {"culled_degenerate", c.culled_degenerate}, {"triangles_split", c.triangles_split},
           {"split_limited", c.split_limited},       {"split_children", c.split_children},
           {"off_screen", c.off_screen},             {"hits", c.hits},
+          {"exact_rejected", c.exact_rejected},
           {"t_saturations", c.t_saturations},       {"vertices_stage1", c.vertices_stage1},
           {"max_depth", c.max_depth},               {"triangles_processed", c.triangles_processed()}};
 }
@@ -101,6 +102,7 @@ std::vector<std::string> split_list(const std::string& s) {
 struct SceneArgs {
   std::string mesh;
   int width = 160, height = 120, n_sub = 1, k_max = 6;
+  std::string coverage = "bbox";  // bbox | exact (FrameRegs::coverage_exact)
 };
 
 struct Scene {
@@ -122,6 +124,7 @@ Scene prepare(const SceneArgs& a) {
   host::FrameOptions fo;
   fo.near = s.sc.uts.d_min / 8.0;
   fo.k_max = a.k_max;
+  fo.coverage_exact = a.coverage == "exact";
   fo.object_radius = s.sc.stream.radius;
   s.fr = host::make_frame(s.cam, s.sc.stream.xf, fo);
   return s;
@@ -246,6 +249,7 @@ int main(int argc, char** argv) {
   run->add_option("--height", sa.height)->capture_default_str();
   run->add_option("--supersample", sa.n_sub, "N_sub")->capture_default_str();
   run->add_option("--max-split", sa.k_max, "k_max")->capture_default_str();
+  run->add_option("--coverage", sa.coverage, "bbox | exact")->check(CLI::IsMember({"bbox", "exact"}))->capture_default_str();
   run->add_option("--bus", bus_name, "co-simulate with this bus model (NAME or FILE.json; off: from memory)");
   run->add_option("--timing", timing, "the bus model's timing style (lt | at)")->capture_default_str();
   run->add_flag("--no-fast", no_fast, "skip the fast-model comparison");

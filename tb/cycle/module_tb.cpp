@@ -358,7 +358,8 @@ std::vector<SplitOut> golden_split(const dp::FrameRegs& g, const std::vector<hw:
     const int64_t l_vm = std::min({a.s.l, b.s.l, c.s.l});
     if (l_vm < g.l_near) { ++n.culled_near; continue; }
     bool limited;
-    const int k = dp::split_depth(dp::delta_d_max(a.s, b.s, c.s), l_vm, g.k_max, &limited);  // software form
+    const int k = dp::split_depth(dp::split_measure(a.s, b.s, c.s, a.idx, b.idx, c.idx), l_vm, g.k_max,
+                                  &limited);  // software form
     const dp::Cross cr = dp::face_cross(a.v, b.v, c.v);
     if (k == 0) {
       SplitOut o;
@@ -368,6 +369,9 @@ std::vector<SplitOut> golden_split(const dp::FrameRegs& g, const std::vector<hw:
       hw::TriLane ln;
       ln.s[0] = a.s; ln.s[1] = b.s; ln.s[2] = c.s;
       ln.idx[0] = a.idx; ln.idx[1] = b.idx; ln.idx[2] = c.idx;
+      if (g.coverage_exact) {
+        ln.f[0] = dp::vertex_frac(a.s, a.idx); ln.f[1] = dp::vertex_frac(b.s, b.idx); ln.f[2] = dp::vertex_frac(c.s, c.idx);
+      }
       o.lanes.push_back(ln);
       out.push_back(o);
       continue;
@@ -382,11 +386,14 @@ std::vector<SplitOut> golden_split(const dp::FrameRegs& g, const std::vector<hw:
     const int nn = 1 << k;
     std::vector<dp::VertexState> gs(dp::grid_vertex_count(k));
     std::vector<dp::VertexIndex> gi(gs.size());
+    std::vector<dp::VertexFrac> gf(gs.size());
+    const bool fits = dp::cover_fits64(a.s, b.s, c.s, k);
     for (int j = 0; j <= nn; ++j)
       for (int i = 0; i + j <= nn; ++i) {
         const int q = dp::grid_vertex(i, j, k);
         gs[q] = dp::child_vertex(a.s, b.s, c.s, i, j, k);
-        gi[q] = dp::ray_index(gs[q]);
+        gi[q] = dp::child_index_with(a.s, b.s, c.s, i, j, k, fits, &gf[q],
+                                     [](const dp::VertexState& u) { return dp::ray_index(u); });  // software form
       }
     std::vector<hw::TriLane> kids;
     auto kid = [&](int p0, int p1, int p2) {
@@ -395,6 +402,7 @@ std::vector<SplitOut> golden_split(const dp::FrameRegs& g, const std::vector<hw:
       for (int q = 0; q < 3; ++q) {
         ln.s[q] = gs[p[q]];
         ln.idx[q] = gi[p[q]];
+        ln.f[q] = gf[p[q]];
       }
       kids.push_back(ln);
     };
