@@ -299,7 +299,8 @@ struct Bench : BenchBase {
       for (const auto& w : ip::frame_register_writes(regs, enc.fmt)) map.write32(w.first, w.second);
       map.write32(ip::reg::TILE_SAMPLES, opt.fb_tile_samples);
       map.write32(ip::reg::CTRL, ip::ctrl::START | (opt.clear_first ? ip::ctrl::CLEAR_FIRST : 0u) |
-                                     (opt.fb_read_all ? ip::ctrl::READ_ALL : 0u));
+                                     (opt.fb_read_all ? ip::ctrl::READ_ALL : 0u) |
+                                     (regs.coverage_exact ? ip::ctrl::COVERAGE_EXACT : 0u));
     } else {
       // From memory: the port replays the packets itself (a memory port, not the stream window).
       core.port.feed_memory(&packets_, c.passes);

@@ -300,6 +300,7 @@ std::string Processor::setup_problem(hw::FrameCfg& c) const {
   dp::FrameRegs g = regs_;
   g.half_w = int32_t(ws_ / 2);
   g.half_h = int32_t(hs_ / 2);
+  g.coverage_exact = (ctrl_ & ctrl::COVERAGE_EXACT) ? 1 : 0;
   try {
     c = cycle::frame_cfg(g, fmt_, tile_samples_, ctrl_ & ctrl::CLEAR_FIRST, ctrl_ & ctrl::READ_ALL);
   } catch (const Error& e) {

@@ -74,7 +74,7 @@ namespace ctrl {
 constexpr uint32_t START = 1u << 0;           // WO: start a frame with the registers as written (reads 0)
 constexpr uint32_t CLEAR_FIRST = 1u << 1;     // sweep the RAM to empty before the first pass
 constexpr uint32_t READ_ALL = 1u << 2;        // read back untouched runs of the RAM too
-constexpr uint32_t COVERAGE_EXACT = 1u << 3;  // reserved: coverage mode (0 bounding box, 1 exact; issue 13)
+constexpr uint32_t COVERAGE_EXACT = 1u << 3;  // FrameRegs::coverage_exact: 0 bounding box (eq. 7), 1 exact (issue 13)
 constexpr uint32_t WRITABLE = START | CLEAR_FIRST | READ_ALL | COVERAGE_EXACT;
 }  // namespace ctrl
 namespace status {
