@@ -145,6 +145,6 @@ ptp_cli_fails(truth_factor_small "truth-factor" render --compare truth --truth-f
 # example platform against it and check its frame (a broken export fails here).
 add_test(NAME package.example_platform
          COMMAND ${CMAKE_COMMAND} -DBUILD=${PROJECT_BINARY_DIR} -DSRC=${PROJECT_SOURCE_DIR}
-                 -DWORK=${CMAKE_CURRENT_BINARY_DIR}/package_test -DBIN=${PTP_BIN}
+                 -DWORK=${CMAKE_CURRENT_BINARY_DIR}/package_test -DBIN=${PTP_BIN} -DLIBDIR=${CMAKE_INSTALL_LIBDIR}
                  -DLAUNCHER=${CMAKE_CXX_COMPILER_LAUNCHER} -P ${CMAKE_CURRENT_SOURCE_DIR}/package_test.cmake)
 set_tests_properties(package.example_platform PROPERTIES TIMEOUT 600)

@@ -2,7 +2,7 @@
 # prefix, check that nothing installed names the source or build tree, build the out-of-tree
 # example platform (tb/example_platform) against the prefix alone, and require that it renders a
 # prepared .uts of the default scene to the same fb_sha256 as `ptp render --model cycle`.
-# -DBUILD=<build dir> -DSRC=<source dir> -DWORK=<scratch dir> -DBIN=<ptp> [-DLAUNCHER=ccache]
+# -DBUILD=<build dir> -DSRC=<source dir> -DWORK=<scratch dir> -DBIN=<ptp> [-DLIBDIR=lib] [-DLAUNCHER=ccache]
 function(run what)
   execute_process(COMMAND ${ARGN} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
   if(NOT rc EQUAL 0)
@@ -16,12 +16,15 @@ file(MAKE_DIRECTORY ${WORK})
 set(prefix ${WORK}/prefix)
 run("cmake --install" ${CMAKE_COMMAND} --install ${BUILD} --prefix ${prefix})
 
+if(NOT LIBDIR)
+  set(LIBDIR lib)
+endif()
 foreach(f ptpConfig.cmake ptpConfigVersion.cmake ptpTargets.cmake)
-  if(NOT EXISTS ${prefix}/lib/cmake/ptp/${f})
-    message(FATAL_ERROR "the install has no lib/cmake/ptp/${f}")
+  if(NOT EXISTS ${prefix}/${LIBDIR}/cmake/ptp/${f})
+    message(FATAL_ERROR "the install has no ${LIBDIR}/cmake/ptp/${f}")
   endif()
 endforeach()
-file(GLOB_RECURSE installed ${prefix}/include/* ${prefix}/lib/cmake/*)
+file(GLOB_RECURSE installed ${prefix}/include/* ${prefix}/${LIBDIR}/cmake/*)
 foreach(f IN LISTS installed)
   file(READ ${f} text)
   foreach(tree ${SRC} ${BUILD})
