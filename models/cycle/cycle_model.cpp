@@ -42,30 +42,62 @@ struct BenchBase {
 };
 
 // The cycle model's side of the processor's register map (models/ip/processor_ip.hpp): a host
-// initiator whose accesses take no time of their own.
+// initiator whose accesses take no time of their own, and, for a frame from memory, a thread that
+// writes the stream's packets into the stream window once per pass (a memory port streaming as
+// fast as the input port takes it).
 struct MapPort : sc_core::sc_module {
   tlm_utils::simple_initiator_socket<MapPort> isock;
-  tlm::tlm_generic_payload t;
-  explicit MapPort(sc_core::sc_module_name n) : sc_core::sc_module(n), isock("isock") {}
-  void access(tlm::tlm_command cmd, uint64_t addr, uint8_t* data, std::size_t n) {
-    t.set_command(cmd);
-    t.set_address(addr);
-    t.set_data_ptr(data);
-    t.set_data_length(unsigned(n));
-    t.set_streaming_width(unsigned(n));
-    t.set_byte_enable_ptr(nullptr);
-    t.set_dmi_allowed(false);
-    t.set_response_status(tlm::TLM_INCOMPLETE_RESPONSE);
+  tlm::tlm_generic_payload t, tf;
+  std::vector<uint8_t> feed_bytes;  // one pass
+  uint32_t feed_passes = 0;
+  std::string feed_error;
+  sc_core::sc_event feed_ev;
+  SC_HAS_PROCESS(MapPort);
+  explicit MapPort(sc_core::sc_module_name n) : sc_core::sc_module(n), isock("isock") {
+    SC_THREAD(feed);
+    dont_initialize();
+    sensitive << feed_ev;
+  }
+  void access(tlm::tlm_command cmd, uint64_t addr, uint8_t* data, std::size_t n) { access(t, cmd, addr, data, n); }
+  void access(tlm::tlm_generic_payload& p, tlm::tlm_command cmd, uint64_t addr, uint8_t* data, std::size_t n) {
+    p.set_command(cmd);
+    p.set_address(addr);
+    p.set_data_ptr(data);
+    p.set_data_length(unsigned(n));
+    p.set_streaming_width(unsigned(n));
+    p.set_byte_enable_ptr(nullptr);
+    p.set_dmi_allowed(false);
+    p.set_response_status(tlm::TLM_INCOMPLETE_RESPONSE);
     sc_time d = sc_core::SC_ZERO_TIME;
-    isock->b_transport(t, d);
-    if (!t.is_response_ok())
+    isock->b_transport(p, d);
+    if (!p.is_response_ok())
       throw Error("cycle model: the processor refused an access at " + std::to_string(addr) + " (" +
-                  t.get_response_string() + ")");
+                  p.get_response_string() + ")");
   }
   void write32(uint32_t off, uint32_t v) {
     uint8_t b[4];
     std::memcpy(b, &v, 4);
     access(tlm::TLM_WRITE_COMMAND, off, b, 4);
+  }
+  // The frame buffer from its window (in pieces: a transaction's length is 32 bits).
+  void read_frame_buffer(FrameBuffer& fb) {
+    uint8_t* dst = reinterpret_cast<uint8_t*>(fb.key.data());
+    const uint64_t bytes = uint64_t(fb.key.size()) * 8, piece = uint64_t(1) << 30;
+    for (uint64_t off = 0; off < bytes; off += piece)
+      access(tlm::TLM_READ_COMMAND, ip::FB_BASE + off, dst + off, std::size_t(std::min(piece, bytes - off)));
+  }
+
+ private:
+  void feed() {
+    while (true) {
+      try {
+        for (uint32_t k = 0; k < feed_passes; ++k)
+          access(tf, tlm::TLM_WRITE_COMMAND, ip::STREAM_BASE, feed_bytes.data(), feed_bytes.size());
+      } catch (const std::exception& e) {
+        feed_error = e.what();
+      }
+      wait();
+    }
   }
 };
 
@@ -290,32 +322,27 @@ struct Bench : BenchBase {
     if (!opt.vcd.empty())  // (throws on a bad file or filter before anything runs)
       tracer.open(opt.vcd, opt.vcd_from, opt.vcd_to, opt.vcd_modules, period, &core.sink.released, &core.sink.t_release);
     const auto e0 = std::chrono::steady_clock::now();
-    if (cosim) {
-      // One way in: the frame goes to the processor through its register map, as any platform's
-      // host drives it (models/ip/processor_ip.hpp); the stream and the read-back through its
-      // windows, below.
-      if (sc_core::sc_get_status() == sc_core::SC_ELABORATION) sc_core::sc_start(sc_core::SC_ZERO_TIME);
-      ip.keep_clock(opt.keep_clock);
-      for (const auto& w : ip::frame_register_writes(regs, enc.fmt)) map.write32(w.first, w.second);
-      map.write32(ip::reg::TILE_SAMPLES, opt.fb_tile_samples);
-      map.write32(ip::reg::CTRL, ip::ctrl::START | (opt.clear_first ? ip::ctrl::CLEAR_FIRST : 0u) |
-                                     (opt.fb_read_all ? ip::ctrl::READ_ALL : 0u) |
-                                     (regs.coverage_exact ? ip::ctrl::COVERAGE_EXACT : 0u));
-    } else {
-      // From memory: the port replays the packets itself (a memory port, not the stream window).
-      core.port.feed_memory(&packets_, c.passes);
+    // One way in: the frame goes to the processor through its register map, as any platform's
+    // host drives it (models/ip/processor_ip.hpp); the stream and the read-back through its
+    // windows: from the bus model (co-simulation) or from memory (MapPort's feed).
+    if (sc_core::sc_get_status() == sc_core::SC_ELABORATION) sc_core::sc_start(sc_core::SC_ZERO_TIME);
+    ip.keep_clock(cosim && opt.keep_clock);
+    for (const auto& w : ip::frame_register_writes(regs, enc.fmt)) map.write32(w.first, w.second);
+    map.write32(ip::reg::TILE_SAMPLES, opt.fb_tile_samples);
+    map.write32(ip::reg::CTRL, ip::ctrl::START | (opt.clear_first ? ip::ctrl::CLEAR_FIRST : 0u) |
+                                   (opt.fb_read_all ? ip::ctrl::READ_ALL : 0u) |
+                                   (regs.coverage_exact ? ip::ctrl::COVERAGE_EXACT : 0u));
+    if (!cosim) {
+      // From memory the port never waits for a bus: no sleeping through idle clocks.
       core.sleep_when_idle(false);
-      core.sink.arm(&fb);
-      core.sink.pause_at_done = true;
-      core.sink.stop_clock = nullptr;
-      core.cfg.write(c);
-      core.rst.write(true);
-      core.clk.start();
+      map.feed_bytes = packet_bytes(packets_, 1);
+      map.feed_passes = c.passes;
+      map.feed_error.clear();
+      map.feed_ev.notify(sc_core::SC_ZERO_TIME);
     }
     sc_core::sc_start(3 * period);  // (the first call elaborates) a few clocks in reset
     const auto w0 = std::chrono::steady_clock::now();
     const double c0 = thread_cpu_seconds();
-    if (!cosim) core.rst.write(false);
     bus::FrameTiming ft;
     std::vector<uint8_t> bytes;
     if (cosim) {
@@ -332,8 +359,8 @@ struct Bench : BenchBase {
       to.fb_data = reinterpret_cast<uint8_t*>(fb.key.data());
       ft = bus::simulate_frame(*opt.bus, bytes.size(), total * 8, to);
     } else {
-      // Until the read-back sink sees frame_done (it pauses the simulation there), in slices of 2^22
-      // clocks: a slice in which nothing moved anywhere is a deadlock, reported instead of hanging.
+      // Until the read-back sink sees frame_done (the clock stops there), in slices of 2^22 clocks:
+      // a slice in which nothing moved anywhere is a deadlock, reported instead of hanging.
       uint64_t last = ~uint64_t(0);
       while (!core.sink.done) {
         sc_core::sc_start(period * double(uint64_t(1) << 22));
@@ -345,6 +372,8 @@ struct Bench : BenchBase {
         }
         last = now;
       }
+      if (!map.feed_error.empty()) throw Error(map.feed_error);
+      map.read_frame_buffer(fb);
     }
     const auto w1 = std::chrono::steady_clock::now();
     core.clk.stop();  // an idle processor schedules nothing

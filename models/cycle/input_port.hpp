@@ -3,13 +3,11 @@
 // (hw/modules/channels.hpp: a descriptor beat and the words of each chunk, an end packet per
 // pass) and the driver that offers them to the hardware one 128-bit beat per clock.
 //
-// Two feeds:
-//   memory: the whole packet stream, replayed once per frame-buffer pass, available at once (the
-//           processor reads it from a memory port as fast as it can take it);
-//   bus:    beats arrive as the bus model's bursts are consumed (push(), from the bus target's
-//           consumer thread, which then waits in wait_drained() until the port has taken all but
-//           the beat it is offering: the bus's bounded FIFO holds the rest, so pipeline
-//           back-pressure stalls the bus and an empty port starves the pipeline).
+// Beats arrive through push(), from the stream window of the processor's register map
+// (models/ip/processor_ip.hpp): the writer then waits until the port has taken all but the beat it
+// is offering (drained()). Co-simulated, the writer is the bus target's consumer, whose bounded
+// FIFO holds the rest, so pipeline back-pressure stalls the bus and an empty port starves the
+// pipeline; from memory, a thread writes each pass whole, as fast as the port takes it.
 #include <cstdint>
 #include <cstring>
 #include <deque>
@@ -92,20 +90,9 @@ class InputPort : public sc_core::sc_module {
     dont_initialize();
   }
 
-  // Memory feed: `passes` replays of `packets`.
-  void feed_memory(const std::vector<hw::StreamBeat>* packets, uint32_t passes) {
-    mem_ = packets;
-    passes_ = passes;
-    bus_ = false;
-    clear();
-  }
-  // Bus feed: beats come through push().
-  void feed_bus() {
-    mem_ = nullptr;
-    bus_ = true;
-    clear();
-  }
-  // Bus feed: the bytes of a consumed burst (whole beats are queued; a partial one waits).
+  // A new frame: nothing queued, the counters cleared; beats come through push().
+  void feed_bus() { clear(); }
+  // The bytes of a written burst (whole beats are queued; a partial one waits).
   void push(const uint8_t* data, std::size_t bytes) {
     for (std::size_t i = 0; i < bytes; ++i) {
       part_[part_n_++] = data[i];
@@ -128,7 +115,7 @@ class InputPort : public sc_core::sc_module {
       if (on_wake_) on_wake_(n);
     }
   }
-  // Bus feed: when the port has nothing and `asleep_ok` says the hardware is empty and waiting
+  // When the port has nothing and `asleep_ok` says the hardware is empty and waiting
   // for input, the port stops the clock; the next push() resumes it on the period grid and
   // `on_wake` is told how many clocks were not simulated (the hardware's idle counters add them).
   void sleep_when_idle(GatedClock* c, std::function<bool(uint64_t)> asleep_ok, std::function<void(uint64_t)> on_wake) {
@@ -139,14 +126,9 @@ class InputPort : public sc_core::sc_module {
   uint64_t clocks_skipped = 0;
   bool drained() const { return queue_.empty(); }
   const sc_core::sc_event& drained_event() const { return drained_ev_; }
-  // Nothing queued and nothing offered: the port is empty.
-  bool empty() const { return queue_.empty() && !valid_ && (bus_ || !mem_ || k_ >= passes_); }
 
  private:
-  const std::vector<hw::StreamBeat>* mem_ = nullptr;
-  uint32_t passes_ = 1, k_ = 0;
-  std::size_t i_ = 0;
-  bool bus_ = false, valid_ = false, sig_ = false;
+  bool valid_ = false, sig_ = false;
   std::deque<hw::StreamBeat> queue_;
   uint8_t part_[BEAT_BYTES] = {};
   std::size_t part_n_ = 0;
@@ -160,27 +142,16 @@ class InputPort : public sc_core::sc_module {
   void clear() {
     asleep_ = false;
     clocks_skipped = 0;
-    k_ = 0;
-    i_ = 0;
     valid_ = false;
     queue_.clear();
     part_n_ = 0;
     beats_sent = empty_cycles = stall_cycles = 0;
   }
   bool next(hw::StreamBeat& b) {
-    if (bus_) {
-      if (queue_.empty()) return false;
-      b = queue_.front();
-      queue_.pop_front();
-      if (queue_.empty()) drained_ev_.notify(sc_core::SC_ZERO_TIME);
-      return true;
-    }
-    if (!mem_ || k_ >= passes_) return false;
-    b = (*mem_)[i_];
-    if (++i_ >= mem_->size()) {
-      i_ = 0;
-      ++k_;
-    }
+    if (queue_.empty()) return false;
+    b = queue_.front();
+    queue_.pop_front();
+    if (queue_.empty()) drained_ev_.notify(sc_core::SC_ZERO_TIME);
     return true;
   }
   void tick() {
@@ -202,7 +173,7 @@ class InputPort : public sc_core::sc_module {
         valid_ = true;
       } else {
         ++empty_cycles;
-        if (bus_ && clock_ && asleep_ok_ && asleep_ok_(ticks_)) {
+        if (clock_ && asleep_ok_ && asleep_ok_(ticks_)) {
           clock_->stop();
           asleep_ = true;
         }
