@@ -120,11 +120,15 @@ PreparedScene prepare_scene(const SceneOptions& opt, const CameraSpec& cam) {
       for (auto& x : mesh.positions) w.apply(x);
     sc.longest_edge = opt.place.identity() && opt.deform.amplitude == 0 ? ds.longest_edge : longest_edge(mesh);
   } else {
-    refine_to_edge_length(mesh, sc.uts.l_max, opt.max_triangles, opt.refine);
+    UtsBuildOptions bo = opt.build;
+    bo.refine = opt.refine;
+    bo.max_triangles = opt.max_triangles;
+    build_uts(mesh, sc.uts.l_max, bo, &sc.build);
     sc.longest_edge = longest_edge(mesh);
   }
   sc.uts_triangles = mesh.triangles.size();
   const GridMesh gm = quantize_mesh(mesh, sc.uts.delta_l);
+  if (opt.keep_mesh) sc.uts_mesh = std::move(mesh);
   mesh = Mesh{};
   sc.quant_max_error = gm.quant_max_error;
   sc.quant_rms_error = gm.quant_rms_error;

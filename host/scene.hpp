@@ -7,6 +7,7 @@
 #include "host/encode.hpp"
 #include "host/mesh.hpp"
 #include "host/uts.hpp"
+#include "host/uts_grid.hpp"
 
 namespace ptp::host {
 
@@ -37,6 +38,10 @@ struct SceneOptions {
   int m = 32;                // M (eq. 17)
   std::size_t max_triangles = 100000000;
   RefineOptions refine{true, 60.0};  // normal-based (PN edge curves) by default
+  // Mesh files: how the UTS is built (host/uts_grid.hpp; its refine and max_triangles are the
+  // ones above).
+  UtsBuildOptions build;
+  bool keep_mesh = false;           // keep the UTS in world coordinates (PreparedScene::uts_mesh)
   int offset_bits = 0;       // n_off of the stream; 0: log2(M) + 1
   uint32_t chunk_triangles = 4096;  // largest chunk (the unit of culling), triangles
   double chunk_cone_deg = 15.0;     // widest normal cone of a chunk (host/encode.hpp)
@@ -52,6 +57,8 @@ struct PreparedScene {
   UtsParams uts;
   EncodedStream stream;            // what the host holds and streams: the encoded form only
   std::size_t uts_triangles = 0;   // triangles of the refined surface
+  UtsBuildReport build;            // how the UTS was made (from_file only)
+  Mesh uts_mesh;                   // keep_mesh only
   double longest_edge = 0.0;       // of the refined surface, world
   double quant_max_error = 0.0;    // vertex displacement by quantisation, world units
   double quant_rms_error = 0.0;

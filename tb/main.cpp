@@ -120,6 +120,15 @@ int main(int argc, char** argv) {
   prep->add_option("--max-triangles", po.scene.max_triangles, "refuse UTS larger than this")->capture_default_str();
   prep->add_option("--dump-uts", po.dump_uts, "write the UTS triangles (world coordinates) as PLY");
   prep->add_option("--json", po.json, "summary as JSON");
+  prep->add_option("--distance-samples", po.distance_samples,
+                   "also build today's edge refinement and report the sampled two-sided distance (samples each way)");
+  std::string uts_method_p = "grid";
+  prep->add_option("--uts-method", uts_method_p, "grid (remesh + regular grids, default) or refine (edge refinement)")
+      ->capture_default_str();
+  prep->add_option("--grid-n", po.scene.build.grid_n, "segments per coarse edge of the grid method (0: from the input)");
+  prep->add_option("--grid-alpha", po.scene.build.alpha, "coarse edge target L_c = alpha * n * L_max")->capture_default_str();
+  prep->add_option("--remesh-iterations", po.scene.build.iterations, "iterations of the isotropic remeshing")
+      ->capture_default_str();
 
   ptp::BenchCoreOptions bo;
   CLI::App* bench = app.add_subcommand("bench-core", "fast-model throughput on a UTS-shaped strip stream");
@@ -223,6 +232,9 @@ int main(int argc, char** argv) {
   try {
     if (*prep) {
       po.scene.refine = refine_mode("--refine", refine_p);
+      if (uts_method_p != "grid" && uts_method_p != "refine")
+        throw ptp::Error("--uts-method must be grid or refine (got '" + uts_method_p + "')");
+      po.scene.build.near_equilateral = uts_method_p == "grid";
       std::cout << ptp::format_summary(ptp::prepare(po));
     } else if (*render) {
       ro.scene.refine = refine_mode("--refine", refine_r);

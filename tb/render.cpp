@@ -13,6 +13,7 @@
 #include <glm/geometric.hpp>
 
 #include "host/cull.hpp"
+#include "host/remesh.hpp"
 #include "host/uts_file.hpp"
 #include "models/bus/bus_spec.hpp"
 #include "models/bus/frame_timing.hpp"
@@ -537,6 +538,20 @@ nlohmann::json uts_summary(const host::PreparedScene& sc) {
                       {"quantisation_max_error_l_max", sc.quant_max_error / sc.uts.l_max},
                       {"quantisation_rms_error_l_max", sc.quant_rms_error / sc.uts.l_max},
                       {"prep_seconds", sc.prep_seconds}};
+  if (sc.from_file) {
+    const host::UtsBuildReport& b = sc.build;
+    u["build"] = {{"method", b.method},
+                  {"grid_n", b.grid_n},
+                  {"coarse_edge_target", b.coarse_target},
+                  {"coarse_triangles", b.coarse_triangles},
+                  {"grid_triangles", b.grid_triangles},
+                  {"split_triangles", b.split_triangles},
+                  {"remesh_seconds", b.remesh_seconds},
+                  {"grid_seconds", b.grid_seconds},
+                  {"split_seconds", b.split_seconds},
+                  {"ratio_to_eq19", sc.uts.n_t_estimate > 0 ? double(sc.uts_triangles) / sc.uts.n_t_estimate : 0.0}};
+    if (!b.fallback_reason.empty()) u["build"]["fallback_reason"] = b.fallback_reason;
+  }
   u["stream"] = {{"coordinate_bits", sc.stream.fmt.n_v},
                  {"offset_bits", sc.stream.fmt.n_off},
                  {"strips", st.strips},
@@ -554,9 +569,25 @@ nlohmann::json prepare(const PrepareOptions& opt) {
   const auto t0 = std::chrono::steady_clock::now();
   if (opt.out.empty()) throw Error("prepare needs -o FILE.uts");
   host::make_frame(opt.cam, host::ObjectTransform{}, host::FrameOptions{});  // validates
-  const host::PreparedScene sc = host::prepare_scene(opt.scene, opt.cam);
+  host::SceneOptions so = opt.scene;
+  so.keep_mesh = opt.distance_samples > 0;
+  host::PreparedScene sc = host::prepare_scene(so, opt.cam);
   host::write_uts(sc, opt.out);
   nlohmann::json j;
+  if (opt.distance_samples > 0) {  // against today's edge refinement of the same input
+    so.build.near_equilateral = false;
+    const host::PreparedScene ref = host::prepare_scene(so, opt.cam);
+    const host::SurfaceDistance d = host::sampled_distance(sc.uts_mesh, ref.uts_mesh, opt.distance_samples);
+    const double l = sc.uts.l_max;
+    j["distance_to_refined"] = {{"samples_each_way", opt.distance_samples},
+                                {"refined_triangles", ref.uts_triangles},
+                                {"uts_to_refined_max_l_max", d.a_to_b_max / l},
+                                {"uts_to_refined_mean_l_max", d.a_to_b_mean / l},
+                                {"refined_to_uts_max_l_max", d.b_to_a_max / l},
+                                {"refined_to_uts_mean_l_max", d.b_to_a_mean / l},
+                                {"two_sided_max_l_max", d.max() / l}};
+    sc.uts_mesh = host::Mesh{};
+  }
   j["scene"] = sc.name;
   j["out"] = opt.out;
   j["uts"] = uts_summary(sc);

@@ -86,6 +86,9 @@ struct PrepareOptions {
   std::string out;       // the .uts file (required)
   std::string dump_uts;
   std::string json;
+  // > 0: also prepare today's edge refinement and report the two-sided sampled distance between
+  // the two surfaces (this many samples each way; docs/stream.md).
+  std::size_t distance_samples = 0;
 };
 nlohmann::json prepare(const PrepareOptions& opt);
 

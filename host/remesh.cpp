@@ -1,0 +1,202 @@
+// CGAL, in this translation unit only (header-only and slow to compile): isotropic remeshing and
+// the sampled surface distance. See host/remesh.hpp.
+#include "host/remesh.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <random>
+
+#include <glm/geometric.hpp>
+
+#include <CGAL/AABB_face_graph_triangle_primitive.h>
+#include <CGAL/AABB_traits.h>
+#include <CGAL/AABB_tree.h>
+#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/Polygon_mesh_processing/detect_features.h>
+#include <CGAL/Polygon_mesh_processing/polygon_soup_to_polygon_mesh.h>
+#include <CGAL/Polygon_mesh_processing/remesh.h>
+#include <CGAL/Polygon_mesh_processing/shape_predicates.h>
+#include <CGAL/Surface_mesh.h>
+
+namespace ptp::host {
+namespace {
+
+namespace PMP = CGAL::Polygon_mesh_processing;
+using K = CGAL::Exact_predicates_inexact_constructions_kernel;
+using Point = K::Point_3;
+using SM = CGAL::Surface_mesh<Point>;
+using Primitive = CGAL::AABB_face_graph_triangle_primitive<SM>;
+using Tree = CGAL::AABB_tree<CGAL::AABB_traits<K, Primitive>>;
+
+glm::dvec3 g(const Point& p) { return {p.x(), p.y(), p.z()}; }
+
+// The surface mesh of `m`; false when the triangles do not form a polygon mesh.
+bool to_surface_mesh(const Mesh& m, SM& sm) {
+  std::vector<Point> pts;
+  pts.reserve(m.positions.size());
+  for (const auto& p : m.positions) pts.emplace_back(p.x, p.y, p.z);
+  std::vector<std::array<std::size_t, 3>> polys;
+  polys.reserve(m.triangles.size());
+  for (const auto& t : m.triangles) polys.push_back({t[0], t[1], t[2]});
+  if (!PMP::is_polygon_soup_a_polygon_mesh(polys)) return false;
+  PMP::polygon_soup_to_polygon_mesh(pts, polys, sm);
+  return true;
+}
+
+uint64_t key(uint32_t a, uint32_t b) { return a < b ? (uint64_t(a) << 32) | b : (uint64_t(b) << 32) | a; }
+
+}  // namespace
+
+bool remesh_isotropic(const Mesh& in, const RemeshOptions& opt, CoarseMesh& out, std::string& why) {
+  SM sm;
+  if (!to_surface_mesh(in, sm)) {
+    why = "not a polygon mesh (non-manifold or inconsistently oriented)";
+    return false;
+  }
+  for (SM::Face_index f : sm.faces())
+    if (PMP::is_degenerate_triangle_face(f, sm)) {
+      why = "degenerate faces";
+      return false;
+    }
+  // The input as CGAL numbered it: the soup's order (checked, the footpoints rely on it).
+  {
+    std::size_t f = 0;
+    for (SM::Face_index fi : sm.faces()) {
+      auto h = sm.halfedge(fi);
+      std::array<uint32_t, 3> t{uint32_t(sm.source(h).idx()), uint32_t(sm.target(h).idx()),
+                                uint32_t(sm.target(sm.next(h)).idx())};
+      const auto& u = in.triangles[f++];
+      if (!((t[0] == u[0] && t[1] == u[1]) || (t[0] == u[1] && t[1] == u[2]) || (t[0] == u[2] && t[1] == u[0])) ||
+          fi.idx() != f - 1) {
+        why = "CGAL renumbered the input";
+        return false;
+      }
+    }
+  }
+  // Normals of the input surface, to be read off at the remeshed vertices.
+  const SM ref = sm;
+  std::vector<glm::dvec3> ref_n(ref.number_of_vertices(), glm::dvec3(0.0));
+  for (SM::Face_index f : ref.faces()) {
+    auto h = ref.halfedge(f);
+    const SM::Vertex_index a = ref.source(h), b = ref.target(h), c = ref.target(ref.next(h));
+    const glm::dvec3 n = glm::cross(g(ref.point(b)) - g(ref.point(a)), g(ref.point(c)) - g(ref.point(a)));
+    for (SM::Vertex_index v : {a, b, c}) ref_n[v.idx()] += n;
+  }
+  try {
+    auto ecm = sm.add_property_map<SM::Edge_index, bool>("e:crease", false).first;
+    PMP::detect_sharp_edges(sm, opt.crease_deg, ecm);
+    std::vector<SM::Edge_index> constrained;
+    std::vector<char> in_crease(sm.number_of_vertices(), 0);
+    for (SM::Edge_index e : sm.edges()) {
+      if (sm.is_border(e)) ecm[e] = true;
+      if (ecm[e]) {
+        constrained.push_back(e);
+        in_crease[sm.vertex(e, 0).idx()] = in_crease[sm.vertex(e, 1).idx()] = 1;
+      }
+    }
+    // Long constrained edges first (CGAL's own advice), then the remeshing proper.
+    PMP::split_long_edges(constrained, opt.target * 4.0 / 3.0, sm, CGAL::parameters::edge_is_constrained_map(ecm));
+    PMP::isotropic_remeshing(sm.faces(), opt.target, sm,
+                             CGAL::parameters::number_of_iterations(opt.iterations).edge_is_constrained_map(ecm));
+    sm.collect_garbage();
+    Tree tree(ref.faces().begin(), ref.faces().end(), ref);
+    tree.accelerate_distance_queries();
+    out = CoarseMesh{};
+    out.input_crease_vertex = std::move(in_crease);
+    out.mesh.positions.resize(sm.number_of_vertices());
+    out.normals.resize(sm.number_of_vertices());
+    out.foot_triangle.resize(sm.number_of_vertices());
+    out.foot_bary.resize(sm.number_of_vertices());
+    for (SM::Vertex_index v : sm.vertices()) {
+      const Point p = sm.point(v);
+      out.mesh.positions[v.idx()] = g(p);
+      const auto hit = tree.closest_point_and_primitive(p);
+      auto h = ref.halfedge(hit.second);
+      const SM::Vertex_index a = ref.source(h), b = ref.target(h), c = ref.target(ref.next(h));
+      const glm::dvec3 pa = g(ref.point(a)), pb = g(ref.point(b)), pc = g(ref.point(c)), q = g(hit.first);
+      // Barycentric coordinates of the closest point in its input triangle.
+      const glm::dvec3 n = glm::cross(pb - pa, pc - pa);
+      const double nn = glm::dot(n, n);
+      double wa = 1.0 / 3, wb = 1.0 / 3, wc = 1.0 / 3;
+      if (nn > 0) {
+        wb = glm::dot(glm::cross(q - pa, pc - pa), n) / nn;
+        wc = glm::dot(glm::cross(pb - pa, q - pa), n) / nn;
+        wa = 1.0 - wb - wc;
+      }
+      out.foot_triangle[v.idx()] = uint32_t(hit.second.idx());
+      // In the input triangle's own vertex order (its first halfedge may start at any corner).
+      const auto& it = in.triangles[hit.second.idx()];
+      for (int k = 0; k < 3; ++k)
+        out.foot_bary[v.idx()][k] = it[k] == a.idx() ? wa : it[k] == b.idx() ? wb : wc;
+      glm::dvec3 vn = wa * glm::normalize(ref_n[a.idx()]) + wb * glm::normalize(ref_n[b.idx()]) +
+                      wc * glm::normalize(ref_n[c.idx()]);
+      const double l = glm::length(vn);
+      out.normals[v.idx()] = l > 0 ? vn / l : glm::dvec3(0.0);
+    }
+    out.mesh.triangles.reserve(sm.number_of_faces());
+    for (SM::Face_index f : sm.faces()) {
+      auto h = sm.halfedge(f);
+      out.mesh.triangles.push_back({uint32_t(sm.source(h).idx()), uint32_t(sm.target(h).idx()),
+                                    uint32_t(sm.target(sm.next(h)).idx())});
+    }
+    for (SM::Edge_index e : sm.edges())
+      if (ecm[e] || sm.is_border(e))
+        out.crease_edges.push_back(
+            key(uint32_t(sm.vertex(e, 0).idx()), uint32_t(sm.vertex(e, 1).idx())));
+    std::sort(out.crease_edges.begin(), out.crease_edges.end());
+  } catch (const std::exception& e) {
+    why = std::string("CGAL failed: ") + e.what();
+    return false;
+  }
+  if (out.mesh.triangles.empty()) {
+    why = "remeshing left no triangles";
+    return false;
+  }
+  return true;
+}
+
+SurfaceDistance sampled_distance(const Mesh& a, const Mesh& b, std::size_t samples) {
+  auto one_way = [samples](const Mesh& from, const Mesh& to, double& mx, double& mean) {
+    SM sm;
+    std::vector<Point> pts;
+    for (const auto& p : to.positions) pts.emplace_back(p.x, p.y, p.z);
+    std::vector<std::array<std::size_t, 3>> polys;
+    for (const auto& t : to.triangles) polys.push_back({t[0], t[1], t[2]});
+    // A triangle soup (no connectivity needed): every triangle its own face.
+    for (const auto& t : polys) {
+      const SM::Vertex_index v0 = sm.add_vertex(pts[t[0]]), v1 = sm.add_vertex(pts[t[1]]), v2 = sm.add_vertex(pts[t[2]]);
+      sm.add_face(v0, v1, v2);
+    }
+    Tree tree(sm.faces().begin(), sm.faces().end(), sm);
+    tree.accelerate_distance_queries();
+    std::vector<double> cdf(from.triangles.size());
+    double acc = 0;
+    for (std::size_t i = 0; i < from.triangles.size(); ++i) {
+      const auto& t = from.triangles[i];
+      acc += glm::length(glm::cross(from.positions[t[1]] - from.positions[t[0]], from.positions[t[2]] - from.positions[t[0]]));
+      cdf[i] = acc;
+    }
+    std::mt19937_64 rng(12345);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    mx = 0;
+    mean = 0;
+    for (std::size_t s = 0; s < samples; ++s) {
+      const std::size_t i = std::size_t(std::lower_bound(cdf.begin(), cdf.end(), u(rng) * acc) - cdf.begin());
+      const auto& t = from.triangles[std::min(i, cdf.size() - 1)];
+      double r1 = std::sqrt(u(rng)), r2 = u(rng);
+      const glm::dvec3 p = (1 - r1) * from.positions[t[0]] + r1 * (1 - r2) * from.positions[t[1]] +
+                           r1 * r2 * from.positions[t[2]];
+      const double d = std::sqrt(tree.squared_distance(Point(p.x, p.y, p.z)));
+      mx = std::max(mx, d);
+      mean += d;
+    }
+    mean /= double(std::max<std::size_t>(samples, 1));
+  };
+  SurfaceDistance d;
+  one_way(a, b, d.a_to_b_max, d.a_to_b_mean);
+  one_way(b, a, d.b_to_a_max, d.b_to_a_mean);
+  return d;
+}
+
+}  // namespace ptp::host

@@ -1,0 +1,51 @@
+#pragma once
+// The one translation unit that uses CGAL (it compiles slowly): isotropic remeshing of an input
+// mesh at a coarse edge length, and a sampled two-sided distance between two surfaces (what
+// docs/stream.md measures the near-equilateral UTS against). Everything else of the UTS
+// construction is in host/uts_grid.hpp.
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "host/mesh.hpp"
+
+namespace ptp::host {
+
+// The remeshed coarse surface with what the grid split needs: per vertex the input's smooth
+// normal at the vertex's closest input point (barycentric blend of the input's area-weighted
+// vertex normals), and which edges are creases (feature edges at more than crease_deg, and
+// boundaries), as sorted keys (min << 32 | max).
+struct CoarseMesh {
+  Mesh mesh;
+  std::vector<glm::dvec3> normals;
+  std::vector<uint64_t> crease_edges;
+  // Per coarse vertex: the input triangle holding its closest input point and the barycentric
+  // coordinates there (what lifts it onto the input's PN surface, host/uts_grid.cpp).
+  std::vector<uint32_t> foot_triangle;
+  std::vector<std::array<double, 3>> foot_bary;
+  std::vector<char> input_crease_vertex;  // per input vertex: on a feature edge or a boundary
+};
+
+struct RemeshOptions {
+  double target = 0.0;       // CGAL's target edge length (edges come out in about 0.8..1.33 of it)
+  double crease_deg = 60.0;  // dihedral angle above which an input edge is a feature edge (kept)
+  int iterations = 3;
+};
+
+// CGAL::Polygon_mesh_processing::isotropic_remeshing with feature edges and boundaries kept as
+// constrained polylines. Returns false, with the reason in `why`, for a mesh CGAL cannot take
+// (not a polygon mesh: non-manifold edges or vertices, inconsistent orientation; degenerate faces;
+// or CGAL throwing); the caller then falls back to edge refinement.
+bool remesh_isotropic(const Mesh& in, const RemeshOptions& opt, CoarseMesh& out, std::string& why);
+
+// Distance from `samples` points spread over A by area (a fixed seed) to the surface B, and the
+// same from B to A: the two-sided sampled (Hausdorff-like) distance of docs/stream.md.
+struct SurfaceDistance {
+  double a_to_b_max = 0, a_to_b_mean = 0, b_to_a_max = 0, b_to_a_mean = 0;
+  double max() const { return a_to_b_max > b_to_a_max ? a_to_b_max : b_to_a_max; }
+};
+SurfaceDistance sampled_distance(const Mesh& a, const Mesh& b, std::size_t samples);
+
+}  // namespace ptp::host

@@ -1,0 +1,46 @@
+#pragma once
+// The near-equilateral UTS (docs/stream.md "From mesh to stream"): the input remeshed once,
+// isotropically, at a coarse edge length L_c (host/remesh.hpp), then every coarse triangle split
+// on its PN patch into the regular grid of n × n triangles (n segments per coarse edge), then
+// every edge still longer than L_max split locally (eq. 1 holds for every edge). A mesh CGAL
+// cannot remesh falls back to edge refinement (refine_to_edge_length), and the report says why.
+#include <cstddef>
+#include <string>
+
+#include "host/mesh.hpp"
+#include "host/remesh.hpp"
+
+namespace ptp::host {
+
+struct UtsBuildOptions {
+  bool near_equilateral = true;  // false: edge refinement only (what every UTS was before)
+  int grid_n = 0;                // segments per coarse edge; 0: chosen from the input (below)
+  double alpha = 0.85;           // coarse target edge L_c = alpha * n * L_max
+  int iterations = 3;            // of CGAL's remeshing
+  RefineOptions refine{true, 60.0};
+  std::size_t max_triangles = 100000000;
+  unsigned threads = 0;          // grid split workers; 0: one per core
+};
+
+struct UtsBuildReport {
+  std::string method = "refine";   // "remesh+grid" or "refine"
+  std::string fallback_reason;     // why "refine" when near_equilateral was asked for
+  int grid_n = 0;
+  double coarse_target = 0.0;      // L_c given to CGAL, world units
+  std::size_t coarse_triangles = 0;
+  std::size_t grid_triangles = 0;  // n^2 per coarse triangle
+  std::size_t split_triangles = 0; // added by the local eq. (1) splitting afterwards
+  double remesh_seconds = 0, grid_seconds = 0, split_seconds = 0;
+};
+
+// Splits every coarse triangle into its n × n grid on the PN patch of its corners' normals
+// (flat across crease edges and at crease vertices, as refine_to_edge_length). Points on a coarse
+// edge depend on that edge alone, so the result is conforming. Triangles keep the coarse winding;
+// the grid of coarse triangle f is triangles [f n², (f+1) n²), row by row.
+Mesh grid_split(const CoarseMesh& c, int n, unsigned threads = 0);
+
+// The UTS of `m` for edge length l_max (eq. 1): replaces m. Throws ptp::Error as
+// refine_to_edge_length does (limits, bad l_max).
+void build_uts(Mesh& m, double l_max, const UtsBuildOptions& opt, UtsBuildReport* report = nullptr);
+
+}  // namespace ptp::host

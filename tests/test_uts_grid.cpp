@@ -1,0 +1,120 @@
+// The near-equilateral UTS: CGAL remeshing, the regular grid split on PN patches, the local
+// eq. (1) splitting after it, and the fallback for meshes CGAL cannot take.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <map>
+#include <utility>
+
+#include <glm/geometric.hpp>
+
+#include "host/remesh.hpp"
+#include "host/uts_grid.hpp"
+
+using namespace ptp;
+
+namespace {
+
+host::Mesh icosphere(int subdiv_edge_len_steps) {
+  const double t = (1 + std::sqrt(5.0)) / 2;
+  host::Mesh ico;
+  ico.positions = {{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0}, {0, -1, t}, {0, 1, t},
+                   {0, -1, -t}, {0, 1, -t}, {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}};
+  ico.triangles = {{0, 11, 5}, {0, 5, 1}, {0, 1, 7}, {0, 7, 10}, {0, 10, 11}, {1, 5, 9}, {5, 11, 4},
+                   {11, 10, 2}, {10, 7, 6}, {7, 1, 8}, {3, 9, 4}, {3, 4, 2}, {3, 2, 6}, {3, 6, 8},
+                   {3, 8, 9}, {4, 9, 5}, {2, 4, 11}, {6, 2, 10}, {8, 6, 7}, {9, 8, 1}};
+  host::refine_to_edge_length(ico, 2.0 / subdiv_edge_len_steps, 1000000, host::RefineOptions{false, 60.0});
+  for (auto& p : ico.positions) p = glm::normalize(p);
+  return ico;
+}
+
+// Every undirected edge is used exactly twice, once in each direction (closed and consistently wound).
+bool closed_and_oriented(const host::Mesh& m) {
+  std::map<std::pair<uint32_t, uint32_t>, int> directed;
+  for (const auto& t : m.triangles)
+    for (int k = 0; k < 3; ++k) ++directed[{t[k], t[(k + 1) % 3]}];
+  for (const auto& [e, c] : directed)
+    if (c != 1 || directed.count({e.second, e.first}) == 0 || directed.at({e.second, e.first}) != 1) return false;
+  return true;
+}
+
+}  // namespace
+
+TEST_CASE("grid split of one flat triangle: n^2 congruent triangles, same winding", "[uts_grid]") {
+  host::CoarseMesh c;
+  c.mesh.positions = {{0, 0, 0}, {3, 0, 0}, {0, 3, 0}};
+  c.mesh.triangles = {{0, 1, 2}};
+  c.normals = {{0, 0, 1}, {0, 0, 1}, {0, 0, 1}};  // one plane: PN is the plane itself
+  for (int n : {1, 2, 3, 5}) {
+    const host::Mesh g = host::grid_split(c, n, 2);
+    REQUIRE(g.triangles.size() == std::size_t(n * n));
+    CHECK(g.positions.size() == std::size_t((n + 1) * (n + 2) / 2));
+    for (const auto& t : g.triangles) {
+      const glm::dvec3 cr = glm::cross(g.positions[t[1]] - g.positions[t[0]], g.positions[t[2]] - g.positions[t[0]]);
+      CHECK(cr.z == Approx(9.0 / (n * n)).epsilon(1e-9));  // area 4.5 / n^2, counter-clockwise as the parent
+      CHECK(std::fabs(cr.x) + std::fabs(cr.y) < 1e-12);
+      for (int k = 0; k < 3; ++k) {
+        const double l = glm::length(g.positions[t[k]] - g.positions[t[(k + 1) % 3]]);
+        const bool leg = std::fabs(l - 3.0 / n) < 1e-9, hyp = std::fabs(l - 3.0 * std::sqrt(2.0) / n) < 1e-9;
+        CHECK((leg || hyp));
+      }
+    }
+  }
+}
+
+TEST_CASE("grid split on PN patches: watertight and near the sphere", "[uts_grid]") {
+  const host::Mesh ico = icosphere(2);  // 80 faces on the unit sphere
+  host::CoarseMesh c;
+  c.mesh = ico;
+  c.normals = ico.positions;  // the sphere's normals
+  const host::Mesh g = host::grid_split(c, 4, 2);
+  CHECK(g.triangles.size() == 16 * ico.triangles.size());
+  CHECK(closed_and_oriented(g));
+  double pn = 0;
+  for (const auto& p : g.positions) pn = std::max(pn, std::fabs(glm::length(p) - 1.0));
+  // The same grid on flat facets (crease everywhere: no normals).
+  c.normals.assign(c.normals.size(), glm::dvec3(0.0));
+  const host::Mesh f = host::grid_split(c, 4, 1);
+  double flat = 0;
+  for (const auto& p : f.positions) flat = std::max(flat, std::fabs(glm::length(p) - 1.0));
+  CHECK(closed_and_oriented(f));
+  CHECK(flat > 0.05);        // a facet's centre sits well inside the sphere
+  CHECK(pn < 0.2 * flat);    // the PN patches follow it
+}
+
+TEST_CASE("build_uts: near-equilateral, every edge <= L_max, close to eq. (19)", "[uts_grid]") {
+  host::Mesh m = icosphere(4);  // 320 faces
+  const double l_max = 0.02;
+  host::UtsBuildReport rep;
+  host::UtsBuildOptions opt;
+  host::build_uts(m, l_max, opt, &rep);
+  CHECK(rep.method == "remesh+grid");
+  CHECK(rep.grid_n >= 2);
+  CHECK(host::longest_edge(m) <= l_max);
+  CHECK(closed_and_oriented(m));
+  const double eq19 = 4.0 * M_PI / (std::sqrt(3.0) / 4.0 * l_max * l_max);
+  const double ratio = double(m.triangles.size()) / eq19;
+  std::printf("icosphere UTS: n %d, coarse %zu, grid %zu, split +%zu, %zu triangles = %.3f x eq. 19\n", rep.grid_n,
+              rep.coarse_triangles, rep.grid_triangles, rep.split_triangles, m.triangles.size(), ratio);
+  CHECK(ratio < 1.5);
+  // Edge refinement of the same input sends more.
+  host::Mesh r = icosphere(4);
+  host::UtsBuildOptions ref = opt;
+  ref.near_equilateral = false;
+  host::build_uts(r, l_max, ref, nullptr);
+  CHECK(r.triangles.size() > m.triangles.size());
+  // And both describe the same sphere.
+  const host::SurfaceDistance d = host::sampled_distance(m, r, 2000);
+  CHECK(d.max() < 0.25 * l_max);
+}
+
+TEST_CASE("build_uts falls back to edge refinement for a non-manifold mesh", "[uts_grid]") {
+  host::Mesh m;  // three triangles on one edge
+  m.positions = {{0, 0, 0}, {1, 0, 0}, {0.5, 1, 0}, {0.5, -1, 0}, {0.5, 0, 1}};
+  m.triangles = {{0, 1, 2}, {1, 0, 3}, {0, 1, 4}};
+  host::UtsBuildReport rep;
+  host::build_uts(m, 0.1, host::UtsBuildOptions{}, &rep);
+  CHECK(rep.method == "refine");
+  CHECK(rep.fallback_reason.find("non-manifold") != std::string::npos);
+  CHECK(host::longest_edge(m) <= 0.1);
+}
