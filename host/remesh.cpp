@@ -46,6 +46,57 @@ bool to_surface_mesh(const Mesh& m, SM& sm) {
 
 uint64_t key(uint32_t a, uint32_t b) { return a < b ? (uint64_t(a) << 32) | b : (uint64_t(b) << 32) | a; }
 
+// Tangential spring relaxation towards the mean edge length (CGAL's own relaxation equalises
+// areas, which leaves the longest edges about 1.3 times the mean; the grid's n is set by the
+// longest). Vertices on constrained edges stay; the final closest-point query puts the others
+// back on the input.
+template <class ECM>
+void equalise_edges(SM& sm, const ECM& ecm, int iterations) {
+  const std::size_t nv = sm.number_of_vertices();
+  std::vector<char> fixed(nv, 0);
+  std::vector<std::pair<uint32_t, uint32_t>> edges;
+  for (SM::Edge_index e : sm.edges()) {
+    const uint32_t a = uint32_t(sm.vertex(e, 0).idx()), b = uint32_t(sm.vertex(e, 1).idx());
+    edges.emplace_back(a, b);
+    if (ecm[e] || sm.is_border(e)) fixed[a] = fixed[b] = 1;
+  }
+  std::vector<glm::dvec3> p(nv), f(nv), n(nv);
+  std::vector<int> deg(nv, 0);
+  for (SM::Vertex_index v : sm.vertices()) p[v.idx()] = g(sm.point(v));
+  for (const auto& e : edges) ++deg[e.first], ++deg[e.second];
+  for (int it = 0; it < iterations; ++it) {
+    double mean = 0;
+    for (const auto& e : edges) mean += glm::length(p[e.second] - p[e.first]);
+    mean /= double(std::max<std::size_t>(1, edges.size()));
+    std::fill(f.begin(), f.end(), glm::dvec3(0.0));
+    std::fill(n.begin(), n.end(), glm::dvec3(0.0));
+    for (SM::Face_index fi : sm.faces()) {
+      auto h = sm.halfedge(fi);
+      const uint32_t a = sm.source(h).idx(), b = sm.target(h).idx(), c = sm.target(sm.next(h)).idx();
+      const glm::dvec3 fn = glm::cross(p[b] - p[a], p[c] - p[a]);
+      n[a] += fn, n[b] += fn, n[c] += fn;
+    }
+    for (const auto& e : edges) {
+      const glm::dvec3 d = p[e.second] - p[e.first];
+      const double l = glm::length(d);
+      if (!(l > 0)) continue;
+      const glm::dvec3 s = (l - mean) / l * d;  // pulls a long edge together, pushes a short one apart
+      f[e.first] += s;
+      f[e.second] -= s;
+    }
+    for (std::size_t v = 0; v < nv; ++v) {
+      if (fixed[v] || deg[v] == 0) continue;
+      const double nl = glm::length(n[v]);
+      if (!(nl > 0)) continue;
+      const glm::dvec3 nn = n[v] / nl;
+      glm::dvec3 d = 0.5 * f[v] / double(deg[v]);
+      d -= glm::dot(d, nn) * nn;
+      p[v] += d;
+    }
+  }
+  for (SM::Vertex_index v : sm.vertices()) sm.point(v) = Point(p[v.idx()].x, p[v.idx()].y, p[v.idx()].z);
+}
+
 }  // namespace
 
 bool remesh_isotropic(const Mesh& in, const RemeshOptions& opt, CoarseMesh& out, std::string& why) {
@@ -100,6 +151,7 @@ bool remesh_isotropic(const Mesh& in, const RemeshOptions& opt, CoarseMesh& out,
     PMP::isotropic_remeshing(sm.faces(), opt.target, sm,
                              CGAL::parameters::number_of_iterations(opt.iterations).edge_is_constrained_map(ecm));
     sm.collect_garbage();
+    equalise_edges(sm, ecm, opt.relax_iterations);
     Tree tree(ref.faces().begin(), ref.faces().end(), ref);
     tree.accelerate_distance_queries();
     out = CoarseMesh{};
@@ -157,7 +209,7 @@ bool remesh_isotropic(const Mesh& in, const RemeshOptions& opt, CoarseMesh& out,
 }
 
 SurfaceDistance sampled_distance(const Mesh& a, const Mesh& b, std::size_t samples) {
-  auto one_way = [samples](const Mesh& from, const Mesh& to, double& mx, double& mean) {
+  auto one_way = [samples](const Mesh& from, const Mesh& to, double& mx, double& mean, double& p999) {
     SM sm;
     std::vector<Point> pts;
     for (const auto& p : to.positions) pts.emplace_back(p.x, p.y, p.z);
@@ -181,6 +233,8 @@ SurfaceDistance sampled_distance(const Mesh& a, const Mesh& b, std::size_t sampl
     std::uniform_real_distribution<double> u(0.0, 1.0);
     mx = 0;
     mean = 0;
+    std::vector<double> all;
+    all.reserve(samples);
     for (std::size_t s = 0; s < samples; ++s) {
       const std::size_t i = std::size_t(std::lower_bound(cdf.begin(), cdf.end(), u(rng) * acc) - cdf.begin());
       const auto& t = from.triangles[std::min(i, cdf.size() - 1)];
@@ -190,12 +244,19 @@ SurfaceDistance sampled_distance(const Mesh& a, const Mesh& b, std::size_t sampl
       const double d = std::sqrt(tree.squared_distance(Point(p.x, p.y, p.z)));
       mx = std::max(mx, d);
       mean += d;
+      all.push_back(d);
+    }
+    p999 = 0;
+    if (!all.empty()) {
+      const std::size_t k = std::min(all.size() - 1, std::size_t(0.999 * double(all.size())));
+      std::nth_element(all.begin(), all.begin() + std::ptrdiff_t(k), all.end());
+      p999 = all[k];
     }
     mean /= double(std::max<std::size_t>(samples, 1));
   };
   SurfaceDistance d;
-  one_way(a, b, d.a_to_b_max, d.a_to_b_mean);
-  one_way(b, a, d.b_to_a_max, d.b_to_a_mean);
+  one_way(a, b, d.a_to_b_max, d.a_to_b_mean, d.a_to_b_p999);
+  one_way(b, a, d.b_to_a_max, d.b_to_a_mean, d.b_to_a_p999);
   return d;
 }
 

@@ -32,6 +32,7 @@ struct RemeshOptions {
   double target = 0.0;       // CGAL's target edge length (edges come out in about 0.8..1.33 of it)
   double crease_deg = 60.0;  // dihedral angle above which an input edge is a feature edge (kept)
   int iterations = 3;
+  int relax_iterations = 10;  // of the edge-length equalisation after CGAL (0: none; build_uts gives 30)
 };
 
 // CGAL::Polygon_mesh_processing::isotropic_remeshing with feature edges and boundaries kept as
@@ -44,6 +45,7 @@ bool remesh_isotropic(const Mesh& in, const RemeshOptions& opt, CoarseMesh& out,
 // same from B to A: the two-sided sampled (Hausdorff-like) distance of docs/stream.md.
 struct SurfaceDistance {
   double a_to_b_max = 0, a_to_b_mean = 0, b_to_a_max = 0, b_to_a_mean = 0;
+  double a_to_b_p999 = 0, b_to_a_p999 = 0;  // 99.9th percentiles
   double max() const { return a_to_b_max > b_to_a_max ? a_to_b_max : b_to_a_max; }
 };
 SurfaceDistance sampled_distance(const Mesh& a, const Mesh& b, std::size_t samples);

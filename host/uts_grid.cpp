@@ -287,6 +287,7 @@ void build_uts(Mesh& m, double l_max, const UtsBuildOptions& opt, UtsBuildReport
     ro.target = rep.coarse_target;
     ro.crease_deg = opt.refine.crease_deg;
     ro.iterations = opt.iterations;
+    ro.relax_iterations = opt.relax_iterations;
     std::string why;
     const bool ok = remesh_isotropic(m, ro, cm, why);
     if (ok && opt.refine.normal_based) lift_to_input_pn(cm, m);

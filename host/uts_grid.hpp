@@ -17,6 +17,7 @@ struct UtsBuildOptions {
   int grid_n = 0;                // segments per coarse edge; 0: chosen from the input (below)
   double alpha = 0.85;           // coarse target edge L_c = alpha * n * L_max
   int iterations = 3;            // of CGAL's remeshing
+  int relax_iterations = 30;     // of the edge-length equalisation after it (host/remesh.hpp)
   RefineOptions refine{true, 60.0};
   std::size_t max_triangles = 100000000;
   unsigned threads = 0;          // grid split workers; 0: one per core

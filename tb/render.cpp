@@ -585,6 +585,8 @@ nlohmann::json prepare(const PrepareOptions& opt) {
                                 {"uts_to_refined_mean_l_max", d.a_to_b_mean / l},
                                 {"refined_to_uts_max_l_max", d.b_to_a_max / l},
                                 {"refined_to_uts_mean_l_max", d.b_to_a_mean / l},
+                                {"uts_to_refined_p999_l_max", d.a_to_b_p999 / l},
+                                {"refined_to_uts_p999_l_max", d.b_to_a_p999 / l},
                                 {"two_sided_max_l_max", d.max() / l}};
     sc.uts_mesh = host::Mesh{};
   }
