@@ -29,6 +29,7 @@
 #include "models/util/atomic_file.hpp"
 #include "models/util/error.hpp"
 #include "tb/plot.hpp"
+#include "tb/render.hpp"
 
 extern char** environ;
 
@@ -375,7 +376,30 @@ int run(const Options& opt) {
   // are shared between the parallel runs.
   const int threads = opt.job_list.empty() ? int(std::max<std::size_t>(1, cores / jobs)) : 1;
 
-  // 2. The commands and the plan.
+  // 2. Each distinct stream prepared once: buses, units, timings, N_sub and distances change only
+  // the processor and the camera, never the UTS (its D_min and γ come from the scene, --dmin and
+  // the frame size), so every run of a scene renders the same .uts.
+  std::vector<std::string> stream(ax.scenes.size());
+  for (std::size_t si = 0; si < ax.scenes.size(); ++si) {
+    const std::string& sc = ax.scenes[si];
+    if (sc.size() > 4 && sc.compare(sc.size() - 4, 4, ".uts") == 0) continue;
+    PrepareOptions po;
+    po.scene.mesh = sc == "default" ? "" : sc;
+    po.scene.d_min = opt.dmin > 0 ? opt.dmin : 0.0;
+    po.cam = cam;
+    po.out = (out / "streams" / (std::to_string(si) + "_" + scene_label(sc) + ".uts")).string();
+    std::error_code ec;
+    fs::create_directories(out / "streams", ec);
+    if (ec) throw Error("cannot create " + (out / "streams").string() + ": " + ec.message());
+    const auto t0 = std::chrono::steady_clock::now();
+    prepare(po);
+    stream[si] = po.out;
+    if (!opt.quiet)
+      std::cerr << "sweep: prepared " << scene_label(sc) << " once ("
+                << std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() << " s)\n";
+  }
+
+  // 3. The commands and the plan.
   nlohmann::json plan;
   plan["ptp_sweep_plan"] = 1;
   plan["model"] = opt.model;
@@ -399,12 +423,7 @@ int run(const Options& opt) {
                                   "--units", std::to_string(r.units), "--supersample", std::to_string(r.supersample),
                                   "--width", std::to_string(opt.width), "--height", std::to_string(opt.height),
                                   "--frame-ms", num(opt.frame_ms)};
-    if (r.scene != "default") {
-      const bool uts = r.scene.size() > 4 && r.scene.compare(r.scene.size() - 4, 4, ".uts") == 0;
-      a.insert(a.end(), {uts ? "--uts" : "--mesh", r.scene});
-    }
-    if (opt.dmin > 0 && !(r.scene.size() > 4 && r.scene.compare(r.scene.size() - 4, 4, ".uts") == 0))
-      a.insert(a.end(), {"--dmin", exact(opt.dmin)});
+    a.insert(a.end(), {"--uts", stream[si].empty() ? r.scene : stream[si]});
     // Distance 1 x D_min is render's own default camera; otherwise the eye moves along +Z so the
     // bounding box's near face is at the distance.
     if (r.distance.metres || r.distance.value != 1.0) {
@@ -437,7 +456,7 @@ int run(const Options& opt) {
     return 0;
   }
 
-  // 3. Run them, `jobs` at a time.
+  // 4. Run them, `jobs` at a time.
   if (!opt.quiet)
     std::cerr << "sweep: " << runs.size() << " runs, " << jobs << " at a time, into " << out.string() << "\n";
   Progress progress(runs.size(), opt.quiet);
