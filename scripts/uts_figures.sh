@@ -1,8 +1,11 @@
 #!/usr/bin/env bash
 # Prepares every shared mesh as a UTS at the D_min where it fills the screen (eq. 15; 1024x768,
-# 45 deg) and prints the figures of the host issue as a Markdown table: input and UTS triangles,
-# the eq. (19) estimate, bits per triangle, strips, preparation time, quantisation error; then
-# peak RSS of prepare and render for the SMPL-X human at D_min = 2 m with N_sub = 16.
+# 45 deg; docs/stream.md "Measured") and prints the table of docs/stream.md: input and UTS
+# triangles, the eq. (19) estimate and the ratio, longest edge / L_max, bits per triangle, how the
+# UTS was built (remesh+grid, or the edge-refinement fallback), prepare wall time and peak RSS;
+# then the same for the SMPL-X human at the Table 2 settings (D_min = 2 m, 800x600).
+# DISTANCE=N also builds today's edge refinement of each mesh and reports the two-sided sampled
+# distance between the two surfaces (N samples each way; slow).
 # Usage: scripts/uts_figures.sh [build/ptp] [../shared/meshes] [outdir]
 set -euo pipefail
 here="$(cd "$(dirname "$0")/.." && pwd)"
@@ -10,31 +13,43 @@ ptp="${1:-$here/build/ptp}"
 meshes="${2:-$here/../shared/meshes}"
 out="${3:-$(mktemp -d)}"
 mkdir -p "$out"
+extra=()
+[[ -n "${DISTANCE:-}" ]] && extra=(--distance-samples "$DISTANCE")
+run() {  # run NAME SRC ARGS...: prepare, with wall and peak RSS from /usr/bin/time
+  local name="$1" src="$2"; shift 2
+  /usr/bin/time -f "%e %M" -o "$out/$name.time" "$ptp" prepare --mesh "$src" -o "$out/$name.uts" \
+    --json "$out/$name.json" "${extra[@]}" "$@" > /dev/null
+}
 for f in "$meshes"/*.obj "$meshes"/*.ply "$meshes"/*.gz; do
   name=$(basename "$f")
   src="$f"
   if [[ "$name" == *.gz ]]; then src="$out/${name%.gz}"; gzip -dc "$f" > "$src"; fi
-  "$ptp" prepare --mesh "$src" -o "$out/${name%%.*}.uts" --json "$out/${name%%.*}.json" > /dev/null
+  run "${name%%.*}" "$src"
   [[ "$name" == *.gz ]] && rm -f "$src"
+  rm -f "$out/${name%%.*}.uts"
 done
+run table2_human_smplx "$meshes/human_smplx_neutral.obj" --dmin 2 --width 800 --height 600
+rm -f "$out/table2_human_smplx.uts"
 python3 - "$out" <<'PY'
 import json, sys, glob, os
-rows = []
-for j in sorted(glob.glob(os.path.join(sys.argv[1], "*.json"))):
-    d = json.load(open(j)); u = d["uts"]; s = u["stream"]
-    rows.append((os.path.basename(d["scene"]), u["input_triangles"], u["triangles"], u["n_t_eq19"],
-                 s["bits_per_triangle"], s["strips"], s["mean_strip_triangles"], s["restarts_offset"],
-                 u["prep_seconds"], u["quantisation_max_error_l_max"], u["quantisation_rms_error_l_max"],
-                 u["d_min"], u["longest_edge_over_l_max"]))
-print("| mesh | input tris | UTS tris | eq. 19 | bits/tri | strips | mean strip | offset restarts | prep s | quant max / L_max | quant RMS / L_max | D_min | longest edge / L_max |")
-print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
-for r in rows:
-    print("| %s | %d | %d | %.3g | %.2f | %d | %.1f | %d | %.2f | %.4f | %.4f | %.4g | %.3f |" % r)
+out = sys.argv[1]
+print("| mesh | input tris | UTS tris | eq. 19 | ratio | longest edge / L_max | bits/tri | built by | n | prepare s | peak RSS MB | bytes/UTS tri | distance to refined (max, p99.9, mean) / L_max |")
+print("|---|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|---:|---|")
+for j in sorted(glob.glob(os.path.join(out, "*.json"))):
+    d = json.load(open(j)); u = d["uts"]; s = u["stream"]; b = u.get("build", {})
+    wall, rss_kb = open(j[:-5] + ".time").read().split()[-2:]
+    rss = float(rss_kb) * 1024
+    how = b.get("method", "")
+    if "fallback_reason" in b: how += " (" + b["fallback_reason"] + ")"
+    dist = ""
+    if "distance_to_refined" in d:
+        t = d["distance_to_refined"]
+        dist = "%.3f, %.3f, %.4f" % (t["two_sided_max_l_max"], max(t["uts_to_refined_p999_l_max"], t["refined_to_uts_p999_l_max"]),
+                                     max(t["uts_to_refined_mean_l_max"], t["refined_to_uts_mean_l_max"]))
+    name = os.path.basename(j)[:-5]
+    print("| %s | %d | %d | %.3g | %.2f | %.3f | %.2f | %s | %d | %.1f | %.0f | %.0f | %s |" % (
+        name, u["input_triangles"], u["triangles"], u["n_t_eq19"], u["triangles"] / u["n_t_eq19"],
+        u["longest_edge_over_l_max"], s["bits_per_triangle"], how, b.get("grid_n", 0), u["prep_seconds"],
+        rss / 1e6, rss / max(1, u["triangles"]), dist))
 PY
-# Memory: the human at D_min = 2 m, 800x600, N_sub = 16
-h="$meshes/human_smplx_neutral.obj"
-/usr/bin/time -f "prepare human D_min=2: peak RSS %M KiB, %e s" "$ptp" prepare --mesh "$h" --dmin 2 --width 800 --height 600 -o "$out/human2.uts" > "$out/human2.txt"
-grep -E "uts.triangles|bits_per_triangle|bytes_in_memory" "$out/human2.txt"
-/usr/bin/time -f "render  human D_min=2 N_sub=16: peak RSS %M KiB, %e s" "$ptp" render --uts "$out/human2.uts" --width 800 --height 600 --supersample 16 --png "$out/human2.png" > "$out/human2_render.txt"
-grep -E "samples_total|triangles_processed|model_seconds" "$out/human2_render.txt"
 echo "outputs in $out"
