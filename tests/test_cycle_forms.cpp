@@ -2,6 +2,8 @@
 // twins in datapath.hpp (which test_datapath.cpp proves equal to plain integer arithmetic).
 #include <catch2/catch.hpp>
 
+#include <algorithm>
+#include <cstdint>
 #include <random>
 
 #include "hw/datapath/hw_forms.hpp"
@@ -99,9 +101,18 @@ TEST_CASE("cycle forms: split_depth_hw equals split_depth for every k_max", "[cy
   for (int km = 0; km <= K_MAX_LIMIT; ++km)
     for (int64_t d = 0; d < 600; ++d)
       for (int64_t l = 1; l < 40; ++l) check(d, l, km);
+  // Random l and delta_d over the whole int64 range; every other delta_d sits next to a multiple
+  // m l of l (m < 600), with m capped at the largest multiple that int64 holds: l m must not
+  // overflow (that would be undefined behaviour in the test itself, not a test of eq. 13).
   for (int n = 0; n < 1000000; ++n) {
     const int64_t l = int64_t(1 + (rng() >> (1 + rng() % 63)));
-    const int64_t d = (n & 1) ? int64_t(rng() >> (1 + rng() % 63)) : l * int64_t(rng() % 600) + int64_t(rng() % 3) - 1;
+    int64_t d;
+    if (n & 1) {
+      d = int64_t(rng() >> (1 + rng() % 63));
+    } else {
+      const int64_t m = std::min(int64_t(rng() % 600), (INT64_MAX - 1) / l);
+      d = l * m + int64_t(rng() % 3) - 1;
+    }
     check(d < 0 ? 0 : d, l, int(rng() % (K_MAX_LIMIT + 1)));
   }
 }
