@@ -120,21 +120,23 @@ struct Clocked {
 
 // A block with one valid/ready input channel and one output channel, between a driver and a
 // monitor that stall at random, on the common clock, reset and frame registers (the set-up of the
-// vertex, index and fact testbenches). SystemC objects live until the process ends.
+// vertex, index and fact testbenches).
+// Lifetime: SystemC elaborates once per process and its objects must not be destroyed while the
+// simulation is only paused (the kernel keeps their processes and events), so a bench is created
+// once with new and never deleted. It is a module and owns all its parts as members: the kernel's
+// object hierarchy (sc_get_top_level_objects) holds a pointer to it until the process ends, so it
+// stays reachable and LeakSanitizer has nothing to report, without any suppression.
 template <class Dut, class In, class Out>
-struct ChannelBench {
-  Clocked& c = *new Clocked;
-  Dut& dut;
-  Driver<In>& drv;
-  Monitor<Out>& mon;
-  ChannelBench(const char* name, uint64_t seed)
-      : dut(*new Dut(name)), drv(*new Driver<In>("drv", seed + 1)), mon(*new Monitor<Out>("mon", seed + 2)) {
-    sc_signal<bool>& iv = *new sc_signal<bool>("iv");
-    sc_signal<bool>& ir = *new sc_signal<bool>("ir");
-    sc_signal<bool>& ov = *new sc_signal<bool>("ov");
-    sc_signal<bool>& orr = *new sc_signal<bool>("or");
-    sc_signal<In>& id = *new sc_signal<In>("id");
-    sc_signal<Out>& od = *new sc_signal<Out>("od");
+struct ChannelBench : sc_module {
+  Clocked c;
+  Dut dut;
+  Driver<In> drv;
+  Monitor<Out> mon;
+  sc_signal<bool> iv{"iv"}, ir{"ir"}, ov{"ov"}, orr{"or"};
+  sc_signal<In> id{"id"};
+  sc_signal<Out> od{"od"};
+  ChannelBench(sc_module_name n, const char* dut_name, uint64_t seed)
+      : sc_module(n), dut(dut_name), drv("drv", seed + 1), mon("mon", seed + 2) {
     dut.clk(c.clk); dut.rst(c.rst); dut.cfg(c.cfg); dut.count_en(c.count_en);
     dut.in_valid(iv); dut.in_data(id); dut.in_ready(ir); dut.out_valid(ov); dut.out_data(od); dut.out_ready(orr);
     drv.clk(c.clk); drv.rst(c.rst); drv.valid(iv); drv.data(id); drv.ready(ir);
@@ -231,7 +233,7 @@ std::string cfg_summary(const dp::FrameRegs& g) {
 // ---- vertex unit ------------------------------------------------------------------------------
 json tb_vertex(uint64_t seed, uint64_t items) {
   std::mt19937_64 rng(seed);
-  auto& b = *new ChannelBench<hw::VertexUnit, hw::SrcVertex, hw::StageVertex>("vertex", seed);
+  auto& b = *new ChannelBench<hw::VertexUnit, hw::SrcVertex, hw::StageVertex>("vertex_tb", "vertex", seed);
   Clocked& c = b.c;
   hw::VertexUnit& dut = b.dut;
   Driver<hw::SrcVertex>& drv = b.drv;
@@ -274,7 +276,7 @@ json tb_vertex(uint64_t seed, uint64_t items) {
 // ---- index unit -------------------------------------------------------------------------------
 json tb_index(uint64_t seed, uint64_t items) {
   std::mt19937_64 rng(seed);
-  auto& b = *new ChannelBench<hw::IndexUnit, hw::StageVertex, hw::StageVertex>("index", seed);
+  auto& b = *new ChannelBench<hw::IndexUnit, hw::StageVertex, hw::StageVertex>("index_tb", "index", seed);
   Clocked& c = b.c;
   Driver<hw::StageVertex>& drv = b.drv;
   Monitor<hw::StageVertex>& mon = b.mon;
@@ -660,7 +662,7 @@ json tb_tn(uint64_t seed, uint64_t items) {
 template <int L>
 json tb_fact(uint64_t seed, uint64_t items) {
   std::mt19937_64 rng(seed);
-  auto& b = *new ChannelBench<hw::FactUnit<L>, hw::TBundle<L>, hw::WBundle<L>>("fact", seed);
+  auto& b = *new ChannelBench<hw::FactUnit<L>, hw::TBundle<L>, hw::WBundle<L>>("fact_tb", "fact", seed);
   Clocked& c = b.c;
   hw::FactUnit<L>& dut = b.dut;
   Driver<hw::TBundle<L>>& drv = b.drv;
