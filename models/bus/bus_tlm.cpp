@@ -36,6 +36,7 @@
 
 #include "models/bus/frame_timing.hpp"
 #include "models/util/error.hpp"
+#include "models/util/sc_run.hpp"
 
 // libsystemc references sc_main; ptp has its own main(). Weak, so a real sc_main elsewhere wins.
 __attribute__((weak)) int sc_main(int, char**) { return 0; }
@@ -724,7 +725,7 @@ FrameTiming simulate_frame(const BusSpec& spec, uint64_t stream_bytes, uint64_t 
   }
 
   Top& t = top();
-  if (sc_get_status() == SC_ELABORATION) sc_start(SC_ZERO_TIME);  // run the threads to their first wait
+  if (sc_get_status() == SC_ELABORATION) sc_run(SC_ZERO_TIME);  // run the threads to their first wait
 
   g_eps = 1.5 * sc_get_time_resolution().to_seconds();
   Segment s;
@@ -752,7 +753,7 @@ FrameTiming simulate_frame(const BusSpec& spec, uint64_t stream_bytes, uint64_t 
 
   const auto w0 = std::chrono::steady_clock::now();
   t.host.start_ev.notify(SC_ZERO_TIME);
-  sc_start();
+  sc_run();
   const auto w1 = std::chrono::steady_clock::now();
   g_seg = nullptr;
   if (!s.done) throw Error("bus simulation stopped before the frame ended (internal error)");

@@ -17,6 +17,7 @@
 #include "models/cycle/vcd_tracer.hpp"
 #include "models/ip/processor_ip.hpp"
 #include "models/util/error.hpp"
+#include "models/util/sc_run.hpp"
 
 // libsystemc references sc_main; the executables have their own main(). Weak, so a real sc_main
 // elsewhere wins.
@@ -325,7 +326,7 @@ struct Bench : BenchBase {
     // One way in: the frame goes to the processor through its register map, as any platform's
     // host drives it (models/ip/processor_ip.hpp); the stream and the read-back through its
     // windows: from the bus model (co-simulation) or from memory (MapPort's feed).
-    if (sc_core::sc_get_status() == sc_core::SC_ELABORATION) sc_core::sc_start(sc_core::SC_ZERO_TIME);
+    if (sc_core::sc_get_status() == sc_core::SC_ELABORATION) sc_run(sc_core::SC_ZERO_TIME);
     ip.keep_clock(cosim && opt.keep_clock);
     for (const auto& w : ip::frame_register_writes(regs, enc.fmt)) map.write32(w.first, w.second);
     map.write32(ip::reg::TILE_SAMPLES, opt.fb_tile_samples);
@@ -340,7 +341,7 @@ struct Bench : BenchBase {
       map.feed_error.clear();
       map.feed_ev.notify(sc_core::SC_ZERO_TIME);
     }
-    sc_core::sc_start(3 * period);  // (the first call elaborates) a few clocks in reset
+    sc_run(3 * period);  // (the first call elaborates) a few clocks in reset
     const auto w0 = std::chrono::steady_clock::now();
     const double c0 = thread_cpu_seconds();
     bus::FrameTiming ft;
@@ -363,7 +364,7 @@ struct Bench : BenchBase {
       // a slice in which nothing moved anywhere is a deadlock, reported instead of hanging.
       uint64_t last = ~uint64_t(0);
       while (!core.sink.done) {
-        sc_core::sc_start(period * double(uint64_t(1) << 22));
+        sc_run(period * double(uint64_t(1) << 22));
         const uint64_t now = core.progress();
         if (!core.sink.done && now == last) {
           core.clk.stop();

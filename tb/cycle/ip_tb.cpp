@@ -10,6 +10,7 @@
 #include <tlm_utils/simple_initiator_socket.h>
 
 #include "models/ip/processor_ip.hpp"
+#include "models/util/sc_run.hpp"
 #include "tb/cycle/cycle_tb.hpp"
 
 namespace ptp::cycle_tb {
@@ -144,7 +145,7 @@ json ip_tb(const IpFrame& frame) {
   proc.irq(irq);
   host.irq(irq);
   host.frame = frame;
-  sc_core::sc_start();
+  sc_run();
   json j = host.out;
   j["finished"] = host.finished;
   j["reports"] = {{"access_warnings", sc_core::sc_report_handler::get_count("/ptp/ip/access")},

@@ -27,6 +27,7 @@
 #include "models/cycle/input_port.hpp"
 #include "models/cycle/readback_sink.hpp"
 #include "models/util/error.hpp"
+#include "models/util/sc_run.hpp"
 #include "tb/cycle/cycle_tb.hpp"
 
 namespace ptp::cycle_tb {
@@ -147,14 +148,14 @@ struct ChannelBench : sc_module {
 // Runs until done() or the cycle limit; returns cycles.
 uint64_t run_until(Clocked& c, const std::function<bool()>& done, uint64_t limit) {
   c.rst.write(true);
-  sc_start(sc_time(15, SC_NS));
+  sc_run(sc_time(15, SC_NS));
   c.rst.write(false);
   uint64_t cyc = 0;
   while (!done() && cyc < limit) {
-    sc_start(sc_time(5 * 64, SC_NS));
+    sc_run(sc_time(5 * 64, SC_NS));
     cyc += 64;
   }
-  sc_start(sc_time(5 * 64, SC_NS));  // drain
+  sc_run(sc_time(5 * 64, SC_NS));  // drain
   return cyc;
 }
 
@@ -829,9 +830,9 @@ json tb_fb(uint64_t seed, uint64_t items) {
   }
   sink.arm(&fb);
   c.rst.write(true);
-  sc_start(sc_time(15, SC_NS));
+  sc_run(sc_time(15, SC_NS));
   c.rst.write(false);
-  sc_start();  // the sink pauses at frame_done
+  sc_run();  // the sink pauses at frame_done
   const uint64_t cyc = uint64_t((sink.t_done - sink.t_release) / sc_time(5, SC_NS));
   std::size_t bad = 0;
   for (std::size_t a = 0; a < want.size(); ++a) bad += fb.key[a] != want[a];
@@ -965,7 +966,7 @@ json tb_decoder(uint64_t seed, uint64_t items) {
   };
   // pass_done (one clock) once every unit has delivered the first pass's end
   c.rst.write(true);
-  sc_start(sc_time(15, SC_NS));
+  sc_run(sc_time(15, SC_NS));
   c.rst.write(false);
   uint64_t cyc = 0;
   bool pulsed = false;
@@ -976,17 +977,17 @@ json tb_decoder(uint64_t seed, uint64_t items) {
     return true;
   };
   while (!all(2) && cyc < limit) {
-    sc_start(sc_time(5, SC_NS));
+    sc_run(sc_time(5, SC_NS));
     ++cyc;
     if (!pulsed && all(1)) {
       pd.write(true);
-      sc_start(sc_time(5, SC_NS));
+      sc_run(sc_time(5, SC_NS));
       ++cyc;
       pd.write(false);
       pulsed = true;
     }
   }
-  sc_start(sc_time(5 * 64, SC_NS));
+  sc_run(sc_time(5 * 64, SC_NS));
   // match: each pass's chunks in stream order, each found whole at the read position of one unit
   std::size_t posn[K] = {0, 0, 0};
   uint64_t matched = 0, unmatched = 0, protocol = 0, eop_ok = 0;

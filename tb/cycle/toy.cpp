@@ -8,6 +8,7 @@
 
 #include <systemc>
 
+#include "models/util/sc_run.hpp"
 #include "tb/cycle/cycle_tb.hpp"
 
 namespace ptp::cycle_tb {
@@ -135,13 +136,13 @@ nlohmann::json toy_pipeline(uint64_t cycles) {
   snk.in_ready(r[S]);
   snk.target = cycles;
   rst.write(true);
-  sc_start(sc_time(15, SC_NS));
+  sc_run(sc_time(15, SC_NS));
   rst.write(false);
   const sc_time t0 = sc_time_stamp();
   timespec c0, c1;
   clock_gettime(CLOCK_THREAD_CPUTIME_ID, &c0);
   const auto w0 = std::chrono::steady_clock::now();
-  sc_start();
+  sc_run();
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
   clock_gettime(CLOCK_THREAD_CPUTIME_ID, &c1);
   const double cpu = double(c1.tv_sec - c0.tv_sec) + 1e-9 * double(c1.tv_nsec - c0.tv_nsec);

@@ -23,6 +23,7 @@
 #include "host/uts_file.hpp"
 #include "models/fb/framebuffer.hpp"
 #include "models/ip/processor_ip.hpp"
+#include "models/util/sc_run.hpp"
 
 using namespace sc_core;
 
@@ -170,7 +171,9 @@ int sc_main(int argc, char** argv) {
     return 1;
   }
   try {
-    sc_start();  // returns when nothing is left to do: the processor's clock stops at frame done
+    // sc_start through ptp::sc_run (models/util/sc_run.hpp: keeps ASan builds right); returns when
+    // nothing is left to do: the processor's clock stops at frame done
+    ptp::sc_run();
   } catch (const std::exception& e) {  // an SC_REPORT_ERROR (its default action throws)
     std::cerr << "example_platform: " << e.what() << "\n";
     return 1;
