@@ -1,7 +1,10 @@
 #!/usr/bin/env bash
 # The test suite under AddressSanitizer + UndefinedBehaviorSanitizer (CMake option PTP_SANITIZE).
-# Any sanitizer report fails (UB does not recover; ASan aborts). SystemC's coroutine stack
-# switching is not understood by ASan's stack checks, hence detect_stack_use_after_return=0.
+# Any sanitizer report fails (UB does not recover; ASan aborts); leaks are checked (no
+# suppressions). detect_stack_use_after_return=0: Debian's SystemC 2.3.4 announces each coroutine
+# switch to ASan without saving the fake stack of the stack it leaves, which frees the main
+# thread's fake stack under live frames (SEGV in that mode). Its other annotation gap, the lost
+# main-stack bounds, is repaired by models/util/sc_run.hpp (docs/robustness.md).
 #
 #   scripts/test-sanitize.sh [--core]   (default) the core subset, as scripts/test.sh runs it:
 #       ptp_tests_core (datapath, formats, stress, the 10^6 property test, mesh loading, streams
