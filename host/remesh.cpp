@@ -14,6 +14,7 @@
 #include <CGAL/AABB_tree.h>
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Polygon_mesh_processing/detect_features.h>
+#include <CGAL/Polygon_mesh_processing/orient_polygon_soup.h>
 #include <CGAL/Polygon_mesh_processing/polygon_soup_to_polygon_mesh.h>
 #include <CGAL/Polygon_mesh_processing/remesh.h>
 #include <CGAL/Polygon_mesh_processing/shape_predicates.h>
@@ -39,7 +40,12 @@ bool to_surface_mesh(const Mesh& m, SM& sm) {
   std::vector<std::array<std::size_t, 3>> polys;
   polys.reserve(m.triangles.size());
   for (const auto& t : m.triangles) polys.push_back({t[0], t[1], t[2]});
-  if (!PMP::is_polygon_soup_a_polygon_mesh(polys)) return false;
+  if (!PMP::is_polygon_soup_a_polygon_mesh(polys)) {
+    // Non-manifold edges and vertices get their own copies of the points (so they become
+    // boundaries, kept by the remeshing) and faces are turned to one orientation per component.
+    PMP::orient_polygon_soup(pts, polys);
+    if (!PMP::is_polygon_soup_a_polygon_mesh(polys)) return false;
+  }
   PMP::polygon_soup_to_polygon_mesh(pts, polys, sm);
   return true;
 }
@@ -110,18 +116,25 @@ bool remesh_isotropic(const Mesh& in, const RemeshOptions& opt, CoarseMesh& out,
       why = "degenerate faces";
       return false;
     }
-  // The input as CGAL numbered it: the soup's order (checked, the footpoints rely on it).
+  // Which input vertex each mesh vertex is: faces keep the soup's order, and a corner is found
+  // in its input triangle by position (orient_polygon_soup may copy points and turn faces).
+  std::vector<uint32_t> orig(sm.number_of_vertices(), UINT32_MAX);
   {
     std::size_t f = 0;
     for (SM::Face_index fi : sm.faces()) {
-      auto h = sm.halfedge(fi);
-      std::array<uint32_t, 3> t{uint32_t(sm.source(h).idx()), uint32_t(sm.target(h).idx()),
-                                uint32_t(sm.target(sm.next(h)).idx())};
-      const auto& u = in.triangles[f++];
-      if (!((t[0] == u[0] && t[1] == u[1]) || (t[0] == u[1] && t[1] == u[2]) || (t[0] == u[2] && t[1] == u[0])) ||
-          fi.idx() != f - 1) {
+      if (fi.idx() != f || f >= in.triangles.size()) {
         why = "CGAL renumbered the input";
         return false;
+      }
+      const auto& u = in.triangles[f++];
+      for (SM::Vertex_index v : sm.vertices_around_face(sm.halfedge(fi))) {
+        const glm::dvec3 p = g(sm.point(v));
+        for (int k = 0; k < 3; ++k)
+          if (in.positions[u[k]] == p) orig[v.idx()] = u[k];
+        if (orig[v.idx()] == UINT32_MAX) {
+          why = "CGAL renumbered the input";
+          return false;
+        }
       }
     }
   }
@@ -138,12 +151,12 @@ bool remesh_isotropic(const Mesh& in, const RemeshOptions& opt, CoarseMesh& out,
     auto ecm = sm.add_property_map<SM::Edge_index, bool>("e:crease", false).first;
     PMP::detect_sharp_edges(sm, opt.crease_deg, ecm);
     std::vector<SM::Edge_index> constrained;
-    std::vector<char> in_crease(sm.number_of_vertices(), 0);
+    std::vector<char> in_crease(in.positions.size(), 0);
     for (SM::Edge_index e : sm.edges()) {
       if (sm.is_border(e)) ecm[e] = true;
       if (ecm[e]) {
         constrained.push_back(e);
-        in_crease[sm.vertex(e, 0).idx()] = in_crease[sm.vertex(e, 1).idx()] = 1;
+        in_crease[orig[sm.vertex(e, 0).idx()]] = in_crease[orig[sm.vertex(e, 1).idx()]] = 1;
       }
     }
     // Long constrained edges first (CGAL's own advice), then the remeshing proper.
@@ -180,7 +193,7 @@ bool remesh_isotropic(const Mesh& in, const RemeshOptions& opt, CoarseMesh& out,
       // In the input triangle's own vertex order (its first halfedge may start at any corner).
       const auto& it = in.triangles[hit.second.idx()];
       for (int k = 0; k < 3; ++k)
-        out.foot_bary[v.idx()][k] = it[k] == a.idx() ? wa : it[k] == b.idx() ? wb : wc;
+        out.foot_bary[v.idx()][k] = it[k] == orig[a.idx()] ? wa : it[k] == orig[b.idx()] ? wb : wc;
       glm::dvec3 vn = wa * glm::normalize(ref_n[a.idx()]) + wb * glm::normalize(ref_n[b.idx()]) +
                       wc * glm::normalize(ref_n[c.idx()]);
       const double l = glm::length(vn);

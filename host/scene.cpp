@@ -84,6 +84,7 @@ PreparedScene prepare_scene(const SceneOptions& opt, const CameraSpec& cam) {
   } else {
     sc.name = opt.mesh;
     sc.from_file = true;
+    if (opt.on_stage) opt.on_stage("load");
     mesh = load_mesh(opt.mesh, &sc.load);
     place(mesh, opt.place);
     if (opt.deform.amplitude > 0) {  // before refinement: the refined surface meets eq. (1) as deformed
@@ -121,12 +122,14 @@ PreparedScene prepare_scene(const SceneOptions& opt, const CameraSpec& cam) {
     sc.longest_edge = opt.place.identity() && opt.deform.amplitude == 0 ? ds.longest_edge : longest_edge(mesh);
   } else {
     UtsBuildOptions bo = opt.build;
+    bo.on_stage = opt.on_stage;
     bo.refine = opt.refine;
     bo.max_triangles = opt.max_triangles;
     build_uts(mesh, sc.uts.l_max, bo, &sc.build);
     sc.longest_edge = longest_edge(mesh);
   }
   sc.uts_triangles = mesh.triangles.size();
+  if (opt.on_stage) opt.on_stage("quantise");
   const GridMesh gm = quantize_mesh(mesh, sc.uts.delta_l);
   if (opt.keep_mesh) sc.uts_mesh = std::move(mesh);
   mesh = Mesh{};
@@ -137,6 +140,7 @@ PreparedScene prepare_scene(const SceneOptions& opt, const CameraSpec& cam) {
   eo.n_off = n_off;
   eo.chunk_triangles = opt.chunk_triangles;
   eo.cone_deg = opt.chunk_cone_deg;
+  if (opt.on_stage) opt.on_stage("encode");
   sc.stream = encode(gm, eo);
   sc.prep_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return sc;

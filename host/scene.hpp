@@ -41,7 +41,8 @@ struct SceneOptions {
   // Mesh files: how the UTS is built (host/uts_grid.hpp; its refine and max_triangles are the
   // ones above).
   UtsBuildOptions build;
-  bool keep_mesh = false;           // keep the UTS in world coordinates (PreparedScene::uts_mesh)
+  bool keep_mesh = false;
+  std::function<void(const char*)> on_stage;  // told as each preparation stage begins (progress)           // keep the UTS in world coordinates (PreparedScene::uts_mesh)
   int offset_bits = 0;       // n_off of the stream; 0: log2(M) + 1
   uint32_t chunk_triangles = 4096;  // largest chunk (the unit of culling), triangles
   double chunk_cone_deg = 15.0;     // widest normal cone of a chunk (host/encode.hpp)

@@ -289,6 +289,7 @@ void build_uts(Mesh& m, double l_max, const UtsBuildOptions& opt, UtsBuildReport
     ro.iterations = opt.iterations;
     ro.relax_iterations = opt.relax_iterations;
     std::string why;
+    if (opt.on_stage) opt.on_stage("remesh");
     const bool ok = remesh_isotropic(m, ro, cm, why);
     if (ok && opt.refine.normal_based) lift_to_input_pn(cm, m);
     rep.remesh_seconds = seconds_since(t0);
@@ -297,6 +298,7 @@ void build_uts(Mesh& m, double l_max, const UtsBuildOptions& opt, UtsBuildReport
       if (!opt.refine.normal_based) std::fill(cm.normals.begin(), cm.normals.end(), glm::dvec3(0.0));
       rep.coarse_triangles = cm.mesh.triangles.size();
       const auto t1 = std::chrono::steady_clock::now();
+      if (opt.on_stage) opt.on_stage("grid");
       m = grid_split(cm, n, opt.threads);
       rep.grid_triangles = m.triangles.size();
       rep.grid_seconds = seconds_since(t1);
@@ -309,9 +311,11 @@ void build_uts(Mesh& m, double l_max, const UtsBuildOptions& opt, UtsBuildReport
   const auto t2 = std::chrono::steady_clock::now();
   if (rep.method == "remesh+grid") {
     const std::size_t before = m.triangles.size();
+    if (opt.on_stage) opt.on_stage("split");
     split_long_edges_locally(m, l_max, opt);
     rep.split_triangles = m.triangles.size() - before;
   } else {
+    if (opt.on_stage) opt.on_stage("refine");
     refine_to_edge_length(m, l_max, opt.max_triangles, opt.refine);
   }
   rep.split_seconds = seconds_since(t2);

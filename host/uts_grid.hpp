@@ -5,6 +5,7 @@
 // every edge still longer than L_max split locally (eq. 1 holds for every edge). A mesh CGAL
 // cannot remesh falls back to edge refinement (refine_to_edge_length), and the report says why.
 #include <cstddef>
+#include <functional>
 #include <string>
 
 #include "host/mesh.hpp"
@@ -21,6 +22,7 @@ struct UtsBuildOptions {
   RefineOptions refine{true, 60.0};
   std::size_t max_triangles = 100000000;
   unsigned threads = 0;          // grid split workers; 0: one per core
+  std::function<void(const char*)> on_stage;  // told as each stage begins (progress), may be empty
 };
 
 struct UtsBuildReport {

@@ -120,6 +120,7 @@ int main(int argc, char** argv) {
   prep->add_option("--max-triangles", po.scene.max_triangles, "refuse UTS larger than this")->capture_default_str();
   prep->add_option("--dump-uts", po.dump_uts, "write the UTS triangles (world coordinates) as PLY");
   prep->add_option("--json", po.json, "summary as JSON");
+  prep->add_flag("--quiet", po.quiet, "no progress on stderr and no summary on stdout");
   prep->add_option("--distance-samples", po.distance_samples,
                    "also build today's edge refinement and report the sampled two-sided distance (samples each way)");
   std::string uts_method_p = "grid";
@@ -237,7 +238,8 @@ int main(int argc, char** argv) {
       if (uts_method_p != "grid" && uts_method_p != "refine")
         throw ptp::Error("--uts-method must be grid or refine (got '" + uts_method_p + "')");
       po.scene.build.near_equilateral = uts_method_p == "grid";
-      std::cout << ptp::format_summary(ptp::prepare(po));
+      const nlohmann::json j = ptp::prepare(po);
+      if (!po.quiet) std::cout << ptp::format_summary(j);
     } else if (*render) {
       ro.scene.refine = refine_mode("--refine", refine_r);
       if (render->count("--near")) ro.near = near_opt;

@@ -565,14 +565,58 @@ nlohmann::json uts_summary(const host::PreparedScene& sc) {
   return u;
 }
 
+namespace {
+// Progress of ptp prepare on stderr: on a terminal a bar over the stages, redrawn in place as each
+// begins; otherwise one plain line for each stage that took 2 s or more; nothing when quiet.
+class StageProgress {
+ public:
+  explicit StageProgress(bool quiet) : quiet_(quiet), tty_(isatty(STDERR_FILENO) != 0) {}
+  void begin(const char* stage) {
+    end_stage();
+    cur_ = stage;
+    t_ = std::chrono::steady_clock::now();
+    if (quiet_ || !tty_) return;
+    static const char* order[] = {"load", "remesh", "grid", "split", "refine", "quantise", "encode", "write"};
+    int k = 0;
+    while (k < 8 && cur_ != order[k]) ++k;
+    const int w = 24, fill = w * k / 8;
+    std::fprintf(stderr, "\rprepare [%s%s] %-8s %6.1f s elapsed   ", std::string(std::size_t(fill), '#').c_str(),
+                 std::string(std::size_t(w - fill), '.').c_str(), stage, since(t0_));
+    std::fflush(stderr);
+  }
+  void done() {
+    end_stage();
+    if (!quiet_ && tty_) std::fprintf(stderr, "\rprepare [%s] done     %6.1f s         \n", std::string(24, '#').c_str(), since(t0_));
+  }
+
+ private:
+  static double since(std::chrono::steady_clock::time_point t) {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+  }
+  void end_stage() {
+    if (cur_.empty() || quiet_ || tty_) return;
+    const double s = since(t_);
+    if (s >= 2.0) std::fprintf(stderr, "prepare: %s %.1f s\n", cur_.c_str(), s);
+  }
+  bool quiet_, tty_;
+  std::string cur_;
+  std::chrono::steady_clock::time_point t0_ = std::chrono::steady_clock::now(), t_ = t0_;
+};
+}  // namespace
+
 nlohmann::json prepare(const PrepareOptions& opt) {
   const auto t0 = std::chrono::steady_clock::now();
   if (opt.out.empty()) throw Error("prepare needs -o FILE.uts");
   host::make_frame(opt.cam, host::ObjectTransform{}, host::FrameOptions{});  // validates
   host::SceneOptions so = opt.scene;
   so.keep_mesh = opt.distance_samples > 0;
+  StageProgress progress(opt.quiet);
+  so.on_stage = [&](const char* stage) { progress.begin(stage); };
   host::PreparedScene sc = host::prepare_scene(so, opt.cam);
+  progress.begin("write");
   host::write_uts(sc, opt.out);
+  progress.done();
+  so.on_stage = nullptr;
   nlohmann::json j;
   if (opt.distance_samples > 0) {  // against today's edge refinement of the same input
     so.build.near_equilateral = false;

@@ -89,6 +89,7 @@ struct PrepareOptions {
   // > 0: also prepare today's edge refinement and report the two-sided sampled distance between
   // the two surfaces (this many samples each way; docs/stream.md).
   std::size_t distance_samples = 0;
+  bool quiet = false;  // no progress on stderr (and, from the command line, no summary)
 };
 nlohmann::json prepare(const PrepareOptions& opt);
 

@@ -387,6 +387,7 @@ int run(const Options& opt) {
     po.scene.mesh = sc == "default" ? "" : sc;
     po.scene.d_min = opt.dmin > 0 ? opt.dmin : 0.0;
     po.cam = cam;
+    po.quiet = opt.quiet;
     po.out = (out / "streams" / (std::to_string(si) + "_" + scene_label(sc) + ".uts")).string();
     std::error_code ec;
     fs::create_directories(out / "streams", ec);

@@ -108,13 +108,21 @@ TEST_CASE("build_uts: near-equilateral, every edge <= L_max, close to eq. (19)",
   CHECK(d.max() < 0.25 * l_max);
 }
 
-TEST_CASE("build_uts falls back to edge refinement for a non-manifold mesh", "[uts_grid]") {
-  host::Mesh m;  // three triangles on one edge
+TEST_CASE("build_uts: non-manifold input is split into sheets; degenerate faces fall back to edge refinement",
+          "[uts_grid]") {
+  host::Mesh m;  // three triangles on one edge: orient_polygon_soup gives each its own copy of it
   m.positions = {{0, 0, 0}, {1, 0, 0}, {0.5, 1, 0}, {0.5, -1, 0}, {0.5, 0, 1}};
   m.triangles = {{0, 1, 2}, {1, 0, 3}, {0, 1, 4}};
   host::UtsBuildReport rep;
   host::build_uts(m, 0.1, host::UtsBuildOptions{}, &rep);
-  CHECK(rep.method == "refine");
-  CHECK(rep.fallback_reason.find("non-manifold") != std::string::npos);
+  CHECK(rep.method == "remesh+grid");
   CHECK(host::longest_edge(m) <= 0.1);
+  CHECK(host::surface_area(m) == Approx(1.5).epsilon(1e-3));  // three flat triangles of area 0.5, flat still
+  host::Mesh d;  // a face with three collinear corners beside a good one
+  d.positions = {{0, 0, 0}, {1, 0, 0}, {2, 0, 0}, {1, 1, 0}};
+  d.triangles = {{0, 1, 3}, {0, 2, 1}};
+  host::build_uts(d, 0.1, host::UtsBuildOptions{}, &rep);
+  CHECK(rep.method == "refine");
+  CHECK(rep.fallback_reason.find("degenerate") != std::string::npos);
+  CHECK(host::longest_edge(d) <= 0.1);
 }
