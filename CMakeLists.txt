@@ -23,8 +23,10 @@ if(PTP_FUZZ)
   add_link_options(-fsanitize=address,undefined)
 endif()
 if(PTP_SANITIZE)
-  # Every UB report is an error (no recovery), so a finding fails its test.
-  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g)
+  # Every UB report is an error (no recovery), so a finding fails its test. (PTP_SANITIZE_FLAGS: the
+  # package test builds the out-of-tree example with them, to link the instrumented install.)
+  set(PTP_SANITIZE_FLAGS -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  add_compile_options(${PTP_SANITIZE_FLAGS} -g)
   add_link_options(-fsanitize=address,undefined)
 endif()
 

@@ -143,8 +143,12 @@ ptp_cli_fails(truth_factor_small "truth-factor" render --compare truth --truth-f
 
 # The CMake package (docs/package.md): install into a temporary prefix, build the out-of-tree
 # example platform against it and check its frame (a broken export fails here).
+# Under PTP_SANITIZE the installed libraries are instrumented: the example is built with the same
+# sanitizers, or it cannot link their runtimes (scripts/test-sanitize.sh --all runs this test too).
+string(JOIN " " package_cxx_flags ${PTP_SANITIZE_FLAGS})
 add_test(NAME package.example_platform
          COMMAND ${CMAKE_COMMAND} -DBUILD=${PROJECT_BINARY_DIR} -DSRC=${PROJECT_SOURCE_DIR}
                  -DWORK=${CMAKE_CURRENT_BINARY_DIR}/package_test -DBIN=${PTP_BIN} -DLIBDIR=${CMAKE_INSTALL_LIBDIR}
-                 -DLAUNCHER=${CMAKE_CXX_COMPILER_LAUNCHER} -P ${CMAKE_CURRENT_SOURCE_DIR}/package_test.cmake)
+                 -DLAUNCHER=${CMAKE_CXX_COMPILER_LAUNCHER} "-DCXX_FLAGS=${package_cxx_flags}"
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/package_test.cmake)
 set_tests_properties(package.example_platform PROPERTIES TIMEOUT 600)

@@ -3,6 +3,7 @@
 # example platform (tb/example_platform) against the prefix alone, and require that it renders a
 # prepared .uts of the default scene to the same fb_sha256 as `ptp render --model cycle`.
 # -DBUILD=<build dir> -DSRC=<source dir> -DWORK=<scratch dir> -DBIN=<ptp> [-DLIBDIR=lib] [-DLAUNCHER=ccache]
+# [-DCXX_FLAGS="..."] (the build's sanitizer flags, when the install is instrumented)
 function(run what)
   execute_process(COMMAND ${ARGN} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
   if(NOT rc EQUAL 0)
@@ -45,6 +46,9 @@ string(JSON want GET "${summary}" fb_sha256)
 set(cfg -S ${SRC}/tb/example_platform -B ${WORK}/build -DCMAKE_PREFIX_PATH=${prefix} -DCMAKE_BUILD_TYPE=Release)
 if(LAUNCHER)
   list(APPEND cfg -DCMAKE_CXX_COMPILER_LAUNCHER=${LAUNCHER})
+endif()
+if(CXX_FLAGS)
+  list(APPEND cfg "-DCMAKE_CXX_FLAGS=${CXX_FLAGS}")
 endif()
 run("configuring the example against the package" ${CMAKE_COMMAND} ${cfg})
 run("building the example" ${CMAKE_COMMAND} --build ${WORK}/build)
