@@ -11,7 +11,8 @@ B=${2:-build}
 cd "$(dirname "$0")/.."
 [ -x "$B/tests/ptp_tests" ] || { echo "coverage_run: $B/tests/ptp_tests not built" >&2; exit 2; }
 start=$(date +%s)
-PTP_COVERAGE_TRIANGLES=$N "$B/tests/ptp_tests" "coverage: no ray through a sub-pixel triangle is lost, at every N_sub (128-bit reference)" -s 2>&1 |
+# (the raw Catch output, with a line per N_sub and mode as each finishes, also goes to $COVERAGE_LOG)
+PTP_COVERAGE_TRIANGLES=$N "$B/tests/ptp_tests" "[coverage][eq13]" -s 2>&1 | tee "${COVERAGE_LOG:-/dev/null}" |
   grep -E "N_sub [0-9]+ (bbox|exact):|passed|failed|FAILED" | sort -u
 rc=${PIPESTATUS[0]}
 echo "triangles per N_sub and mode: $N; wall time $(( $(date +%s) - start )) s"

@@ -177,7 +177,7 @@ PTP_HOT int split_depth(int64_t delta_d, int64_t l_vm, int k_max, bool* limited)
 // The split to depth k places child vertices on the barycentric grid (i, j), i + j <= 2^k, of the
 // parent (a, b, c): value = floor((a (n - i - j) + b i + c j) / n), n = 2^k. For k = 1 this is
 // eq. (14)'s midpoint mean; deeper levels are the same means composed, rounded once (floor).
-// Everything (r, l, d_z, d_y) is interpolated: only adds and shifts with constant weights.
+// r and l are interpolated here (d_z, d_y unrounded by child_index_with): adds and shifts with constant weights.
 // Written as a + floor(((b - a) i + (c - a) j) / n), which is the same number (a n / n = a) and
 // keeps the products small: the differences across one triangle are what the splitter scales.
 PTP_HOT int64_t bary(int64_t a, int64_t b, int64_t c, int i, int j, int k) {
@@ -187,13 +187,15 @@ PTP_HOT int64_t bary(int64_t a, int64_t b, int64_t c, int i, int j, int k) {
   return a + int64_t((__int128(db) * i + __int128(dc) * j) >> k);
 }
 
+// (Since issue 13 only r, for t, and l, for V_vm, come from here; d_z and d_y, whose rounding
+// moved the children's edges, are left 0: the coverage values are child_index_with's.)
 PTP_HOT VertexState child_vertex(const VertexState& a, const VertexState& b, const VertexState& c,
                                 int i, int j, int k) {
   VertexState s;
   for (int q = 0; q < 3; ++q) s.r[q] = bary(a.r[q], b.r[q], c.r[q], i, j, k);
   s.l = bary(a.l, b.l, c.l, i, j, k);
-  s.d_z = bary(a.d_z, b.d_z, c.d_z, i, j, k);
-  s.d_y = bary(a.d_y, b.d_y, c.d_y, i, j, k);
+  s.d_z = 0;
+  s.d_y = 0;
   return s;
 }
 
