@@ -279,6 +279,12 @@ void build_uts(Mesh& m, double l_max, const UtsBuildOptions& opt, UtsBuildReport
     const auto t0 = std::chrono::steady_clock::now();
     int n = opt.grid_n;
     if (n <= 0) n = std::max(1, int(std::floor(median_edge(m) / (opt.alpha * l_max))));
+    // CGAL's time and memory grow with the coarse mesh: keep it within max(4 x input, 200k)
+    // triangles (it is about eq. 19 / (alpha n)^2 x 1.3), else thin inputs (conference: n = 1)
+    // would be remeshed at the UTS's own size (killed at 22 GB).
+    const double eq19 = surface_area(m) / (std::sqrt(3.0) / 4.0 * l_max * l_max);
+    const double cap = std::max(4.0 * double(m.triangles.size()), 200000.0);
+    while (n < 256 && 1.3 * eq19 / ((opt.alpha * n) * (opt.alpha * n)) > cap) ++n;
     n = std::min(n, 256);
     rep.grid_n = n;
     rep.coarse_target = opt.alpha * n * l_max;

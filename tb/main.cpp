@@ -42,6 +42,9 @@ int main(int argc, char** argv) {
   render->add_option("--chunk-cone", ro.scene.chunk_cone_deg, "widest normal cone of a chunk, degrees")
       ->capture_default_str();
   std::string refine_r = "pn";
+  std::string uts_method_r = "grid";
+  render->add_option("--uts-method", uts_method_r, "mesh files: grid (remesh + regular grids, default) or refine")
+      ->capture_default_str();
   render->add_option("--refine", refine_r, "UTS refinement: pn (normal-based, default) or flat")->capture_default_str();
   render->add_option("--width", ro.cam.width, "image width in pixels (even)")->capture_default_str();
   render->add_option("--height", ro.cam.height, "image height in pixels (even)")->capture_default_str();
@@ -232,16 +235,19 @@ int main(int argc, char** argv) {
     if (v == "flat") return ptp::host::RefineOptions{false, 60.0};
     throw ptp::Error(flag + " must be pn or flat (got '" + v + "')");
   };
+  auto uts_method = [](const std::string& flag, const std::string& v) {
+    if (v != "grid" && v != "refine") throw ptp::Error(flag + " must be grid or refine (got '" + v + "')");
+    return v == "grid";
+  };
   try {
     if (*prep) {
       po.scene.refine = refine_mode("--refine", refine_p);
-      if (uts_method_p != "grid" && uts_method_p != "refine")
-        throw ptp::Error("--uts-method must be grid or refine (got '" + uts_method_p + "')");
-      po.scene.build.near_equilateral = uts_method_p == "grid";
+      po.scene.build.near_equilateral = uts_method("--uts-method", uts_method_p);
       const nlohmann::json j = ptp::prepare(po);
       if (!po.quiet) std::cout << ptp::format_summary(j);
     } else if (*render) {
       ro.scene.refine = refine_mode("--refine", refine_r);
+      ro.scene.build.near_equilateral = uts_method("--uts-method", uts_method_r);
       if (render->count("--near")) ro.near = near_opt;
       ro.cull = !no_cull;
       ro.cull_backface = !no_backface;
