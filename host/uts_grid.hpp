@@ -14,7 +14,7 @@
 namespace ptp::host {
 
 struct UtsBuildOptions {
-  bool near_equilateral = true;  // false: edge refinement only (what every UTS was before)
+  bool near_equilateral = false; // true: remesh + regular grids (opt-in: docs/stream.md says why)
   int grid_n = 0;                // segments per coarse edge; 0: chosen from the input (below)
   double alpha = 0.85;           // coarse target edge L_c = alpha * n * L_max
   int iterations = 3;            // of CGAL's remeshing

@@ -6,6 +6,7 @@
 # then the same for the SMPL-X human at the Table 2 settings (D_min = 2 m, 800x600).
 # DISTANCE=N also builds today's edge refinement of each mesh and reports the two-sided sampled
 # distance between the two surfaces (N samples each way; slow).
+# METHOD=refine measures the edge refinement (the default of ptp prepare) instead of the grid.
 # Usage: scripts/uts_figures.sh [build/ptp] [../shared/meshes] [outdir]
 set -euo pipefail
 here="$(cd "$(dirname "$0")/.." && pwd)"
@@ -13,8 +14,8 @@ ptp="${1:-$here/build/ptp}"
 meshes="${2:-$here/../shared/meshes}"
 out="${3:-$(mktemp -d)}"
 mkdir -p "$out"
-extra=()
-[[ -n "${DISTANCE:-}" ]] && extra=(--distance-samples "$DISTANCE")
+extra=(--uts-method "${METHOD:-grid}")
+[[ -n "${DISTANCE:-}" ]] && extra+=(--distance-samples "$DISTANCE")
 run() {  # run NAME SRC ARGS...: prepare, with wall and peak RSS from /usr/bin/time
   local name="$1" src="$2"; shift 2
   /usr/bin/time -f "%e %M" -o "$out/$name.time" "$ptp" prepare --mesh "$src" -o "$out/$name.uts" \

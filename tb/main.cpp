@@ -42,8 +42,9 @@ int main(int argc, char** argv) {
   render->add_option("--chunk-cone", ro.scene.chunk_cone_deg, "widest normal cone of a chunk, degrees")
       ->capture_default_str();
   std::string refine_r = "pn";
-  std::string uts_method_r = "grid";
-  render->add_option("--uts-method", uts_method_r, "mesh files: grid (remesh + regular grids, default) or refine")
+  std::string uts_method_r = "refine";
+  render->add_option("--uts-method", uts_method_r,
+                     "mesh files: refine (edge refinement, default) or grid (remesh + regular grids, opt-in)")
       ->capture_default_str();
   render->add_option("--refine", refine_r, "UTS refinement: pn (normal-based, default) or flat")->capture_default_str();
   render->add_option("--width", ro.cam.width, "image width in pixels (even)")->capture_default_str();
@@ -126,8 +127,8 @@ int main(int argc, char** argv) {
   prep->add_flag("--quiet", po.quiet, "no progress on stderr and no summary on stdout");
   prep->add_option("--distance-samples", po.distance_samples,
                    "also build today's edge refinement and report the sampled two-sided distance (samples each way)");
-  std::string uts_method_p = "grid";
-  prep->add_option("--uts-method", uts_method_p, "grid (remesh + regular grids, default) or refine (edge refinement)")
+  std::string uts_method_p = "refine";
+  prep->add_option("--uts-method", uts_method_p, "refine (edge refinement, default) or grid (remesh + regular grids, opt-in)")
       ->capture_default_str();
   prep->add_option("--relax-iterations", po.scene.build.relax_iterations,
                    "iterations of the edge-length equalisation after the remeshing")->capture_default_str();

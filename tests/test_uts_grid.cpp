@@ -87,6 +87,7 @@ TEST_CASE("build_uts: near-equilateral, every edge <= L_max, close to eq. (19)",
   const double l_max = 0.02;
   host::UtsBuildReport rep;
   host::UtsBuildOptions opt;
+  opt.near_equilateral = true;
   host::build_uts(m, l_max, opt, &rep);
   CHECK(rep.method == "remesh+grid");
   CHECK(rep.grid_n >= 2);
@@ -114,14 +115,16 @@ TEST_CASE("build_uts: non-manifold input is split into sheets; degenerate faces 
   m.positions = {{0, 0, 0}, {1, 0, 0}, {0.5, 1, 0}, {0.5, -1, 0}, {0.5, 0, 1}};
   m.triangles = {{0, 1, 2}, {1, 0, 3}, {0, 1, 4}};
   host::UtsBuildReport rep;
-  host::build_uts(m, 0.1, host::UtsBuildOptions{}, &rep);
+  host::UtsBuildOptions grid;
+  grid.near_equilateral = true;
+  host::build_uts(m, 0.1, grid, &rep);
   CHECK(rep.method == "remesh+grid");
   CHECK(host::longest_edge(m) <= 0.1);
   CHECK(host::surface_area(m) == Approx(1.5).epsilon(1e-3));  // three flat triangles of area 0.5, flat still
   host::Mesh d;  // a face with three collinear corners beside a good one
   d.positions = {{0, 0, 0}, {1, 0, 0}, {2, 0, 0}, {1, 1, 0}};
   d.triangles = {{0, 1, 3}, {0, 2, 1}};
-  host::build_uts(d, 0.1, host::UtsBuildOptions{}, &rep);
+  host::build_uts(d, 0.1, grid, &rep);
   CHECK(rep.method == "refine");
   CHECK(rep.fallback_reason.find("degenerate") != std::string::npos);
   CHECK(host::longest_edge(d) <= 0.1);
