@@ -17,6 +17,7 @@
 #include "host/uts_file.hpp"
 #include "models/util/error.hpp"
 #include "test_util.hpp"
+#include "icosahedron.hpp"
 
 using namespace ptp;
 using Tri = std::array<std::array<int32_t, 3>, 3>;
@@ -229,13 +230,7 @@ TEST_CASE("normal-based refinement approaches the smooth surface", "[stream][ref
   // An icosahedron refined flat to edges <= 0.7 of 2 (480 faces) and pushed onto the unit sphere
   // (neighbouring normals ~15 deg apart): its vertex normals are the sphere's. PN edge curves put split vertices near the
   // sphere; flat midpoints stay on the facets.
-  const double t = (1 + std::sqrt(5.0)) / 2;
-  host::Mesh ico;
-  ico.positions = {{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0}, {0, -1, t}, {0, 1, t},
-                   {0, -1, -t}, {0, 1, -t}, {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}};
-  ico.triangles = {{0, 11, 5}, {0, 5, 1}, {0, 1, 7}, {0, 7, 10}, {0, 10, 11}, {1, 5, 9}, {5, 11, 4},
-                   {11, 10, 2}, {10, 7, 6}, {7, 1, 8}, {3, 9, 4}, {3, 4, 2}, {3, 2, 6}, {3, 6, 8},
-                   {3, 8, 9}, {4, 9, 5}, {2, 4, 11}, {6, 2, 10}, {8, 6, 7}, {9, 8, 1}};
+  host::Mesh ico = test::icosahedron();
   host::refine_to_edge_length(ico, 0.7, 100000, host::RefineOptions{false, 60.0});  // edges 2 -> 0.5
   for (auto& p : ico.positions) p = glm::normalize(p);
   auto worst_radius_error = [&](bool pn) {
