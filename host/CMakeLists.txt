@@ -15,4 +15,12 @@ target_link_libraries(ptp_host PUBLIC ptp_models glm::glm OpenMeshCore OpenSSL::
 # CGAL (Debian libcgal-dev, header-only) in host/remesh.cpp alone: the flag its interval arithmetic
 # needs stays on that file, and CGAL_NO_GMP keeps it off GMP/MPFR, so nothing more is linked and
 # the exported ptp::host needs nothing new (its exact fallback uses Boost.Multiprecision).
-set_source_files_properties(remesh.cpp PROPERTIES COMPILE_OPTIONS "-frounding-math" COMPILE_DEFINITIONS "CGAL_NO_GMP=1")
+set(PTP_REMESH_OPTIONS -frounding-math)
+if(PTP_SANITIZE)
+  # CGAL 5.5's MP_Float (its exact type without GMP) checks a postcondition by shifting a negative
+  # limb left (/usr/include/CGAL/MP_Float.h:170, MP_Float::split): undefined before C++20, what
+  # GCC defines as two's complement, and UBSan's shift-base report. Found by test-sanitize.sh
+  # --all; that one check is off for this one file, every other check stays on here and everywhere.
+  list(APPEND PTP_REMESH_OPTIONS -fno-sanitize=shift-base)
+endif()
+set_source_files_properties(remesh.cpp PROPERTIES COMPILE_OPTIONS "${PTP_REMESH_OPTIONS}" COMPILE_DEFINITIONS "CGAL_NO_GMP=1")
