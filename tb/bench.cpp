@@ -327,29 +327,41 @@ nlohmann::json run_opcount(const OpcountOptions& opt) {
 namespace {
 
 struct BenchRow {
-  std::string scene, model, precision;
+  std::string scene, model, precision, coverage;
   int width = 0, height = 0, n_sub = 1, m = 0;
   double seconds = std::nan(""), build_seconds = std::nan(""), prep_seconds = std::nan("");
+  double cycles_per_triangle = std::nan(""), ops = std::nan(""), ops_per_ray = std::nan("");
+  double l_max = 0.0;  // the UTS's L_max (world units) for depth_beyond_lmax; 0: not judged
   uint64_t triangles = 0;
   exact::Metrics e;
   bool has_error = false;
   std::string sha, note;
 };
 
+// coverage: the processor's coverage mode (bbox | exact; empty for Embree). extra_coverage: samples
+// the row hits and the truth misses, as a fraction of the truth's hits; holes_inside: truth hits
+// missed whose 8 neighbours the truth hits; depth_beyond_lmax: |Δdepth| > L_max, fraction of the
+// samples both hit. cycles_per_triangle: the cycle model's (tlm: its modelled pipeline cycles).
+// ops: the frame's operation count (models/cost, the fast model's counters) and per sample ray.
 const std::vector<std::string> BENCH_COLUMNS = {
-    "scene", "width", "height", "n_sub", "model", "precision", "m", "seconds", "build_seconds", "prep_seconds",
-    "triangles", "samples", "coverage_mismatch", "depth_rel_mean", "depth_rel_p99", "normal_deg_mean",
-    "normal_deg_p99", "silhouette_px_mean", "silhouette_px_p99", "fb_sha256", "note"};
+    "scene", "width", "height", "n_sub", "model", "precision", "coverage", "m", "seconds", "build_seconds",
+    "prep_seconds", "triangles", "samples", "coverage_mismatch", "extra_coverage", "holes_inside",
+    "depth_rel_mean", "depth_rel_p99", "depth_beyond_lmax", "normal_deg_mean", "normal_deg_p99",
+    "silhouette_px_mean", "silhouette_px_p99", "cycles_per_triangle", "ops", "ops_per_ray", "fb_sha256", "note"};
 
 std::vector<std::string> row_fields(const BenchRow& r) {
   auto f = [](double v) { return fmt(v, 6); };
+  auto opt = [&](double v) { return std::isfinite(v) ? fmt(v, 12) : std::string(); };
   const bool e = r.has_error;
   return {r.scene, std::to_string(r.width), std::to_string(r.height), std::to_string(r.n_sub), r.model,
-          r.precision, r.m ? std::to_string(r.m) : "", f(r.seconds), f(r.build_seconds), f(r.prep_seconds),
-          std::to_string(r.triangles), e ? std::to_string(r.e.samples) : "",
-          e ? f(r.e.mismatch_fraction()) : "", e ? f(r.e.depth_rel.mean) : "", e ? f(r.e.depth_rel.p99) : "",
-          e ? f(r.e.normal_two_sided_deg.mean) : "", e ? f(r.e.normal_two_sided_deg.p99) : "",
-          e ? f(r.e.silhouette_a_to_b.mean) : "", e ? f(r.e.silhouette_a_to_b.p99) : "", r.sha, r.note};
+          r.precision, r.coverage, r.m ? std::to_string(r.m) : "", f(r.seconds), f(r.build_seconds),
+          f(r.prep_seconds), std::to_string(r.triangles), e ? std::to_string(r.e.samples) : "",
+          e ? f(r.e.mismatch_fraction()) : "", e ? f(r.e.hit_b ? double(r.e.only_a) / double(r.e.hit_b) : 0.0) : "",
+          e ? std::to_string(r.e.holes_inside) : "", e ? f(r.e.depth_rel.mean) : "", e ? f(r.e.depth_rel.p99) : "",
+          e && r.l_max > 0 ? f(r.e.depth_beyond_lmax_fraction()) : "", e ? f(r.e.normal_two_sided_deg.mean) : "",
+          e ? f(r.e.normal_two_sided_deg.p99) : "", e ? f(r.e.silhouette_a_to_b.mean) : "",
+          e ? f(r.e.silhouette_a_to_b.p99) : "", opt(r.cycles_per_triangle), opt(r.ops),
+          std::isfinite(r.ops_per_ray) ? f(r.ops_per_ray) : "", r.sha, r.note};
 }
 
 double secs_since(std::chrono::steady_clock::time_point t0) {
@@ -357,11 +369,12 @@ double secs_since(std::chrono::steady_clock::time_point t0) {
 }
 
 // The frame ptp render makes for a prepared scene (default camera at D_min, near D_min / 8).
-host::Frame render_frame(const host::PreparedScene& sc, host::CameraSpec cam, int k_max) {
+host::Frame render_frame(const host::PreparedScene& sc, host::CameraSpec cam, int k_max, bool coverage_exact = false) {
   host::place_default_camera(sc, cam);
   host::FrameOptions fo;
   fo.near = sc.uts.d_min / 8.0;
   fo.k_max = k_max;
+  fo.coverage_exact = coverage_exact;
   fo.object_radius = sc.stream.radius;
   return host::make_frame(cam, sc.stream.xf, fo);
 }
@@ -401,12 +414,13 @@ exact::SampleBuffer reference_samples(const host::PreparedScene& sc, const host:
 // A model run in a child process (`ptp render --uts`): SystemC elaborates once per process, and
 // a child keeps the bench's memory apart. Returns false (with the reason in note) on failure.
 bool child_render(const std::string& bin, const std::string& uts, const std::string& model, const host::CameraSpec& cam,
-                  int threads, const std::string& work, FrameBuffer* fb, nlohmann::json* summary, std::string* note) {
+                  const std::string& coverage, int threads, const std::string& work, FrameBuffer* fb,
+                  nlohmann::json* summary, std::string* note) {
   const std::string fbf = work + "/child.fb", js = work + "/child.json", log = work + "/child.log";
   std::ostringstream cmd;
   cmd << sweep::shell_quote(bin) << " render --uts " << sweep::shell_quote(uts) << " --model " << model << " --width "
       << cam.width << " --height " << cam.height << " --fov " << fmt(cam.fov_deg, 17) << " --supersample " << cam.n_sub
-      << " --threads " << threads << " --png '' --fb " << sweep::shell_quote(fbf) << " --json " << sweep::shell_quote(js)
+      << " --coverage " << coverage << " --threads " << threads << " --png '' --fb " << sweep::shell_quote(fbf) << " --json " << sweep::shell_quote(js)
       << " --no-cull --quiet > " << sweep::shell_quote(log) << " 2>&1";  // the processor's own frame, as fast
   const int rc = std::system(cmd.str().c_str());
   if (rc != 0) {
@@ -439,10 +453,14 @@ nlohmann::json run_bench(const BenchOptions& in) {
     opt.n_sub = {1, 4};
     opt.m = {32};
     opt.cycle_max_nsub = 4;
+    opt.coverage = {"bbox", "exact"};
   }
   if (opt.scenes.empty()) throw Error("bench: --scenes needs at least one scene");
   if (opt.n_sub.empty()) throw Error("bench: --supersample needs at least one N_sub");
   if (opt.m.empty()) throw Error("bench: --m needs at least one M");
+  if (opt.coverage.empty()) throw Error("bench: --coverage needs at least one mode (bbox, exact)");
+  for (const auto& c : opt.coverage)
+    if (c != "bbox" && c != "exact") throw Error("bench: unknown coverage mode '" + c + "' (bbox, exact)");
   plot::require_gnuplot();  // its plots (before any run)
   for (int n : opt.n_sub) host::supersample_per_axis(n);
   for (int m : opt.m)
@@ -536,7 +554,8 @@ nlohmann::json run_bench(const BenchOptions& in) {
         r.seconds = truth.build_seconds() + tt.trace_seconds;
         r.prep_seconds = truth_prep;
         r.triangles = truth.triangles();
-        r.e = exact::compare(truth_sb, truth_sb);
+        r.l_max = ref_sc.uts.l_max;
+        r.e = exact::compare(truth_sb, truth_sb, r.l_max);
         r.has_error = true;
         r.note = "the ground truth itself (refined to L_max / " + fmt(g_truth.refine_factor) + ")";
         rows.push_back(r);
@@ -551,7 +570,8 @@ nlohmann::json run_bench(const BenchOptions& in) {
           r.seconds = s->build_seconds() + t.trace_seconds;
           r.prep_seconds = s == s_uts.get() ? g_uts->seconds : g_classic->seconds;
           r.triangles = s->triangles();
-          r.e = exact::compare(sb, truth_sb);
+          r.l_max = ref_sc.uts.l_max;
+          r.e = exact::compare(sb, truth_sb, r.l_max);
           r.has_error = true;
           r.note = s == s_uts.get() ? "(a) the same UTS, exact intersections" : "(b) coarse mesh, Phong normals";
           rows.push_back(r);
@@ -560,49 +580,65 @@ nlohmann::json run_bench(const BenchOptions& in) {
       for (std::size_t mi = 0; mi < opt.m.size(); ++mi) {
         const host::PreparedScene& sc = prepared[mi];
         const int m = opt.m[mi];
-        const host::Frame fr = render_frame(sc, cam, k_max);
-        FrameBuffer fb;
-        fb.reset(cam.width, cam.height, fr.S);
-        fb.t_shift = fr.regs.t_shift;
-        fb.delta_l = sc.stream.xf.delta_l;
-        std::string fast_sha;
-        for (const auto& model : opt.models) {
-          if (model == "cycle" && (n_sub > opt.cycle_max_nsub || m != m_ref)) continue;
-          say(label + ": N_sub = " + std::to_string(n_sub) + ", M = " + std::to_string(m) + ": " + model);
-          BenchRow r = base(model, "fixed", m);
-          r.prep_seconds = sc.prep_seconds;
-          r.triangles = sc.stream.stats.triangles;
-          FrameBuffer mfb;
-          if (model == "fast") {
-            fb.reset(cam.width, cam.height, fr.S);
-            const fast::Result res = fast::run(fr.regs, sc.stream.view(), fb, opt.threads);
-            r.seconds = res.seconds;
-            mfb = fb;
-          } else {
-            nlohmann::json js;
-            if (!child_render(bin, uts_files[mi], model, cam, opt.threads, work, &mfb, &js, &r.note)) {
-              rows.push_back(r);
-              continue;
+        for (const auto& cov : opt.coverage) {
+          const host::Frame fr = render_frame(sc, cam, k_max, cov == "exact");
+          FrameBuffer fb;
+          fb.reset(cam.width, cam.height, fr.S);
+          fb.t_shift = fr.regs.t_shift;
+          fb.delta_l = sc.stream.xf.delta_l;
+          std::string fast_sha;
+          double fast_ops = std::nan("");
+          const double rays = double(fr.ws) * double(fr.hs);
+          for (const auto& model : opt.models) {
+            if (model == "cycle" && (n_sub > opt.cycle_max_nsub || m != m_ref)) continue;
+            say(label + ": N_sub = " + std::to_string(n_sub) + ", M = " + std::to_string(m) + ", " + cov + ": " + model);
+            BenchRow r = base(model, "fixed", m);
+            r.coverage = cov;
+            r.l_max = sc.uts.l_max;
+            r.prep_seconds = sc.prep_seconds;
+            r.triangles = sc.stream.stats.triangles;
+            FrameBuffer mfb;
+            if (model == "fast") {
+              fb.reset(cam.width, cam.height, fr.S);
+              const fast::Result res = fast::run(fr.regs, sc.stream.view(), fb, opt.threads);
+              r.seconds = res.seconds;
+              fast_ops = cost::frame_ops(res.counters, k_max, fr.regs.coverage_exact != 0).total().total();
+              mfb = fb;
+            } else {
+              nlohmann::json js;
+              if (!child_render(bin, uts_files[mi], model, cam, cov, opt.threads, work, &mfb, &js, &r.note)) {
+                rows.push_back(r);
+                continue;
+              }
+              r.seconds = js.value("model_seconds", std::nan(""));
+              if (js.contains("bus_detail") && js["bus_detail"].contains("sim_wall_seconds"))
+                r.seconds += js["bus_detail"]["sim_wall_seconds"].get<double>();
+              if (js.contains("frame_seconds")) r.note = "simulated frame " + fmt(js["frame_seconds"].get<double>() * 1e3, 4) + " ms";
+              if (js.contains("cycle")) r.cycles_per_triangle = js["cycle"].value("cycles_per_triangle", std::nan(""));
+              else if (js.contains("pipeline_cycles") && r.triangles)
+                r.cycles_per_triangle = js["pipeline_cycles"].get<double>() / double(r.triangles);
             }
-            r.seconds = js.value("model_seconds", std::nan(""));
-            if (js.contains("bus_detail") && js["bus_detail"].contains("sim_wall_seconds"))
-              r.seconds += js["bus_detail"]["sim_wall_seconds"].get<double>();
-            if (js.contains("frame_seconds")) r.note = "simulated frame " + fmt(js["frame_seconds"].get<double>() * 1e3, 4) + " ms";
+            // the operation count is the datapath's (every model runs it bit for bit): fast's counters
+            r.ops = fast_ops;
+            r.ops_per_ray = fast_ops / rays;
+            r.sha = fb_sha256(mfb);
+            if (model == "fast") fast_sha = r.sha;
+            else if (!fast_sha.empty() && r.sha != fast_sha) r.note += (r.note.empty() ? "" : "; ") + std::string("frame buffer differs from fast");
+            r.e = exact::compare(exact::from_fb(mfb, &fr, sc.stream.xf.rot, model), truth_sb, r.l_max);
+            r.has_error = true;
+            rows.push_back(r);
           }
-          r.sha = fb_sha256(mfb);
-          if (model == "fast") fast_sha = r.sha;
-          else if (!fast_sha.empty() && r.sha != fast_sha) r.note += (r.note.empty() ? "" : "; ") + std::string("frame buffer differs from fast");
-          r.e = exact::compare(exact::from_fb(mfb, &fr, sc.stream.xf.rot, model), truth_sb);
-          r.has_error = true;
-          rows.push_back(r);
         }
+        const host::Frame fr = render_frame(sc, cam, k_max);
         if (opt.reference && m == m_ref) {
           say(label + ": N_sub = " + std::to_string(n_sub) + ", M = " + std::to_string(m) + ": double reference");
           BenchRow r = base("reference", "double", m);
           r.prep_seconds = sc.prep_seconds;
           r.triangles = sc.stream.stats.triangles;
+          r.coverage = "bbox";
+          r.l_max = sc.uts.l_max;
           const exact::SampleBuffer sb = reference_samples(sc, fr, &r.seconds);
-          r.e = exact::compare(sb, truth_sb);
+          r.e = exact::compare(sb, truth_sb, r.l_max);
           r.has_error = true;
           r.note = "the same algorithm in double (one thread)";
           rows.push_back(r);
@@ -631,17 +667,20 @@ nlohmann::json run_bench(const BenchOptions& in) {
     for (const auto& r : rows) o << sweep::csv_line(row_fields(r)) << "\n";
   });
   std::ostringstream md;
-  md << "| scene | frame | N_sub | model | precision | M | seconds | triangles | coverage mismatch | depth rel. mean | "
-        "normal ° mean | normal ° p99 | silhouette px mean | silhouette px p99 | note |\n"
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  md << "| scene | frame | N_sub | model | precision | coverage | M | seconds | triangles | coverage mismatch | "
+        "extra coverage | depth > L_max | depth rel. mean | normal ° mean | normal ° p99 | silhouette px mean | "
+        "silhouette px p99 | cycles / triangle | ops / ray | note |\n"
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const auto& r : rows) {
     const bool e = r.has_error;
+    const double extra = r.e.hit_b ? double(r.e.only_a) / double(r.e.hit_b) : 0.0;
     md << "| " << r.scene << " | " << r.width << "x" << r.height << " | " << r.n_sub << " | " << r.model << " | " << r.precision << " | "
-       << (r.m ? std::to_string(r.m) : "") << " | " << fmt(r.seconds) << " | " << r.triangles << " | "
-       << (e ? fmt(r.e.mismatch_fraction()) : "—") << " | " << (e ? fmt(r.e.depth_rel.mean) : "—") << " | "
+       << r.coverage << " | " << (r.m ? std::to_string(r.m) : "") << " | " << fmt(r.seconds) << " | " << r.triangles << " | "
+       << (e ? fmt(r.e.mismatch_fraction()) : "—") << " | " << (e ? fmt(extra) : "—") << " | "
+       << (e && r.l_max > 0 ? fmt(r.e.depth_beyond_lmax_fraction()) : "—") << " | " << (e ? fmt(r.e.depth_rel.mean) : "—") << " | "
        << (e ? fmt(r.e.normal_two_sided_deg.mean) : "—") << " | " << (e ? fmt(r.e.normal_two_sided_deg.p99) : "—")
        << " | " << (e ? fmt(r.e.silhouette_a_to_b.mean) : "—") << " | " << (e ? fmt(r.e.silhouette_a_to_b.p99) : "—")
-       << " | " << r.note << " |\n";
+       << " | " << fmt(r.cycles_per_triangle) << " | " << fmt(r.ops_per_ray) << " | " << r.note << " |\n";
   }
   write_file_atomic(dir + "/bench.md", [&](std::ostream& o) { o << md.str(); });
   write_file_atomic(dir + "/bench.json", [&](std::ostream& o) { o << j.dump(2) << "\n"; });
@@ -652,7 +691,12 @@ nlohmann::json run_bench(const BenchOptions& in) {
       if (r.scene == label && r.has_error && std::isfinite(r.seconds) && r.model != "embree-truth") rs.push_back(&r);
     if (rs.empty()) continue;
     std::sort(rs.begin(), rs.end(), [](const BenchRow* a, const BenchRow* b) { return a->seconds < b->seconds; });
-    const std::vector<std::string> families = {"fast", "tlm", "cycle", "reference", "embree-exact-uts", "embree-classic"};
+    // one series per renderer and coverage mode ("fast exact": the fast model with --coverage exact)
+    auto family = [](const BenchRow& r) { return r.model + (r.coverage == "exact" ? " exact" : ""); };
+    std::vector<std::string> families;
+    for (const char* f : {"fast", "fast exact", "tlm", "tlm exact", "cycle", "cycle exact", "reference",
+                          "embree-exact-uts", "embree-classic"})
+      families.push_back(f);
     for (int metric = 0; metric < 2; ++metric) {
       plot::Chart c;
       c.title = label + ": " + (metric == 0 ? "normal error (two-sided, mean)" : "coverage mismatch") +
@@ -668,8 +712,8 @@ nlohmann::json run_bench(const BenchOptions& in) {
         bool any = false;
         for (const BenchRow* r : rs) {
           const double v = metric == 0 ? r->e.normal_two_sided_deg.mean : r->e.mismatch_fraction();
-          s.y.push_back(r->model == families[fi] && v > 0 ? v : std::nan(""));
-          any = any || r->model == families[fi];
+          s.y.push_back(family(*r) == families[fi] && v > 0 ? v : std::nan(""));
+          any = any || family(*r) == families[fi];
         }
         if (any) c.series.push_back(s);
       }

@@ -37,6 +37,8 @@ struct BenchOptions {
   std::vector<int> n_sub{1, 4, 16, 64};
   std::vector<int> m{8, 16, 32, 64};
   std::vector<std::string> models{"fast", "tlm", "cycle"};
+  // coverage modes of the models (issue 13): bbox (eq. 7, the paper) and/or exact (dp::covers_exact)
+  std::vector<std::string> coverage{"bbox"};
   bool reference = true;                       // the double-precision reference (models/reference)
   bool embree = true;                          // the Embree variants (a) exact-uts, (b) classic, (c) truth
   // the cycle model simulates ~2 M triangles/s: only at N_sub <= cycle_max_nsub and M = 32
@@ -45,7 +47,7 @@ struct BenchOptions {
   double truth_factor = 0.0;                   // 0: exact::truth_geometry's default
   double max_memory_gb = 8.0;                  // refuse frames whose sample buffers need more
   std::string out = "bench";                   // directory: bench.csv, bench.md, bench.json, bench.png
-  bool quick = false;                          // tiny frame, default scene, one M, N_sub 1 and 4
+  bool quick = false;                          // tiny frame, default scene, one M, N_sub 1 and 4, both modes
   bool quiet = false;
 };
 nlohmann::json run_bench(const BenchOptions& opt);

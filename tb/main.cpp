@@ -206,12 +206,14 @@ int main(int argc, char** argv) {
   opcount->add_flag("--quiet", oco.quiet, "no table on stdout");
 
   ptp::BenchOptions bno;
-  std::string bn_scenes = "default", bn_nsub = "1,4,16,64", bn_m = "8,16,32,64", bn_models = "fast,tlm,cycle";
+  std::string bn_scenes = "default", bn_nsub = "1,4,16,64", bn_m = "8,16,32,64", bn_models = "fast,tlm,cycle",
+              bn_coverage = "bbox";
   CLI::App* benchc = app.add_subcommand("bench", "run time against error: models, fixed vs double, M, N_sub, Embree (a)-(c)");
   benchc->add_option("--scenes", bn_scenes, "comma list of default | mesh file")->capture_default_str();
   benchc->add_option("--supersample", bn_nsub, "comma list of N_sub")->capture_default_str();
   benchc->add_option("--m", bn_m, "comma list of M")->capture_default_str();
   benchc->add_option("--models", bn_models, "comma list of fast, tlm, cycle")->capture_default_str();
+  benchc->add_option("--coverage", bn_coverage, "comma list of coverage modes: bbox, exact")->capture_default_str();
   benchc->add_option("--cycle-max-nsub", bno.cycle_max_nsub, "cycle model only up to this N_sub (and at M = 32)")->capture_default_str();
   benchc->add_option("--width", bno.width, "pixels (even)")->capture_default_str();
   benchc->add_option("--height", bno.height, "pixels (even)")->capture_default_str();
@@ -296,6 +298,7 @@ int main(int argc, char** argv) {
       bno.n_sub = ptp::sweep::parse_int_list("--supersample", bn_nsub);
       bno.m = ptp::sweep::parse_int_list("--m", bn_m);
       bno.models = ptp::sweep::parse_list("--models", bn_models);
+      bno.coverage = ptp::sweep::parse_list("--coverage", bn_coverage);
       bno.reference = !bn_no_ref;
       bno.embree = !bn_no_embree;
       ptp::run_bench(bno);

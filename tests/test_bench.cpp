@@ -53,7 +53,7 @@ TEST_CASE("ptp bench --quick: a CSV with the expected columns and finite values"
   std::map<std::string, std::size_t> col;
   for (std::size_t i = 0; i < rows[0].size(); ++i) col[rows[0][i]] = i;
   std::set<std::string> models;
-  std::map<std::string, std::string> fast_sha;  // by N_sub
+  std::map<std::string, std::string> fast_sha;  // by N_sub and coverage mode
   for (std::size_t r = 1; r < rows.size(); ++r) {
     const auto& x = rows[r];
     REQUIRE(x.size() == rows[0].size());
@@ -82,15 +82,51 @@ TEST_CASE("ptp bench --quick: a CSV with the expected columns and finite values"
       // every other renderer differs from the finer surface somewhere
       CHECK(num(x[col["normal_deg_mean"]]) > 0);
     }
-    if (x[col["model"]] == "fast") fast_sha[x[col["n_sub"]]] = x[col["fb_sha256"]];
+    if (x[col["model"]] == "fast") fast_sha[x[col["n_sub"]] + x[col["coverage"]]] = x[col["fb_sha256"]];
   }
   for (const char* m : {"fast", "tlm", "cycle", "reference", "embree-exact-uts", "embree-classic", "embree-truth"})
     CHECK(models.count(m) == 1);
-  // the three fidelities give one frame buffer
-  REQUIRE(fast_sha.size() == 2);
+  // the three fidelities give one frame buffer, in each coverage mode
+  REQUIRE(fast_sha.size() == 4);
   for (std::size_t r = 1; r < rows.size(); ++r) {
     const auto& x = rows[r];
-    if (x[col["model"]] == "tlm" || x[col["model"]] == "cycle") CHECK(x[col["fb_sha256"]] == fast_sha[x[col["n_sub"]]]);
+    if (x[col["model"]] == "tlm" || x[col["model"]] == "cycle")
+      CHECK(x[col["fb_sha256"]] == fast_sha[x[col["n_sub"]] + x[col["coverage"]]]);
+  }
+
+  // The coverage dimension (issue 13): --quick runs the processor's models in both modes. The
+  // exact mode writes a subset of the bounding-box mode's samples (it claims a ray only when eq. 7
+  // holds and the ray passes through the triangle), so against the same truth it adds no more
+  // coverage; on this scene the box test's rim is visible and the exact test removes it, at more
+  // operations (the remainders and the edge test) and the same cycles per triangle.
+  std::map<std::string, const std::vector<std::string>*> by;  // model / n_sub / coverage
+  for (std::size_t r = 1; r < rows.size(); ++r) {
+    const auto& x = rows[r];
+    const std::string& m = x[col["model"]];
+    const bool processor = m == "fast" || m == "tlm" || m == "cycle";
+    if (!processor) CHECK(x[col["coverage"]] == (m == "reference" ? "bbox" : ""));  // Embree: no mode
+    if (processor) {
+      CHECK((x[col["coverage"]] == "bbox" || x[col["coverage"]] == "exact"));
+      CHECK(num(x[col["ops"]]) > 0);
+      CHECK(num(x[col["ops_per_ray"]]) == Approx(num(x[col["ops"]]) / num(x[col["samples"]])));
+      CHECK(num(x[col["holes_inside"]]) == 0);
+      by[m + "/" + x[col["n_sub"]] + "/" + x[col["coverage"]]] = &x;
+    }
+    if (m == "cycle") CHECK(num(x[col["cycles_per_triangle"]]) >= 1.0);
+  }
+  for (const char* n : {"1", "4"}) {
+    INFO("N_sub " << n);
+    const auto* b = by.at(std::string("fast/") + n + "/bbox");
+    const auto* e = by.at(std::string("fast/") + n + "/exact");
+    const double extra_b = num((*b)[col["extra_coverage"]]), extra_e = num((*e)[col["extra_coverage"]]);
+    CHECK(extra_e <= extra_b);
+    CHECK(extra_b > 0.01);   // the rim: a few % of a 64x48 frame's samples
+    CHECK(extra_e < 0.002);  // exact: only where the UTS and its finer truth part
+    CHECK(num((*e)[col["depth_beyond_lmax"]]) <= num((*b)[col["depth_beyond_lmax"]]));
+    CHECK(num((*e)[col["ops"]]) > num((*b)[col["ops"]]));
+    CHECK((*e)[col["fb_sha256"]] != (*b)[col["fb_sha256"]]);
+    CHECK(num(by.at(std::string("cycle/") + n + "/exact")->at(col["cycles_per_triangle"])) ==
+          Approx(num(by.at(std::string("cycle/") + n + "/bbox")->at(col["cycles_per_triangle"]))).epsilon(0.01));
   }
   fs::remove_all(d);
 }
@@ -131,6 +167,7 @@ TEST_CASE("ptp bench and opcount refuse bad input before any work", "[bench]") {
   CHECK(sh(std::string(PTP_BIN) + " bench --quiet --models fast,warp --out " + d.string() + " 2> /dev/null") == 2);
   CHECK(sh(std::string(PTP_BIN) + " bench --quiet --supersample 8 --out " + d.string() + " 2> /dev/null") == 2);
   CHECK(sh(std::string(PTP_BIN) + " bench --quiet --m 1 --out " + d.string() + " 2> /dev/null") == 2);
+  CHECK(sh(std::string(PTP_BIN) + " bench --quiet --coverage bbox,edge --out " + d.string() + " 2> /dev/null") == 2);
   // 1024x768 at N_sub 64: three 50-M-sample buffers would not fit the default 8 GB
   CHECK(sh(std::string(PTP_BIN) + " bench --quiet --supersample 1,64 --out " + d.string() + " 2> /dev/null") == 2);
   CHECK(sh(std::string(PTP_BIN) + " opcount --quiet --scenes /nonexistent.obj 2> /dev/null") == 2);

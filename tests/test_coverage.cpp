@@ -173,12 +173,21 @@ uint64_t count_from_env(uint64_t dflt) {
   const char* e = std::getenv("PTP_COVERAGE_TRIANGLES");
   return e ? std::strtoull(e, nullptr, 10) : dflt;
 }
+// PTP_COVERAGE_NSUB (a comma list of N_sub, e.g. "256") restricts the long runs to some N_sub;
+// unset (the suite): every N_sub.
+bool nsub_selected(int n_sub) {
+  const char* e = std::getenv("PTP_COVERAGE_NSUB");
+  if (!e || !*e) return true;
+  const std::string s = "," + std::string(e) + ",";
+  return s.find("," + std::to_string(n_sub) + ",") != std::string::npos;
+}
 }  // namespace
 
 TEST_CASE("coverage: no ray through a sub-pixel triangle is lost, at every N_sub (128-bit reference)",
           "[coverage][eq13][issue13]") {
   const uint64_t count = count_from_env(20000);
   for (int S : {1, 2, 4, 8, 16}) {
+    if (!nsub_selected(S * S)) continue;
     const Screen sc{128 * S, 96 * S};  // 256 x 192 pixels
     for (bool exact : {false, true}) {
       const FrameRegs g = regs_for(sc, exact);

@@ -36,8 +36,9 @@ struct Rec {
   std::vector<uint32_t> addr;
   void operator()(uint32_t a, uint64_t) { addr.push_back(a); }
 };
-dp::Counters one_strip(const std::vector<int32_t>& xyz, Rec& rec) {
-  const dp::FrameRegs g = unit_regs();
+dp::Counters one_strip(const std::vector<int32_t>& xyz, Rec& rec, bool exact = false) {
+  dp::FrameRegs g = unit_regs();
+  g.coverage_exact = exact;
   dp::SplitScratch scratch;
   dp::Counters n;
   dp::process_strip(g, xyz.data(), uint32_t(xyz.size() / 3), scratch, n, rec);
@@ -49,13 +50,24 @@ dp::Counters one_strip(const std::vector<int32_t>& xyz, Rec& rec) {
 //  ray_index_hw (2l, 2d_z + l, 2d_y + l: 3 shifts 2 adds; two quotients of 4 add, 1 mul, 1 div, 2 cmp)
 const Ops VERTEX{9 + 10, 9 + 2, 2, 4, 4 + 3};
 const Ops ENTRY{0, 0, 0, 3, 0};                 // min, min, < l_near
-const Ops DECIDE{2 + 6, 0, 0, 9 + 6 + 3, 6 + 1};  // delta_d_max + split_depth_hw at k_max = 6
+// split_measure, both arms: span_one (per axis 3 cmp for min and max of N, the spread, <= 1),
+// delta_d_max, Δl (4 cmp, 1 add), two axis_measure (Δd: 4 cmp 1 add; N max, min: 4 cmp;
+// 2 - N_min, max, X·Δl, + : 2 add 1 cmp 1 mul), the larger axis; then split_depth_hw at k_max = 6
+const Ops DECIDE{2 + 2 + 1 + 2 * 3 + 6, 2, 0, 8 + 9 + 4 + 2 * 9 + 1 + 6 + 3, 6 + 1};
 const Ops FACT{0, 0, 0, 4, 0};
 const Ops CROSS{9, 6, 0, 1, 0};
 const Ops RAY_AND_ADDRESS{4, 1, 0, 4 + 4, 0};    // ray_of, fb_address
 const Ops HIT{2, 3, 0, 2 + 1 + 1, 1};            // nearest vertex, t, the depth compare
 const Ops NORMAL{14, 0, 0, 17, 9};
-const Ops CHILD_VERTEX{24 + 10, 12 + 2, 2, 4, 6 + 3};  // six bary (4 add, 2 mul, 1 shift) + ray_index_hw
+// four bary (r, l: 4 add, 2 mul, 1 shift each), the unrounded grid point (three a << k, 2
+// differences, ·i, ·j, 2 sums) + ray_index_hw
+const Ops CHILD_VERTEX{16 + 12 + 10, 8 + 6 + 2, 2, 4, 4 + 3 + 3};
+const Ops FITS64{6, 0, 0, 6 + 7 + 2, 2};  // cover_fits64: six |d|, max of 6 and of 3, two >>, two == 0
+// exact mode: vertex_frac (2l; per axis N·b, 2d, + l, -) and the claim: span_one (2 add 8 cmp)
+// and covers_exact (A, B of three vertices: 12 add 6 mul; three edge signs with their logic:
+// 6 add 6 mul 18 cmp; outside || s == 0: 1 cmp; the tie rule of three edges: 15 add 18 mul 24 cmp)
+const Ops FRAC{4, 2, 0, 0, 3};
+const Ops CLAIM{2 + 12 + 6 + 15, 6 + 6 + 18, 0, 8 + 18 + 1 + 24, 0};
 }  // namespace
 
 TEST_CASE("opcount: one triangle that does not split, counted by hand", "[opcount]") {
@@ -75,12 +87,12 @@ TEST_CASE("opcount: one triangle that does not split, counted by hand", "[opcoun
   CHECK(f.hits == 1);
   CHECK(f.normals == 1);
   const Ops want = 3.0 * VERTEX + ENTRY + DECIDE + FACT + CROSS + RAY_AND_ADDRESS + HIT + NORMAL;
-  CHECK(want == Ops{94, 43, 6, 67, 38});  // the sums, by hand
+  CHECK(want == Ops{103, 45, 6, 98, 38});  // the sums, by hand
   const Ops got = f.total();
-  CHECK(got.add == 94);
-  CHECK(got.mul == 43);
+  CHECK(got.add == 103);
+  CHECK(got.mul == 45);
   CHECK(got.div == 6);
-  CHECK(got.cmp == 67);
+  CHECK(got.cmp == 98);
   CHECK(got.shift == 38);
   // stage 1 is the strip vertices' l, d_z, d_y only
   CHECK(f.stage[cost::ST_VERTEX] == (3.0 * Ops{9, 9, 0, 0, 4}));
@@ -105,15 +117,44 @@ TEST_CASE("opcount: a triangle split once, counted by hand", "[opcount]") {
   CHECK(f.cross_products == 1);
   CHECK(f.fact_passes == 2);
   CHECK(f.normals == 1);
-  const Ops want = 3.0 * VERTEX + ENTRY + DECIDE + CROSS + 6.0 * CHILD_VERTEX + 4.0 * FACT +
+  const Ops want = 3.0 * VERTEX + ENTRY + DECIDE + CROSS + FITS64 + 6.0 * CHILD_VERTEX + 4.0 * FACT +
                    2.0 * RAY_AND_ADDRESS + 2.0 * HIT + NORMAL;
-  CHECK(want == Ops{304, 131, 18, 115, 93});
+  CHECK(want == Ops{343, 145, 18, 161, 101});
   const Ops got = f.total();
-  CHECK(got.add == 304);
-  CHECK(got.mul == 131);
+  CHECK(got.add == 343);
+  CHECK(got.mul == 145);
   CHECK(got.div == 18);
-  CHECK(got.cmp == 115);
-  CHECK(got.shift == 93);
+  CHECK(got.cmp == 161);
+  CHECK(got.shift == 101);
+}
+
+TEST_CASE("opcount: exact coverage adds the remainders and the edge test, counted by hand", "[opcount][issue13]") {
+  // the unsplit triangle of the first case: ray (1, 1) at (0.5, 0.5) passes through it
+  Rec rec;
+  const dp::Counters c = one_strip({400, 400, 1000, 700, 400, 1000, 400, 700, 1000}, rec, true);
+  REQUIRE(c.hits == 1);
+  REQUIRE(c.exact_rejected == 0);
+  const cost::FrameOps f = cost::frame_ops(c, 6, true);
+  CHECK(f.fracs == 3);
+  CHECK(f.exact_claims == 1);
+  CHECK(f.total() == 3.0 * VERTEX + ENTRY + DECIDE + FACT + CROSS + RAY_AND_ADDRESS + HIT + NORMAL + 3.0 * FRAC + CLAIM);
+  CHECK(f.total() == Ops{150, 81, 6, 149, 47});
+  // the same counters read as a bbox frame miss exactly the exact mode's work
+  CHECK(cost::frame_ops(c, 6, false).total() == Ops{103, 45, 6, 98, 38});
+
+  // (0.4, 0.4), (0.7, 0.4), (0.4, 0.52): the box holds ray (1, 1), the triangle does not (its
+  // long edge passes y = 0.48 at x = 0.5): bbox writes it, exact rejects it (no t, no normal)
+  Rec rb, re;
+  const std::vector<int32_t> miss{400, 400, 1000, 700, 400, 1000, 400, 520, 1000};
+  const dp::Counters cb = one_strip(miss, rb, false), ce = one_strip(miss, re, true);
+  CHECK(cb.hits == 1);
+  CHECK(ce.hits == 0);
+  CHECK(ce.exact_rejected == 1);
+  CHECK(re.addr.empty());
+  CHECK(cost::frame_ops(ce, 6, true).total() ==
+        3.0 * VERTEX + ENTRY + DECIDE + FACT + CROSS + RAY_AND_ADDRESS + 3.0 * FRAC + CLAIM);
+  // an exact frame's counters are refused as a bbox frame's
+  CHECK_THROWS_WITH(cost::frame_ops(ce, 6, false), Catch::Contains("not those of one fast-model frame"));
 }
 
 TEST_CASE("opcount: a triangle between rays costs its vertices, the decision and one fact", "[opcount]") {

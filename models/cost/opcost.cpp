@@ -16,19 +16,23 @@ Ops FrameOps::total() const {
   return t;
 }
 
-FrameOps frame_ops(const dp::Counters& c, int k_max) {
+FrameOps frame_ops(const dp::Counters& c, int k_max, bool coverage_exact) {
   // The events, from the call structure of dp::process_triangle_uncounted / split_triangle /
   // emit_triangle:
-  //   every triangle: entry (l_vm, near cull); not culled: delta_d_max + split_depth;
-  //   k = 0: eq. (7) once; if it holds, face_cross; if not degenerate, emit (ray_of, address ...);
-  //   k > 0: face_cross; if not degenerate, V(k) grid vertices (child_vertex + ray_index) and
-  //          4^k children, each eq. (7) and, if it holds, ray_of + address;
-  //   on screen (a hit): nearest vertex, t, the write; the triangle's first write: normal_code.
+  //   every triangle: entry (l_vm, near cull); not culled: split_measure + split_depth;
+  //   k = 0: eq. (7) once; if it holds, face_cross; if not degenerate, (exact mode: three
+  //          vertex_frac,) emit (ray_of, address ...);
+  //   k > 0: face_cross; if not degenerate, cover_fits64 and V(k) grid vertices (child_vertex,
+  //          the unrounded grid point, ray_index; exact mode: vertex_frac) and 4^k children, each
+  //          eq. (7) and, if it holds, ray_of + address;
+  //   on screen: exact mode: the claim (span_one + covers_exact; rejected: exact_rejected);
+  //   a hit: nearest vertex, t, the write; the triangle's first write: normal_code.
   if (c.culled_near > c.triangles_in || c.split_vertices > c.vertices_stage1 ||
       c.culled_degenerate_split > c.culled_degenerate ||
       c.culled_near + c.triangles_split + c.culled_degenerate_split > c.triangles_in ||
-      (c.triangles_split > 0 && c.split_vertices == 0) || c.hits + c.off_screen > c.unsplit_fact_passes + c.split_children ||
-      (c.hits > 0 && c.normals_coded == 0))
+      (c.triangles_split > 0 && c.split_vertices == 0) ||
+      c.hits + c.off_screen + c.exact_rejected > c.unsplit_fact_passes + c.split_children ||
+      (c.hits > 0 && c.normals_coded == 0) || (c.exact_rejected > 0 && !coverage_exact))
     throw Error("operation counts: the counters are not those of one fast-model frame "
                 "(the cycle model does not keep the events the counts need)");
   FrameOps f;
@@ -39,18 +43,24 @@ FrameOps frame_ops(const dp::Counters& c, int k_max) {
   f.fact_tests = unsplit + c.split_children;
   f.cross_products = c.unsplit_fact_passes + c.triangles_split + c.culled_degenerate_split;
   f.split_vertices = c.split_vertices;
-  f.fact_passes = c.hits + c.off_screen;
+  f.fact_passes = c.hits + c.off_screen + c.exact_rejected;
   f.hits = c.hits;
   f.normals = c.normals_coded;
+  f.splits = c.triangles_split;
+  if (coverage_exact) {
+    const uint64_t degenerate_unsplit = c.culled_degenerate - c.culled_degenerate_split;
+    f.fracs = 3 * (c.unsplit_fact_passes - degenerate_unsplit) + c.split_vertices;
+    f.exact_claims = c.hits + c.exact_rejected;
+  }
 
   auto n = [](uint64_t x) { return double(x); };
   f.stage[ST_VERTEX] = n(f.strip_vertices) * STAGE1;
-  f.stage[ST_SPLIT] = n(f.triangles) * TRIANGLE_ENTRY + n(f.decided) * (DELTA_D_MAX + split_depth_cost(k_max)) +
-                      n(f.split_vertices) * CHILD_VERTEX;
-  f.stage[ST_INDEX] = n(f.strip_vertices + f.split_vertices) * RAY_INDEX;
+  f.stage[ST_SPLIT] = n(f.triangles) * TRIANGLE_ENTRY + n(f.decided) * (SPLIT_MEASURE + split_depth_cost(k_max)) +
+                      n(f.splits) * COVER_FITS64 + n(f.split_vertices) * (CHILD_VERTEX + CHILD_COVER);
+  f.stage[ST_INDEX] = n(f.strip_vertices + f.split_vertices) * RAY_INDEX + n(f.fracs) * VERTEX_FRAC;
   f.stage[ST_T] = n(f.hits) * (NEAREST_VERTEX + T_PARAM);
   f.stage[ST_NORMAL] = n(f.cross_products) * FACE_CROSS + n(f.normals) * NORMAL_CODE;
-  f.stage[ST_FACT] = n(f.fact_tests) * FACT + n(f.fact_passes) * RAY_OF;
+  f.stage[ST_FACT] = n(f.fact_tests) * FACT + n(f.fact_passes) * RAY_OF + n(f.exact_claims) * CLAIM_EXACT;
   f.stage[ST_WRITE] = n(f.fact_passes) * FB_ADDRESS + n(f.hits) * FB_WRITE;
   return f;
 }
