@@ -8,6 +8,7 @@ add_library(ptp_host STATIC
   uts_grid.cpp
   default_scene.cpp
   scene.cpp
+  uts_reeval.cpp
   cull.cpp
   scene_json.cpp)
 target_include_directories(ptp_host PUBLIC ${PTP_INCLUDE_INTERFACE})

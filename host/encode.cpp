@@ -96,6 +96,7 @@ struct Emit {
   uint64_t chunk_tris = 0, chunk_strips = 0, chunk_bit = 0;
   uint64_t header_pos = 0;  // where the current strip's length field is
   uint32_t steps = 0;
+  StripPlan* plan = nullptr;
   const int32_t* P(uint32_t v) const { return gm.v[v].data(); }
 
   void start(uint32_t a, uint32_t b, uint32_t c) {
@@ -156,6 +157,29 @@ struct Emit {
     chunk_tris = 0;
   }
 };
+
+// The stream's coordinate base and widths: the grid bounds of every vertex.
+dp::StreamFormat stream_format(const GridMesh& gm, int n_off) {
+  dp::StreamFormat f;
+  f.n_off = n_off;
+  int32_t lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0};
+  if (!gm.v.empty())
+    for (int q = 0; q < 3; ++q) lo[q] = hi[q] = gm.v[0][q];
+  for (const auto& v : gm.v)
+    for (int q = 0; q < 3; ++q) {
+      lo[q] = std::min(lo[q], v[q]);
+      hi[q] = std::max(hi[q], v[q]);
+    }
+  int64_t span = 0;
+  for (int q = 0; q < 3; ++q) {
+    f.base[q] = lo[q];
+    span = std::max<int64_t>(span, int64_t(hi[q]) - lo[q]);
+  }
+  f.n_v = 1;
+  while ((int64_t(1) << f.n_v) <= span) ++f.n_v;
+  if (f.n_v > dp::N_V_MAX) throw Error("object too large for the stream's coordinate field");
+  return f;
+}
 }  // namespace
 
 EncodedStream encode(const GridMesh& gm, int n_off) {
@@ -233,24 +257,8 @@ EncodedStream encode(const GridMesh& gm, const EncodeOptions& opt) {
   EncodedStream es;
   es.xf = gm.xf;
   es.radius = gm.radius;
-  dp::StreamFormat& f = es.fmt;
-  f.n_off = n_off;
-  int32_t lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0};
-  if (!gm.v.empty())
-    for (int q = 0; q < 3; ++q) lo[q] = hi[q] = gm.v[0][q];
-  for (const auto& v : gm.v)
-    for (int q = 0; q < 3; ++q) {
-      lo[q] = std::min(lo[q], v[q]);
-      hi[q] = std::max(hi[q], v[q]);
-    }
-  int64_t span = 0;
-  for (int q = 0; q < 3; ++q) {
-    f.base[q] = lo[q];
-    span = std::max<int64_t>(span, int64_t(hi[q]) - lo[q]);
-  }
-  f.n_v = 1;
-  while ((int64_t(1) << f.n_v) <= span) ++f.n_v;
-  if (f.n_v > dp::N_V_MAX) throw Error("object too large for the stream's coordinate field");
+  es.fmt = stream_format(gm, n_off);
+  const dp::StreamFormat& f = es.fmt;
 
   // Connectivity (consistently oriented manifold edges only).
   Mesh topo;
@@ -302,6 +310,15 @@ EncodedStream encode(const GridMesh& gm, const EncodeOptions& opt) {
 
   es.words.assign(1024, 0);
   Emit em{gm, f, BitWriter{es.words}, es};
+  if (opt.plan) {
+    if (nt >= (std::size_t(1) << 30)) throw Error("a strip plan holds at most 2^30 vertices");
+    *opt.plan = StripPlan{};
+    opt.plan->closed = es.closed;
+    opt.plan->orientation = es.orientation;
+    opt.plan->ops.reserve(nt + 2 * patches.size());
+    opt.plan->tri.reserve(nt);
+    em.plan = opt.plan;
+  }
   for (cur_patch = 0; cur_patch < patches.size(); ++cur_patch) {
   const std::vector<uint32_t>& members = patches[cur_patch];
   for (auto& bk : bucket) bk.clear();
@@ -334,6 +351,10 @@ EncodedStream encode(const GridMesh& gm, const EncodeOptions& opt) {
     uint32_t cur = start;
     visit(cur);
     ++done;
+    if (em.plan) {
+      em.plan->ops.insert(em.plan->ops.end(), {StripPlan::START | x0, x1, x2});
+      em.plan->tri.push_back(start);
+    }
     em.start(x0, x1, x2);
     for (;;) {
       const uint32_t u0 = wk.across(cur, x2, x0), u1 = wk.across(cur, x1, x2);
@@ -350,6 +371,10 @@ EncodedStream encode(const GridMesh& gm, const EncodeOptions& opt) {
       if (swap == 0) { y0 = x0; y1 = x2; } else { y0 = x2; y1 = x1; }
       visit(u);
       ++done;
+      if (em.plan) {
+        em.plan->ops.push_back(swap << 30 | n);
+        em.plan->tri.push_back(u);
+      }
       if (!em.step(swap, x2, other, n)) {  // restart with this triangle as a new strip's start
         em.end_strip();
         em.start(y0, y1, n);
@@ -362,10 +387,70 @@ EncodedStream encode(const GridMesh& gm, const EncodeOptions& opt) {
     em.end_strip();
   }
   em.close_chunk();  // one chunk per patch
+  if (em.plan) em.plan->chunk_end.push_back(em.plan->ops.size());
   }
   es.stats.bits = em.bw.pos;
   es.words.resize(((es.stats.bits + 63) >> 6) + 1);  // payload + one zero padding word
   es.bounds = chunk_bounds(es.view());
+  return es;
+}
+
+EncodedStream encode_planned(const GridMesh& gm, const StripPlan& plan, int n_off, const std::vector<char>* skip) {
+  if (n_off < dp::N_OFF_MIN || n_off > dp::N_OFF_MAX)
+    throw Error("offset bits must lie in " + std::to_string(dp::N_OFF_MIN) + ".." + std::to_string(dp::N_OFF_MAX));
+  EncodedStream es;
+  es.xf = gm.xf;
+  es.radius = gm.radius;
+  es.closed = plan.closed;
+  es.orientation = plan.orientation;
+  es.fmt = stream_format(gm, n_off);
+  es.words.assign(std::max<std::size_t>(1024, plan.tri.size() / 4), 0);
+  Emit em{gm, es.fmt, BitWriter{es.words}, es};
+  const uint32_t nv = uint32_t(gm.v.size());
+  std::size_t i = 0, k = 0;  // op word, triangle
+  for (const std::size_t end : plan.chunk_end) {
+    bool in_strip = false;
+    uint32_t x0 = 0, x1 = 0, x2 = 0;
+    while (i < end) {
+      const uint32_t w = plan.ops[i];
+      const bool skipped = skip && (*skip)[plan.tri[k]];
+      if (w & StripPlan::START) {
+        if (i + 3 > end) throw Error("strip plan: a start runs past its chunk");
+        x0 = w & ~StripPlan::START;
+        x1 = plan.ops[i + 1];
+        x2 = plan.ops[i + 2];
+        if (x0 >= nv || x1 >= nv || x2 >= nv) throw Error("strip plan: vertex out of range");
+        if (in_strip) em.end_strip();
+        in_strip = !skipped;
+        if (in_strip) em.start(x0, x1, x2);
+        i += 3;
+      } else {
+        const uint32_t swap = w >> 30, n = w & ((1u << 30) - 1);
+        if (n >= nv || swap > 1) throw Error("strip plan: bad step");
+        const uint32_t other = swap == 0 ? x0 : x1;
+        const uint32_t y0 = swap == 0 ? x0 : x2, y1 = swap == 0 ? x2 : x1;
+        if (skipped) {
+          if (in_strip) em.end_strip();
+          in_strip = false;
+        } else if (!in_strip) {
+          em.start(y0, y1, n);
+          in_strip = true;
+        } else if (!em.step(swap, x2, other, n)) {
+          em.end_strip();
+          em.start(y0, y1, n);
+        }
+        x0 = y0;
+        x1 = y1;
+        x2 = n;
+        i += 1;
+      }
+      ++k;
+    }
+    if (in_strip) em.end_strip();
+    em.close_chunk();
+  }
+  es.stats.bits = em.bw.pos;
+  es.words.resize(((es.stats.bits + 63) >> 6) + 1);
   return es;
 }
 

@@ -53,10 +53,26 @@ struct ChunkBounds {
 // How the encoder cuts the surface into chunks: connected patches grown from a seed triangle over
 // manifold edges while every face normal stays within `cone_deg` of the seed's, up to
 // `chunk_triangles` triangles. Strips never cross a chunk boundary.
+struct StripPlan;
 struct EncodeOptions {
   int n_off = 6;
   uint32_t chunk_triangles = 4096;
   double cone_deg = 15.0;
+  StripPlan* plan = nullptr;  // when given, encode() records its strip walk there
+};
+
+// The strip walk encode() chose, to encode the same connectivity again after its vertices moved
+// (encode_planned, host/uts_reeval.hpp). ops: per chunk in order, a strip start (START | a, b, c:
+// three words) or a step (swap << 30 | n: one word); tri: the mesh triangle each start or step
+// emits; chunk_end: where each chunk's ops end. Restarts for offsets that did not fit are steps
+// here (the next encoding decides again).
+struct StripPlan {
+  static constexpr uint32_t START = 1u << 31;
+  std::vector<uint32_t> ops, tri;
+  std::vector<std::size_t> chunk_end;
+  bool closed = false;
+  int orientation = 0;
+  std::size_t bytes() const { return (ops.size() + tri.size()) * 4 + chunk_end.size() * sizeof(std::size_t); }
 };
 
 struct EncodedStream {
@@ -81,6 +97,12 @@ struct EncodedStream {
 // wound edges end a strip) and their encoding with n_off-bit offsets.
 EncodedStream encode(const GridMesh& gm, int n_off);
 EncodedStream encode(const GridMesh& gm, const EncodeOptions& opt);
+
+// The same walk as `plan` over gm's (moved) vertices: strips restart where an offset no longer fits;
+// triangles with skip[t] set are left out (their strips end there and resume after them). gm.tri
+// is not used. closed and orientation are the plan's (the connectivity is the same). The chunk
+// bounds are left empty (chunk_bounds computes them).
+EncodedStream encode_planned(const GridMesh& gm, const StripPlan& plan, int n_off, const std::vector<char>* skip = nullptr);
 
 // The bounds of every chunk, from the decoded stream (what the encoder stores and what the .uts
 // reader checks the stored table against). Throws ptp::Error on a malformed stream.

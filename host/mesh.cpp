@@ -1083,7 +1083,6 @@ std::vector<glm::dvec3> vertex_normals(const Mesh& m) {
   return n;
 }
 
-namespace {
 // PN-triangle edge curve (Vlachos et al. 2001): the cubic Bezier from a to b whose inner control
 // points are the end points' tangent-plane projections; its midpoint and the quadratic normal
 // there.
@@ -1102,6 +1101,7 @@ void pn_edge_midpoint(const glm::dvec3& a, const glm::dvec3& b, const glm::dvec3
   n = nl > 0 ? n / nl : glm::dvec3(0.0);
 }
 
+namespace {
 // Creases: non-manifold edges and edges whose two faces meet at more than crease_deg.
 std::unordered_set<uint64_t> crease_edges(const Mesh& m, double crease_deg) {
   std::unordered_map<uint64_t, std::pair<int, glm::dvec3>> faces;  // edge -> (count, first normal)
@@ -1126,7 +1126,14 @@ std::unordered_set<uint64_t> crease_edges(const Mesh& m, double crease_deg) {
 }
 }  // namespace
 
-void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles, const RefineOptions& opt) {
+void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles, const RefineOptions& opt,
+                           RefineTrace* trace) {
+  if (trace) {
+    *trace = RefineTrace{};
+    trace->input_vertices = m.positions.size();
+    trace->normal_based = opt.normal_based;
+    trace->pass_begin.push_back(0);
+  }
   if (!(l_max > 0.0) || !std::isfinite(l_max))
     throw ptp::Error("refine_to_edge_length: l_max must be positive and finite (got " + std::to_string(l_max) + ")");
   check_indices(m, "refine_to_edge_length");
@@ -1195,8 +1202,10 @@ void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles, con
       bool inserted = false;
       uint32_t& v = mid.find_or_insert(edge_key(a, b), static_cast<uint32_t>(pos.size()), inserted);
       if (inserted) {
+        if (trace) trace->parents.push_back({a, b});
         if (!opt.normal_based) {
           pos.push_back(0.5 * (pos[a] + pos[b]));
+          if (trace) trace->flat.push_back(1);
         } else {
           const uint64_t e = edge_key(a, b);
           const bool crease = sharp.count(e) != 0;
@@ -1219,6 +1228,7 @@ void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles, con
           pos.push_back(p);
           nrm.push_back(n);
           on_crease.push_back(flat ? 1 : 0);
+          if (trace) trace->flat.push_back(flat ? 1 : 0);
         }
       }
       return v;
@@ -1257,6 +1267,7 @@ void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles, con
       }
     }
     tri.swap(next);
+    if (trace) trace->pass_begin.push_back(trace->parents.size());
   }
   m.positions.swap(pos);
   m.triangles.swap(tri);

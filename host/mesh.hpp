@@ -55,11 +55,29 @@ struct RefineOptions {
   double crease_deg = 60.0;
 };
 
+// How refine_to_edge_length made each vertex it added (for re-evaluating a moving surface of
+// fixed topology without refining again, host/uts_reeval.hpp): vertex m_in + i is the split point
+// of edge (parents[i][0], parents[i][1]), flat (the edge's midpoint) or on its PN curve; the
+// vertices added by pass p are [m_in + pass_begin[p], m_in + pass_begin[p+1]) and their parents
+// all come before them.
+struct RefineTrace {
+  std::size_t input_vertices = 0;
+  std::vector<std::array<uint32_t, 2>> parents;
+  std::vector<uint8_t> flat;
+  std::vector<std::size_t> pass_begin;  // size = passes + 1
+  bool normal_based = false;
+};
+
 // Red-green refinement until every edge is <= l_max. Shared edges are split once for both
 // neighbours, so the mesh stays conforming (no T-junctions). Throws ptp::Error if the result would
-// exceed max_triangles.
+// exceed max_triangles. trace: when given, records how every added vertex was made.
 void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles = 200000000,
-                           const RefineOptions& opt = {});
+                           const RefineOptions& opt = {}, RefineTrace* trace = nullptr);
+
+// The split point of edge (a, b) on its PN-triangle cubic curve (Vlachos et al. 2001) from the end
+// points' normals, and the normal there (what normal-based refinement places).
+void pn_edge_midpoint(const glm::dvec3& a, const glm::dvec3& b, const glm::dvec3& na, const glm::dvec3& nb,
+                      glm::dvec3& p, glm::dvec3& n);
 
 // Area-weighted vertex normals (zero for vertices of degenerate faces only).
 std::vector<glm::dvec3> vertex_normals(const Mesh& m);

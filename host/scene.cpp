@@ -8,6 +8,7 @@
 #include <glm/mat3x3.hpp>
 
 #include "host/default_scene.hpp"
+#include "host/uts_reeval.hpp"
 #include "models/util/error.hpp"
 
 namespace ptp::host {
@@ -87,6 +88,10 @@ PreparedScene prepare_scene(const SceneOptions& opt, const CameraSpec& cam) {
     if (opt.on_stage) opt.on_stage("load");
     mesh = load_mesh(opt.mesh, &sc.load);
     place(mesh, opt.place);
+    if (opt.record) {
+      opt.record->input = mesh;
+      opt.record->wave_bounds = bounds(mesh);
+    }
     if (opt.deform.amplitude > 0) {  // before refinement: the refined surface meets eq. (1) as deformed
       const Wave w(bounds(mesh), opt.deform);
       for (auto& x : mesh.positions) w.apply(x);
@@ -109,14 +114,23 @@ PreparedScene prepare_scene(const SceneOptions& opt, const CameraSpec& cam) {
     // Generated on its parameter grid, then placed and deformed: refine for L_max shrunk by the
     // deformation's largest stretch so the deformed edges still meet eq. (1).
     Wave w(Bounds{}, opt.deform);
+    Bounds wave_bounds;
     if (opt.deform.amplitude > 0) {
       DefaultScene probe = make_default_scene(0.01);
       place(probe.mesh, opt.place);
-      w = Wave(bounds(probe.mesh), opt.deform);
+      wave_bounds = bounds(probe.mesh);
+      w = Wave(wave_bounds, opt.deform);
     }
     DefaultScene ds = make_default_scene(sc.uts.l_max / (opt.deform.amplitude > 0 ? w.stretch() : 1.0), opt.max_triangles);
     mesh = std::move(ds.mesh);
     place(mesh, opt.place);
+    if (opt.record) {  // the generated surface is its own UTS: its vertices move with the wave
+      opt.record->input = mesh;
+      DefaultScene probe = make_default_scene(0.01);
+      place(probe.mesh, opt.place);
+      opt.record->probe = std::move(probe.mesh.positions);
+      opt.record->wave_bounds = opt.deform.amplitude > 0 ? wave_bounds : bounds(mesh);
+    }
     if (opt.deform.amplitude > 0)
       for (auto& x : mesh.positions) w.apply(x);
     sc.longest_edge = opt.place.identity() && opt.deform.amplitude == 0 ? ds.longest_edge : longest_edge(mesh);
@@ -125,10 +139,16 @@ PreparedScene prepare_scene(const SceneOptions& opt, const CameraSpec& cam) {
     bo.on_stage = opt.on_stage;
     bo.refine = opt.refine;
     bo.max_triangles = opt.max_triangles;
+    if (opt.record) bo.trace = &opt.record->trace;
     build_uts(mesh, sc.uts.l_max, bo, &sc.build);
+    if (opt.record) opt.record->refined = sc.build.method == "refine";
     sc.longest_edge = longest_edge(mesh);
   }
   sc.uts_triangles = mesh.triangles.size();
+  if (opt.record) {
+    opt.record->uts_triangles = mesh.triangles;
+    opt.record->generated = opt.mesh.empty();
+  }
   if (opt.on_stage) opt.on_stage("quantise");
   const GridMesh gm = quantize_mesh(mesh, sc.uts.delta_l);
   if (opt.keep_mesh) sc.uts_mesh = std::move(mesh);
@@ -140,10 +160,17 @@ PreparedScene prepare_scene(const SceneOptions& opt, const CameraSpec& cam) {
   eo.n_off = n_off;
   eo.chunk_triangles = opt.chunk_triangles;
   eo.cone_deg = opt.chunk_cone_deg;
+  if (opt.record) eo.plan = &opt.record->plan;
   if (opt.on_stage) opt.on_stage("encode");
   sc.stream = encode(gm, eo);
   sc.prep_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return sc;
+}
+
+void deform_points(std::vector<glm::dvec3>& points, const Bounds& b, const Deformation& d) {
+  if (!(d.amplitude > 0)) return;
+  const Wave w(b, d);
+  for (auto& x : points) w.apply(x);
 }
 
 ObjectExtent object_extent(const SceneOptions& opt) {

@@ -29,6 +29,8 @@ struct Deformation {
   double phase = 0.0;
 };
 
+struct DynamicRecord;  // host/uts_reeval.hpp
+
 struct SceneOptions {
   std::string mesh;          // empty: the generated default scene
   Placement place;
@@ -46,6 +48,9 @@ struct SceneOptions {
   int offset_bits = 0;       // n_off of the stream; 0: log2(M) + 1
   uint32_t chunk_triangles = 4096;  // largest chunk (the unit of culling), triangles
   double chunk_cone_deg = 15.0;     // widest normal cone of a chunk (host/encode.hpp)
+  // When given, prepare_scene records there what re-evaluating the surface as it moves needs
+  // (the input before the deformation, how the UTS vertices were made, the strip walk).
+  DynamicRecord* record = nullptr;
 };
 
 struct PreparedScene {
@@ -67,6 +72,9 @@ struct PreparedScene {
 };
 
 PreparedScene prepare_scene(const SceneOptions& opt, const CameraSpec& cam);
+
+// Applies the travelling wave of `d` to points of an object whose undeformed bounds are `b`.
+void deform_points(std::vector<glm::dvec3>& points, const Bounds& b, const Deformation& d);
 
 // World bounds and area of the placed (and deformed) object before refinement, without preparing it.
 struct ObjectExtent {

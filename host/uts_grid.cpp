@@ -7,6 +7,7 @@
 
 #include <glm/geometric.hpp>
 
+#include "host/parallel.hpp"
 #include "models/util/error.hpp"
 
 namespace ptp::host {
@@ -16,21 +17,6 @@ uint64_t key(uint32_t a, uint32_t b) { return a < b ? (uint64_t(a) << 32) | b : 
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
-
-// Runs body(begin, end) over [0, n) on `threads` workers in contiguous slices.
-template <class F>
-void parallel_for(std::size_t n, unsigned threads, F body) {
-  if (threads == 0) threads = std::max(1u, std::thread::hardware_concurrency());
-  threads = unsigned(std::min<std::size_t>(threads, std::max<std::size_t>(1, n / 256)));
-  if (threads <= 1) {
-    body(std::size_t(0), n);
-    return;
-  }
-  std::vector<std::thread> pool;
-  for (unsigned w = 0; w < threads; ++w)
-    pool.emplace_back([&, w] { body(n * w / threads, n * (w + 1) / threads); });
-  for (auto& t : pool) t.join();
 }
 
 // The inner control point of a PN edge curve next to x, towards y (Vlachos et al. 2001); the
@@ -98,10 +84,9 @@ double median_edge(const Mesh& m) {
   return e[e.size() / 2];
 }
 
-// Eq. (1) for every edge after the grid: the triangles with an edge longer than l_max, and only
-// they, go through refine_to_edge_length as a submesh. Its border edges are edges of untouched
-// triangles, hence short, and are never split: the whole stays conforming.
-void split_long_edges_locally(Mesh& m, double l_max, const UtsBuildOptions& opt) {
+}  // namespace
+
+std::vector<char> split_long_edges_locally(Mesh& m, double l_max, const UtsBuildOptions& opt) {
   const double l2 = l_max * l_max;
   std::vector<char> bad(m.triangles.size(), 0);
   parallel_for(m.triangles.size(), opt.threads, [&](std::size_t b, std::size_t e) {
@@ -132,7 +117,7 @@ void split_long_edges_locally(Mesh& m, double l_max, const UtsBuildOptions& opt)
     }
     sub.triangles.push_back(t);
   }
-  if (sub.triangles.empty()) return;
+  if (sub.triangles.empty()) return bad;
   m.triangles.resize(kept);
   std::vector<uint32_t> global(sub.positions.size());
   for (std::size_t v = 0; v < local.size(); ++v)
@@ -145,7 +130,10 @@ void split_long_edges_locally(Mesh& m, double l_max, const UtsBuildOptions& opt)
     m.positions.push_back(sub.positions[v]);
   }
   for (const auto& t : sub.triangles) m.triangles.push_back({global[t[0]], global[t[1]], global[t[2]]});
+  return bad;
 }
+
+namespace {
 
 // The n that gives the fewest triangles after the local splitting, from the coarse edges: a face
 // with k sides longer than n L_max (stretched by 2 % for the PN curve) has all k of its grid
@@ -322,7 +310,7 @@ void build_uts(Mesh& m, double l_max, const UtsBuildOptions& opt, UtsBuildReport
     rep.split_triangles = m.triangles.size() - before;
   } else {
     if (opt.on_stage) opt.on_stage("refine");
-    refine_to_edge_length(m, l_max, opt.max_triangles, opt.refine);
+    refine_to_edge_length(m, l_max, opt.max_triangles, opt.refine, opt.trace);
   }
   rep.split_seconds = seconds_since(t2);
   if (report) *report = rep;

@@ -22,6 +22,7 @@ struct UtsBuildOptions {
   RefineOptions refine{true, 60.0};
   std::size_t max_triangles = 100000000;
   unsigned threads = 0;          // grid split workers; 0: one per core
+  RefineTrace* trace = nullptr;  // edge refinement only: records how each vertex was made
   std::function<void(const char*)> on_stage;  // told as each stage begins (progress), may be empty
 };
 
@@ -41,6 +42,13 @@ struct UtsBuildReport {
 // edge depend on that edge alone, so the result is conforming. Triangles keep the coarse winding;
 // the grid of coarse triangle f is triangles [f n², (f+1) n²), row by row.
 Mesh grid_split(const CoarseMesh& c, int n, unsigned threads = 0);
+
+// Eq. (1) for every edge, locally: the triangles with an edge longer than l_max, and only they, are
+// refined (refine_to_edge_length on them as a submesh, opt.refine); the others keep their order at
+// the front of m.triangles and the children follow them. Returns which of the triangles given were
+// split (one flag each). The submesh's border edges are edges of untouched triangles, hence short,
+// and are never split: the whole stays conforming.
+std::vector<char> split_long_edges_locally(Mesh& m, double l_max, const UtsBuildOptions& opt);
 
 // The UTS of `m` for edge length l_max (eq. 1): replaces m. Throws ptp::Error as
 // refine_to_edge_length does (limits, bad l_max).

@@ -83,6 +83,7 @@ int main(int argc, char** argv) {
   render->add_option("--frames", ro.frames, "render a sequence of N frames (camera path, deformation)")
       ->capture_default_str();
   render->add_option("--deform", deform, "dynamic surface: travelling-wave amplitude, fraction of the object size (0..0.2)");
+  render->add_flag("--reprepare", ro.reprepare, "deforming: prepare every frame anew instead of re-evaluating the UTS");
   bool no_cull = false, no_backface = false;
   render->add_flag("--no-cull", no_cull, "send every chunk (no frustum or back-face culling before the bus)");
   render->add_flag("--no-backface", no_backface, "keep frustum culling but send back-facing chunks");

@@ -15,6 +15,7 @@
 #include "host/cull.hpp"
 #include "host/remesh.hpp"
 #include "host/uts_file.hpp"
+#include "host/uts_reeval.hpp"
 #include "models/bus/bus_spec.hpp"
 #include "models/bus/frame_timing.hpp"
 #include "models/cycle/cycle_model.hpp"
@@ -423,8 +424,26 @@ nlohmann::json render_sequence(const RenderOptions& opt) {
   if (dynamic && !opt.uts.empty()) throw Error("a .uts stream cannot deform (give --mesh or --scene)");
   host::MultiScene fixed;
   if (!dynamic) fixed = prepare_for(opt, opt.cam);
+  // One deforming object at one level: prepared once, re-evaluated each frame (host/uts_reeval.hpp)
+  // unless --reprepare; otherwise (several objects, levels, the grid UTS) prepared anew each frame.
+  std::unique_ptr<host::DynamicScene> dyn;
+  std::string reeval_off;
+  if (dynamic && !opt.reprepare) {
+    if (!opt.objects.empty()) reeval_off = "a --scene is prepared anew each frame";
+    else if (opt.levels != 1) reeval_off = "levels of detail are prepared anew each frame";
+    else {
+      host::SceneOptions so = objs[0];
+      so.deform.phase = 0.0;
+      dyn = std::make_unique<host::DynamicScene>(so, opt.cam);
+      if (!dyn->reevaluable()) {
+        reeval_off = "the near-equilateral UTS (--uts-method grid) is prepared anew each frame";
+        dyn.reset();
+      }
+    }
+  }
   nlohmann::json per = nlohmann::json::array();
-  double model_s = 0, prep_s = dynamic ? 0.0 : fixed.prep_seconds, frame_s = 0;
+  double model_s = 0, prep_s = dynamic ? 0.0 : fixed.prep_seconds, frame_s = 0, reeval_s = 0;
+  std::size_t reeval_frames = 0, stretched = 0, split = 0;
   uint64_t sent = 0, stream = 0, bytes_sent = 0;
   for (int f = 0; f < opt.frames; ++f) {
     const auto tf = std::chrono::steady_clock::now();
@@ -440,7 +459,24 @@ nlohmann::json render_sequence(const RenderOptions& opt) {
       o.view.reset();
     }
     host::MultiScene moving;
-    if (dynamic) {
+    host::ReevalReport rv;
+    if (dyn) {  // frame 0: the preparation itself; then re-evaluated
+      host::SceneObject ob;
+      if (f == 0) ob.levels.push_back(dyn->prepared());
+      else ob.levels.push_back(dyn->frame(double(f) / double(opt.frames), &rv, unsigned(opt.threads)));
+      ob.name = ob.levels[0].name;
+      ob.bounds = moving.bounds = ob.levels[0].bounds;
+      moving.d_min = ob.levels[0].uts.d_min;
+      moving.prep_seconds = ob.levels[0].prep_seconds;
+      moving.objects.push_back(std::move(ob));
+      prep_s += moving.prep_seconds;
+      if (f > 0) {
+        reeval_s += rv.seconds;
+        ++reeval_frames;
+        stretched += rv.stretched_triangles;
+        split += rv.split_triangles;
+      }
+    } else if (dynamic) {
       for (auto& ob : objs) ob.deform.phase = double(f) / double(opt.frames);
       if (opt.objects.empty()) o.scene = objs[0];
       else o.objects = objs;
@@ -461,6 +497,31 @@ nlohmann::json render_sequence(const RenderOptions& opt) {
                         {"objects", j["objects"]}};
     for (const char* k : {"bus_bytes", "frame_seconds", "fps", "meets_frame_budget", "bound_by", "png", "fb", "peer_speed"})
       if (j.contains(k)) e[k] = j[k];
+    if (dyn && f > 0) {
+      e["reeval"] = {{"uts_vertices", rv.uts_vertices},
+                     {"stretched_triangles", rv.stretched_triangles},
+                     {"split_triangles", rv.split_triangles},
+                     {"longest_edge", rv.longest_edge},
+                     {"longest_edge_over_l_max", rv.longest_edge / moving.objects[0].levels[0].uts.l_max},
+                     {"host_seconds", rv.seconds},
+                     {"stages", {{"deform", rv.deform_seconds}, {"vertices", rv.vertex_seconds},
+                                 {"eq1_check", rv.check_seconds}, {"split", rv.split_seconds},
+                                 {"quantise", rv.quantise_seconds}, {"encode", rv.encode_seconds},
+                                 {"chunk_bounds", rv.bounds_seconds}}}};
+      if (j.contains("peer_speed")) {
+        // Host + fast model against Embree's best dynamic path on the same triangles and rays.
+        const nlohmann::json& ps = j["peer_speed"];
+        const double ours = rv.seconds + ps["fast_seconds"].get<double>();
+        const double embree = std::min(ps["embree_dynamic_seconds"].get<double>(),
+                                       ps["embree_refit_dynamic_seconds"].get<double>());
+        e["dynamic_comparison"] = {{"host_seconds", rv.seconds},
+                                   {"fast_seconds", ps["fast_seconds"]},
+                                   {"host_plus_fast_seconds", ours},
+                                   {"embree_best_dynamic_seconds", embree},
+                                   {"speedup", ours > 0 ? embree / ours : 0.0},
+                                   {"host_within_fast", rv.seconds <= ps["fast_seconds"].get<double>()}};
+      }
+    }
     e["wall_seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - tf).count();
     model_s += j["model_seconds"].get<double>();
     if (j.contains("frame_seconds")) frame_s += j["frame_seconds"].get<double>();
@@ -487,6 +548,19 @@ nlohmann::json render_sequence(const RenderOptions& opt) {
                    {"stream_bytes_sent", bytes_sent},
                    {"mean_prep_seconds_per_frame", dynamic ? prep_s / opt.frames : 0.0},
                    {"mean_model_seconds_per_frame", model_s / opt.frames}};
+  if (dynamic) {
+    out["reevaluated"] = bool(dyn);
+    if (!reeval_off.empty()) out["reeval_off"] = reeval_off;
+    if (opt.reprepare) out["reeval_off"] = "--reprepare";
+    if (dyn) {
+      out["totals"]["reeval_frames"] = reeval_frames;
+      out["totals"]["mean_reeval_seconds_per_frame"] = reeval_frames ? reeval_s / double(reeval_frames) : 0.0;
+      out["totals"]["stretched_triangles"] = stretched;
+      out["totals"]["split_triangles"] = split;
+      out["totals"]["first_prep_seconds"] = dyn->prepared().prep_seconds;
+      out["totals"]["record_bytes"] = dyn->record_bytes();
+    }
+  }
   if (opt.model != "fast") out["totals"]["frame_seconds"] = frame_s;
   out["wall_seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (!opt.json.empty()) write_file_atomic(opt.json, [&](std::ostream& os) { os << out.dump(2) << "\n"; });

@@ -43,6 +43,7 @@ struct RenderOptions {
   std::vector<host::SceneOptions> objects;  // --scene: several objects (empty: scene/uts above)
   int levels = 1;               // levels of detail per object (level k: UTS for 2^k D_min)
   int frames = 1;               // > 1: a sequence (render_sequence)
+  bool reprepare = false;       // deforming sequences: prepare every frame anew (no re-evaluation)
   std::vector<host::CameraKey> camera_path;  // per-frame eye and look-at (empty: the fixed camera)
   bool cull = true;             // skip chunks the frame cannot use (--no-cull: off)
   bool cull_backface = true;    // ... including back-facing chunks of closed surfaces (--no-backface)
@@ -69,8 +70,11 @@ RenderResult render(const RenderOptions& opt, const host::MultiScene* pre = null
 host::MultiScene prepare_for(const RenderOptions& opt, const host::CameraSpec& cam);
 
 // A sequence of opt.frames frames: the camera follows opt.camera_path, deforming objects
-// (SceneOptions::deform) take phase f / frames and are prepared anew each frame (refined,
-// quantised, encoded: no acceleration structure survives a frame); static scenes are prepared once.
+// (SceneOptions::deform) take phase f / frames; one deforming object at one level of detail is
+// prepared once and re-evaluated each frame (host/uts_reeval.hpp: same connectivity and strips,
+// eq. 1 checked and split locally), others (or with reprepare) are prepared anew each frame
+// (refined, quantised, encoded: no acceleration structure survives a frame); static scenes are
+// prepared once.
 // Per-frame outputs: --png/--fb paths get the frame number (FILE_0007.png, or a printf pattern
 // with %d); --json holds one summary per frame and the totals.
 nlohmann::json render_sequence(const RenderOptions& opt);

@@ -163,7 +163,7 @@ TEST_CASE("levels of detail: far objects stream a coarser level with the same co
   CHECK(close >= both * 95 / 100);
 }
 
-TEST_CASE("sequences: a camera path renders frame by frame; a deforming surface is prepared every frame",
+TEST_CASE("sequences: a camera path renders frame by frame; a deforming surface is re-evaluated every frame",
           "[scene][render][frames]") {
   RenderOptions o = small();
   o.scene.d_min = 3.0;
@@ -187,6 +187,7 @@ TEST_CASE("sequences: a camera path renders frame by frame; a deforming surface 
   d.png = "test_scene_dyn.png";
   const nlohmann::json dyn = render_sequence(d);
   CHECK(dyn["dynamic"] == true);
+  CHECK(dyn["reevaluated"] == true);  // one object, one level: prepared once, re-evaluated
   CHECK(dyn["per_frame"][0]["fb_sha256"] != dyn["per_frame"][1]["fb_sha256"]);
   CHECK(dyn["per_frame"][1]["prep_seconds"].get<double>() > 0.0);
   for (const char* f : {"test_scene_dyn_0000.png", "test_scene_dyn_0001.png"}) {

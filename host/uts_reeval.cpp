@@ -1,0 +1,228 @@
+#include "host/uts_reeval.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <mutex>
+
+#include <glm/geometric.hpp>
+
+#include "host/parallel.hpp"
+#include "host/uts_grid.hpp"
+#include "models/util/error.hpp"
+
+namespace ptp::host {
+namespace {
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point& t) {
+  const Clock::time_point now = Clock::now();
+  const double s = std::chrono::duration<double>(now - t).count();
+  t = now;
+  return s;
+}
+
+// Appends stream b (same format: the same grid vertices) after a's payload: b's chunks move by
+// a's length in bits.
+void append_stream(EncodedStream& a, const EncodedStream& b) {
+  const uint64_t shift = a.stats.bits;
+  const uint64_t total = shift + b.stats.bits;
+  a.words.resize(((total + 63) >> 6) + 1, 0);
+  for (uint64_t i = 0; i < b.stats.bits; i += 64) {
+    const int n = int(std::min<uint64_t>(64, b.stats.bits - i));
+    const uint64_t v = b.words[i >> 6] & (n == 64 ? ~uint64_t(0) : ((uint64_t(1) << n) - 1));
+    const uint64_t p = shift + i;
+    const int s = int(p & 63);
+    a.words[p >> 6] |= v << s;
+    if (s + n > 64) a.words[(p >> 6) + 1] |= v >> (64 - s);
+  }
+  for (dp::ChunkEntry c : b.chunks) {
+    c.bit += shift;
+    a.chunks.push_back(c);
+  }
+  a.stats.strips += b.stats.strips;
+  a.stats.triangles += b.stats.triangles;
+  a.stats.steps += b.stats.steps;
+  a.stats.long_starts += b.stats.long_starts;
+  a.stats.restarts_offset += b.stats.restarts_offset;
+  a.stats.restarts_length += b.stats.restarts_length;
+  a.stats.bits = total;
+}
+
+// chunk_bounds over slices of the chunk table on both cores.
+std::vector<ChunkBounds> chunk_bounds_parallel(const dp::StreamView& s, unsigned threads) {
+  std::vector<ChunkBounds> out(s.n_chunks);
+  parallel_for(std::size_t(s.n_chunks), threads, [&](std::size_t b, std::size_t e) {
+    if (b == e) return;
+    dp::StreamView v = s;
+    v.chunks = s.chunks + b;
+    v.n_chunks = e - b;
+    const std::vector<ChunkBounds> part = chunk_bounds(v);
+    std::copy(part.begin(), part.end(), out.begin() + std::ptrdiff_t(b));
+    // the slice's last chunk ends where the next slice begins, not at the stream's end
+    if (e < s.n_chunks) out[e - 1].bits = s.chunks[e].bit - s.chunks[e - 1].bit;
+  });
+  return out;
+}
+}  // namespace
+
+std::vector<glm::dvec3> replay_refinement(const Mesh& input, const RefineTrace& tr, unsigned threads) {
+  if (input.positions.size() != tr.input_vertices)
+    throw Error("re-evaluation: the moved surface has " + std::to_string(input.positions.size()) +
+                " vertices, the refinement was traced on " + std::to_string(tr.input_vertices));
+  const std::size_t nin = tr.input_vertices, total = nin + tr.parents.size();
+  std::vector<glm::dvec3> P(total);
+  std::copy(input.positions.begin(), input.positions.end(), P.begin());
+  std::vector<glm::dvec3> N;
+  if (tr.normal_based) {
+    N = vertex_normals(input);
+    N.resize(total);
+  }
+  for (std::size_t p = 0; p + 1 < tr.pass_begin.size(); ++p) {
+    const std::size_t b0 = tr.pass_begin[p], e0 = tr.pass_begin[p + 1];
+    parallel_for(e0 - b0, threads, [&](std::size_t b, std::size_t e) {
+      for (std::size_t i = b0 + b; i < b0 + e; ++i) {
+        const uint32_t a = tr.parents[i][0], c = tr.parents[i][1];
+        const std::size_t v = nin + i;
+        if (!tr.normal_based) {
+          P[v] = 0.5 * (P[a] + P[c]);
+        } else if (tr.flat[i]) {  // as refine_to_edge_length: the midpoint, the normals' mean
+          P[v] = 0.5 * (P[a] + P[c]);
+          glm::dvec3 n = N[a] + N[c];
+          const double l = glm::length(n);
+          N[v] = l > 0 ? n / l : glm::dvec3(0.0);
+        } else {
+          pn_edge_midpoint(P[a], P[c], N[a], N[c], P[v], N[v]);
+        }
+      }
+    });
+  }
+  return P;
+}
+
+DynamicScene::DynamicScene(const SceneOptions& opt, const CameraSpec& cam) : opt_(opt) {
+  opt_.record = &rec_;
+  base_ = prepare_scene(opt_, cam);
+  opt_.record = nullptr;
+  reevaluable_ = rec_.generated || rec_.refined;
+  if (!reevaluable_) rec_ = DynamicRecord{};
+}
+
+std::size_t DynamicScene::record_bytes() const {
+  return rec_.input.positions.size() * sizeof(glm::dvec3) + rec_.input.triangles.size() * 12 +
+         rec_.trace.parents.size() * 9 + rec_.uts_triangles.size() * 12 + rec_.plan.bytes();
+}
+
+PreparedScene DynamicScene::frame(double phase, ReevalReport* report, unsigned threads) const {
+  if (!reevaluable_)
+    throw Error(base_.name + ": the near-equilateral UTS (--uts-method grid) is not re-evaluated; it is prepared anew");
+  if (!std::isfinite(phase)) throw Error("deformation phase must be finite");
+  ReevalReport rep;
+  const Clock::time_point t_start = Clock::now();
+  Clock::time_point t = t_start;
+  // 1. the input, moved
+  Mesh in;
+  in.positions = rec_.input.positions;
+  Deformation d = opt_.deform;
+  d.phase = phase;
+  deform_points(in.positions, rec_.wave_bounds, d);
+  rep.deform_seconds = since(t);
+  // 2. every UTS vertex from its parents
+  Mesh m;
+  if (rec_.generated) {
+    m.positions = std::move(in.positions);
+  } else {
+    in.triangles = rec_.input.triangles;
+    m.positions = replay_refinement(in, rec_.trace, threads);
+  }
+  rep.uts_vertices = m.positions.size();
+  rep.vertex_seconds = since(t);
+  // 3. eq. (1) on every edge
+  const double l_max = base_.uts.l_max, l2 = l_max * l_max;
+  const auto& T = rec_.uts_triangles;
+  std::vector<char> bad(T.size(), 0);
+  std::mutex merge;
+  parallel_for(T.size(), threads, [&](std::size_t b, std::size_t e) {
+    double lw = 0;
+    std::size_t nb = 0;
+    for (std::size_t i = b; i < e; ++i) {
+      double tl = 0;
+      for (int k = 0; k < 3; ++k) {
+        const glm::dvec3 dd = m.positions[T[i][k]] - m.positions[T[i][(k + 1) % 3]];
+        tl = std::max(tl, glm::dot(dd, dd));
+      }
+      if (tl > l2) {
+        bad[i] = 1;
+        ++nb;
+      } else {
+        lw = std::max(lw, tl);
+      }
+    }
+    const std::lock_guard<std::mutex> lock(merge);
+    rep.stretched_triangles += nb;
+    rep.longest_edge = std::max(rep.longest_edge, lw);
+  });
+  rep.check_seconds = since(t);
+  // 4. only what stretched: split locally (the children go into chunks of their own)
+  std::vector<std::array<uint32_t, 3>> children;
+  if (rep.stretched_triangles) {
+    for (std::size_t i = 0; i < T.size(); ++i)
+      if (bad[i]) m.triangles.push_back(T[i]);
+    UtsBuildOptions bo;
+    bo.refine = opt_.refine;
+    bo.max_triangles = opt_.max_triangles;
+    bo.threads = threads;
+    split_long_edges_locally(m, l_max, bo);
+    children = std::move(m.triangles);
+    rep.split_triangles = children.size();
+    for (const auto& c : children)
+      for (int k = 0; k < 3; ++k) {
+        const glm::dvec3 dd = m.positions[c[k]] - m.positions[c[(k + 1) % 3]];
+        rep.longest_edge = std::max(rep.longest_edge, glm::dot(dd, dd));
+      }
+  }
+  rep.longest_edge = std::sqrt(rep.longest_edge);
+  rep.split_seconds = since(t);
+  // 5. quantise and encode along the same strips
+  PreparedScene sc;
+  sc.name = base_.name;
+  sc.from_file = base_.from_file;
+  sc.load = base_.load;
+  sc.input_triangles = base_.input_triangles;
+  sc.uts = base_.uts;
+  sc.build = base_.build;
+  sc.area = base_.area;
+  if (rec_.generated) {  // as prepare_scene: the bounds of the finely sampled analytic surface
+    Mesh probe;
+    probe.positions = rec_.probe;
+    deform_points(probe.positions, rec_.wave_bounds, d);
+    sc.bounds = bounds(probe);
+  } else {
+    sc.bounds = bounds(in);
+  }
+  GridMesh gm = quantize_mesh(m, base_.uts.delta_l);  // m.triangles is empty here: vertices only
+  sc.quant_max_error = gm.quant_max_error;
+  sc.quant_rms_error = gm.quant_rms_error;
+  rep.quantise_seconds = since(t);
+  const int n_off = base_.stream.fmt.n_off;
+  sc.stream = encode_planned(gm, rec_.plan, n_off, rep.stretched_triangles ? &bad : nullptr);
+  if (!children.empty()) {
+    gm.tri = std::move(children);
+    EncodeOptions eo;
+    eo.n_off = n_off;
+    eo.chunk_triangles = opt_.chunk_triangles;
+    eo.cone_deg = opt_.chunk_cone_deg;
+    const EncodedStream extra = encode(gm, eo);
+    append_stream(sc.stream, extra);
+  }
+  rep.encode_seconds = since(t);
+  sc.stream.bounds = chunk_bounds_parallel(sc.stream.view(), threads);
+  rep.bounds_seconds = since(t);
+  sc.uts_triangles = T.size() - rep.stretched_triangles + rep.split_triangles;
+  sc.longest_edge = rep.longest_edge;
+  rep.seconds = std::chrono::duration<double>(Clock::now() - t_start).count();
+  sc.prep_seconds = rep.seconds;
+  if (report) *report = rep;
+  return sc;
+}
+
+}  // namespace ptp::host

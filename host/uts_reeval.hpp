@@ -1,0 +1,65 @@
+#pragma once
+// A moving surface of fixed topology without re-preparation (issue 12 item 4, docs/stream.md
+// "Moving surfaces"): the UTS connectivity and the strip walk are made once; each frame every UTS
+// vertex is re-evaluated from the moved input — the split point of the same edge of the same
+// parents, flat or on the edge's PN curve from the moved vertex normals, as the refinement made it
+// (host/mesh.hpp RefineTrace) — eq. (1) is checked for every edge and only the triangles that
+// stretched past L_max are split (locally, counted), then quantised and encoded along the same
+// strips (host/encode.hpp encode_planned).
+#include <array>
+#include <cstddef>
+#include <vector>
+
+#include "host/encode.hpp"
+#include "host/mesh.hpp"
+#include "host/scene.hpp"
+
+namespace ptp::host {
+
+// What prepare_scene records for re-evaluation (SceneOptions::record).
+struct DynamicRecord {
+  Mesh input;                 // the placed input before the deformation (the generated scene: its UTS)
+  Bounds wave_bounds;         // the undeformed bounds the deformation is defined on
+  bool generated = false;     // the default scene: the input is the UTS itself
+  std::vector<glm::dvec3> probe;  // the default scene: its fine sampling (what its bounds come from)
+  bool refined = false;       // mesh files: the UTS came from edge refinement (trace is valid)
+  RefineTrace trace;
+  std::vector<std::array<uint32_t, 3>> uts_triangles;  // the UTS connectivity
+  StripPlan plan;
+};
+
+// Per frame: what re-evaluation did and what it cost (wall seconds, this machine).
+struct ReevalReport {
+  std::size_t uts_vertices = 0;
+  std::size_t stretched_triangles = 0;  // base triangles with an edge past L_max this frame (split)
+  std::size_t split_triangles = 0;      // the triangles they became
+  double longest_edge = 0.0;            // world, after the local splitting (<= L_max: eq. 1)
+  double seconds = 0, deform_seconds = 0, vertex_seconds = 0, check_seconds = 0, split_seconds = 0,
+         quantise_seconds = 0, encode_seconds = 0, bounds_seconds = 0;
+};
+
+// The vertices refine_to_edge_length would make from `input` (same connectivity as when `trace`
+// was recorded, vertices moved): input's positions followed by every traced split point.
+// Bit-identical to refining `input` again when the same edges are split.
+std::vector<glm::dvec3> replay_refinement(const Mesh& input, const RefineTrace& trace, unsigned threads = 0);
+
+class DynamicScene {
+ public:
+  // Prepares the surface at opt.deform (its phase included) as prepare_scene does, recording what
+  // re-evaluation needs. Throws ptp::Error when the surface cannot be re-evaluated (the
+  // near-equilateral grid method) or prepare_scene would.
+  DynamicScene(const SceneOptions& opt, const CameraSpec& cam);
+  const PreparedScene& prepared() const { return base_; }
+  bool reevaluable() const { return reevaluable_; }
+  // The surface at deformation phase `phase` (the amplitude of the options), re-evaluated.
+  PreparedScene frame(double phase, ReevalReport* report = nullptr, unsigned threads = 0) const;
+  std::size_t record_bytes() const;
+
+ private:
+  SceneOptions opt_;
+  DynamicRecord rec_;
+  PreparedScene base_;
+  bool reevaluable_ = false;
+};
+
+}  // namespace ptp::host
