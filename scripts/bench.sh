@@ -7,6 +7,7 @@
 # scenes; the tables are concatenated into OUT/bench.md and OUT/bench.csv at the end.
 #
 # usage: scripts/bench.sh [OUT] [PTP]   (OUT default bench-out, PTP default build/ptp)
+#        COVERAGE=bbox,exact scripts/bench.sh ...   (the coverage modes of the models; default bbox)
 set -euo pipefail
 here="$(cd "$(dirname "$0")/.." && pwd)"
 out="${1:-bench-out}"
@@ -20,7 +21,7 @@ run() {  # name, then ptp bench arguments
   local name="$1"; shift
   echo "== $name: $*" >&2
   local t0=$SECONDS
-  if "$ptp" bench --quiet --out "$out/$name" "$@"; then
+  if "$ptp" bench --quiet --coverage "${COVERAGE:-bbox}" --out "$out/$name" "$@"; then
     echo "   $name: $((SECONDS - t0)) s" >&2
   else
     echo "   $name: FAILED after $((SECONDS - t0)) s" >&2
