@@ -387,7 +387,10 @@ EncodedStream encode(const GridMesh& gm, const EncodeOptions& opt) {
     em.end_strip();
   }
   em.close_chunk();  // one chunk per patch
-  if (em.plan) em.plan->chunk_end.push_back(em.plan->ops.size());
+  if (em.plan) {
+    em.plan->chunk_end.push_back(em.plan->ops.size());
+    em.plan->chunk_tri_end.push_back(em.plan->tri.size());
+  }
   }
   es.stats.bits = em.bw.pos;
   es.words.resize(((es.stats.bits + 63) >> 6) + 1);  // payload + one zero padding word
@@ -395,7 +398,11 @@ EncodedStream encode(const GridMesh& gm, const EncodeOptions& opt) {
   return es;
 }
 
-EncodedStream encode_planned(const GridMesh& gm, const StripPlan& plan, int n_off, const std::vector<char>* skip) {
+EncodedStream encode_planned(const GridMesh& gm, const StripPlan& plan, int n_off, const std::vector<char>* skip,
+                             std::size_t chunk_begin, std::size_t chunk_end) {
+  if (chunk_end == 0) chunk_end = plan.chunk_end.size();
+  if (chunk_begin > chunk_end || chunk_end > plan.chunk_end.size() || plan.chunk_tri_end.size() != plan.chunk_end.size())
+    throw Error("strip plan: chunk range out of range");
   if (n_off < dp::N_OFF_MIN || n_off > dp::N_OFF_MAX)
     throw Error("offset bits must lie in " + std::to_string(dp::N_OFF_MIN) + ".." + std::to_string(dp::N_OFF_MAX));
   EncodedStream es;
@@ -404,11 +411,14 @@ EncodedStream encode_planned(const GridMesh& gm, const StripPlan& plan, int n_of
   es.closed = plan.closed;
   es.orientation = plan.orientation;
   es.fmt = stream_format(gm, n_off);
-  es.words.assign(std::max<std::size_t>(1024, plan.tri.size() / 4), 0);
+  std::size_t i = chunk_begin ? plan.chunk_end[chunk_begin - 1] : 0;  // op word
+  std::size_t k = chunk_begin ? plan.chunk_tri_end[chunk_begin - 1] : 0;  // triangle
+  const std::size_t tris = (chunk_end ? plan.chunk_tri_end[chunk_end - 1] : 0) - k;
+  es.words.assign(std::max<std::size_t>(1024, tris / 3), 0);
   Emit em{gm, es.fmt, BitWriter{es.words}, es};
   const uint32_t nv = uint32_t(gm.v.size());
-  std::size_t i = 0, k = 0;  // op word, triangle
-  for (const std::size_t end : plan.chunk_end) {
+  for (std::size_t c = chunk_begin; c < chunk_end; ++c) {
+    const std::size_t end = plan.chunk_end[c];
     bool in_strip = false;
     uint32_t x0 = 0, x1 = 0, x2 = 0;
     while (i < end) {

@@ -69,10 +69,10 @@ struct EncodeOptions {
 struct StripPlan {
   static constexpr uint32_t START = 1u << 31;
   std::vector<uint32_t> ops, tri;
-  std::vector<std::size_t> chunk_end;
+  std::vector<std::size_t> chunk_end, chunk_tri_end;
   bool closed = false;
   int orientation = 0;
-  std::size_t bytes() const { return (ops.size() + tri.size()) * 4 + chunk_end.size() * sizeof(std::size_t); }
+  std::size_t bytes() const { return (ops.size() + tri.size()) * 4 + 2 * chunk_end.size() * sizeof(std::size_t); }
 };
 
 struct EncodedStream {
@@ -101,8 +101,10 @@ EncodedStream encode(const GridMesh& gm, const EncodeOptions& opt);
 // The same walk as `plan` over gm's (moved) vertices: strips restart where an offset no longer fits;
 // triangles with skip[t] set are left out (their strips end there and resume after them). gm.tri
 // is not used. closed and orientation are the plan's (the connectivity is the same). The chunk
-// bounds are left empty (chunk_bounds computes them).
-EncodedStream encode_planned(const GridMesh& gm, const StripPlan& plan, int n_off, const std::vector<char>* skip = nullptr);
+// bounds are left empty (chunk_bounds computes them). Chunks [chunk_begin, chunk_end) of the plan
+// only (chunk_end 0: to the last); their bit offsets start at 0.
+EncodedStream encode_planned(const GridMesh& gm, const StripPlan& plan, int n_off, const std::vector<char>* skip = nullptr,
+                             std::size_t chunk_begin = 0, std::size_t chunk_end = 0);
 
 // The bounds of every chunk, from the decoded stream (what the encoder stores and what the .uts
 // reader checks the stored table against). Throws ptp::Error on a malformed stream.

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <mutex>
+#include <thread>
 
 #include <glm/geometric.hpp>
 
@@ -204,7 +205,23 @@ PreparedScene DynamicScene::frame(double phase, ReevalReport* report, unsigned t
   sc.quant_rms_error = gm.quant_rms_error;
   rep.quantise_seconds = since(t);
   const int n_off = base_.stream.fmt.n_off;
-  sc.stream = encode_planned(gm, rec_.plan, n_off, rep.stretched_triangles ? &bad : nullptr);
+  {  // two halves of the chunks, one per core, then joined
+    const StripPlan& pl = rec_.plan;
+    const std::vector<char>* skip = rep.stretched_triangles ? &bad : nullptr;
+    const std::size_t nc = pl.chunk_end.size();
+    const std::size_t half_tris = nc ? pl.chunk_tri_end[nc - 1] / 2 : 0;
+    const std::size_t mid = std::size_t(std::lower_bound(pl.chunk_tri_end.begin(), pl.chunk_tri_end.end(), half_tris) -
+                                        pl.chunk_tri_end.begin());
+    if (threads == 1 || mid == 0 || mid >= nc) {
+      sc.stream = encode_planned(gm, pl, n_off, skip);
+    } else {
+      EncodedStream second;
+      std::thread worker([&] { second = encode_planned(gm, pl, n_off, skip, mid, nc); });
+      sc.stream = encode_planned(gm, pl, n_off, skip, 0, mid);
+      worker.join();
+      append_stream(sc.stream, second);
+    }
+  }
   if (!children.empty()) {
     gm.tri = std::move(children);
     EncodeOptions eo;
