@@ -10,7 +10,7 @@ target_link_libraries(ptp PRIVATE ptp_tb CLI11::CLI11)
 # build/ptp: where the README's commands find it
 set_target_properties(ptp PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 # ptp tables (docs/bus.md)
-target_sources(ptp_tb PRIVATE tables.cpp)
+target_sources(ptp_tb PRIVATE tables.cpp tables_measured.cpp)
 target_link_libraries(ptp_tb PUBLIC ptp_bus)
 # ptp compare and render --reference: the exact Embree reference (docs/accuracy.md)
 target_sources(ptp_tb PRIVATE compare.cpp)

@@ -13,6 +13,7 @@
 #include "tb/render.hpp"
 #include "tb/sweep.hpp"
 #include "tb/tables.hpp"
+#include "tb/tables_measured.hpp"
 
 namespace {
 glm::dvec3 parse_vec3(const std::string& flag, const std::string& s) {
@@ -165,6 +166,16 @@ int main(int argc, char** argv) {
   tables->add_option("--bits-per-triangle", to.bits_per_triangle, "extra V_T in bits for Table 1 (repeatable)");
   tables->add_option("--table2-bus", to.table2_bus, "bus for Table 2's simulated columns")->capture_default_str();
   tables->add_flag("--quiet", to.quiet, "no Markdown on stdout");
+  // --measured: Table 2's surfaces rendered at the paper's settings (tb/tables_measured.hpp)
+  ptp::TablesMeasuredOptions tmo;
+  bool tables_measured = false;
+  std::string tm_rows;
+  tables->add_flag("--measured", tables_measured, "render Table 2's two surfaces and measure every row");
+  tables->add_option("--rows", tm_rows, "--measured: Table 2 rows, e.g. 1,3 (default all)");
+  tables->add_option("--dmin-scale", tmo.dmin_scale, "--measured: D_min and D times this (a cheap check)");
+  tables->add_option("--human", tmo.human, "--measured: the human mesh (metres)")->capture_default_str();
+  tables->add_option("--aircraft", tmo.aircraft, "--measured: the aircraft mesh (scaled to 700 m2)")->capture_default_str();
+  tables->add_option("--uts-method", tmo.uts_method, "--measured: refine | grid")->capture_default_str();
 
   ptp::sweep::Options so;
   int sweep_jobs = 0;
@@ -304,7 +315,16 @@ int main(int argc, char** argv) {
       bno.embree = !bn_no_embree;
       ptp::run_bench(bno);
     } else if (*tables) {
-      ptp::run_tables(to);
+      if (tables_measured) {
+        if (!tm_rows.empty()) tmo.rows = ptp::sweep::parse_int_list("--rows", tm_rows);
+        tmo.json = to.json;
+        tmo.quiet = to.quiet;
+        ptp::run_tables_measured(tmo);
+      } else {
+        for (const char* f : {"--rows", "--dmin-scale", "--human", "--aircraft", "--uts-method"})
+          if (tables->count(f)) throw ptp::Error(std::string(f) + " needs --measured");
+        ptp::run_tables(to);
+      }
     } else if (*sweep) {
       if (sweep->count("--jobs") && sweep_jobs < 1)
         throw ptp::Error("--jobs must be at least 1 (got " + std::to_string(sweep_jobs) + ")");

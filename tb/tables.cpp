@@ -43,19 +43,8 @@ struct PaperRow1 {
 const PaperRow1 kTable1[] = {{"agp8x", 3.3e7},      {"pcie16", 6.6e7},      {"pcie32", 1.32e8},
                              {"ddr533x2", 1.4e8},   {"ddr2-800x2", 2.11e8}, {"fbdimm667", 3.54e8}};
 
-struct PaperRow2 {
-  const char* surface;
-  double s_m2, d_min, d;
-  double p_surf_pct, n_t, b_data;  // N_T and B_data: the table's merged cells (one per surface)
-  int n_sub;
-  double n_t_max;
-};
-const PaperRow2 kTable2[] = {
-    {"human", 1.8, 2, 2, 21, 1.1e6, 127.16, 1, 1.1e6},        {"human", 1.8, 2, 2, 21, 1.1e6, 127.16, 4, 4.4e6},
-    {"human", 1.8, 2, 5, 4, 1.1e6, 127.16, 4, 1.1e6},         {"aircraft", 700, 20, 20, 83, 4.2e6, 485.51, 1, 4.2e6},
-    {"aircraft", 700, 20, 20, 83, 4.2e6, 485.51, 4, 16.4e6},  {"aircraft", 700, 20, 45, 16, 4.2e6, 485.51, 4, 4.2e6},
-    {"aircraft", 700, 20, 90, 4, 4.2e6, 485.51, 16, 4.2e6},
-};
+using PaperRow2 = Table2Row;
+const std::vector<Table2Row>& kTable2 = table2_rows();
 
 const std::vector<std::string> kAssumptions = {
     "Table 1: N_T = B * T_frame / V_T (eq. 20 solved for N_T) with V_T = 2 bytes (16 bits, the size of v_N) and "
@@ -75,6 +64,16 @@ const std::vector<std::string> kAssumptions = {
 };
 
 }  // namespace
+
+const std::vector<Table2Row>& table2_rows() {
+  static const std::vector<Table2Row> rows = {
+      {"human", 1.8, 2, 2, 21, 1.1e6, 127.16, 1, 1.1e6},        {"human", 1.8, 2, 2, 21, 1.1e6, 127.16, 4, 4.4e6},
+      {"human", 1.8, 2, 5, 4, 1.1e6, 127.16, 4, 1.1e6},         {"aircraft", 700, 20, 20, 83, 4.2e6, 485.51, 1, 4.2e6},
+      {"aircraft", 700, 20, 20, 83, 4.2e6, 485.51, 4, 16.4e6},  {"aircraft", 700, 20, 45, 16, 4.2e6, 485.51, 4, 4.2e6},
+      {"aircraft", 700, 20, 90, 4, 4.2e6, 485.51, 16, 4.2e6},
+  };
+  return rows;
+}
 
 nlohmann::json run_tables(const TablesOptions& opt) {
   if (!(opt.frame_ms > 0) || opt.frame_ms > 1e5) throw Error("--frame-ms must be in (0, 100000]");

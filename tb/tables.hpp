@@ -18,6 +18,17 @@ struct TablesOptions {
   double fb_bytes_per_sample = 8;      // read-back size per frame-buffer sample (docs/formats.md)
   bool quiet = false;                  // no Markdown on stdout
 };
+// The rows of the paper's Table 2 (PAPER.md's reconstruction): N_T and B_data are the table's
+// merged cells, one per surface.
+struct Table2Row {
+  const char* surface;
+  double s_m2, d_min, d;
+  double p_surf_pct, n_t, b_data;
+  int n_sub;
+  double n_t_max;
+};
+const std::vector<Table2Row>& table2_rows();
+
 // Prints the Markdown tables on stdout (unless quiet) and returns them as JSON.
 nlohmann::json run_tables(const TablesOptions& opt);
 }  // namespace ptp
