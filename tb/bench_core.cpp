@@ -42,12 +42,13 @@ nlohmann::json bench_core(const BenchCoreOptions& opt) {
   const host::Frame fr = host::make_frame(cam, es.xf, fo);
   FrameBuffer fb;
   const dp::StreamView view = es.view();
-  double best = 1e300;
+  double best = 1e300, best_cpu = 1e300;
   fast::Result last;
   for (int r = 0; r < opt.repeat; ++r) {
     fb.reset(cam.width, cam.height, fr.S);
     last = fast::run(fr.regs, view, fb, opt.threads);
     best = std::min(best, last.seconds);
+    best_cpu = std::min(best_cpu, last.cpu_seconds);
   }
   const dp::Counters& c = last.counters;
   nlohmann::json j;
@@ -65,6 +66,9 @@ nlohmann::json bench_core(const BenchCoreOptions& opt) {
   j["repeat"] = opt.repeat;
   j["seconds_best"] = best;
   j["triangles_per_second"] = double(c.triangles_in) / best;
+  // CPU time of the workers (best run): the cost of the work whatever else the machine runs
+  j["cpu_seconds_best"] = best_cpu;
+  j["cpu_ns_per_triangle"] = 1e9 * best_cpu / double(c.triangles_in);
   j["triangles_processed"] = c.triangles_processed();
   j["triangles_split"] = c.triangles_split;
   j["hits"] = c.hits;

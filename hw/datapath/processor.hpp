@@ -9,6 +9,7 @@
 
 #include "hw/datapath/datapath.hpp"
 #include "hw/datapath/decoder.hpp"
+#include "hw/datapath/strip_vertex.hpp"
 
 namespace ptp::dp {
 
@@ -63,11 +64,29 @@ struct Counters {
   }
 };
 
+// One decoded strip: positions one array per axis (padded for the vector form), the vertices, and
+// 3 indices per triangle into them in the triangle's winding.
+struct StripBuffer {
+  std::vector<int32_t> x, y, z;
+  std::vector<TripleVertex> v;
+  std::vector<uint16_t> tri;
+  void fit(std::size_t vertices) {
+    if (v.size() >= vertices) return;
+    x.resize(vertices + 8);
+    y.resize(vertices + 8);
+    z.resize(vertices + 8);
+    v.resize(vertices);
+    tri.resize(3 * vertices);
+  }
+};
+static_assert(3 + STRIP_MAX_STEPS <= 65536, "strip vertex indices are 16 bits");
+
 // Scratch for the splitter's vertex grid (sized for K_MAX_LIMIT; one per thread).
 struct SplitScratch {
   std::vector<VertexState> s;
   std::vector<VertexIndex> idx;
   std::vector<VertexFrac> frac;  // the remainders of the unrounded grid points (exact coverage only)
+  StripBuffer strip;             // process_encoded's strip (sized on first use)
   SplitScratch()
       : s(grid_vertex_count(K_MAX_LIMIT)), idx(grid_vertex_count(K_MAX_LIMIT)), frac(grid_vertex_count(K_MAX_LIMIT)) {}
 };
@@ -253,20 +272,8 @@ inline void process_strip(const FrameRegs& g, const int32_t* xyz, uint32_t count
   }
 }
 
-// The encoded stream (eq. 2, docs/stream.md): strips of a start triangle and steps, decoded here
-// one new vertex per triangle. Vertices are held by value in a rotating triple.
-struct TripleVertex {
-  int32_t v[3];
-  VertexState s;
-  VertexIndex idx;
-  bool saturated;  // idx saturated (the "index" overflow counter's per-vertex flag)
-};
-PTP_HOT void load_triple_vertex(const FrameRegs& g, TripleVertex& out) {
-  stage1(g, out.v, out.s);
-  out.idx = out.s.l >= g.l_near ? ray_index(out.s) : VertexIndex{0, 0};
-  out.saturated = index_saturated(out.idx);
-}
-
+// The encoded stream (eq. 2, docs/stream.md): strips of a start triangle and steps. Strip vertices
+// (TripleVertex, load_triple_vertex): strip_vertex.hpp.
 template <class Sink>
 PTP_HOT void process_tri(const FrameRegs& g, const TripleVertex& a, const TripleVertex& b, const TripleVertex& c,
                          SplitScratch& scratch, Counters& n, Sink& sink) {
@@ -274,41 +281,61 @@ PTP_HOT void process_tri(const FrameRegs& g, const TripleVertex& a, const Triple
                              a.saturated | b.saturated | c.saturated);
 }
 
-// Decodes and renders `strips` strips starting at the reader's position.
+// The decoder pass of one strip: positions of its 3 + steps vertices and its 1 + steps triangles
+// (the triple of decoder.hpp, held as indices). Returns steps.
+PTP_HOT uint32_t decode_strip(const StreamFormat& f, BitReader& br, StripBuffer& b) {
+  int32_t s0[3][3];
+  const uint32_t steps = read_strip_start(br, f, s0);
+  b.fit(3 + std::size_t(steps));
+  int32_t* px = b.x.data();
+  int32_t* py = b.y.data();
+  int32_t* pz = b.z.data();
+  uint16_t* tri = b.tri.data();
+  for (int k = 0; k < 3; ++k) {
+    px[k] = s0[k][0];
+    py[k] = s0[k][1];
+    pz[k] = s0[k][2];
+    tri[k] = uint16_t(k);
+  }
+  uint32_t t[3] = {0, 1, 2};  // the triple x0, x1, x2 as vertex numbers
+  for (uint32_t i = 0; i < steps; ++i) {
+    const Step s = read_step(br, f);
+    const uint32_t r = t[step_reference(s)];
+    const uint32_t fresh = 3 + i;
+    px[fresh] = px[r] + s.d[0];
+    py[fresh] = py[r] + s.d[1];
+    pz[fresh] = pz[r] + s.d[2];
+    const uint32_t n0 = s.swap ? t[2] : t[0];  // swap 0: (x0, x2, n); swap 1: (x2, x1, n)
+    const uint32_t n1 = s.swap ? t[1] : t[2];
+    t[0] = n0;
+    t[1] = n1;
+    t[2] = fresh;
+    uint16_t* o = tri + 3 * (1 + std::size_t(i));
+    o[0] = uint16_t(n0);
+    o[1] = uint16_t(n1);
+    o[2] = uint16_t(fresh);
+  }
+  return steps;
+}
+
+// Decodes and renders `strips` strips starting at the reader's position, a strip at a time in three
+// passes: the decoder (positions and triangles), stage 1 and the indices of all the strip's
+// vertices (load_strip_vertices: eight at a time where the CPU has AVX-512), then the triangles in
+// stream order. The calls per triangle, their arguments and their order are those of a one-pass
+// decoder (tests/test_fast_passes.cpp compares them write for write).
 template <class Sink>
 inline void process_encoded(const FrameRegs& g, const StreamFormat& f, BitReader& br, uint64_t strips,
-                            SplitScratch& scratch, Counters& n, Sink& sink) {
-  TripleVertex buf[3];
+                            SplitScratch& scratch, Counters& n, Sink& sink, bool simd = vertex_simd_enabled()) {
+  StripBuffer& b = scratch.strip;
   for (uint64_t st = 0; st < strips; ++st) {
-    int32_t x[3][3];
-    const uint32_t steps = read_strip_start(br, f, x);
-    TripleVertex* t[3] = {&buf[0], &buf[1], &buf[2]};
-    for (int k = 0; k < 3; ++k) {
-      for (int q = 0; q < 3; ++q) t[k]->v[q] = x[k][q];
-      load_triple_vertex(g, *t[k]);
-    }
+    const uint32_t steps = decode_strip(f, br, b);
+    const uint32_t nv = 3 + steps;
+    TripleVertex* v = b.v.data();
+    load_strip_vertices(g, b.x.data(), b.y.data(), b.z.data(), nv, v, simd);
     n.triangles_in += 1 + steps;
-    n.vertices_stage1 += 3 + steps;
-    process_tri(g, *t[0], *t[1], *t[2], scratch, n, sink);
-    for (uint32_t i = 0; i < steps; ++i) {
-      const Step s = read_step(br, f);
-      const TripleVertex& r = *t[step_reference(s)];
-      // The vertex that leaves the triple makes room for the new one (selects, not branches:
-      // the swap pattern of a real strip is irregular).
-      TripleVertex* const t0 = t[0];
-      TripleVertex* const t1 = t[1];
-      TripleVertex* const t2 = t[2];
-      TripleVertex* fresh = s.swap ? t0 : t1;
-      const int32_t nv0 = r.v[0] + s.d[0], nv1 = r.v[1] + s.d[1], nv2 = r.v[2] + s.d[2];
-      fresh->v[0] = nv0;
-      fresh->v[1] = nv1;
-      fresh->v[2] = nv2;
-      load_triple_vertex(g, *fresh);
-      t[0] = s.swap ? t2 : t0;  // swap 0: (x0, x2, n); swap 1: (x2, x1, n)
-      t[1] = s.swap ? t1 : t2;
-      t[2] = fresh;
-      process_tri(g, *t[0], *t[1], *t[2], scratch, n, sink);
-    }
+    n.vertices_stage1 += nv;
+    const uint16_t* tri = b.tri.data();
+    for (uint32_t i = 0; i <= steps; ++i, tri += 3) process_tri(g, v[tri[0]], v[tri[1]], v[tri[2]], scratch, n, sink);
   }
 }
 

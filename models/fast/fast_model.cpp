@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <ctime>
 #include <thread>
 #include <vector>
 
@@ -26,6 +27,13 @@ struct PlainMinSink {
   }
 };
 
+// CPU time of the calling thread (the machine is shared: wall time alone says little).
+double thread_cpu_seconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
+}
+
 // Runs work(item, scratch, counters, sink) over items [0, n): inline with a plain sink on one
 // thread, or handed out item by item to a pool sharing the frame buffer through an atomic-min
 // sink. Counters are per thread and added at the end.
@@ -39,21 +47,27 @@ Result run_items(std::size_t n, int threads, FrameBuffer& fb, Work&& work) {
   if (threads == 1) {
     dp::SplitScratch scratch;
     PlainMinSink sink{fb.key.data()};
+    const double c0 = thread_cpu_seconds();
     for (std::size_t i = 0; i < n; ++i) work(i, scratch, res.counters, sink);
+    res.cpu_seconds = thread_cpu_seconds() - c0;
   } else {
     std::atomic<std::size_t> next{0};
     std::vector<dp::Counters> per(threads);
+    std::vector<double> cpu(threads, 0.0);
     std::vector<std::thread> pool;
     for (int t = 0; t < threads; ++t)
       pool.emplace_back([&, t] {
         dp::SplitScratch scratch;
         AtomicMinSink sink{fb.key.data()};
         dp::Counters local;  // thread-local: neighbouring Counters would share cache lines
+        const double c0 = thread_cpu_seconds();
         for (std::size_t i; (i = next.fetch_add(1)) < n;) work(i, scratch, local, sink);
         per[t] = local;
+        cpu[t] = thread_cpu_seconds() - c0;
       });
     for (auto& th : pool) th.join();
     for (const auto& c : per) res.counters.add(c);
+    for (double c : cpu) res.cpu_seconds += c;
   }
   res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return res;

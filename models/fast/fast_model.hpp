@@ -17,7 +17,8 @@ struct StripView {           // a stream of standard strips of grid vertices
 
 struct Result {
   dp::Counters counters;
-  double seconds = 0.0;
+  double seconds = 0.0;      // wall time
+  double cpu_seconds = 0.0;  // CPU time of the workers, summed (the work itself, whatever the load)
   int threads = 1;
 };
 

@@ -1,0 +1,185 @@
+// The fast model's restructured loops against the plain ones they replace: dp::process_encoded's
+// strip passes against the one-pass decoder (tests/onepass_decoder.hpp), write for write and
+// counter for counter, on streams and frames that reach every path (long strips, splits to the
+// frame's k_max, triangles culled by l_near, both coverage modes).
+#include <catch2/catch.hpp>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <random>
+#include <utility>
+#include <vector>
+
+#include "host/default_scene.hpp"
+#include "host/encode.hpp"
+#include "host/uts.hpp"
+#include "hw/datapath/strip_vertex.hpp"
+#include "onepass_decoder.hpp"
+
+using namespace ptp;
+
+namespace {
+
+// Every write in arrival order (the order is part of what the passes must keep).
+struct RecordingSink {
+  std::vector<std::pair<uint32_t, uint64_t>> w;
+  void operator()(uint32_t addr, uint64_t key) { w.emplace_back(addr, key); }
+};
+
+std::vector<uint64_t> fields(const dp::Counters& c) {
+  return {c.triangles_in,       c.culled_near,   c.culled_degenerate, c.triangles_split,
+          c.split_limited,      c.split_children, c.off_screen,       c.hits,
+          c.exact_rejected,     c.t_saturations, c.index_saturations, c.vertices_stage1,
+          uint64_t(c.max_depth), c.split_vertices, c.culled_degenerate_split, c.unsplit_fact_passes,
+          c.normals_coded};
+}
+
+struct Run {
+  RecordingSink sink;
+  dp::Counters n;
+};
+
+template <class F>
+Run run_stream(const dp::StreamView& v, const dp::FrameRegs& regs, F process) {
+  Run r;
+  dp::SplitScratch scratch;
+  for (uint64_t c = 0; c < v.n_chunks; ++c) {
+    dp::BitReader br{v.words, v.chunks[c].bit};
+    process(regs, v.fmt, br, v.chunks[c].strips, scratch, r.n, r.sink);
+  }
+  return r;
+}
+
+}  // namespace
+
+TEST_CASE("strip passes: process_encoded equals the one-pass decoder", "[strip_passes][fast]") {
+  // The bench-core surface, small: a knot tube seen from its eq. (15) distance and from inside it.
+  host::CameraSpec cam;
+  cam.width = 160;
+  cam.height = 120;
+  host::DefaultScene ds = host::make_knot_grid(400, 24);
+  const host::Bounds b = host::bounds(ds.mesh);
+  const glm::dvec3 ext = b.extent();
+  const double size = std::max(ext.x, std::max(ext.y, ext.z));
+  const host::UtsParams uts =
+      host::make_uts_params(host::dmin_eq15(size, cam), host::pixel_gamma(cam), 32, size, host::surface_area(ds.mesh));
+  const host::GridMesh gm = host::quantize_mesh(ds.mesh, uts.delta_l);
+  // (the knot is coarse for this view: wide offsets keep its strips long, and it splits deep)
+  host::EncodeOptions chunked;
+  chunked.n_off = 12;
+  host::EncodeOptions whole = chunked;  // one chunk: strips up to STRIP_MAX_STEPS
+  whole.chunk_triangles = 1u << 24;
+  whole.cone_deg = 180.0;
+  const host::EncodedStream streams[] = {host::encode(gm, chunked), host::encode(gm, whole)};
+  REQUIRE(streams[1].stats.mean_strip_triangles() > 100.0);
+  int checked = 0;
+  for (const host::EncodedStream& es : streams)
+    for (const double near : {uts.d_min / 8, uts.d_min + 0.3 * ext.z})  // nothing culled; the front culled
+      for (const int n_sub : {1, 4, 16})
+        for (const bool exact : {false, true}) {
+          cam.n_sub = n_sub;
+          cam.eye = b.centre() + glm::dvec3(0.01 * size, 0.02 * size, uts.d_min + 0.5 * ext.z);
+          host::FrameOptions fo;
+          fo.near = near;
+          fo.object_radius = es.radius;
+          fo.coverage_exact = exact;
+          const host::Frame fr = host::make_frame(cam, es.xf, fo);
+          const dp::StreamView v = es.view();
+          const Run a = run_stream(v, fr.regs, [](auto&&... x) { dp::process_encoded(x..., true); });
+          const Run s = run_stream(v, fr.regs, [](auto&&... x) { dp::process_encoded(x..., false); });
+          const Run o = run_stream(v, fr.regs, [](auto&&... x) { test::process_encoded_onepass(x...); });
+          INFO("n_sub " << n_sub << " exact " << exact << " near " << near);
+          CHECK(fields(a.n) == fields(o.n));
+          CHECK(a.sink.w == o.sink.w);
+          CHECK(fields(s.n) == fields(o.n));
+          CHECK(s.sink.w == o.sink.w);
+          CHECK(a.n.triangles_in == es.stats.triangles);
+          CHECK(a.n.hits > 0);
+          CHECK((a.n.culled_near > 0) == (near > uts.d_min));
+          if (n_sub == 16) CHECK(a.n.triangles_split > 0);
+          ++checked;
+        }
+  CHECK(checked == 24);
+}
+
+namespace {
+void check_vertex_forms(const dp::FrameRegs& g, const std::vector<std::array<int32_t, 3>>& p, uint64_t* fixups) {
+  const std::size_t n = p.size();
+  std::vector<int32_t> x(n + 8), y(n + 8), z(n + 8);
+  for (std::size_t i = 0; i < n; ++i) {
+    x[i] = p[i][0];
+    y[i] = p[i][1];
+    z[i] = p[i][2];
+  }
+  std::vector<dp::TripleVertex> vec(n), sca(n);
+  dp::load_strip_vertices(g, x.data(), y.data(), z.data(), uint32_t(n), vec.data(), true);
+  dp::load_strip_vertices(g, x.data(), y.data(), z.data(), uint32_t(n), sca.data(), false);
+  for (std::size_t i = 0; i < n; ++i) {
+    const dp::TripleVertex &a = vec[i], &b = sca[i];
+    INFO("vertex " << x[i] << " " << y[i] << " " << z[i]);
+    REQUIRE(std::vector<int64_t>{a.v[0], a.v[1], a.v[2], a.s.r[0], a.s.r[1], a.s.r[2], a.s.l, a.s.d_z, a.s.d_y,
+                                 a.idx.n_z, a.idx.n_y, a.saturated} ==
+            std::vector<int64_t>{b.v[0], b.v[1], b.v[2], b.s.r[0], b.s.r[1], b.s.r[2], b.s.l, b.s.d_z, b.s.d_y,
+                                 b.idx.n_z, b.idx.n_y, b.saturated});
+    // an independent check of the scalar indices: plain integer ceilings (eqs. 4, 6)
+    if (b.s.l >= g.l_near) {
+      const int64_t l2 = 2 * b.s.l;
+      const auto ceil_sat = [&](int64_t d) {
+        const int64_t a2 = 2 * d + b.s.l;
+        int64_t q = a2 >= 0 ? (a2 + l2 - 1) / l2 : -((-a2) / l2);
+        return int32_t(std::max<int64_t>(-dp::INDEX_SAT, std::min<int64_t>(dp::INDEX_SAT, q)));
+      };
+      REQUIRE(b.idx.n_z == ceil_sat(b.s.d_z));
+      REQUIRE(b.idx.n_y == ceil_sat(b.s.d_y));
+      // exactly on a ray boundary: where the vector form hands the lane to the scalar one
+      if ((2 * b.s.d_z + b.s.l) % l2 == 0 || (2 * b.s.d_y + b.s.l) % l2 == 0) ++*fixups;
+    }
+  }
+}
+}  // namespace
+
+TEST_CASE("strip vertices: the vector form equals the scalar form", "[strip_passes][simd]") {
+  if (!dp::vertex_simd_enabled()) WARN("this CPU has no AVX-512 (or PTP_SIMD=0): the vector form is the scalar one");
+  std::mt19937_64 rng(15);
+  // 1. Axis-aligned registers where quotients are small exact fractions: many estimates land on an
+  //    integer (the scalar fix-up), l < l_near (z <= 0) and saturated indices (|x| >> z).
+  {
+    dp::FrameRegs g;
+    g.f[2] = int64_t(1) << dp::SCREEN.frac_bits;   // f = (0, 0, 1): l = z
+    g.n_z[0] = int64_t(1) << dp::PLANE.frac_bits;  // d_z = x, d_y = y
+    g.n_y[1] = int64_t(1) << dp::PLANE.frac_bits;
+    g.l_near = 1;
+    std::vector<std::array<int32_t, 3>> p;
+    for (int zz = -2; zz <= 12; ++zz)
+      for (int xx = -30; xx <= 30; ++xx)
+        for (int yy : {-7, -1, 0, 1, 3, 6}) p.push_back({xx, yy, zz});
+    for (int32_t big : {dp::VERTEX_MAX, -dp::VERTEX_MAX, 1 << 20, -(1 << 20)}) {
+      p.push_back({big, 0, 1});
+      p.push_back({0, big, 1});
+      p.push_back({big, big, dp::VERTEX_MAX});
+    }
+    uint64_t fixups = 0;
+    check_vertex_forms(g, p, &fixups);
+    CHECK(fixups > 100);
+  }
+  // 2. Frames of random cameras around random vertices of the whole vertex range.
+  std::uniform_int_distribution<int32_t> coord(-dp::VERTEX_MAX, dp::VERTEX_MAX);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (int trial = 0; trial < 40; ++trial) {
+    host::CameraSpec cam;
+    cam.width = 64 << (trial % 4);
+    cam.height = cam.width * 3 / 4;
+    cam.n_sub = 1 << (2 * (trial % 3));
+    cam.eye = {u(rng) * 3e6, u(rng) * 3e6, u(rng) * 3e6};
+    cam.view = {u(rng), u(rng), u(rng) + 1.5};
+    cam.fov_deg = 20.0 + 100.0 * (u(rng) + 1.0) / 2.0;
+    host::FrameOptions fo;
+    fo.near = 1.0;
+    const host::Frame fr = host::make_frame(cam, host::ObjectTransform{}, fo);
+    std::vector<std::array<int32_t, 3>> p(1003);  // not a multiple of 8: the last lanes are unused
+    for (auto& v : p) v = {coord(rng), coord(rng), coord(rng)};
+    uint64_t fixups = 0;
+    check_vertex_forms(fr.regs, p, &fixups);
+  }
+}
