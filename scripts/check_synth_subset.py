@@ -2,14 +2,17 @@
 """Check that the hardware in hw/ keeps to the SystemC synthesizable subset.
 
 Usage:
-  check_synth_subset.py [HW_DIR]        check HW_DIR (default: hw/ beside this script); exit 1 on a violation
+  check_synth_subset.py [--icsc] [HW_DIR]  check HW_DIR (default: hw/ beside this script); exit 1 on a violation
+                                        (--icsc: the ICSC rules I1-I6 fail too)
   check_synth_subset.py --self-test     plant each kind of violation in a copy of hw/ and check it is caught
 
 The rules and their source (Accellera SystemC Synthesizable Subset, version 1.4 draft, 2016) are
 listed in docs/hw.md. What is checked, by scope:
 
   whole files of hw/modules/   F1 no floating-point types or literals, no fixed-point types (sc_fixed,
-                                  sc_ufixed, sc_fix, sc_ufix); F2 no virtual functions; F3 no container,
+                                  sc_ufixed, sc_fix, sc_ufix); F2 virtual functions only as members of
+                                  module classes (ICSC resolves them at elaboration), never in records
+                                  (payload structs) and no virtual inheritance; F3 no container,
                                   thread or I/O headers
   every SC_CTHREAD             C1 registered with reset_signal_is/async_reset_signal_is in the same
                                   constructor; C2 body = reset section, wait(), then while (true) { ... }
@@ -22,6 +25,14 @@ listed in docs/hw.md. What is checked, by scope:
                                   with a static bound (a literal or an ALL_CAPS constant in one conjunct of
                                   the condition), no while loops but a thread's main loop, no do/goto;
                                   P5 no recursion; P6 no static locals; P7 no I/O; P8 no reinterpret_cast
+ICSC rules (what intel/systemc-compiler 1.7.6 rejected in hw/, each found by running it; listed as
+"icsc" findings, failures only with --icsc until every block translates, docs/hw.md):
+                               I1 no conditional operator choosing a record (`c ? hold_ : in.read()`);
+                               I2 no list-initialised record (`return {a, b}`, `T{..}`);
+                               I3 no local variable of a record that holds records (inner records);
+                               I4 no static record constant (`constexpr Format R{..}`: R.frac_bits) in
+                                  process code; I5 no address-of (`f(&x)`) in process code;
+                               I6 no channel (sc_in/sc_out/sc_signal/link) of a record that holds records
 Notes (reported, not failures): __int128 in reached datapath code (a wide integer: sc_bigint in an HLS
 flow), __builtin_* calls (priority encoders).
 """
@@ -125,6 +136,15 @@ def function_defs(code):
     return defs
 
 
+def class_spans(code):
+    """(name, bases, head_start, body_open, body_end) of every struct/class definition."""
+    out = []
+    for m in re.finditer(r"\b(struct|class)\s+(\w+)\s*(final\s*)?(:[^;{()]*)?\{", code):
+        body = m.end() - 1
+        out.append((m.group(2), m.group(4) or "", m.start(), body, match_brace(code, body)))
+    return out
+
+
 class Source:
     def __init__(self, path, rel):
         self.path = path
@@ -174,8 +194,10 @@ def split_top(s, sep):
 
 
 class Checker:
-    def __init__(self, hw_dir):
+    def __init__(self, hw_dir, icsc=False):
         self.hw_dir = hw_dir
+        self.icsc_strict = icsc
+        self.icsc_findings = []
         self.errors = []
         self.notes = []
         self.modules = []
@@ -187,6 +209,74 @@ class Checker:
             for name in sorted(os.listdir(d)):
                 if name.endswith((".hpp", ".h", ".cpp", ".cc")):
                     lst.append(Source(os.path.join(d, name), os.path.join(sub, name)))
+
+        # module classes: derived from sc_module, directly or through another module class of hw/modules
+        spans = [c for src in self.modules for c in class_spans(src.code)]
+        self.module_classes = set()
+        grew = True
+        while grew:
+            grew = False
+            for (name, bases, *_rest) in spans:
+                if name in self.module_classes:
+                    continue
+                names = set(re.findall(r"\w+", bases))
+                if "sc_module" in names or names & self.module_classes:
+                    self.module_classes.add(name)
+                    grew = True
+
+        # records: the structs of hw/ that are not module classes; nested ones hold a record field
+        rec_spans = [(src, c) for src in self.modules + self.datapath for c in class_spans(src.code)
+                     if c[0] not in self.module_classes]
+        self.records = {c[0] for (_, c) in rec_spans}
+        self.nested = set()
+        for (src, c) in rec_spans:
+            body = src.code[c[3] + 1:c[4] - 1]
+            for fm in re.finditer(r"^\s*(?:(?:dp|hw|ptp)::)*(\w+)(?:<[^<>;]*>)?\s+\w+\s*(\[[^\]]*\])*\s*(\{[^;]*\}|=[^;]*)?;",
+                                  body, re.M):
+                if fm.group(1) in self.records:
+                    self.nested.add(c[0])
+        self.static_records = set()
+        for src in self.datapath + self.modules:
+            for cm in re.finditer(r"\bconstexpr\s+(\w+)\s+(\w+)\s*\{", src.code):
+                if cm.group(1) in self.records:
+                    self.static_records.add(cm.group(2))
+        self.record_ports = set()
+        for src in self.modules:
+            for pm in re.finditer(r"\bsc_core::sc_(?:in|out)<\s*(\w+)(?:<[^<>]*>)?\s*>\s+(\w+)", src.code):
+                if pm.group(1) in self.records:
+                    self.record_ports.add(pm.group(2))
+
+    def icsc(self, src, pos, rule, msg):
+        e = "%s:%d: [%s] %s" % (src.rel, line_of(src.code, pos), rule, msg)
+        if self.icsc_strict:
+            self.errors.append(e)
+        elif e not in self.icsc_findings:
+            self.icsc_findings.append(e)
+
+    def check_icsc_files(self):
+        for s in self.modules:
+            for m in re.finditer(r"\b(?:sc_core::)?(sc_in|sc_out|sc_signal|link)<\s*(\w+)(?:<[^<>]*>)?\s*[,>]", s.code):
+                if m.group(2) in self.nested:
+                    self.icsc(s, m.start(), "I6", "%s<%s>: a channel of a record holding records (ICSC: \"No "
+                              "declaration for channel record field\")" % (m.group(1), m.group(2)))
+
+    def check_icsc_body(self, s, b0, body, where):
+        for m in re.finditer(r"\?[^;?]*?:\s*([\w.]+?)(?:\[[^\]]*\])?\.read\s*\(\s*\)", body):
+            if m.group(1) in self.record_ports:
+                self.icsc(s, b0 + m.start(), "I1", "conditional operator choosing a record (%s.read()) %s" % (m.group(1), where))
+        for m in re.finditer(r"\breturn\s*\{", body):
+            self.icsc(s, b0 + m.start(), "I2", "list-initialised record returned %s" % where)
+        for m in re.finditer(r"(?<![\w.])(?:(?:dp|hw|ptp)::)*(\w+)\s*\{[^;{}]*\}", body):
+            if m.group(1) in self.records:
+                self.icsc(s, b0 + m.start(), "I2", "list-initialised record %s{..} %s" % (m.group(1), where))
+        for m in re.finditer(r"(?<![\w.:])(?:const\s+)?(?:(?:dp|hw|ptp)::)*(\w+)(?:<[^<>;()]*>)?\s+(\w+)\s*(?:;|=|\[)", body):
+            if m.group(1) in self.nested:
+                self.icsc(s, b0 + m.start(), "I3", "local %s %s holds records (ICSC: inner record) %s" % (m.group(1), m.group(2), where))
+        for m in re.finditer(r"(?<![\w.:])(?:(?:dp|hw|ptp)::)?(\w+)\.\w+", body):
+            if m.group(1) in self.static_records:
+                self.icsc(s, b0 + m.start(), "I4", "static record constant %s %s" % (m.group(0), where))
+        for m in re.finditer(r"[(,{]\s*&\s*[A-Za-z_][\w.\[\]]*", body):
+            self.icsc(s, b0 + m.start(), "I5", "address-of '%s' %s" % (m.group(0)[1:].strip(), where))
 
     def err(self, src, pos, rule, msg):
         self.errors.append("%s:%d: [%s] %s" % (src.rel, line_of(src.code, pos), rule, msg))
@@ -203,8 +293,17 @@ class Checker:
                 self.err(s, m.start(), "F1", "floating-point or fixed-point type '%s'" % m.group(0))
             for m in FLOAT_LIT_RE.finditer(s.code):
                 self.err(s, m.start(), "F1", "floating-point literal '%s'" % m.group(0))
+            classes = class_spans(s.code)
             for m in re.finditer(r"\bvirtual\b", s.code):
-                self.err(s, m.start(), "F2", "virtual function (virtual calls are outside the subset)")
+                head = [c for c in classes if c[2] <= m.start() < c[3]]
+                if head:
+                    self.err(s, m.start(), "F2", "virtual inheritance in the bases of '%s'" % head[0][0])
+                    continue
+                inside = [c for c in classes if c[3] < m.start() < c[4]]
+                owner = min(inside, key=lambda c: c[4] - c[3]) if inside else None
+                if owner is None or owner[0] not in self.module_classes:
+                    self.err(s, m.start(), "F2", "virtual function outside a module class (in %s): ICSC supports "
+                             "virtual calls in modules only" % (("record '%s'" % owner[0]) if owner else "no class"))
             for m in BAD_HEADERS.finditer(s.text):
                 self.err(s, m.start(), "F3", "header <%s> (containers, threads, I/O) in hardware code" % m.group(1))
 
@@ -299,6 +398,7 @@ class Checker:
 
     def check_body(self, s, b0, body, name, is_thread):
         where = "in %s (process code)" % name
+        self.check_icsc_body(s, b0, body, where)
         for m in FLOAT_RE.finditer(body):
             self.err(s, b0 + m.start(), "P1", "floating point '%s' %s" % (m.group(0), where))
         for m in FLOAT_LIT_RE.finditer(body):
@@ -348,12 +448,13 @@ class Checker:
         if not self.modules:
             self.errors.append("%s: no hw/modules sources found" % self.hw_dir)
         self.check_files()
+        self.check_icsc_files()
         self.check_process_code()
         return not self.errors
 
 
-def check(hw_dir, quiet=False):
-    c = Checker(hw_dir)
+def check(hw_dir, quiet=False, icsc=False):
+    c = Checker(hw_dir, icsc)
     ok = c.run()
     if not quiet:
         procs = c.processes()
@@ -361,8 +462,12 @@ def check(hw_dir, quiet=False):
               (len(c.modules), len(c.datapath), len(procs)))
         for n in c.notes:
             print(n)
+        for e in c.icsc_findings:
+            print(e.replace("] ", "] icsc: ", 1))
         for e in c.errors:
             print(e)
+        if c.icsc_findings:
+            print("check_synth_subset: %d ICSC findings (I1-I6; --icsc makes them failures)" % len(c.icsc_findings))
         print("check_synth_subset: %s" % ("PASS" if ok else "FAIL (%d violations)" % len(c.errors)))
     return ok, c.errors
 
@@ -371,8 +476,8 @@ def check(hw_dir, quiet=False):
 PLANTS = [
     ("P1", "modules/stage.hpp", "while (true) {", "while (true) {\n      double scale = 0.5; (void)scale;"),
     ("P1", "modules/fact_unit.hpp", "    o_.mask = 0;", "    o_.mask = 0;\n    const uint32_t w = uint32_t(2.5e1);"),
-    ("P1", "modules/vertex_unit.hpp", "    o.eop = x.eop;", "    o.eop = x.eop;\n    float gain = 1; (void)gain;"),
-    ("P2", "modules/index_unit.hpp", "    if (!o.eop) {", "    int* p = new int[4]; delete[] p;\n    if (!o.eop) {"),
+    ("P1", "modules/vertex_unit.hpp", "    o_.eop = x.eop;", "    o_.eop = x.eop;\n    float gain = 1; (void)gain;"),
+    ("P2", "modules/index_unit.hpp", "    if (!o_.eop) {", "    int* p = new int[4]; delete[] p;\n    if (!o_.eop) {"),
     ("P2", "modules/splitter.hpp", "  void emit_children() {",
      "  void emit_children() {\n    std::vector<int> tmp; tmp.push_back(1);"),
     ("P4", "modules/tn_unit.hpp", "    o_.mask = h.mask;",
@@ -380,13 +485,30 @@ PLANTS = [
     ("P4", "modules/fb_writer.hpp", "      bool pulse = false;",
      "      bool pulse = false;\n      for (uint32_t z = 0; z < c.passes; ++z) pulse = false;"),
     ("P4", "modules/decoder.hpp", "  void run() {", "  void run() {\n    for (int z = 0; z < depth_; ++z) {}"),
-    ("F2", "modules/vertex_unit.hpp", "  // status registers", "  virtual int hook() { return 0; }\n  // status registers"),
+    ("F2", "modules/channels.hpp", "struct StageActivity {", "struct StageActivity {\n  virtual int hook() { return 0; }"),
+    ("F2", "modules/channels.hpp", "struct SrcVertex {", "struct Tagged { int tag = 0; };\nstruct SrcVertex : virtual Tagged {"),
     ("F1", "modules/channels.hpp", "struct FrameCfg {", "struct FrameCfg {\n  sc_dt::sc_fixed<16, 8> gain;"),
-    ("P1", "modules/index_unit.hpp", "dp::ray_index_hw(o.s)", "dp::ray_index(o.s)"),
+    ("P1", "modules/index_unit.hpp", "dp::ray_index_hw(o_.s)", "dp::ray_index(o_.s)"),
     ("C1", "modules/stage.hpp", "    reset_signal_is(rst, true);\n", ""),
     ("C1", "modules/decoder.hpp", "    reset_signal_is(rst, true);\n", ""),
     ("P5", "modules/splitter.hpp", "  void emit_children() {", "  void emit_children() {\n    if (!busy_) emit_children();"),
 ]
+
+
+# ICSC rules: planted into a copy, caught when --icsc finds more of the rule than in the clean copy
+ICSC_PLANTS = [
+    ("I1", "modules/vertex_unit.hpp", "    o_.first = x.first;", "    o_.first = x.first;\n    x = from_skid ? hold_ : in_data.read();"),
+    ("I2", "modules/vertex_unit.hpp", "    o_.first = x.first;", "    o_.first = x.first;\n    SrcVertex tmp = SrcVertex{};"),
+    ("I3", "modules/vertex_unit.hpp", "    o_.first = x.first;", "    o_.first = x.first;\n    StageVertex spare;"),
+    ("I4", "modules/vertex_unit.hpp", "    o_.first = x.first;", "    o_.first = x.first;\n    int fb = dp::H.frac_bits;"),
+    ("I5", "modules/vertex_unit.hpp", "    o_.first = x.first;", "    o_.first = x.first;\n    dp::stage1(regs_, &o_.v[0], o_.s);"),
+    ("I6", "modules/vertex_unit.hpp", "  sc_core::sc_out<StageVertex> out_data;",
+     "  sc_core::sc_out<StageVertex> out_data;\n  sc_core::sc_out<TriLane> spy;"),
+]
+
+
+def count_rule(errs, rule):
+    return sum(1 for e in errs if "[%s]" % rule in e)
 
 
 def self_test(hw_dir):
@@ -415,6 +537,25 @@ def self_test(hw_dir):
             print("plant %d (%s in %s): %s" % (i, rule, rel, ("caught: " + caught[0]) if good else
                                               "NOT CAUGHT (" + "; ".join(errs) + ")"))
             ok_all &= good
+        _, clean_icsc = check(base, quiet=True, icsc=True)
+        for i, (rule, rel, anchor, repl) in enumerate(ICSC_PLANTS):
+            d = os.path.join(tmp, "icsc%d" % i)
+            shutil.copytree(hw_dir, d)
+            p = os.path.join(d, rel)
+            with open(p, encoding="utf-8") as f:
+                text = f.read()
+            if anchor not in text:
+                print("icsc plant %d (%s in %s): anchor '%s' not found" % (i, rule, rel, anchor.strip()))
+                ok_all = False
+                continue
+            with open(p, "w", encoding="utf-8") as f:
+                f.write(text.replace(anchor, repl, 1))
+            _, errs = check(d, quiet=True, icsc=True)
+            good = count_rule(errs, rule) > count_rule(clean_icsc, rule)
+            new = [e for e in errs if "[%s]" % rule in e and e not in clean_icsc]
+            print("icsc plant %d (%s in %s): %s" % (i, rule, rel, ("caught: " + (new[0] if new else rule)) if good
+                                                  else "NOT CAUGHT"))
+            ok_all &= good
     print("self-test: %s" % ("PASS" if ok_all else "FAIL"))
     return ok_all
 
@@ -425,8 +566,11 @@ def main(argv):
     if len(argv) > 1 and argv[1] == "--self-test":
         hw = argv[2] if len(argv) > 2 else default_hw
         return 0 if self_test(hw) else 1
+    icsc = len(argv) > 1 and argv[1] == "--icsc"
+    if icsc:
+        argv = argv[:1] + argv[2:]
     hw = argv[1] if len(argv) > 1 else default_hw
-    ok, _ = check(hw)
+    ok, _ = check(hw, icsc=icsc)
     return 0 if ok else 1
 
 

@@ -31,7 +31,10 @@ PTP_HOT int32_t ceil_div_sat_hw(int64_t a, int64_t b) {
 
 PTP_HOT VertexIndex ray_index_hw(const VertexState& s) {
   const int64_t b = 2 * s.l;  // both axes share the divisor
-  return {ceil_div_sat_hw(2 * s.d_z + s.l, b), ceil_div_sat_hw(2 * s.d_y + s.l, b)};
+  VertexIndex x;  // (a named record, not `return {..}`: ICSC takes no list-initialised record)
+  x.n_z = ceil_div_sat_hw(2 * s.d_z + s.l, b);
+  x.n_y = ceil_div_sat_hw(2 * s.d_y + s.l, b);
+  return x;
 }
 
 // Indices and remainders of a split grid vertex from the unrounded grid point (dp::child_index_with

@@ -17,7 +17,7 @@
 namespace ptp::hw {
 
 template <int LANES>
-struct FactUnit : Stage<FactUnit<LANES>> {
+struct FactUnit : Stage {
   sc_core::sc_in<TBundle<LANES>> in_data;
   sc_core::sc_out<WBundle<LANES>> out_data;
 
@@ -25,12 +25,12 @@ struct FactUnit : Stage<FactUnit<LANES>> {
   uint64_t culled_degenerate = 0, off_screen = 0, hits = 0, t_saturations = 0, exact_rejected = 0;
   uint64_t index_saturations = 0;  // lanes arriving with a saturated N_z/N_y (stage "index")
 
-  explicit FactUnit(sc_core::sc_module_name n) : Stage<FactUnit<LANES>>(n) {}
+  explicit FactUnit(sc_core::sc_module_name n) : Stage(n) {}
 
-  void reset_block() { culled_degenerate = off_screen = hits = t_saturations = index_saturations = exact_rejected = 0; }
-  void latch() { hold_ = in_data.read(); }
+  void reset_block() override { culled_degenerate = off_screen = hits = t_saturations = index_saturations = exact_rejected = 0; }
+  void latch() override { hold_ = in_data.read(); }
   // Returns whether the bundle produced a write (or carries the end of the pass).
-  bool accept(bool from_skid) {
+  bool accept(bool from_skid) override {
     const TBundle<LANES>& x = from_skid ? hold_ : in_data.read();
     const dp::FrameRegs& g = this->regs_;
     const bool cnt = this->count_en.read();

@@ -16,26 +16,34 @@
 
 namespace ptp::hw {
 
-struct IndexUnit : Stage<IndexUnit> {
+struct IndexUnit : Stage {
   sc_core::sc_in<StageVertex> in_data;
   sc_core::sc_out<StageVertex> out_data;
 
-  explicit IndexUnit(sc_core::sc_module_name n) : Stage<IndexUnit>(n) {}
+  explicit IndexUnit(sc_core::sc_module_name n) : Stage(n) {}
 
-  void reset_block() {}
-  void latch() { hold_ = in_data.read(); }
-  bool accept(bool from_skid) {
-    StageVertex o = from_skid ? hold_ : in_data.read();
-    if (!o.eop) {
-      const bool near_ok = o.s.l >= regs_.l_near;
-      o.idx = near_ok ? dp::ray_index_hw(o.s) : dp::VertexIndex{0, 0};
+  void reset_block() override {}
+  void latch() override { hold_ = in_data.read(); }
+  bool accept(bool from_skid) override {
+    if (from_skid)  // (an if, not ?: — ICSC has no conditional operator on records)
+      o_ = hold_;
+    else
+      o_ = in_data.read();
+    if (!o_.eop) {
+      if (o_.s.l >= regs_.l_near) {
+        o_.idx = dp::ray_index_hw(o_.s);
+      } else {
+        o_.idx.n_z = 0;
+        o_.idx.n_y = 0;
+      }
     }
-    out_data.write(o);
+    out_data.write(o_);
     return true;
   }
 
  private:
   StageVertex hold_;  // the skid register
+  StageVertex o_;     // the output register (a member: ICSC takes no local of a record holding records)
 };
 
 }  // namespace ptp::hw

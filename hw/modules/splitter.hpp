@@ -28,7 +28,7 @@
 namespace ptp::hw {
 
 template <int LANES>
-struct Splitter : Stage<Splitter<LANES>> {
+struct Splitter : Stage {
   static_assert(LANES >= 1 && LANES <= MAX_LANES, "1..MAX_LANES splitter lanes");
 
   sc_core::sc_in<StageVertex> in_data;
@@ -44,10 +44,10 @@ struct Splitter : Stage<Splitter<LANES>> {
   int r_k = 0;        // depth of the split in progress
   bool r_busy = false;
 
-  explicit Splitter(sc_core::sc_module_name n) : Stage<Splitter<LANES>>(n) {}
+  explicit Splitter(sc_core::sc_module_name n) : Stage(n) {}
 
   // --- the stage wrapper's interface (stage.hpp) ------------------------------------------------
-  void reset_block() {
+  void reset_block() override {
     triangles_in = culled_near = culled_degenerate = triangles_split = split_limited = split_children = 0;
     split_vertices = 0;
     max_depth = 0;
@@ -63,10 +63,10 @@ struct Splitter : Stage<Splitter<LANES>> {
     ci_ = cj_ = 0;
     cdown_ = busy_ = false;
   }
-  void latch() { hold_ = in_data.read(); }
-  bool accept(bool from_skid) { return vertex(from_skid ? hold_ : in_data.read(), this->count_en.read()); }
-  bool busy() const { return busy_; }
-  bool resume() {
+  void latch() override { hold_ = in_data.read(); }
+  bool accept(bool from_skid) override { return vertex(from_skid ? hold_ : in_data.read(), this->count_en.read()); }
+  bool busy() const override { return busy_; }
+  bool resume() override {
     ++child_cycles;
     emit_children();
     return true;

@@ -15,7 +15,7 @@
 //      combinational crosses a block boundary, and back-pressure stalls instead of dropping).
 // Output signals are written only when they change.
 //
-// The block D (CRTP: struct D : Stage<D>) provides
+// The block (struct D : Stage) overrides
 //   void reset_block()           its reset section (status registers, state); regs_ is loaded
 //   void latch()                 copy the input signals into its skid register
 //   bool accept(bool from_skid)  the transform of the skid's item or the input signals' item:
@@ -23,14 +23,18 @@
 //                                output register
 //   bool busy()                  (optional) an earlier item still needs clocks; then
 //   bool resume()                continues it (returns true if it filled the output register)
-// and its own data ports (a block's payload may be one signal or a header and lane signals).
+// and has its own data ports (a block's payload may be one signal or a header and lane signals).
+//
+// The hooks are virtual functions of the module class. (They were a CRTP base,
+// static_cast<D&>(*this), until the synthesizer rejected the downcast: ICSC has no base-to-derived
+// cast, "Unsupported cast kind in ExplicitCastExpr"; it resolves a module's virtual calls at
+// elaboration, so the RTL has no dispatch, docs/hw.md "Through a real synthesizer".)
 #include <systemc>
 
 #include "hw/modules/channels.hpp"
 
 namespace ptp::hw {
 
-template <class D>
 struct Stage : sc_core::sc_module {
   sc_core::sc_in<bool> clk;
   sc_core::sc_in<bool> rst;
@@ -50,23 +54,25 @@ struct Stage : sc_core::sc_module {
     reset_signal_is(rst, true);
   }
 
+  virtual void reset_block() = 0;
+  virtual void latch() = 0;
+  virtual bool accept(bool from_skid) = 0;
   // Defaults for blocks that finish every item in the clock that accepts it.
-  bool busy() const { return false; }
-  bool resume() { return false; }
+  virtual bool busy() const { return false; }
+  virtual bool resume() { return false; }
 
  protected:
   dp::FrameRegs regs_;  // the frame registers, stable from reset to frame_done
 
  public:
   void run() {
-    D& d = static_cast<D&>(*this);
     bool rdy = true, hold_v = false, out_v = false;
     act.clear();
     in_ready.write(true);
     out_valid.write(false);
     bool ov_q = false, rdy_q = true;  // what the output signals hold (written only on a change)
     regs_ = cfg.read().regs;
-    d.reset_block();
+    reset_block();
     wait();
     while (true) {
       if (out_v && out_ready.read()) {
@@ -78,20 +84,20 @@ struct Stage : sc_core::sc_module {
       if (out_v) ++act.stall;
       bool used = false;
       if (!out_v) {
-        if (d.busy()) {
-          out_v = d.resume();
+        if (busy()) {
+          out_v = resume();
         } else if (hold_v) {
-          out_v = d.accept(true);
+          out_v = accept(true);
           hold_v = false;
         } else if (arrived) {
-          out_v = d.accept(false);
+          out_v = accept(false);
           used = true;
         } else {
           ++act.idle;
         }
       }
       if (arrived && !used) {
-        d.latch();
+        latch();
         hold_v = true;
       }
       rdy = !hold_v;

@@ -15,21 +15,21 @@
 namespace ptp::hw {
 
 template <int LANES>
-struct TNUnit : Stage<TNUnit<LANES>> {
+struct TNUnit : Stage {
   sc_core::sc_in<SplitHeader> in_hdr;
   sc_core::sc_in<TriLane> in_lane[LANES];
   sc_core::sc_out<TBundle<LANES>> out_data;
 
-  explicit TNUnit(sc_core::sc_module_name n) : Stage<TNUnit<LANES>>(n) {}
+  explicit TNUnit(sc_core::sc_module_name n) : Stage(n) {}
 
-  void reset_block() {}
-  void latch() {
+  void reset_block() override {}
+  void latch() override {
     hold_hdr_ = in_hdr.read();
     for (int q = 0; q < LANES; ++q)
       if ((hold_hdr_.mask >> q) & 1u) hold_lane_[q] = in_lane[q].read();
   }
   // The bundle from the skid buffer (from_skid) or straight from the input signals.
-  bool accept(bool from_skid) {
+  bool accept(bool from_skid) override {
     const SplitHeader& h = from_skid ? hold_hdr_ : in_hdr.read();
     o_.mask = h.mask;
     o_.k0 = h.k0;
