@@ -154,3 +154,19 @@ add_test(NAME package.example_platform
                  -DLAUNCHER=${CMAKE_CXX_COMPILER_LAUNCHER} "-DCXX_FLAGS=${package_cxx_flags}"
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/package_test.cmake)
 set_tests_properties(package.example_platform PROPERTIES TIMEOUT 600)
+
+# The generated RTL (hw/rtl/, scripts/synth.sh; docs/hw.md "Through a real synthesizer"): the hash
+# of the hw/ sources in every file's header, Verilator lint (scripts/synth/check_rtl.sh), and, with
+# Verilator found (scripts/install-deps.sh installs it), the RTL of dp::ray_index_hw simulated
+# against the C++ datapath.
+add_test(NAME rtl.check COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/synth/check_rtl.sh ${PROJECT_SOURCE_DIR})
+find_package(verilator HINTS /usr/share/verilator QUIET)
+if(verilator_FOUND)
+  add_executable(ptp_rtl_tests main.cpp rtl_ray_index.cpp)
+  target_include_directories(ptp_rtl_tests PRIVATE ${PROJECT_SOURCE_DIR})
+  target_link_libraries(ptp_rtl_tests PRIVATE Catch2::Catch2)
+  verilate(ptp_rtl_tests SOURCES ${PROJECT_SOURCE_DIR}/hw/rtl/ray_index.sv TOP_MODULE RayIndex PREFIX Vray_index)
+  add_test(NAME rtl.ray_index COMMAND ptp_rtl_tests)
+else()
+  message(STATUS "Verilator not found: the RTL simulation test (rtl.ray_index) is not built")
+endif()

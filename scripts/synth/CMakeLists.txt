@@ -1,0 +1,17 @@
+# The synthesis designs of scripts/synth.sh: one ICSC design per Fig. 3 block (blocks.cpp,
+# PTP_SYNTH_BLOCK). Configured by scripts/synth.sh with ICSC's environment (ICSC_HOME, LLVM_VER);
+# not part of the project's normal build.
+cmake_minimum_required(VERSION 3.13)
+project(ptp_synth CXX)
+find_package(SVC REQUIRED)
+set(PTP_ROOT ${CMAKE_CURRENT_SOURCE_DIR}/../..)
+set(PTP_SYNTH_LANES 1 CACHE STRING "splitter lanes of the synthesised blocks")
+foreach(pair vertex_unit:1 index_unit:2 splitter:3 tn_unit:4 fact_unit:5 ray_index:6)
+  string(REPLACE ":" ";" p ${pair})
+  list(GET p 0 name)
+  list(GET p 1 id)
+  add_executable(${name} blocks.cpp)
+  target_include_directories(${name} PUBLIC ${PTP_ROOT})
+  target_compile_definitions(${name} PUBLIC PTP_SYNTH_BLOCK=${id} PTP_SYNTH_LANES=${PTP_SYNTH_LANES})
+  svc_target(${name} ELAB_TOP tb.dut)
+endforeach()

@@ -1,0 +1,140 @@
+// Elaboration tops for the SystemC synthesizer (ICSC): one design per Fig. 3 block and the Top,
+// chosen by PTP_SYNTH_BLOCK (scripts/synth/CMakeLists.txt builds one <block>_sctool per value).
+// ICSC wants the design under a testbench module with every port bound to a signal; the design is
+// `tb.dut` (ELAB_TOP), its unbound-in-the-design ports become the SystemVerilog module's ports.
+// Nothing here is hardware: it only instantiates hw/modules as the cycle model does (LANES lanes).
+#include <systemc.h>
+
+#include "hw/modules/channels.hpp"
+#include "hw/modules/fact_unit.hpp"
+#include "hw/modules/index_unit.hpp"
+#include "hw/modules/splitter.hpp"
+#include "hw/modules/tn_unit.hpp"
+#include "hw/modules/vertex_unit.hpp"
+#include "hw/datapath/hw_forms.hpp"
+
+#ifndef PTP_SYNTH_LANES
+#define PTP_SYNTH_LANES 1
+#endif
+
+namespace ptp::hw::synth {
+
+constexpr int LANES = PTP_SYNTH_LANES;
+
+// The index unit's datapath alone (block 6, `ray_index`): dp::ray_index_hw, the eqs. (4), (6)
+// divider pair sharing the divisor 2l, between input and output registers, with flat ports. Not a
+// Fig. 3 block: it measures the datapath function the index unit calls while the blocks' record
+// channels do not yet translate (docs/hw.md).
+struct RayIndex : sc_module {
+  sc_in<bool> clk{"clk"}, rst{"rst"};
+  sc_in<int64_t> l{"l"}, d_z{"d_z"}, d_y{"d_y"};
+  sc_out<int32_t> n_z{"n_z"}, n_y{"n_y"};
+  SC_HAS_PROCESS(RayIndex);
+  explicit RayIndex(sc_module_name n) : sc_module(n) {
+    SC_CTHREAD(run, clk.pos());
+    reset_signal_is(rst, true);
+  }
+  void run() {
+    n_z.write(0);
+    n_y.write(0);
+    wait();
+    while (true) {
+      dp::VertexState s;
+      s.r[0] = 0;
+      s.r[1] = 0;
+      s.r[2] = 0;
+      s.l = l.read();
+      s.d_z = d_z.read();
+      s.d_y = d_y.read();
+      const dp::VertexIndex x = dp::ray_index_hw(s);
+      n_z.write(x.n_z);
+      n_y.write(x.n_y);
+      wait();
+    }
+  }
+};
+
+// The signals every stage (stage.hpp) has besides its data ports.
+struct StageSignals {
+  sc_signal<bool> rst{"rst"}, count_en{"count_en"}, in_valid{"in_valid"}, in_ready{"in_ready"},
+      out_valid{"out_valid"}, out_ready{"out_ready"};
+  sc_signal<FrameCfg> cfg{"cfg"};
+  template <class B>
+  void bind(B& b, sc_clock& clk) {
+    b.clk(clk);
+    b.rst(rst);
+    b.cfg(cfg);
+    b.count_en(count_en);
+    b.in_valid(in_valid);
+    b.in_ready(in_ready);
+    b.out_valid(out_valid);
+    b.out_ready(out_ready);
+  }
+};
+
+struct Tb : sc_module {
+  sc_clock clk{"clk", 10, SC_NS};
+  StageSignals s;
+#if PTP_SYNTH_BLOCK == 1
+  VertexUnit dut{"dut"};
+  sc_signal<SrcVertex> in_data{"in_data"};
+  sc_signal<StageVertex> out_data{"out_data"};
+#elif PTP_SYNTH_BLOCK == 2
+  IndexUnit dut{"dut"};
+  sc_signal<StageVertex> in_data{"in_data"};
+  sc_signal<StageVertex> out_data{"out_data"};
+#elif PTP_SYNTH_BLOCK == 3
+  Splitter<LANES> dut{"dut"};
+  sc_signal<StageVertex> in_data{"in_data"};
+  sc_signal<SplitHeader> out_hdr{"out_hdr"};
+  sc_signal<TriLane> out_lane[LANES];
+#elif PTP_SYNTH_BLOCK == 4
+  TNUnit<LANES> dut{"dut"};
+  sc_signal<SplitHeader> in_hdr{"in_hdr"};
+  sc_signal<TriLane> in_lane[LANES];
+  sc_signal<TBundle<LANES>> out_data{"out_data"};
+#elif PTP_SYNTH_BLOCK == 5
+  FactUnit<LANES> dut{"dut"};
+  sc_signal<TBundle<LANES>> in_data{"in_data"};
+  sc_signal<WBundle<LANES>> out_data{"out_data"};
+#elif PTP_SYNTH_BLOCK == 6
+  RayIndex dut{"dut"};
+  sc_signal<int64_t> l{"l"}, d_z{"d_z"}, d_y{"d_y"};
+  sc_signal<int32_t> n_z{"n_z"}, n_y{"n_y"};
+#else
+#error "PTP_SYNTH_BLOCK: 1 vertex, 2 index, 3 splitter, 4 tn, 5 fact, 6 ray_index"
+#endif
+  SC_CTOR(Tb) {
+#if PTP_SYNTH_BLOCK == 6
+    dut.clk(clk);
+    dut.rst(s.rst);
+    dut.l(l);
+    dut.d_z(d_z);
+    dut.d_y(d_y);
+    dut.n_z(n_z);
+    dut.n_y(n_y);
+#else
+    s.bind(dut, clk);
+#endif
+#if PTP_SYNTH_BLOCK == 1 || PTP_SYNTH_BLOCK == 2 || PTP_SYNTH_BLOCK == 5
+    dut.in_data(in_data);
+    dut.out_data(out_data);
+#elif PTP_SYNTH_BLOCK == 3
+    dut.in_data(in_data);
+    dut.out_hdr(out_hdr);
+    for (int q = 0; q < LANES; ++q) dut.out_lane[q](out_lane[q]);
+#elif PTP_SYNTH_BLOCK == 4
+    dut.in_hdr(in_hdr);
+    for (int q = 0; q < LANES; ++q) dut.in_lane[q](in_lane[q]);
+    dut.out_data(out_data);
+#endif
+  }
+};
+
+}  // namespace ptp::hw::synth
+
+int sc_main(int, char*[]) {
+  ptp::hw::synth::Tb tb{"tb"};
+  sc_start(SC_ZERO_TIME);
+  return 0;
+}

@@ -1,0 +1,38 @@
+#!/bin/bash
+# CI's check of hw/rtl/ (no synthesizer needed):
+#   1. every hw/rtl/*.sv names, in its header, the hash of the hw/ sources it was generated from;
+#      a mismatch with scripts/synth/hw_hash.sh fails ("regenerate with scripts/synth.sh");
+#   2. Verilator (--lint-only, its default warnings fatal) accepts every file;
+#   3. with YOSYS_NPM_DIR set (npm install @yowasp/yosys there; scripts/install-deps.sh does), Yosys
+#      synthesises every file (scripts/synth/cost.sh) and prints the cost table.
+# Usage: scripts/synth/check_rtl.sh [REPO_ROOT]
+set -euo pipefail
+HERE=$(cd "$(dirname "$0")" && pwd)
+ROOT=${1:-$(cd "$HERE/../.." && pwd)}
+shopt -s nullglob
+files=("$ROOT"/hw/rtl/*.sv)
+[ ${#files[@]} -gt 0 ] || { echo "check_rtl.sh: no hw/rtl/*.sv" >&2; exit 1; }
+want=$("$HERE/hw_hash.sh" "$ROOT")
+bad=0
+for f in "${files[@]}"; do
+  got=$(sed -n 's|^// ptp-hw-sha256: ||p' "$f" | head -1)
+  if [ "$got" != "$want" ]; then
+    echo "check_rtl.sh: ${f#$ROOT/} was generated from other hw/ sources (hash ${got:-none}, hw/ now $want): regenerate with scripts/synth.sh" >&2
+    bad=1
+  fi
+done
+[ $bad -eq 0 ] || exit 1
+echo "check_rtl.sh: ${#files[@]} files match the hw/ sources ($want)"
+if command -v verilator >/dev/null; then
+  for f in "${files[@]}"; do
+    verilator --lint-only "$f" || { echo "check_rtl.sh: Verilator rejects ${f#$ROOT/}" >&2; exit 1; }
+  done
+  echo "check_rtl.sh: Verilator lint passes on ${#files[@]} files"
+else
+  echo "check_rtl.sh: verilator not found (apt-get install verilator): lint skipped" >&2
+fi
+if [ -n "${YOSYS_NPM_DIR:-}" ]; then
+  "$HERE/cost.sh" "${files[@]}"
+else
+  echo "check_rtl.sh: YOSYS_NPM_DIR not set: Yosys synthesis skipped" >&2
+fi

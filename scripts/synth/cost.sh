@@ -1,0 +1,42 @@
+#!/bin/bash
+# Cost of the generated RTL, measured by Yosys 0.55 (npm @yowasp/yosys, run with nodejs through
+# scripts/synth/yosys.mjs): per file of hw/rtl/ (or the files given) the generic gate-level
+# synthesis (`synth`) and one table row: coarse multipliers (incl. by constants) and dividers (before techmap), gate
+# cells, flip-flop bits, `stat -tech cmos` transistor estimate, `ltp -noff` logic depth.
+#   scripts/synth/cost.sh [FILE.sv...]      (YOSYS_NPM_DIR: where npm installed @yowasp/yosys)
+# Output: a markdown table on stdout; the full Yosys reports in $COST_DIR (default a temp dir).
+set -euo pipefail
+HERE=$(cd "$(dirname "$0")" && pwd)
+ROOT=$(cd "$HERE/../.." && pwd)
+FILES=("$@")
+[ ${#FILES[@]} -gt 0 ] || FILES=("$ROOT"/hw/rtl/*.sv)
+OUT=${COST_DIR:-$(mktemp -d)}
+mkdir -p "$OUT"
+echo "| design | \$mul, \$macc | \$div, \$mod | gate cells | flip-flop bits | transistors (stat -tech cmos; + = flip-flops not counted) | logic depth (ltp -noff, gates) |"
+echo "|---|---:|---:|---:|---:|---:|---:|"
+for f in "${FILES[@]}"; do
+  f=$(realpath "$f")
+  b=$(basename "$f" .sv)
+  d="$OUT/$b"; mkdir -p "$d"
+  cat > "$d/cost.ys" <<YS
+read_verilog -sv $(basename "$f")
+hierarchy -check -auto-top
+synth -run :fine
+tee -q -o coarse.txt stat
+synth -run fine:
+tee -q -o gates.txt stat
+tee -q -o cmos.txt stat -tech cmos
+tee -q -o ltp.txt ltp -noff
+YS
+  if ! (cd "$d" && node "$HERE/yosys.mjs" cost.ys "$f" > yosys.log 2>&1); then
+    echo "cost.sh: Yosys failed on $f:" >&2; grep -iE "error|syntax" -A2 "$d/yosys.log" | head -20 >&2; exit 1
+  fi
+  mul=$(awk '$1 ~ /^\$(mul|macc|macc_v2)$/{s+=$2} END{print s+0}' "$d/coarse.txt")
+  div=$(awk '$1~/^\$(div|mod|divfloor|modfloor)$/{s+=$2} END{print s+0}' "$d/coarse.txt")
+  # the top's section of the gate report (the last === block when there are submodules is the design hierarchy)
+  cells=$(grep -E "Number of cells" "$d/gates.txt" | tail -1 | awk '{print $NF}')
+  ffs=$(awk '$1 ~ /DFF/ {s+=$2} END{print s+0}' "$d/gates.txt")
+  tr=$(grep -E "Estimated number of transistors" "$d/cmos.txt" | tail -1 | awk '{print $NF}')
+  depth=$(grep -oE "length=[0-9]+" "$d/ltp.txt" | sed 's/length=//' | sort -n | tail -1)
+  echo "| $b | $mul | $div | $cells | $ffs | $tr | $depth |"
+done
