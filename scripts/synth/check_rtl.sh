@@ -1,6 +1,7 @@
 #!/bin/bash
 # CI's check of hw/rtl/ (no synthesizer needed):
-#   1. every hw/rtl/*.sv names, in its header, the hash of the hw/ sources it was generated from;
+#   1. every hw/rtl/*.sv names, in its header, the hash of the hw/ sources it was generated from
+#      (scripts/synth/hw_hash.sh: blocks.cpp and the hw/ files it includes);
 #      a mismatch with scripts/synth/hw_hash.sh fails ("regenerate with scripts/synth.sh");
 #   2. Verilator (--lint-only, its default warnings fatal) accepts every file;
 #   3. with YOSYS_NPM_DIR set (npm install @yowasp/yosys there; scripts/install-deps.sh does), Yosys
