@@ -18,14 +18,29 @@ namespace ptp::dp {
 
 // Eqs. (4), (6): the saturated integer ceiling of a / b. precondition: b > 0, |a| < 2^62, b < 2^47
 // (what ceil_div_sat_inv requires). The quotient saturates at ±INDEX_SAT, so one compare against
-// INDEX_SAT * b bounds it to 15 bits: in RTL a 15-bit-quotient divider behind a saturation
-// compare. Sign handling: ceil(a/b) = floor((a + b - 1)/b) for a >= 0 and -floor(-a/b) for a < 0.
+// INDEX_SAT * b bounds it to 15 bits: a 15-bit-quotient divider behind a saturation compare.
+// Sign handling: ceil(a/b) = floor((a + b - 1)/b) for a >= 0 and -floor(-a/b) for a < 0.
+// The divider is written as what it is in hardware, INDEX_BITS - 1 = 15 restoring steps (compare
+// the remainder with b << i, subtract, set quotient bit i), each a register stage when pipelined:
+// `n / ub` on uint64_t made a generic synthesizer build all 64 quotient bits (docs/hw.md: 68,129
+// cells and 1,137 gates deep for the pair; 22,512 and 329 in this form). Exact: n < INDEX_SAT * b
+// < b * 2^15 when not saturated.
+constexpr int INDEX_Q_TOP = INDEX_BITS - 2;  // the top bit of an unsaturated quotient (14)
 PTP_HOT int32_t ceil_div_sat_hw(int64_t a, int64_t b) {
   const bool neg = a < 0;
   const uint64_t ub = uint64_t(b);
   const uint64_t n = neg ? uint64_t(-a) : uint64_t(a) + ub - 1;  // < 2^62 + 2^47
   const uint64_t lim = ub * uint64_t(INDEX_SAT);                  // < 2^62
-  const uint32_t q = n >= lim ? uint32_t(INDEX_SAT) : uint32_t(n / ub);  // < 2^15 when not saturated
+  uint64_t r = n;
+  uint32_t q = 0;
+  for (int i = INDEX_Q_TOP; i >= 0; --i) {  // quotient bits 14 .. 0
+    const uint64_t d = ub << i;                 // < 2^61
+    if (r >= d) {
+      r -= d;
+      q |= uint32_t(1) << i;
+    }
+  }
+  if (n >= lim) q = uint32_t(INDEX_SAT);
   return neg ? -int32_t(q) : int32_t(q);
 }
 
