@@ -197,6 +197,47 @@ glm::dvec3 unit_face_normal(const int32_t* a, const int32_t* b, const int32_t* c
   return l > 0.0 ? n / l : glm::dvec3(0.0);
 }
 
+// The bounds of one chunk from its triangles in stream order (chunk_bounds decodes them,
+// encode_planned has them as it writes them): the grid box, and the cone of the unit face normals.
+struct BoundsAcc {
+  ChunkBounds b;
+  bool first = true;
+  std::vector<glm::dvec3> normals;
+  glm::dvec3 sum{0.0};
+  void reset() {
+    b = ChunkBounds{};
+    first = true;
+    normals.clear();
+    sum = glm::dvec3(0.0);
+  }
+  void add(const int32_t* t0, const int32_t* t1, const int32_t* t2) {
+    for (const int32_t* v : {t0, t1, t2})
+      for (int q = 0; q < 3; ++q) {
+        b.lo[q] = first ? v[q] : std::min(b.lo[q], v[q]);
+        b.hi[q] = first ? v[q] : std::max(b.hi[q], v[q]);
+        if (q == 2) first = false;
+      }
+    const glm::dvec3 n = unit_face_normal(t0, t1, t2);
+    if (glm::dot(n, n) > 0.0) {
+      normals.push_back(n);
+      sum += n;
+    }
+  }
+  ChunkBounds finish(uint64_t bits) {
+    b.bits = bits;
+    const double l = glm::length(sum);
+    if (normals.empty() || !(l > 1e-9)) return b;  // no cone: never culled by facing
+    for (int q = 0; q < 3; ++q) b.axis[q] = float(sum[q] / l);
+    const glm::dvec3 a(b.axis[0], b.axis[1], b.axis[2]);
+    const double al = glm::length(a);
+    double cmin = 1.0;
+    for (const glm::dvec3& n : normals) cmin = std::min(cmin, glm::dot(n, a) / al);
+    // Rounded outwards: the float cone must still hold every normal.
+    b.cos_half = std::max(-1.f, float(cmin - 1e-6));
+    return b;
+  }
+};
+
 // Connected patches of at most `cap` triangles whose face normals lie within the cone of the
 // seed's; the next seed is taken next to the previous patch so patches tile the surface in order.
 std::vector<std::vector<uint32_t>> grow_patches(const GridMesh& gm, const std::vector<uint32_t>& nbr, uint32_t cap,
@@ -258,6 +299,14 @@ EncodedStream encode(const GridMesh& gm, const EncodeOptions& opt) {
   es.xf = gm.xf;
   es.radius = gm.radius;
   es.fmt = stream_format(gm, n_off);
+  if (opt.format) {
+    for (const auto& v : gm.v)
+      for (int q = 0; q < 3; ++q)
+        if (v[q] < opt.format->base[q] || int64_t(v[q]) - opt.format->base[q] >= (int64_t(1) << opt.format->n_v))
+          throw Error("encode: a vertex lies outside the given stream format");
+    es.fmt = *opt.format;
+    es.fmt.n_off = n_off;
+  }
   const dp::StreamFormat& f = es.fmt;
 
   // Connectivity (consistently oriented manifold edges only).
@@ -417,8 +466,11 @@ EncodedStream encode_planned(const GridMesh& gm, const StripPlan& plan, int n_of
   es.words.assign(std::max<std::size_t>(1024, tris / 3), 0);
   Emit em{gm, es.fmt, BitWriter{es.words}, es};
   const uint32_t nv = uint32_t(gm.v.size());
+  BoundsAcc acc;
+  auto P = [&](uint32_t v) { return gm.v[v].data(); };
   for (std::size_t c = chunk_begin; c < chunk_end; ++c) {
     const std::size_t end = plan.chunk_end[c];
+    acc.reset();
     bool in_strip = false;
     uint32_t x0 = 0, x1 = 0, x2 = 0;
     while (i < end) {
@@ -432,7 +484,10 @@ EncodedStream encode_planned(const GridMesh& gm, const StripPlan& plan, int n_of
         if (x0 >= nv || x1 >= nv || x2 >= nv) throw Error("strip plan: vertex out of range");
         if (in_strip) em.end_strip();
         in_strip = !skipped;
-        if (in_strip) em.start(x0, x1, x2);
+        if (in_strip) {
+          em.start(x0, x1, x2);
+          acc.add(P(x0), P(x1), P(x2));
+        }
         i += 3;
       } else {
         const uint32_t swap = w >> 30, n = w & ((1u << 30) - 1);
@@ -449,6 +504,7 @@ EncodedStream encode_planned(const GridMesh& gm, const StripPlan& plan, int n_of
           em.end_strip();
           em.start(y0, y1, n);
         }
+        if (!skipped) acc.add(P(y0), P(y1), P(n));
         x0 = y0;
         x1 = y1;
         x2 = n;
@@ -457,10 +513,14 @@ EncodedStream encode_planned(const GridMesh& gm, const StripPlan& plan, int n_of
       ++k;
     }
     if (in_strip) em.end_strip();
+    const std::size_t before = es.chunks.size();
     em.close_chunk();
+    if (es.chunks.size() > before) es.bounds.push_back(acc.finish(0));
   }
   es.stats.bits = em.bw.pos;
   es.words.resize(((es.stats.bits + 63) >> 6) + 1);
+  for (std::size_t c = 0; c < es.chunks.size(); ++c)
+    es.bounds[c].bits = (c + 1 < es.chunks.size() ? es.chunks[c + 1].bit : es.stats.bits) - es.chunks[c].bit;
   return es;
 }
 
@@ -497,35 +557,13 @@ void for_each_triangle(const dp::StreamView& s, uint64_t c, Fn&& fn) {
 
 std::vector<ChunkBounds> chunk_bounds(const dp::StreamView& s) {
   std::vector<ChunkBounds> out(s.n_chunks);
-  std::vector<glm::dvec3> normals;
+  BoundsAcc acc;
   for (uint64_t c = 0; c < s.n_chunks; ++c) {
-    ChunkBounds& b = out[c];
-    b.bits = (c + 1 < s.n_chunks ? s.chunks[c + 1].bit : s.bits) - s.chunks[c].bit;
-    bool first = true;
-    normals.clear();
-    glm::dvec3 sum(0.0);
+    acc.reset();
     for_each_triangle(s, c, [&](const std::array<std::array<int32_t, 3>, 3>& t) {
-      for (const auto& v : t)
-        for (int q = 0; q < 3; ++q) {
-          b.lo[q] = first ? v[q] : std::min(b.lo[q], v[q]);
-          b.hi[q] = first ? v[q] : std::max(b.hi[q], v[q]);
-          if (q == 2) first = false;
-        }
-      const glm::dvec3 n = unit_face_normal(t[0].data(), t[1].data(), t[2].data());
-      if (glm::dot(n, n) > 0.0) {
-        normals.push_back(n);
-        sum += n;
-      }
+      acc.add(t[0].data(), t[1].data(), t[2].data());
     });
-    const double l = glm::length(sum);
-    if (normals.empty() || !(l > 1e-9)) continue;  // no cone: never culled by facing
-    for (int q = 0; q < 3; ++q) b.axis[q] = float(sum[q] / l);
-    const glm::dvec3 a(b.axis[0], b.axis[1], b.axis[2]);
-    const double al = glm::length(a);
-    double cmin = 1.0;
-    for (const glm::dvec3& n : normals) cmin = std::min(cmin, glm::dot(n, a) / al);
-    // Rounded outwards: the float cone must still hold every normal.
-    b.cos_half = std::max(-1.f, float(cmin - 1e-6));
+    out[c] = acc.finish((c + 1 < s.n_chunks ? s.chunks[c + 1].bit : s.bits) - s.chunks[c].bit);
   }
   return out;
 }

@@ -59,6 +59,9 @@ struct EncodeOptions {
   uint32_t chunk_triangles = 4096;
   double cone_deg = 15.0;
   StripPlan* plan = nullptr;  // when given, encode() records its strip walk there
+  // When given, the stream's format (base, n_v) instead of one from gm's bounds: for a part of a
+  // surface whose stream is joined to another's (every vertex must lie inside it).
+  const dp::StreamFormat* format = nullptr;
 };
 
 // The strip walk encode() chose, to encode the same connectivity again after its vertices moved
@@ -101,7 +104,7 @@ EncodedStream encode(const GridMesh& gm, const EncodeOptions& opt);
 // The same walk as `plan` over gm's (moved) vertices: strips restart where an offset no longer fits;
 // triangles with skip[t] set are left out (their strips end there and resume after them). gm.tri
 // is not used. closed and orientation are the plan's (the connectivity is the same). The chunk
-// bounds are left empty (chunk_bounds computes them). Chunks [chunk_begin, chunk_end) of the plan
+// bounds are computed as the triangles are written (what chunk_bounds would give). Chunks [chunk_begin, chunk_end) of the plan
 // only (chunk_end 0: to the last); their bit offsets start at 0.
 EncodedStream encode_planned(const GridMesh& gm, const StripPlan& plan, int n_off, const std::vector<char>* skip = nullptr,
                              std::size_t chunk_begin = 0, std::size_t chunk_end = 0);

@@ -40,6 +40,7 @@ void append_stream(EncodedStream& a, const EncodedStream& b) {
     c.bit += shift;
     a.chunks.push_back(c);
   }
+  a.bounds.insert(a.bounds.end(), b.bounds.begin(), b.bounds.end());
   a.stats.strips += b.stats.strips;
   a.stats.triangles += b.stats.triangles;
   a.stats.steps += b.stats.steps;
@@ -49,21 +50,6 @@ void append_stream(EncodedStream& a, const EncodedStream& b) {
   a.stats.bits = total;
 }
 
-// chunk_bounds over slices of the chunk table on both cores.
-std::vector<ChunkBounds> chunk_bounds_parallel(const dp::StreamView& s, unsigned threads) {
-  std::vector<ChunkBounds> out(s.n_chunks);
-  parallel_for(std::size_t(s.n_chunks), threads, [&](std::size_t b, std::size_t e) {
-    if (b == e) return;
-    dp::StreamView v = s;
-    v.chunks = s.chunks + b;
-    v.n_chunks = e - b;
-    const std::vector<ChunkBounds> part = chunk_bounds(v);
-    std::copy(part.begin(), part.end(), out.begin() + std::ptrdiff_t(b));
-    // the slice's last chunk ends where the next slice begins, not at the stream's end
-    if (e < s.n_chunks) out[e - 1].bits = s.chunks[e].bit - s.chunks[e - 1].bit;
-  });
-  return out;
-}
 }  // namespace
 
 std::vector<glm::dvec3> replay_refinement(const Mesh& input, const RefineTrace& tr, unsigned threads) {
@@ -222,18 +208,31 @@ PreparedScene DynamicScene::frame(double phase, ReevalReport* report, unsigned t
       append_stream(sc.stream, second);
     }
   }
-  if (!children.empty()) {
-    gm.tri = std::move(children);
+  if (!children.empty()) {  // their own chunks, in the same stream format, appended
+    GridMesh part;
+    part.xf = gm.xf;
+    std::vector<uint32_t> local(gm.v.size(), UINT32_MAX);
+    part.tri.reserve(children.size());
+    for (const auto& c : children) {
+      std::array<uint32_t, 3> t;
+      for (int k = 0; k < 3; ++k) {
+        uint32_t& l = local[c[k]];
+        if (l == UINT32_MAX) {
+          l = uint32_t(part.v.size());
+          part.v.push_back(gm.v[c[k]]);
+        }
+        t[k] = l;
+      }
+      part.tri.push_back(t);
+    }
     EncodeOptions eo;
     eo.n_off = n_off;
     eo.chunk_triangles = opt_.chunk_triangles;
     eo.cone_deg = opt_.chunk_cone_deg;
-    const EncodedStream extra = encode(gm, eo);
-    append_stream(sc.stream, extra);
+    eo.format = &sc.stream.fmt;
+    append_stream(sc.stream, encode(part, eo));
   }
   rep.encode_seconds = since(t);
-  sc.stream.bounds = chunk_bounds_parallel(sc.stream.view(), threads);
-  rep.bounds_seconds = since(t);
   sc.uts_triangles = T.size() - rep.stretched_triangles + rep.split_triangles;
   sc.longest_edge = rep.longest_edge;
   rep.seconds = std::chrono::duration<double>(Clock::now() - t_start).count();

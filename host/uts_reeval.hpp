@@ -35,7 +35,7 @@ struct ReevalReport {
   std::size_t split_triangles = 0;      // the triangles they became
   double longest_edge = 0.0;            // world, after the local splitting (<= L_max: eq. 1)
   double seconds = 0, deform_seconds = 0, vertex_seconds = 0, check_seconds = 0, split_seconds = 0,
-         quantise_seconds = 0, encode_seconds = 0, bounds_seconds = 0;
+         quantise_seconds = 0, encode_seconds = 0;  // encode: strips and chunk bounds
 };
 
 // The vertices refine_to_edge_length would make from `input` (same connectivity as when `trace`

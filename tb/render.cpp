@@ -506,8 +506,7 @@ nlohmann::json render_sequence(const RenderOptions& opt) {
                      {"host_seconds", rv.seconds},
                      {"stages", {{"deform", rv.deform_seconds}, {"vertices", rv.vertex_seconds},
                                  {"eq1_check", rv.check_seconds}, {"split", rv.split_seconds},
-                                 {"quantise", rv.quantise_seconds}, {"encode", rv.encode_seconds},
-                                 {"chunk_bounds", rv.bounds_seconds}}}};
+                                 {"quantise", rv.quantise_seconds}, {"encode", rv.encode_seconds}}}};
       if (j.contains("peer_speed")) {
         // Host + fast model against Embree's best dynamic path on the same triangles and rays.
         const nlohmann::json& ps = j["peer_speed"];
