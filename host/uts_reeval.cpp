@@ -100,19 +100,38 @@ std::size_t DynamicScene::record_bytes() const {
 }
 
 PreparedScene DynamicScene::frame(double phase, ReevalReport* report, unsigned threads) const {
-  if (!reevaluable_)
-    throw Error(base_.name + ": the near-equilateral UTS (--uts-method grid) is not re-evaluated; it is prepared anew");
   if (!std::isfinite(phase)) throw Error("deformation phase must be finite");
-  ReevalReport rep;
   const Clock::time_point t_start = Clock::now();
-  Clock::time_point t = t_start;
-  // 1. the input, moved
-  Mesh in;
-  in.positions = rec_.input.positions;
+  std::vector<glm::dvec3> moved = rec_.input.positions;
   Deformation d = opt_.deform;
   d.phase = phase;
-  deform_points(in.positions, rec_.wave_bounds, d);
-  rep.deform_seconds = since(t);
+  deform_points(moved, rec_.wave_bounds, d);
+  return evaluate(std::move(moved), &d, t_start, report, threads);
+}
+
+PreparedScene DynamicScene::frame_positions(std::vector<glm::dvec3> input, ReevalReport* report,
+                                            unsigned threads) const {
+  const Clock::time_point t_start = Clock::now();
+  if (input.size() != rec_.input.positions.size())
+    throw Error(base_.name + ": a frame's vertex positions must be one per input vertex (" +
+                std::to_string(rec_.input.positions.size()) + "), got " + std::to_string(input.size()));
+  for (const glm::dvec3& p : input)
+    if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
+      throw Error(base_.name + ": a frame's vertex position is not finite");
+  return evaluate(std::move(input), nullptr, t_start, report, threads);
+}
+
+PreparedScene DynamicScene::evaluate(std::vector<glm::dvec3> moved, const Deformation* wave,
+                                     std::chrono::steady_clock::time_point t_start, ReevalReport* report,
+                                     unsigned threads) const {
+  if (!reevaluable_)
+    throw Error(base_.name + ": the near-equilateral UTS (--uts-method grid) is not re-evaluated; it is prepared anew");
+  ReevalReport rep;
+  Clock::time_point t = Clock::now();
+  rep.deform_seconds = std::chrono::duration<double>(t - t_start).count();
+  // 1. the input, moved
+  Mesh in;
+  in.positions = std::move(moved);
   // 2. every UTS vertex from its parents
   Mesh m;
   if (rec_.generated) {
@@ -178,11 +197,13 @@ PreparedScene DynamicScene::frame(double phase, ReevalReport* report, unsigned t
   sc.uts = base_.uts;
   sc.build = base_.build;
   sc.area = base_.area;
-  if (rec_.generated) {  // as prepare_scene: the bounds of the finely sampled analytic surface
+  if (rec_.generated && wave) {  // as prepare_scene: the bounds of the finely sampled analytic surface
     Mesh probe;
     probe.positions = rec_.probe;
-    deform_points(probe.positions, rec_.wave_bounds, d);
+    deform_points(probe.positions, rec_.wave_bounds, *wave);
     sc.bounds = bounds(probe);
+  } else if (rec_.generated) {
+    sc.bounds = bounds(m);
   } else {
     sc.bounds = bounds(in);
   }

@@ -7,6 +7,7 @@
 // stretched past L_max are split (locally, counted), then quantised and encoded along the same
 // strips (host/encode.hpp encode_planned).
 #include <array>
+#include <chrono>
 #include <cstddef>
 #include <vector>
 
@@ -53,9 +54,17 @@ class DynamicScene {
   bool reevaluable() const { return reevaluable_; }
   // The surface at deformation phase `phase` (the amplitude of the options), re-evaluated.
   PreparedScene frame(double phase, ReevalReport* report = nullptr, unsigned threads = 0) const;
+  // The surface with its input vertices at `input` (placed, world; the same connectivity and
+  // vertex order as the prepared input, one position per vertex): a sequence of vertex positions
+  // over one connectivity. Throws ptp::Error on a wrong count or a non-finite position.
+  PreparedScene frame_positions(std::vector<glm::dvec3> input, ReevalReport* report = nullptr,
+                                unsigned threads = 0) const;
+  const std::vector<glm::dvec3>& input_positions() const { return rec_.input.positions; }
   std::size_t record_bytes() const;
 
  private:
+  PreparedScene evaluate(std::vector<glm::dvec3> moved, const Deformation* wave, std::chrono::steady_clock::time_point t0,
+                         ReevalReport* report, unsigned threads) const;
   SceneOptions opt_;
   DynamicRecord rec_;
   PreparedScene base_;

@@ -170,3 +170,28 @@ TEST_CASE("the generated scene re-evaluated is the fresh preparation's triangles
   REQUIRE(a.size() == 99400);
   CHECK(a == b);
 }
+
+TEST_CASE("a sequence of vertex positions over one connectivity: a rigid move re-evaluated", "[reeval]") {
+  const host::CameraSpec cam = small_camera();
+  const host::DynamicScene dyn(bunny_options(0.0), cam);  // no wave: the positions are given
+  const host::PreparedScene& base = dyn.prepared();
+  const double l_max = base.uts.l_max;
+  // Turned 30 degrees about y and moved: edge lengths are kept, so the UTS moves with it.
+  const double c = std::cos(M_PI / 6), s = std::sin(M_PI / 6);
+  const glm::dvec3 shift(0.3, -0.1, 0.2);
+  auto move = [&](const glm::dvec3& p) { return glm::dvec3(c * p.x + s * p.z, p.y, -s * p.x + c * p.z) + shift; };
+  std::vector<glm::dvec3> pos = dyn.input_positions();
+  for (auto& p : pos) p = move(p);
+  host::ReevalReport rep;
+  const host::PreparedScene moved = dyn.frame_positions(pos, &rep);
+  CHECK(rep.stretched_triangles <= 10);  // only rounding can tip an edge past L_max
+  CHECK(rep.longest_edge <= l_max);
+  host::Mesh expect = world_soup(base.stream);
+  for (auto& p : expect.positions) p = move(p);
+  const host::SurfaceDistance d = host::sampled_distance(world_soup(moved.stream), expect, 20000);
+  CHECK(d.max() <= 2.0 * std::sqrt(3.0) * base.uts.delta_l);  // both quantised, each within sqrt(3)/2 dl
+  pos.pop_back();
+  CHECK_THROWS_AS(dyn.frame_positions(pos), Error);
+  pos.push_back(glm::dvec3(std::nan(""), 0.0, 0.0));
+  CHECK_THROWS_AS(dyn.frame_positions(pos), Error);
+}
