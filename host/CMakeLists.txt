@@ -10,6 +10,7 @@ add_library(ptp_host STATIC
   scene.cpp
   uts_reeval.cpp
   cull.cpp
+  occlusion.cpp
   scene_json.cpp)
 target_include_directories(ptp_host PUBLIC ${PTP_INCLUDE_INTERFACE})
 target_link_libraries(ptp_host PUBLIC ptp_models glm::glm OpenMeshCore OpenSSL::Crypto nlohmann_json::nlohmann_json)

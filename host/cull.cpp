@@ -100,6 +100,7 @@ CulledStream cull_chunks(const EncodedStream& es, const Frame& fr, double near_w
       continue;
     }
     out.chunks.push_back(ch);
+    out.index.push_back(uint32_t(c));
     ++s.chunks_sent;
     s.triangles_sent += ch.triangles;
     s.strips_sent += ch.strips;

@@ -36,6 +36,7 @@ struct CullStats {
 // The chunks of a stream that a frame needs, in stream order.
 struct CulledStream {
   std::vector<dp::ChunkEntry> chunks;
+  std::vector<uint32_t> index;  // each sent chunk's position in the stream (its ChunkBounds)
   CullStats stats;
   dp::StreamView view(const EncodedStream& es) const {
     return {es.words.data(), es.stats.bits, es.fmt, chunks.data(), uint64_t(chunks.size())};

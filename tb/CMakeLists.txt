@@ -1,6 +1,7 @@
 add_library(ptp_tb STATIC
   image.cpp
   render.cpp
+  two_pass.cpp
   bench_core.cpp)
 target_include_directories(ptp_tb PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(ptp_tb PUBLIC ptp_host ptp_models ptp_cycle nlohmann_json::nlohmann_json PNG::PNG)

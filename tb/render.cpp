@@ -24,6 +24,7 @@
 #include "models/util/error.hpp"
 #include "tb/compare.hpp"
 #include "tb/image.hpp"
+#include "tb/two_pass.hpp"
 
 namespace ptp {
 
@@ -72,7 +73,7 @@ void check_output_dir(const std::string& path) {
 }
 }  // namespace
 
-RenderResult render(const RenderOptions& opt, const host::MultiScene* pre) {
+RenderResult render(const RenderOptions& opt, const host::MultiScene* pre, host::DepthPyramid* carry) {
   const auto t0 = std::chrono::steady_clock::now();
   if (opt.model != "fast" && opt.model != "tlm" && opt.model != "cycle")
     throw Error("unknown --model '" + opt.model + "' (choose fast, tlm or cycle)");
@@ -94,6 +95,8 @@ RenderResult render(const RenderOptions& opt, const host::MultiScene* pre) {
   if (!opt.vcd.empty() && opt.model != "cycle") throw Error("--vcd needs --model cycle");
   if (opt.threads < 0) throw Error("--threads must be >= 0 (0 = one per core)");
   validate_exact_options(opt);
+  if (!(opt.occlusion_readback_factor >= 0.0) || !std::isfinite(opt.occlusion_readback_factor))
+    throw Error("--occlusion-defer must be a non-negative number of read-backs");
   // Outputs are written at the end, each whole (write_file_atomic); an output whose directory
   // cannot take a file fails here, before any of them is written (docs/robustness.md).
   for (const std::string* out : {&opt.png, &opt.fb, &opt.json, &opt.dump_uts, &opt.vcd})
@@ -168,16 +171,28 @@ RenderResult render(const RenderOptions& opt, const host::MultiScene* pre) {
   rr.fb.reset(cam.width, cam.height, fr.S);
   rr.fb.t_shift = t_common;
   rr.fb.delta_l = ms.objects[0].levels[0].stream.xf.delta_l;
-  // The frame: the functional pipeline (fast, tlm) or the SystemC modules clock by clock (cycle).
+  // Occlusion culling (host/occlusion.hpp): pass 1 the chunks the previous frame's pyramid does
+  // not hide (a first frame: a cheap occluder set), pass 2 those pass 1's own depth does not hide.
+  host::OcclusionOptions occ_opt;
+  occ_opt.enabled = opt.cull && opt.occlusion;
+  occ_opt.readback_bytes = uint64_t(rr.fb.key.size()) * 8;
+  occ_opt.readback_factor = opt.occlusion_readback_factor;
+  std::vector<host::OcclusionDraw> occ_draws;
+  for (const Draw& d : draws) occ_draws.push_back({&d.lv->stream, &d.fr.regs, &d.culled});
+  host::TwoPassPlan plan(occ_draws, carry, occ_opt);
+  // The frame: the functional pipeline (fast, tlm) or the SystemC modules clock by clock (cycle),
+  // pass by pass (occlusion) and draw by draw (objects).
   fast::Result res;
-  cycle::Result cyc;
+  cycle::Result cyc;       // cycle: the first run's details, counters and cycles summed over all runs
   uint64_t pipeline_cycles = 0;
-  uint32_t passes = 1;
+  uint32_t passes = 1;     // frame-buffer bands (docs/hw.md)
+  uint64_t pass_cycles[2] = {0, 0};
+  dp::Counters pass_counters[2];
+  std::vector<bus::FrameTiming> cosim_runs;  // cycle: one co-simulated transfer per run
+  uint64_t cycle_runs = 0;
+  cycle::Options co;
   if (opt.model == "cycle") {
-    if (draws.size() != 1)
-      throw Error("--model cycle renders one object per run (a --scene of several: use --model fast or tlm)");
     bus::elaborate();  // both SystemC tops are built before the first sc_start
-    cycle::Options co;
     co.units = opt.units;
     co.lanes = opt.lanes;
     co.clock_mhz = opt.clock_mhz;
@@ -187,56 +202,137 @@ RenderResult render(const RenderOptions& opt, const host::MultiScene* pre) {
     co.vcd_modules = opt.vcd_modules;
     co.bus = &bus_spec;  // co-simulation: the bus model's FIFO feeds the decoders (docs/bus.md)
     co.bus_timing = to;
-    cyc = cycle::run(fr.regs, draws[0].culled.view(draws[0].lv->stream), rr.fb, co);
-    res.counters = cyc.counters;
-    res.seconds = cyc.wall_seconds;
-    res.threads = 1;
-    // co-simulated: the hardware's demand, as the bus model accounts it (tlm: the modelled cycles)
-    pipeline_cycles = cyc.cosim ? cyc.bus.pipeline_cycles : cyc.cycles_stream;
-    passes = cyc.passes;
   } else {
-    for (const Draw& d : draws) {  // every object into the one frame buffer (the min-key rule)
-      const fast::Result r = fast::run(d.fr.regs, d.culled.view(d.lv->stream), rr.fb, opt.threads);
-      res.counters.add(r.counters);
-      res.seconds += r.seconds;
-      res.threads = r.threads;
-    }
-    // The pipeline's cycle cost (tlm): one strip vertex per clock per processor (so a strip
-    // start costs two clocks more than a step), a split's children issued `lanes` per clock,
-    // plus the pipeline's fill. It leaves out the frame-buffer write conflicts of splits (see
-    // docs/benchmarks.md for the error against --model cycle).
-    const dp::Counters& k = res.counters;
-    const uint64_t lanes = uint64_t(std::max(1, opt.lanes));
-    const uint64_t child_cycles = (k.split_children + lanes - 1) / lanes;
-    constexpr uint64_t FILL = 7;  // measured on the cycle model: cycles - vertices at N_sub = 1
-    // the decoder block: about 1.7 clocks per chunk (descriptor, window fill; measured on the cycle
-    // model, docs/bus.md)
-    const uint64_t work = k.triangles_in + 2 * cs.strips_sent - k.triangles_split + child_cycles +
-                          (17 * cs.chunks_sent + 9) / 10;
-    pipeline_cycles = (work + uint64_t(opt.units) - 1) / uint64_t(opt.units) + FILL;
     // A frame larger than the on-chip frame-buffer RAM is rendered in bands of whole even rows,
     // the stream replayed for each (docs/hw.md): the same passes as the cycle model.
     const uint32_t ws = uint32_t(rr.fb.ws()), hs = uint32_t(rr.fb.hs());
     const uint32_t rows = std::min<uint32_t>(hs, (cycle::fb_capacity_samples() / ws) & ~1u);
     passes = rows ? (hs + rows - 1) / rows : 1;
-    pipeline_cycles *= passes;
   }
+  for (int pass = 1; pass <= 2; ++pass) {
+    if (pass == 2) {
+      if (!plan.needs_second_pass()) break;
+      plan.plan_second_pass(rr.fb);  // the mid-frame read-back's pyramid
+    }
+    dp::Counters& pc = pass_counters[pass - 1];
+    uint64_t strips = 0, chunks = 0;
+    for (std::size_t i = 0; i < draws.size(); ++i) {  // every object into the one frame buffer (the min-key rule)
+      const dp::StreamView v = plan.view(i, pass);
+      for (uint64_t k = 0; k < v.n_chunks; ++k) strips += v.chunks[k].strips;
+      chunks += v.n_chunks;
+      if (v.n_chunks == 0) continue;
+      if (opt.model == "cycle") {
+        // Each draw of each pass is one hardware frame with its own registers and stream; the
+        // host merges its read-back into the frame by the frame buffer's min-key rule.
+        if (cycle_runs > 0) co.vcd.clear();  // the VCD holds the first run
+        FrameBuffer part;
+        part.reset(cam.width, cam.height, fr.S);
+        const cycle::Result r = cycle::run(draws[i].fr.regs, v, part, co);
+        merge_min(rr.fb, part);
+        if (cycle_runs++ == 0) cyc = r;
+        else {
+          cyc.cycles += r.cycles;
+          cyc.cycles_stream += r.cycles_stream;
+          cyc.cycles_readback += r.cycles_readback;
+          cyc.port_bytes += r.port_bytes;
+          cyc.port_empty_cycles += r.port_empty_cycles;
+          cyc.port_stall_cycles += r.port_stall_cycles;
+          cyc.wall_seconds += r.wall_seconds;
+          for (std::size_t s = 0; s < cyc.stages.size() && s < r.stages.size(); ++s) {
+            cyc.stages[s].in += r.stages[s].in;
+            cyc.stages[s].out += r.stages[s].out;
+            cyc.stages[s].stall += r.stages[s].stall;
+            cyc.stages[s].idle += r.stages[s].idle;
+            cyc.stages[s].cycles += r.stages[s].cycles;
+            cyc.stages[s].utilisation = cyc.stages[s].cycles ? double(cyc.stages[s].cycles - std::min(cyc.stages[s].cycles, cyc.stages[s].idle)) / double(cyc.stages[s].cycles) : 0.0;
+          }
+        }
+        pc.add(r.counters);
+        res.seconds += r.wall_seconds;
+        res.threads = 1;
+        passes = r.passes;
+        // co-simulated: the hardware's demand, as the bus model accounts it
+        pass_cycles[pass - 1] += r.cosim ? r.bus.pipeline_cycles : r.cycles_stream;
+        if (r.cosim) cosim_runs.push_back(r.bus);
+      } else {
+        const fast::Result r = fast::run(draws[i].fr.regs, v, rr.fb, opt.threads);
+        pc.add(r.counters);
+        res.seconds += r.seconds;
+        res.threads = r.threads;
+      }
+    }
+    res.counters.add(pc);
+    if (opt.model != "cycle") {
+      // The pipeline's cycle cost (tlm): one strip vertex per clock per processor (so a strip
+      // start costs two clocks more than a step), a split's children issued `lanes` per clock,
+      // plus the pipeline's fill. It leaves out the frame-buffer write conflicts of splits (see
+      // docs/benchmarks.md for the error against --model cycle).
+      const uint64_t lanes = uint64_t(std::max(1, opt.lanes));
+      const uint64_t child_cycles = (pc.split_children + lanes - 1) / lanes;
+      constexpr uint64_t FILL = 7;  // measured on the cycle model: cycles - vertices at N_sub = 1
+      // the decoder block: about 1.7 clocks per chunk (descriptor, window fill; measured on the
+      // cycle model, docs/bus.md)
+      const uint64_t work = pc.triangles_in + 2 * strips - pc.triangles_split + child_cycles + (17 * chunks + 9) / 10;
+      pass_cycles[pass - 1] = ((work + uint64_t(opt.units) - 1) / uint64_t(opt.units) + FILL) * passes;
+    }
+    pipeline_cycles += pass_cycles[pass - 1];
+  }
+  if (opt.model == "cycle" && cycle_runs == 0) {  // nothing to draw: one empty hardware frame
+    cyc = cycle::run(fr.regs, plan.view(0, 1), rr.fb, co);
+    if (cyc.cosim) cosim_runs.push_back(cyc.bus);
+    passes = cyc.passes;
+    pipeline_cycles = cyc.cosim ? cyc.bus.pipeline_cycles : cyc.cycles_stream;
+    cycle_runs = 1;
+  }
+  if (opt.model == "cycle") {
+    cyc.counters = res.counters;
+    cyc.cosim = !cosim_runs.empty();
+  }
+  // What occlusion culling kept off the bus leaves the cull statistics' "sent".
+  const host::OcclusionStats& os = plan.stats();
+  cs.chunks_sent -= os.chunks_occluded;
+  cs.triangles_sent -= os.triangles_occluded;
+  cs.bits_sent -= os.bits_occluded;
+  cs.strips_sent = os.strips_pass1 + os.strips_pass2;
   const dp::Counters& c = res.counters;
   bus::FrameTiming ft;
+  const uint64_t fb_bytes = uint64_t(rr.fb.key.size()) * 8;
+  const double host_model_s = host::modelled_host_seconds(os, rr.fb.key.size(), opt.model == "cycle" ? cycle_runs : 0);
   if (timed) {
     // The bus carries the encoded stream down and the frame buffer up; the processor consumes
-    // at its measured (cycle) or modelled (tlm) rate.
-    to.bits_per_triangle = cs.triangles_sent ? double(cs.bits_sent) / double(cs.triangles_sent) : 0.0;
-    to.triangles_per_clock = pipeline_cycles ? double(c.triangles_in) / double(pipeline_cycles) / opt.units : 0.0;
-    // the chunks sent as the processor's input packets (docs/hw.md), once per frame-buffer pass
-    uint64_t port_bytes = 0;
-    for (const Draw& d : draws) port_bytes += cycle::port_bytes(d.culled.view(d.lv->stream));
-    const uint64_t stream_bytes = port_bytes * passes;
-    // the pipeline consumes the packets: their bytes per triangle, not the raw stream's
-    if (cs.triangles_sent) to.bits_per_triangle = 8.0 * double(port_bytes) / double(cs.triangles_sent);
-    const uint64_t fb_bytes = uint64_t(rr.fb.key.size()) * 8;
-    if (cyc.cosim) ft = cyc.bus;  // the bus and the modules ran as one simulation
-    else ft = bus::simulate_frame(bus_spec, stream_bytes, fb_bytes, to);
+    // at its measured (cycle) or modelled (tlm) rate. Each occlusion pass is one such transfer
+    // (cycle: each run); pass 2 waits for pass 1's read-back and the host's pyramid and tests.
+    auto transfer = [&](int pass, double budget_ms) {
+      uint64_t port_bytes = 0;  // the chunks sent as the processor's input packets (docs/hw.md), once per band
+      for (std::size_t i = 0; i < draws.size(); ++i) port_bytes += cycle::port_bytes(plan.view(i, pass));
+      bus::TimingOptions t = to;
+      t.frame_budget_ms = budget_ms;
+      const dp::Counters& k = pass_counters[pass - 1];
+      t.triangles_per_clock =
+          pass_cycles[pass - 1] ? double(k.triangles_in) / double(pass_cycles[pass - 1]) / opt.units : 0.0;
+      // the pipeline consumes the packets: their bytes per triangle, not the raw stream's
+      t.bits_per_triangle = k.triangles_in ? 8.0 * double(port_bytes) / double(k.triangles_in) : 0.0;
+      return bus::simulate_frame(bus_spec, std::max<uint64_t>(1, port_bytes * passes), fb_bytes, t);
+    };
+    if (cosim_runs.size() == 1 && host_model_s == 0.0) {
+      ft = cosim_runs[0];  // the bus and the modules ran as one simulation
+    } else if (!cosim_runs.empty()) {  // ... run by run
+      ft = cosim_runs[0];
+      for (std::size_t k = 1; k < cosim_runs.size(); ++k) ft = chain_frames(ft, &cosim_runs[k], 0.0, opt.frame_ms);
+      ft = chain_frames(ft, nullptr, host_model_s, opt.frame_ms);
+    } else if (!os.second_pass) {
+      ft = transfer(1, opt.frame_ms);
+      if (host_model_s > 0) ft = chain_frames(ft, nullptr, host_model_s, opt.frame_ms);
+    } else {
+      const bus::FrameTiming a = transfer(1, opt.frame_ms);
+      const double left_ms = opt.frame_ms - 1e3 * (a.frame_seconds + host_model_s);
+      const bus::FrameTiming b = transfer(2, std::max(left_ms, 1e-6));
+      ft = chain_frames(a, &b, host_model_s, opt.frame_ms);
+    }
+  }
+  if (carry) {  // the next frame's pyramid, from this frame's read-back
+    if (occ_opt.enabled) *carry = host::build_pyramid(rr.fb);
+    else *carry = host::DepthPyramid{};
   }
 
   nlohmann::json j;
@@ -268,7 +364,8 @@ RenderResult render(const RenderOptions& opt, const host::MultiScene* pre) {
   j["triangles_culled"] = {{"near", c.culled_near},
                            {"degenerate", c.culled_degenerate},
                            {"frustum", cs.triangles_frustum},
-                           {"backface", cs.triangles_backface}};
+                           {"backface", cs.triangles_backface},
+                           {"occlusion", os.triangles_occluded}};
   j["cull"] = {{"frustum", cull_opt.frustum},
                {"backface", cull_opt.backface},
                {"backface_applied", cs.backface_applied},
@@ -277,12 +374,30 @@ RenderResult render(const RenderOptions& opt, const host::MultiScene* pre) {
                {"chunks_sent", cs.chunks_sent},
                {"chunks_frustum", cs.chunks_frustum},
                {"chunks_backface", cs.chunks_backface},
+               {"chunks_occlusion", os.chunks_occluded},
                {"triangles_stream", cs.triangles},
                {"triangles_sent", cs.triangles_sent},
                {"sent_fraction", cs.triangles ? double(cs.triangles_sent) / double(cs.triangles) : 0.0},
                {"stream_bytes", cs.bytes()},
                {"stream_bytes_sent", cs.bytes_sent()}};
   j["bus_bytes_saved"] = (cs.bytes() - cs.bytes_sent()) * passes;
+  j["occlusion"] = {{"enabled", os.enabled},
+                    {"pass1_from", !os.enabled ? "-" : (os.previous ? "previous frame" : "occluder pass (first frame)")},
+                    {"second_pass", os.second_pass},
+                    {"second_pass_declined", os.second_pass_declined},
+                    {"chunks_pass1", os.chunks_pass1},
+                    {"chunks_pass2", os.chunks_pass2},
+                    {"chunks_occluded", os.chunks_occluded},
+                    {"triangles_pass1", os.triangles_pass1},
+                    {"triangles_pass2", os.triangles_pass2},
+                    {"triangles_occluded", os.triangles_occluded},
+                    {"bytes_saved", (os.bits_occluded + 7) / 8 * passes},
+                    {"readbacks", os.second_pass ? 2 : 1},
+                    {"readback_bytes_extra", os.second_pass ? fb_bytes : 0},
+                    {"pyramid_cells", os.pyramid_cells},
+                    {"chunk_tests", os.chunk_tests},
+                    {"host_seconds_measured", os.host_seconds},
+                    {"host_seconds_modelled", host_model_s}};
   j["levels"] = opt.levels;
   {
     nlohmann::json objs = nlohmann::json::array();
@@ -349,6 +464,7 @@ RenderResult render(const RenderOptions& opt, const host::MultiScene* pre) {
                   {"cycles_readback", cyc.cycles_readback},
                   {"cycles_per_triangle", cyc.cycles_per_triangle()},
                   {"passes", cyc.passes},
+                  {"runs", cycle_runs},
                   {"fb_ram_bits", cyc.fb_ram_bits},
                   {"lanes", cyc.lanes},
                   {"stages", stages},
@@ -445,6 +561,7 @@ nlohmann::json render_sequence(const RenderOptions& opt) {
   double model_s = 0, prep_s = dynamic ? 0.0 : fixed.prep_seconds, frame_s = 0, reeval_s = 0;
   std::size_t reeval_frames = 0, stretched = 0, split = 0;
   uint64_t sent = 0, stream = 0, bytes_sent = 0;
+  host::DepthPyramid carry;  // occlusion: the previous frame's read-back
   for (int f = 0; f < opt.frames; ++f) {
     const auto tf = std::chrono::steady_clock::now();
     RenderOptions o = opt;
@@ -483,7 +600,7 @@ nlohmann::json render_sequence(const RenderOptions& opt) {
       moving = prepare_for(o, o.cam);
       prep_s += moving.prep_seconds;
     }
-    const RenderResult r = render(o, dynamic ? &moving : &fixed);
+    const RenderResult r = render(o, dynamic ? &moving : &fixed, &carry);
     const nlohmann::json& j = r.summary;
     nlohmann::json e = {{"frame", f},
                         {"eye", j["camera"]["world"]["eye"]},
@@ -491,6 +608,7 @@ nlohmann::json render_sequence(const RenderOptions& opt) {
                         {"triangles_stream", j["cull"]["triangles_stream"]},
                         {"triangles_in", j["triangles_in"]},
                         {"sent_fraction", j["cull"]["sent_fraction"]},
+                        {"occlusion", j["occlusion"]},
                         {"samples_written", j["samples_written"]},
                         {"prep_seconds", dynamic ? moving.prep_seconds : 0.0},
                         {"model_seconds", j["model_seconds"]},

@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "host/camera.hpp"
+#include "host/occlusion.hpp"
 #include "host/scene.hpp"
 #include "host/scene_json.hpp"
 #include "models/fb/framebuffer.hpp"
@@ -47,6 +48,8 @@ struct RenderOptions {
   std::vector<host::CameraKey> camera_path;  // per-frame eye and look-at (empty: the fixed camera)
   bool cull = true;             // skip chunks the frame cannot use (--no-cull: off)
   bool cull_backface = true;    // ... including back-facing chunks of closed surfaces (--no-backface)
+  bool occlusion = true;        // ... and chunks hidden behind the frame's depth, two passes (--no-occlusion)
+  double occlusion_readback_factor = 4.0;  // defer to a second pass only this many read-backs' bytes (0: always)
   bool quiet = false;
   // The exact Embree reference (tb/compare.hpp, docs/accuracy.md)
   std::string reference;        // exact-uts | classic | truth: --png/--fb write Embree's frame
@@ -64,7 +67,10 @@ struct RenderResult {
 // Validates the options (throws ptp::Error naming the problem), renders, writes the requested
 // files (each atomically) and returns the frame buffer and summary.
 // pre: an already prepared scene to render (frames of a static scene); nullptr: prepare it.
-RenderResult render(const RenderOptions& opt, const host::MultiScene* pre = nullptr);
+// carry: occlusion culling across frames (host/occlusion.hpp): the previous frame's pyramid on
+// entry (empty: a first frame or a cut), this frame's on return; nullptr: a single frame.
+RenderResult render(const RenderOptions& opt, const host::MultiScene* pre = nullptr,
+                    host::DepthPyramid* carry = nullptr);
 
 // The scene the options describe (--uts, --scene objects, --mesh or the default), every level.
 host::MultiScene prepare_for(const RenderOptions& opt, const host::CameraSpec& cam);

@@ -209,9 +209,9 @@ TEST_CASE("render: frustum culling keeps fb_sha256; the summary accounts for eve
   CHECK(j["fb_sha256"] == all.summary["fb_sha256"]);
   CHECK(all.summary["cull"]["chunks_sent"] == all.summary["cull"]["chunks"]);
   const uint64_t stream = j["cull"]["triangles_stream"], sent = j["cull"]["triangles_sent"];
-  const uint64_t fr_culled = j["triangles_culled"]["frustum"];
+  const uint64_t fr_culled = j["triangles_culled"]["frustum"], occ_culled = j["triangles_culled"]["occlusion"];
   CHECK(fr_culled > 0);
-  CHECK(sent + fr_culled == stream);
+  CHECK(sent + fr_culled + occ_culled == stream);
   CHECK(j["triangles_in"].get<uint64_t>() == sent);
   CHECK(all.summary["triangles_in"].get<uint64_t>() == stream);
   CHECK(j["bus_bytes_saved"].get<uint64_t>() > 0);

@@ -56,7 +56,8 @@ TEST_CASE("render the default scene: picture, frame buffer, summary", "[render]"
   CHECK(in > 100000);
   // the stream's triangles are either sent (and enter the processor) or culled before the bus
   CHECK(in == j["cull"]["triangles_sent"].get<uint64_t>());
-  CHECK(in + j["triangles_culled"]["frustum"].get<uint64_t>() + j["triangles_culled"]["backface"].get<uint64_t>() ==
+  CHECK(in + j["triangles_culled"]["frustum"].get<uint64_t>() + j["triangles_culled"]["backface"].get<uint64_t>() +
+            j["triangles_culled"]["occlusion"].get<uint64_t>() ==
         j["uts"]["triangles"].get<uint64_t>());
   CHECK(j["triangles_culled"]["backface"].get<uint64_t>() > 0);  // the knot is closed
   CHECK(j["uts"]["stream"]["bits_per_triangle"].get<double>() > 0);
