@@ -139,11 +139,22 @@ bool chunk_behind(const ChunkFootprint& f, int t_shift, const DepthPyramid& p) {
   return chunk_t_lower(f, t_shift) > p.max_t(f.c0, f.r0, f.c1, f.r1);
 }
 
+const ChunkFootprint& TwoPassPlan::footprint(std::size_t i, uint32_t p) {
+  if (!have_[i][p]) {
+    fp_[i][p] = chunk_footprint(draws_[i].es->bounds[draws_[i].culled->index[p]], *draws_[i].regs);
+    have_[i][p] = 1;
+    ++stats_.footprints;
+  }
+  return fp_[i][p];
+}
+
 TwoPassPlan::TwoPassPlan(std::vector<OcclusionDraw> draws, const DepthPyramid* previous, const OcclusionOptions& opt)
     : draws_(std::move(draws)) {
   const auto t0 = std::chrono::steady_clock::now();
   const std::size_t n = draws_.size();
   fp_.resize(n);
+  have_.resize(n);
+  gfp_.resize(n);
   deferred_.resize(n);
   pass1_.resize(n);
   pass2_.resize(n);
@@ -154,13 +165,27 @@ TwoPassPlan::TwoPassPlan(std::vector<OcclusionDraw> draws, const DepthPyramid* p
   for (std::size_t i = 0; i < n; ++i) {
     const OcclusionDraw& d = draws_[i];
     if (d.culled->index.size() != d.culled->chunks.size()) throw Error("internal: culled stream without chunk indices");
-    where[i].assign(d.culled->chunks.size(), PASS1);
+    const uint32_t m = uint32_t(d.culled->chunks.size());
+    where[i].assign(m, PASS1);
     if (!opt.enabled) continue;
-    fp_[i].reserve(d.culled->chunks.size());
-    for (uint32_t idx : d.culled->index) fp_[i].push_back(chunk_footprint(d.es->bounds[idx], *d.regs));
-    stats_.footprints += fp_[i].size();
-    for (uint32_t p = 0; p < fp_[i].size(); ++p)
-      if (!fp_[i][p].on_screen) where[i][p] = NOWHERE;
+    fp_[i].resize(m);
+    have_[i].assign(m, 0);
+    // Groups of GROUP consecutive chunks (the encoder grows chunks next to each other, so a group
+    // is a compact piece of surface): the union of their boxes. A group's least t is at most each
+    // member's and its rectangle holds each member's, so a group behind the pyramid has every
+    // member behind it; only the members of the other groups are tested one by one.
+    for (uint32_t g = 0; g * GROUP < m; ++g) {
+      ChunkBounds u = d.es->bounds[d.culled->index[g * GROUP]];
+      for (uint32_t p = g * GROUP + 1; p < std::min(m, (g + 1) * GROUP); ++p) {
+        const ChunkBounds& b = d.es->bounds[d.culled->index[p]];
+        for (int q = 0; q < 3; ++q) {
+          u.lo[q] = std::min(u.lo[q], b.lo[q]);
+          u.hi[q] = std::max(u.hi[q], b.hi[q]);
+        }
+      }
+      gfp_[i].push_back(chunk_footprint(u, *d.regs));
+      ++stats_.footprints;
+    }
   }
   auto bits_of = [&](std::size_t i, uint32_t p) { return draws_[i].es->bounds[draws_[i].culled->index[p]].bits; };
   if (opt.enabled) {
@@ -174,35 +199,48 @@ TwoPassPlan::TwoPassPlan(std::vector<OcclusionDraw> draws, const DepthPyramid* p
       for (const OcclusionDraw& d : draws_) shift0 = std::max(shift0, d.regs->t_shift);
       for (std::size_t i = 0; i < n; ++i) {
         const int sh = draws_[i].regs->t_shift + (previous->t_shift - shift0);
-        for (uint32_t p = 0; p < fp_[i].size(); ++p) {
-          if (where[i][p] == NOWHERE) continue;
+        const uint32_t m = uint32_t(where[i].size());
+        for (uint32_t g = 0; g < gfp_[i].size(); ++g) {
+          const uint32_t p0 = g * GROUP, p1 = std::min(m, p0 + GROUP);
           ++stats_.chunk_tests;
-          if (chunk_behind(fp_[i][p], sh, *previous)) where[i][p] = DEFER;
+          if (chunk_behind(gfp_[i][g], sh, *previous)) {
+            for (uint32_t p = p0; p < p1; ++p) where[i][p] = DEFER;
+            continue;
+          }
+          for (uint32_t p = p0; p < p1; ++p) {
+            const ChunkFootprint& f = footprint(i, p);
+            if (!f.on_screen) {
+              where[i][p] = NOWHERE;
+              continue;
+            }
+            ++stats_.chunk_tests;
+            if (chunk_behind(f, sh, *previous)) where[i][p] = DEFER;
+          }
         }
       }
     } else {
-      // First frame or cut: the nearest chunks (least |r|^2 over the box) up to first_pass_share
-      // of the triangles. (Sibenik from outside sends 44 % in all at a share of 0.2, 55 % at 0.1;
-      // ordering by footprint per triangle or by footprint: 49-53 % at 0.2.)
+      // First frame or cut: the nearest groups of chunks (least |r|^2 over the box) up to
+      // first_pass_share of the triangles.
       std::vector<std::pair<unsigned __int128, std::pair<std::size_t, uint32_t>>> order;
       uint64_t total = 0;
-      for (std::size_t i = 0; i < n; ++i)
-        for (uint32_t p = 0; p < fp_[i].size(); ++p) {
-          total += draws_[i].culled->chunks[p].triangles;
-          if (where[i][p] == NOWHERE) continue;
-          order.push_back({fp_[i][p].min_r2, {i, p}});
-          where[i][p] = DEFER;
-        }
+      for (std::size_t i = 0; i < n; ++i) {
+        for (const dp::ChunkEntry& ch : draws_[i].culled->chunks) total += ch.triangles;
+        for (uint32_t g = 0; g < gfp_[i].size(); ++g)
+          if (gfp_[i][g].on_screen) order.push_back({gfp_[i][g].min_r2, {i, g}});
+        for (char& w : where[i]) w = DEFER;
+      }
       std::sort(order.begin(), order.end());
       const double budget = opt.first_pass_share * double(total);
       uint64_t acc = 0;
       for (const auto& e : order) {
         const std::size_t i = e.second.first;
-        const uint32_t p = e.second.second;
-        const uint64_t tri = draws_[i].culled->chunks[p].triangles;
+        const uint32_t g = e.second.second, m = uint32_t(where[i].size());
+        uint64_t tri = 0;
+        for (uint32_t p = g * GROUP; p < std::min(m, (g + 1) * GROUP); ++p) tri += draws_[i].culled->chunks[p].triangles;
         if (acc > 0 && double(acc + tri) > budget) break;
         acc += tri;
-        where[i][p] = PASS1;
+        for (uint32_t p = g * GROUP; p < std::min(m, (g + 1) * GROUP); ++p)
+          where[i][p] = footprint(i, p).on_screen ? PASS1 : NOWHERE;
       }
     }
     // A second pass costs a read-back of the frame buffer and a wait for it: defer only when the
@@ -248,20 +286,34 @@ void TwoPassPlan::plan_second_pass(const FrameBuffer& after_pass1) {
   stats_.second_pass = true;
   for (std::size_t i = 0; i < draws_.size(); ++i) {
     const OcclusionDraw& d = draws_[i];
-    for (uint32_t p : deferred_[i]) {
-      const dp::ChunkEntry& ch = d.culled->chunks[p];
-      const uint64_t bits = d.es->bounds[d.culled->index[p]].bits;
+    const std::vector<uint32_t>& def = deferred_[i];
+    for (std::size_t k = 0; k < def.size();) {
+      // the deferred members of one group (deferred_ is in stream order)
+      const uint32_t g = def[k] / GROUP;
+      std::size_t e = k;
+      while (e < def.size() && def[e] / GROUP == g) ++e;
       ++stats_.chunk_tests;
-      if (chunk_behind(fp_[i][p], d.regs->t_shift, pyr)) {
-        ++stats_.chunks_occluded;
-        stats_.triangles_occluded += ch.triangles;
-        stats_.bits_occluded += bits;
-      } else {
-        pass2_[i].push_back(ch);
-        ++stats_.chunks_pass2;
-        stats_.triangles_pass2 += ch.triangles;
-        stats_.strips_pass2 += ch.strips;
-        stats_.bits_pass2 += bits;
+      const bool group_behind = chunk_behind(gfp_[i][g], d.regs->t_shift, pyr);
+      for (; k < e; ++k) {
+        const uint32_t p = def[k];
+        const dp::ChunkEntry& ch = d.culled->chunks[p];
+        const uint64_t bits = d.es->bounds[d.culled->index[p]].bits;
+        bool behind = group_behind;
+        if (!behind) {
+          ++stats_.chunk_tests;
+          behind = chunk_behind(footprint(i, p), d.regs->t_shift, pyr);
+        }
+        if (behind) {
+          ++stats_.chunks_occluded;
+          stats_.triangles_occluded += ch.triangles;
+          stats_.bits_occluded += bits;
+        } else {
+          pass2_[i].push_back(ch);
+          ++stats_.chunks_pass2;
+          stats_.triangles_pass2 += ch.triangles;
+          stats_.strips_pass2 += ch.strips;
+          stats_.bits_pass2 += bits;
+        }
       }
     }
   }
@@ -270,7 +322,9 @@ void TwoPassPlan::plan_second_pass(const FrameBuffer& after_pass1) {
 
 double modelled_host_seconds(const OcclusionStats& s, uint64_t samples, uint64_t merges) {
   if (!s.enabled) return 0.0;
-  constexpr double NS_FOOTPRINT = 60.0, NS_TEST = 15.0, NS_CELL = 1.0, NS_MERGE = 1.0;
+  // One core of this machine (perf, sibenik from outside at 1024x768: about 50 ms of CPU a frame
+  // for 21k groups, ~0.1 M footprints and tests and three 1 M-cell pyramids).
+  constexpr double NS_FOOTPRINT = 200.0, NS_TEST = 100.0, NS_CELL = 4.0, NS_MERGE = 1.0;
   const double cells = double(s.pyramid_cells) + 4.0 / 3.0 * double(samples);  // + the next frame's
   return 1e-9 * (NS_FOOTPRINT * double(s.footprints) + NS_TEST * double(s.chunk_tests) + NS_CELL * cells +
                  NS_MERGE * double(samples) * double(merges > 0 ? merges - 1 : 0));

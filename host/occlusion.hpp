@@ -2,8 +2,8 @@
 // Occlusion culling of chunks on the host, before the bus (issue 16; docs/stream.md "Occlusion
 // culling"). Two passes per frame, as Nanite-style renderers do:
 //   pass 1 sends the chunks that the previous frame's read-back (a max-t pyramid) does not show
-//          to be hidden; on a first frame or a cut, a cheap occluder set (the nearest chunks, up
-//          to a share of the triangles);
+//          to be hidden; on a first frame or a cut, a cheap occluder set (the nearest groups of
+//          chunks, up to a share of the triangles);
 //   pass 2 sends the chunks skipped in pass 1 that the pyramid of pass 1's own result does not
 //          show to be hidden.
 // A chunk skipped by both is entirely behind depth already in the frame buffer: every t it could
@@ -54,7 +54,7 @@ bool chunk_behind(const ChunkFootprint& f, int t_shift, const DepthPyramid& p);
 
 struct OcclusionOptions {
   bool enabled = true;
-  // First frame or cut: pass 1 takes the nearest chunks up to this share of the triangles.
+  // First frame or cut: pass 1 takes the nearest groups of chunks up to this share of the triangles.
   double first_pass_share = 0.2;
   // A second pass waits for a read-back of readback_bytes (the frame buffer): chunks are deferred
   // to it only when their bytes are at least readback_factor times that (else all go in pass 1).
@@ -109,8 +109,12 @@ class TwoPassPlan {
   dp::StreamView view(std::size_t i, int pass) const;
 
  private:
+  static constexpr uint32_t GROUP = 32;              // chunks per group (one test for all when hidden)
+  const ChunkFootprint& footprint(std::size_t i, uint32_t p);  // computed on first use
   std::vector<OcclusionDraw> draws_;
-  std::vector<std::vector<ChunkFootprint>> fp_;       // per culled chunk
+  std::vector<std::vector<ChunkFootprint>> fp_;       // per culled chunk, where have_
+  std::vector<std::vector<char>> have_;
+  std::vector<std::vector<ChunkFootprint>> gfp_;      // per group of GROUP consecutive culled chunks
   std::vector<std::vector<uint32_t>> deferred_;       // positions in culled->chunks
   std::vector<std::vector<dp::ChunkEntry>> pass1_, pass2_;
   OcclusionStats stats_;

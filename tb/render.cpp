@@ -396,6 +396,7 @@ RenderResult render(const RenderOptions& opt, const host::MultiScene* pre, host:
                     {"readback_bytes_extra", os.second_pass ? fb_bytes : 0},
                     {"pyramid_cells", os.pyramid_cells},
                     {"chunk_tests", os.chunk_tests},
+                    {"footprints", os.footprints},
                     {"host_seconds_measured", os.host_seconds},
                     {"host_seconds_modelled", host_model_s}};
   j["levels"] = opt.levels;

@@ -3,6 +3,8 @@
 // bit for bit, whatever pass 1 was given.
 #include <catch2/catch.hpp>
 
+#include <cstdio>
+#include <fstream>
 #include <random>
 
 #include "host/occlusion.hpp"
@@ -219,4 +221,52 @@ TEST_CASE("two passes: a second pass is declined when its chunks weigh less than
   CHECK(oc["triangles_pass2"] == 0);
   CHECK(r.summary["fb_sha256"] == forced.summary["fb_sha256"]);
   CHECK(oc["readbacks"] == 1);
+}
+
+#ifndef PTP_BIN
+#define PTP_BIN "ptp"
+#endif
+
+TEST_CASE("tlm: a two-pass frame pays its stream, both read-backs and the host's work, in sequence", "[occlusion][tlm]") {
+  // A bus-bound frame on a 100 MB/s bus: the frame takes the bytes over the wires in turn (pass 1's
+  // stream, the mid-frame read-back, the host, pass 2's stream, the final read-back).
+  const std::string bus = "occlusion_slow_bus.json";
+  {
+    std::ofstream f(bus);
+    f << R"({"name": "slow", "width_bits": 8, "transfer_rate_mts": 100})";
+  }
+  auto run = [&](const std::string& extra, const std::string& tag) {
+    const std::string out = "occlusion_tlm_" + tag + ".json";
+    std::remove(out.c_str());
+    const test::Run r = test::run(std::string("'") + PTP_BIN + "' render --width 160 --height 120 --model tlm --bus " +
+                                  bus + " --png '' " + extra + " --json " + out);
+    INFO(r.out.substr(0, 2000));
+    REQUIRE(r.rc == 0);
+    std::ifstream in(out);
+    REQUIRE(in);
+    return nlohmann::json::parse(in);
+  };
+  const nlohmann::json two = run("--occlusion-defer 0", "two"), one = run("--no-occlusion", "one");
+  CHECK(two["fb_sha256"] == one["fb_sha256"]);
+  const nlohmann::json& oc = two["occlusion"];
+  REQUIRE(oc["second_pass"] == true);
+  const uint64_t fb_bytes = 160 * 120 * 8;
+  CHECK(oc["readbacks"] == 2);
+  CHECK(oc["readback_bytes_extra"] == fb_bytes);
+  const nlohmann::json &d2 = two["bus_detail"], &d1 = one["bus_detail"];
+  CHECK(d2["fb_payload_received"] == 2 * fb_bytes);
+  CHECK(d1["fb_payload_received"] == fb_bytes);
+  CHECK(two["bound_by"] == "bus");
+  const double host = oc["host_seconds_modelled"];
+  CHECK(host > 0.0);
+  for (const nlohmann::json* j : {&two, &one}) {
+    const nlohmann::json& d = (*j)["bus_detail"];
+    const double wires = double(d["down_sent_bytes"].get<uint64_t>() + d["up_sent_bytes"].get<uint64_t>()) / 100e6;
+    const double h = (*j)["occlusion"]["host_seconds_modelled"];
+    INFO(d.dump());
+    CHECK((*j)["frame_seconds"].get<double>() == Approx(wires + h).epsilon(0.03));
+  }
+  // what occlusion saved on the stream against the read-back it added
+  CHECK(d2["down_sent_bytes"].get<uint64_t>() <= d1["down_sent_bytes"].get<uint64_t>());
+  std::remove(bus.c_str());
 }
