@@ -18,8 +18,8 @@ def ms(x):
 
 
 print("| scene | view | frame | stream triangles | sent, `--no-occlusion` | sent, occlusion | of stream | pass 1 / pass 2 / occluded chunks "
-      "| bytes saved by occlusion | AGP 8x ms off → on (bound) | PCIe x16 ms off → on (bound) |")
-print("|---|---|---|---|---|---|---|---|---|---|---|")
+      "| bytes saved by occlusion | AGP 8x ms off → on (bound) | PCIe x16 ms off → on (bound) | same fb_sha256 |")
+print("|---|---|---|---|---|---|---|---|---|---|---|---|")
 for key, scene, view in VIEWS:
     on = {b: load(f"{key}_{b}_on.json") for b in ("agp8x", "pcie16")}
     off = {b: load(f"{key}_{b}_off.json") for b in ("agp8x", "pcie16")}
@@ -39,7 +39,7 @@ for key, scene, view in VIEWS:
                 t.append("—")
         print(f"| {scene} | {view} | {label} | {stream:,} | {o_off['triangles_in']:,} | {e['triangles_in']:,} | "
               f"{100 * e['triangles_in'] / stream:.1f} % | {o['chunks_pass1']:,} / {o['chunks_pass2']:,} / {o['chunks_occluded']:,} | "
-              f"{o['bytes_saved']:,} | {t[0]} | {t[1]} |")
+              f"{o['bytes_saved']:,} | {t[0]} | {t[1]} | {'yes' if e['fb_sha256'] == o_off['fb_sha256'] else 'NO'} |")
 # the camera path
 on = {b: load(f"path_{b}_on.json") for b in ("agp8x", "pcie16")}
 off = {b: load(f"path_{b}_off.json") for b in ("agp8x", "pcie16")}
