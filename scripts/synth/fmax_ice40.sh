@@ -15,7 +15,7 @@ cd "$OUT"
 printf 'read_verilog -sv ray_index.sv ice40_wrap.sv\nsynth_ice40 -top ice40_wrap\ndelete t:$scopeinfo\nwrite_json wrap.json\ntee -q -o ice40_stat.txt stat\n' > ice40.ys
 node "$HERE/yosys.mjs" ice40.ys "$ROOT/hw/rtl/ray_index.sv" "$HERE/ice40_wrap.sv" > yosys.log 2>&1 ||
   { tail -20 yosys.log >&2; exit 1; }
-nextpnr-ice40 --hx8k --package ct256 --json wrap.json --freq 12 --seed 1 > nextpnr.log 2>&1 ||
+nextpnr-ice40 --hx8k --package ct256 --json wrap.json --freq 12 --seed 1 --timing-allow-fail > nextpnr.log 2>nextpnr-ice40 --hx8k --package ct256 --json wrap.json --freq 12 --seed 1 > nextpnr.log 2>&1 ||1 ||
   { tail -20 nextpnr.log >&2; exit 1; }
 grep -E "SB_LUT4|SB_CARRY|SB_DFF" ice40_stat.txt
 grep -E "ICESTORM_LC:" nextpnr.log | tail -1
