@@ -314,6 +314,12 @@ RenderResult render(const RenderOptions& opt, const host::MultiScene* pre, host:
       t.bits_per_triangle = k.triangles_in ? 8.0 * double(port_bytes) / double(k.triangles_in) : 0.0;
       return bus::simulate_frame(bus_spec, std::max<uint64_t>(1, port_bytes * passes), fb_bytes, t);
     };
+    // the frame's figures (both passes): packet bytes per triangle, triangles per clock
+    uint64_t port_total = 0;
+    for (int pass = 1; pass <= (os.second_pass ? 2 : 1); ++pass)
+      for (std::size_t i = 0; i < draws.size(); ++i) port_total += cycle::port_bytes(plan.view(i, pass));
+    to.bits_per_triangle = c.triangles_in ? 8.0 * double(port_total) / double(c.triangles_in) : 0.0;
+    to.triangles_per_clock = pipeline_cycles ? double(c.triangles_in) / double(pipeline_cycles) / opt.units : 0.0;
     if (cosim_runs.size() == 1 && host_model_s == 0.0) {
       ft = cosim_runs[0];  // the bus and the modules ran as one simulation
     } else if (!cosim_runs.empty()) {  // ... run by run

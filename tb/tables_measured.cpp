@@ -99,6 +99,7 @@ nlohmann::json run_tables_measured(const TablesMeasuredOptions& opt) {
     o.cam = cam;
     o.cam.n_sub = p.n_sub;
     o.model = "tlm";
+    o.occlusion = false;  // one transfer per frame, re-simulated per bus below (Table 2 as measured)
     o.bus = buses[0].name;
     o.png.clear();
     o.threads = opt.threads;
