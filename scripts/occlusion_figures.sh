@@ -23,7 +23,7 @@ done
 run() {  # name extra...
   local name=$1; shift
   for bus in agp8x pcie16; do
-    "$PTP" render "$@" --model tlm --bus $bus --width 1024 --height 768 --png '' --frames 2 --json "$W/${name}_${bus}_on.json" --quiet > /dev/null
+    "$PTP" render "$@" --model tlm --bus $bus --width 1024 --height 768 --png '' --frames 2 --occlusion --json "$W/${name}_${bus}_on.json" --quiet > /dev/null
     "$PTP" render "$@" --model tlm --bus $bus --width 1024 --height 768 --png '' --no-occlusion --json "$W/${name}_${bus}_off.json" --quiet > /dev/null
   done
 }
@@ -34,7 +34,7 @@ run sponza_in --uts "$W/sponza_dabrovic.uts" --eye -10,2,0 --look-at 10,4,0
 run conference_out --uts "$W/conference.uts"
 run conference_in --uts "$W/conference.uts" --eye 300,300,-200 --look-at 1500,200,-193
 for bus in agp8x pcie16; do
-  "$PTP" render --scene scripts/scenes/knots_and_bunny.json --model tlm --bus $bus --width 1024 --height 768 --png '' --json "$W/path_${bus}_on.json" --quiet > /dev/null
+  "$PTP" render --scene scripts/scenes/knots_and_bunny.json --model tlm --bus $bus --width 1024 --height 768 --png '' --occlusion --json "$W/path_${bus}_on.json" --quiet > /dev/null
   "$PTP" render --scene scripts/scenes/knots_and_bunny.json --model tlm --bus $bus --width 1024 --height 768 --png '' --no-occlusion --json "$W/path_${bus}_off.json" --quiet > /dev/null
 done
 python3 scripts/occlusion_table.py "$W"

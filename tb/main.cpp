@@ -88,8 +88,10 @@ int main(int argc, char** argv) {
   bool no_cull = false, no_backface = false;
   render->add_flag("--no-cull", no_cull, "send every chunk (no frustum or back-face culling before the bus)");
   render->add_flag("--no-backface", no_backface, "keep frustum culling but send back-facing chunks");
-  bool no_occlusion = false;
-  render->add_flag("--no-occlusion", no_occlusion, "keep frustum and facing culling but send chunks hidden behind the frame's depth");
+  bool occlusion = false, no_occlusion = false;
+  CLI::Option* occlusion_on =
+      render->add_flag("--occlusion", occlusion, "also skip chunks hidden behind the frame's depth, in two passes (docs/stream.md)");
+  render->add_flag("--no-occlusion", no_occlusion, "send chunks hidden behind the frame's depth (the default)")->excludes(occlusion_on);
   render->add_option("--occlusion-defer", ro.occlusion_readback_factor,
                      "defer chunks to the second occlusion pass only when they weigh this many frame-buffer read-backs (0: always)")
       ->capture_default_str();
@@ -271,7 +273,7 @@ int main(int argc, char** argv) {
       if (render->count("--near")) ro.near = near_opt;
       ro.cull = !no_cull;
       ro.cull_backface = !no_backface;
-      ro.occlusion = !no_occlusion;
+      ro.occlusion = occlusion;
       if (!eye.empty()) ro.eye = parse_vec3("--eye", eye);
       if (!look.empty()) ro.look_at = parse_vec3("--look-at", look);
       if (!view.empty()) ro.view = parse_vec3("--view", view);

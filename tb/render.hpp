@@ -48,7 +48,7 @@ struct RenderOptions {
   std::vector<host::CameraKey> camera_path;  // per-frame eye and look-at (empty: the fixed camera)
   bool cull = true;             // skip chunks the frame cannot use (--no-cull: off)
   bool cull_backface = true;    // ... including back-facing chunks of closed surfaces (--no-backface)
-  bool occlusion = true;        // ... and chunks hidden behind the frame's depth, two passes (--no-occlusion)
+  bool occlusion = false;       // ... and chunks hidden behind the frame's depth, two passes (--occlusion)
   double occlusion_readback_factor = 4.0;  // defer to a second pass only this many read-backs' bytes (0: always)
   bool quiet = false;
   // The exact Embree reference (tb/compare.hpp, docs/accuracy.md)

@@ -60,6 +60,7 @@ ptp_cli_fails(scene_not_json "not valid JSON" render --scene ${PROJECT_SOURCE_DI
 ptp_cli_fails(scene_and_mesh "--scene or --mesh" render --scene ${PROJECT_SOURCE_DIR}/scripts/scenes/knots_and_bunny.json --mesh a.obj)
 ptp_cli_fails(bad_frame_pattern "exactly one %d" render --frames 2 --width 64 --height 48 --png out_%s.png)
 ptp_cli_fails(occlusion_defer_negative "--occlusion-defer must be" render --width 64 --height 48 --occlusion-defer -1)
+ptp_cli_fails(occlusion_both "excludes" render --width 64 --height 48 --occlusion --no-occlusion)
 
 # Three fidelities, one answer: tlm and cycle give fast's frame buffer and counters.
 function(ptp_same_fb name model)
@@ -81,9 +82,9 @@ ptp_same_fb(cycle_bunny cycle --mesh ${PROJECT_SOURCE_DIR}/../shared/meshes/stan
 ptp_same_fb(cycle_bus_at cycle --width 96 --height 72 --supersample 4 --timing at --bus pcie16 --units 2)
 # occlusion culling (issue 16): a two-pass frame (the occluder pass, then the rest) and a scene of
 # several objects, each draw and pass one hardware frame, clock by clock
-ptp_same_fb(cycle_two_pass cycle --width 128 --height 96 --occlusion-defer 0)
-ptp_same_fb(tlm_two_pass tlm --width 128 --height 96 --occlusion-defer 0 --supersample 4)
-ptp_same_fb(cycle_scene cycle --scene ${PROJECT_SOURCE_DIR}/scripts/scenes/knots_and_bunny.json --frames 1 --width 96 --height 72 --occlusion-defer 0)
+ptp_same_fb(cycle_two_pass cycle --width 128 --height 96 --occlusion --occlusion-defer 0)
+ptp_same_fb(tlm_two_pass tlm --width 128 --height 96 --occlusion --occlusion-defer 0 --supersample 4)
+ptp_same_fb(cycle_scene cycle --scene ${PROJECT_SOURCE_DIR}/scripts/scenes/knots_and_bunny.json --frames 1 --width 96 --height 72 --occlusion --occlusion-defer 0)
 ptp_same_fb(cycle_bus_teapot cycle --mesh ${PROJECT_SOURCE_DIR}/../shared/meshes/utah_teapot.obj --width 96 --height 72 --timing at --bus agp8x --units 3)
 
 # Fuzz targets: replayed over the seed corpus and the regression inputs on every build; with

@@ -23,6 +23,7 @@ RenderOptions small(int w = 128, int h = 96) {
   o.png.clear();
   o.quiet = true;
   o.threads = 2;
+  o.occlusion = true;
   return o;
 }
 
@@ -246,7 +247,7 @@ TEST_CASE("tlm: a two-pass frame pays its stream, both read-backs and the host's
     REQUIRE(in);
     return nlohmann::json::parse(in);
   };
-  const nlohmann::json two = run("--occlusion-defer 0", "two"), one = run("--no-occlusion", "one");
+  const nlohmann::json two = run("--occlusion --occlusion-defer 0", "two"), one = run("--no-occlusion", "one");
   CHECK(two["fb_sha256"] == one["fb_sha256"]);
   const nlohmann::json& oc = two["occlusion"];
   REQUIRE(oc["second_pass"] == true);
