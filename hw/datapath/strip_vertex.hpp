@@ -15,10 +15,12 @@
 
 #if defined(__x86_64__) && defined(__GNUC__)
 // GCC 12's AVX-512 headers start intrinsics from a self-initialised __Y (_mm512_undefined_epi32),
-// which -Wuninitialized reports at every inlined use; the warning is located in the header, so it
+// which -W(maybe-)uninitialized reports at every inlined use (-Wmaybe- in the sanitizer build); the
+// warning is located in the header, so it
 // is silenced for the header alone.
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wuninitialized"
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 #include <immintrin.h>
 #pragma GCC diagnostic pop
 #define PTP_VERTEX_AVX512 1
