@@ -238,14 +238,7 @@ RenderResult render(const RenderOptions& opt, const host::MultiScene* pre, host:
           cyc.port_empty_cycles += r.port_empty_cycles;
           cyc.port_stall_cycles += r.port_stall_cycles;
           cyc.wall_seconds += r.wall_seconds;
-          for (std::size_t s = 0; s < cyc.stages.size() && s < r.stages.size(); ++s) {
-            cyc.stages[s].in += r.stages[s].in;
-            cyc.stages[s].out += r.stages[s].out;
-            cyc.stages[s].stall += r.stages[s].stall;
-            cyc.stages[s].idle += r.stages[s].idle;
-            cyc.stages[s].cycles += r.stages[s].cycles;
-            cyc.stages[s].utilisation = cyc.stages[s].cycles ? double(cyc.stages[s].cycles - std::min(cyc.stages[s].cycles, cyc.stages[s].idle)) / double(cyc.stages[s].cycles) : 0.0;
-          }
+          for (std::size_t s = 0; s < cyc.stages.size() && s < r.stages.size(); ++s) cyc.stages[s] += r.stages[s];
         }
         pc.add(r.counters);
         res.seconds += r.wall_seconds;

@@ -454,12 +454,9 @@ struct Bench : BenchBase {
       r.per_unit.push_back(pu);
     }
     add(r.stages[6], f.act);
-    auto util = [](StageStats& s) {
-      s.utilisation = s.cycles ? double(s.cycles - std::min(s.cycles, s.idle)) / double(s.cycles) : 0.0;
-    };
-    for (StageStats& s : r.stages) util(s);
+    for (StageStats& s : r.stages) s.set_utilisation();
     for (auto& pu : r.per_unit)
-      for (StageStats& s : pu) util(s);
+      for (StageStats& s : pu) s.set_utilisation();
     return r;
   }
 };

@@ -48,6 +48,17 @@ struct StageStats {
   uint64_t starve = 0;   // decoder: clocks its output was free but the stream's bits had not arrived
   uint64_t cycles = 0;   // cycles observed (summed over units)
   double utilisation = 0.0;  // (cycles - idle) / cycles
+  void set_utilisation() { utilisation = cycles ? double(cycles - (idle < cycles ? idle : cycles)) / double(cycles) : 0.0; }
+  StageStats& operator+=(const StageStats& o) {  // another run's activity (name and utilisation kept)
+    in += o.in;
+    out += o.out;
+    stall += o.stall;
+    idle += o.idle;
+    starve += o.starve;
+    cycles += o.cycles;
+    set_utilisation();
+    return *this;
+  }
 };
 
 struct Result {
