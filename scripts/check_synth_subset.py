@@ -511,6 +511,19 @@ def count_rule(errs, rule):
     return sum(1 for e in errs if "[%s]" % rule in e)
 
 
+def planted_copy(hw_dir, d, rel, anchor, repl):
+    """A copy of hw/ in d with the first `anchor` of rel replaced by `repl` (None: no anchor)."""
+    shutil.copytree(hw_dir, d)
+    p = os.path.join(d, rel)
+    with open(p, encoding="utf-8") as f:
+        text = f.read()
+    if anchor not in text:
+        return None
+    with open(p, "w", encoding="utf-8") as f:
+        f.write(text.replace(anchor, repl, 1))
+    return d
+
+
 def self_test(hw_dir):
     ok_all = True
     with tempfile.TemporaryDirectory() as tmp:
@@ -520,17 +533,11 @@ def self_test(hw_dir):
         print("clean copy of hw/: %s" % ("passes" if ok else "FAILS: " + "; ".join(errs)))
         ok_all &= ok
         for i, (rule, rel, anchor, repl) in enumerate(PLANTS):
-            d = os.path.join(tmp, "plant%d" % i)
-            shutil.copytree(hw_dir, d)
-            p = os.path.join(d, rel)
-            with open(p, encoding="utf-8") as f:
-                text = f.read()
-            if anchor not in text:
+            d = planted_copy(hw_dir, os.path.join(tmp, "plant%d" % i), rel, anchor, repl)
+            if d is None:
                 print("plant %d (%s in %s): anchor '%s' not found" % (i, rule, rel, anchor.strip()))
                 ok_all = False
                 continue
-            with open(p, "w", encoding="utf-8") as f:
-                f.write(text.replace(anchor, repl, 1))
             ok, errs = check(d, quiet=True)
             caught = [e for e in errs if "[%s]" % rule in e]
             good = (not ok) and bool(caught)
@@ -539,17 +546,11 @@ def self_test(hw_dir):
             ok_all &= good
         _, clean_icsc = check(base, quiet=True, icsc=True)
         for i, (rule, rel, anchor, repl) in enumerate(ICSC_PLANTS):
-            d = os.path.join(tmp, "icsc%d" % i)
-            shutil.copytree(hw_dir, d)
-            p = os.path.join(d, rel)
-            with open(p, encoding="utf-8") as f:
-                text = f.read()
-            if anchor not in text:
+            d = planted_copy(hw_dir, os.path.join(tmp, "icsc%d" % i), rel, anchor, repl)
+            if d is None:
                 print("icsc plant %d (%s in %s): anchor '%s' not found" % (i, rule, rel, anchor.strip()))
                 ok_all = False
                 continue
-            with open(p, "w", encoding="utf-8") as f:
-                f.write(text.replace(anchor, repl, 1))
             _, errs = check(d, quiet=True, icsc=True)
             good = count_rule(errs, rule) > count_rule(clean_icsc, rule)
             new = [e for e in errs if "[%s]" % rule in e and e not in clean_icsc]
