@@ -1,5 +1,6 @@
 #include "host/encode.hpp"
 
+#include "host/parallel.hpp"
 #include "host/uts.hpp"
 
 #include <algorithm>
@@ -22,29 +23,54 @@ GridMesh quantize_mesh(const Mesh& mesh, double delta_l) {
   const Bounds b = bounds(mesh);
   gm.xf.origin = b.centre();
   gm.xf.delta_l = delta_l;
-  gm.v.resize(mesh.positions.size());
-  double max_err = 0.0, sum_sq = 0.0, radius = 0.0;
-  for (std::size_t i = 0; i < mesh.positions.size(); ++i) {
-    const glm::dvec3 q = (mesh.positions[i] - gm.xf.origin) / delta_l;
-    for (int c = 0; c < 3; ++c) {
-      const double r = std::nearbyint(q[c]);
-      if (!(std::fabs(r) <= dp::VERTEX_MAX)) {
-        std::ostringstream m;
-        m << "the object does not fit the " << dp::VERTEX_BITS << "-bit vertex format at grid step "
-          << delta_l << " (needs " << std::ceil(std::log2(std::fabs(q[c]) + 1)) + 1
-          << " bits); raise D_min or lower M";
-        throw Error(m.str());
+  const std::size_t nv = mesh.positions.size();
+  gm.v.resize(nv);
+  // Both cores round and measure (each vertex its own error); the sum of squares is then taken in
+  // vertex order, so the rms is the same whatever the cores.
+  std::vector<double> err(nv);
+  const unsigned slices = slice_count(nv, 0);
+  std::vector<double> slice_max(slices, 0.0), slice_radius(slices, 0.0);
+  std::vector<std::size_t> slice_bad(slices, nv);  // the first vertex that does not fit
+  parallel_slices(nv, slices, [&](unsigned s, std::size_t lo, std::size_t hi) {
+    double max_err = 0.0, radius = 0.0;
+    for (std::size_t i = lo; i < hi; ++i) {
+      const glm::dvec3 q = (mesh.positions[i] - gm.xf.origin) / delta_l;
+      for (int c = 0; c < 3; ++c) {
+        const double r = std::nearbyint(q[c]);
+        if (!(std::fabs(r) <= dp::VERTEX_MAX)) {
+          slice_bad[s] = i;
+          return;
+        }
+        gm.v[i][c] = int32_t(r);
       }
-      gm.v[i][c] = int32_t(r);
+      const glm::dvec3 w = grid_to_world(gm.xf, gm.v[i].data());
+      const double e = glm::length(w - mesh.positions[i]);
+      err[i] = e;
+      max_err = std::max(max_err, e);
+      radius = std::max(radius, glm::length(w - gm.xf.origin));
     }
-    const glm::dvec3 w = grid_to_world(gm.xf, gm.v[i].data());
-    const double e = glm::length(w - mesh.positions[i]);
-    max_err = std::max(max_err, e);
-    sum_sq += e * e;
-    radius = std::max(radius, glm::length(w - gm.xf.origin));
+    slice_max[s] = max_err;
+    slice_radius[s] = radius;
+  });
+  for (unsigned s = 0; s < slices; ++s)
+    if (slice_bad[s] < nv) {
+      const glm::dvec3 q = (mesh.positions[slice_bad[s]] - gm.xf.origin) / delta_l;
+      int c = 0;
+      while (c < 2 && std::fabs(std::nearbyint(q[c])) <= dp::VERTEX_MAX) ++c;
+      std::ostringstream m;
+      m << "the object does not fit the " << dp::VERTEX_BITS << "-bit vertex format at grid step "
+        << delta_l << " (needs " << std::ceil(std::log2(std::fabs(q[c]) + 1)) + 1
+        << " bits); raise D_min or lower M";
+      throw Error(m.str());
+    }
+  double max_err = 0.0, sum_sq = 0.0, radius = 0.0;
+  for (unsigned s = 0; s < slices; ++s) {
+    max_err = std::max(max_err, slice_max[s]);
+    radius = std::max(radius, slice_radius[s]);
   }
+  for (std::size_t i = 0; i < nv; ++i) sum_sq += err[i] * err[i];
   gm.quant_max_error = max_err;
-  gm.quant_rms_error = mesh.positions.empty() ? 0.0 : std::sqrt(sum_sq / double(mesh.positions.size()));
+  gm.quant_rms_error = mesh.positions.empty() ? 0.0 : std::sqrt(sum_sq / double(nv));
   gm.radius = radius;
   gm.tri = mesh.triangles;
   return gm;
@@ -69,20 +95,16 @@ struct BitWriter {
 
 bool fits(int64_t d, int n) { return d >= -(int64_t(1) << (n - 1)) && d < (int64_t(1) << (n - 1)); }
 uint64_t twos(int64_t d, int n) { return uint64_t(d) & ((uint64_t(1) << n) - 1); }
-// The fewest two's-complement bits that hold d.
-int width_of(int64_t d) {
-  int w = 1;
-  while (w < 62 && !fits(d, w)) ++w;
-  return w;
-}
-// A step's residual (decoder.hpp): n less the parallelogram a + b - c; returns the width it needs.
+// A step's residual (decoder.hpp): n less the parallelogram a + b - c; returns the width it needs,
+// the fewest two's-complement bits that hold every component (d ^ (d >> 63) has the bits of d's
+// magnitude less its sign; at most 62).
 int residual(const int32_t* a, const int32_t* b, const int32_t* c, const int32_t* n, int64_t d[3]) {
-  int w = 1;
+  uint64_t mag = 0;
   for (int q = 0; q < 3; ++q) {
     d[q] = int64_t(n[q]) - (int64_t(a[q]) + b[q] - c[q]);
-    w = std::max(w, width_of(d[q]));
+    mag |= uint64_t(d[q] ^ (d[q] >> 63));
   }
-  return w;
+  return mag ? std::min(62, 65 - __builtin_clzll(mag)) : 1;
 }
 
 // The generalized-strip walk (decoder.hpp): from the triple (x0, x1, x2), swap 0 crosses edge
@@ -224,31 +246,52 @@ void choose_residual_widths(const uint64_t hist[dp::N_RES_MAX + 2], dp::StreamFo
 dp::StreamFormat plan_format(const GridMesh& gm, const StripPlan& plan, int n_off) {
   dp::StreamFormat f = stream_format(gm, n_off);
   // Histogram of the residual widths of every step of the plan (the triple evolves the same
-  // whether a step is sent or restarts its strip, so this bounds what encode_planned sends).
-  uint64_t hist[dp::N_RES_MAX + 2] = {};
-  const uint32_t nv = uint32_t(gm.v.size());
-  uint32_t x0 = 0, x1 = 0, x2 = 0;
-  for (std::size_t i = 0; i < plan.ops.size();) {
-    const uint32_t w = plan.ops[i];
-    if (w & StripPlan::START) {
-      if (i + 3 > plan.ops.size()) throw Error("strip plan: a start runs past its end");
-      x0 = w & ~StripPlan::START;
-      x1 = plan.ops[i + 1];
-      x2 = plan.ops[i + 2];
-      if (x0 >= nv || x1 >= nv || x2 >= nv) throw Error("strip plan: vertex out of range");
-      i += 3;
-      continue;
-    }
-    const uint32_t swap = w >> 30, n = w & ((1u << 30) - 1);
-    if (n >= nv || swap > 1) throw Error("strip plan: bad step");
-    const uint32_t y0 = swap == 0 ? x0 : x2, y1 = swap == 0 ? x2 : x1, c = swap == 0 ? x1 : x0;
-    int64_t d[3];
-    ++hist[std::min(residual(gm.v[y0].data(), gm.v[y1].data(), gm.v[c].data(), gm.v[n].data(), d), dp::N_RES_MAX + 1)];
-    x0 = y0;
-    x1 = y1;
-    x2 = n;
-    ++i;
+  // whether a step is sent or restarts its strip, so this bounds what encode_planned sends). The
+  // ops are cut at chunk ends that begin a strip (the walk starts afresh there), one part per core.
+  const std::size_t nops = plan.ops.size();
+  const unsigned slices = slice_count(nops, 0, 1u << 16);
+  std::vector<std::size_t> cut(slices + 1, nops);
+  cut[0] = 0;
+  for (unsigned s = 1; s < slices; ++s) {
+    auto it = std::lower_bound(plan.chunk_end.begin(), plan.chunk_end.end(), nops * s / slices);
+    while (it != plan.chunk_end.end() && *it < nops && !(plan.ops[*it] & StripPlan::START)) ++it;
+    cut[s] = std::max(cut[s - 1], it == plan.chunk_end.end() ? nops : *it);
   }
+  std::vector<std::array<uint64_t, dp::N_RES_MAX + 2>> part(slices);
+  std::vector<const char*> err(slices, nullptr);
+  const uint32_t nv = uint32_t(gm.v.size());
+  parallel_slices(slices, slices, [&](unsigned s, std::size_t, std::size_t) {
+    uint64_t* hist = part[s].data();
+    std::fill(hist, hist + dp::N_RES_MAX + 2, 0);
+    uint32_t x0 = 0, x1 = 0, x2 = 0;
+    const std::size_t end = cut[s + 1];
+    for (std::size_t i = cut[s]; i < end;) {
+      const uint32_t w = plan.ops[i];
+      if (w & StripPlan::START) {
+        if (i + 3 > end) { err[s] = "strip plan: a start runs past its end"; return; }
+        x0 = w & ~StripPlan::START;
+        x1 = plan.ops[i + 1];
+        x2 = plan.ops[i + 2];
+        if (x0 >= nv || x1 >= nv || x2 >= nv) { err[s] = "strip plan: vertex out of range"; return; }
+        i += 3;
+        continue;
+      }
+      const uint32_t swap = w >> 30, n = w & ((1u << 30) - 1);
+      if (n >= nv || swap > 1) { err[s] = "strip plan: bad step"; return; }
+      const uint32_t y0 = swap == 0 ? x0 : x2, y1 = swap == 0 ? x2 : x1, c = swap == 0 ? x1 : x0;
+      int64_t d[3];
+      ++hist[std::min(residual(gm.v[y0].data(), gm.v[y1].data(), gm.v[c].data(), gm.v[n].data(), d), dp::N_RES_MAX + 1)];
+      x0 = y0;
+      x1 = y1;
+      x2 = n;
+      ++i;
+    }
+  });
+  for (const char* e : err)
+    if (e) throw Error(e);
+  uint64_t hist[dp::N_RES_MAX + 2] = {};
+  for (const auto& p : part)
+    for (int w = 0; w < dp::N_RES_MAX + 2; ++w) hist[w] += p[std::size_t(w)];
   choose_residual_widths(hist, f);
   return f;
 }
@@ -371,8 +414,10 @@ std::vector<std::vector<uint32_t>> grow_patches(const GridMesh& gm, const std::v
                                                 double cone_deg) {
   const std::size_t nt = gm.tri.size();
   std::vector<glm::dvec3> nf(nt);
-  for (std::size_t t = 0; t < nt; ++t)
-    nf[t] = unit_face_normal(gm.v[gm.tri[t][0]].data(), gm.v[gm.tri[t][1]].data(), gm.v[gm.tri[t][2]].data());
+  parallel_for(nt, 0, [&](std::size_t lo, std::size_t hi) {
+    for (std::size_t t = lo; t < hi; ++t)
+      nf[t] = unit_face_normal(gm.v[gm.tri[t][0]].data(), gm.v[gm.tri[t][1]].data(), gm.v[gm.tri[t][2]].data());
+  });
   const double cos_cone = std::cos(cone_deg * M_PI / 180.0);
   std::vector<uint32_t> patch_of(nt, NONE);
   std::vector<std::vector<uint32_t>> patches;

@@ -107,31 +107,42 @@ std::vector<uint32_t> triangle_neighbours(const Mesh& m) {
     return x[0] == x[1] || x[1] == x[2] || x[0] == x[2];
   };
 
-  // nbr[3t+k]: neighbour across edge (T[t][k], T[t][k+1]).
+  // nbr[3t+k]: neighbour across edge (T[t][k], T[t][k+1]) = (a, b). (a,b) must be unique around a;
+  // exactly one (b,a) around b. A triangle with either directed edge has a, so both are counted
+  // around a: in a non-degenerate triangle u that has a, (a,b) is "b follows a" and (b,a) is
+  // "b precedes a". Vertex by vertex (both cores): the fan of a is read once for all its edges.
   std::vector<uint32_t> nbr(3 * nt, NONE);
-  parallel_for(nt, 0, [&](std::size_t lo, std::size_t hi) {
-    for (uint32_t t = uint32_t(lo); t < hi; ++t) {
-      if (degenerate(t)) continue;
-      for (int k = 0; k < 3; ++k) {
-        const uint32_t a = T[t][k], b = T[t][(k + 1) % 3];
-        // (a,b) must be unique around a; exactly one (b,a) around b. A triangle with either
-        // directed edge has a, so both are counted around a: in a non-degenerate triangle u that
-        // has a, (a,b) is "b follows a" and (b,a) is "b precedes a".
+  parallel_for(nv, 0, [&](std::size_t lo, std::size_t hi) {
+    std::vector<uint32_t> fan, next, prev;
+    std::vector<uint8_t> slot;
+    for (std::size_t a = lo; a < hi; ++a) {
+      fan.clear();
+      next.clear();
+      prev.clear();
+      slot.clear();
+      for (uint32_t j = vstart[a]; j < vstart[a + 1]; ++j) {
+        const uint32_t u = vtri[j];
+        if (degenerate(u)) continue;
+        const auto& x = T[u];
+        const int ka = x[0] == a ? 0 : x[1] == a ? 1 : 2;
+        fan.push_back(u);
+        next.push_back(x[(ka + 1) % 3]);
+        prev.push_back(x[(ka + 2) % 3]);
+        slot.push_back(uint8_t(ka));
+      }
+      const std::size_t d = fan.size();
+      for (std::size_t i = 0; i < d; ++i) {
+        const uint32_t b = next[i];
         int same = 0, opp = 0;
         uint32_t found = NONE;
-        for (uint32_t j = vstart[a]; j < vstart[a + 1]; ++j) {
-          const uint32_t u = vtri[j];
-          if (degenerate(u)) continue;
-          const auto& x = T[u];
-          const int ka = x[0] == a ? 0 : x[1] == a ? 1 : 2;
-          if (x[(ka + 1) % 3] == b) ++same;
-          if (x[(ka + 2) % 3] == b) {
+        for (std::size_t j = 0; j < d; ++j) {
+          if (next[j] == b) ++same;
+          if (prev[j] == b) {
             ++opp;
-            found = u;
+            found = fan[j];
           }
         }
-        if (same != 1) continue;
-        if (opp == 1 && found != t) nbr[3 * t + k] = found;
+        if (same == 1 && opp == 1 && found != fan[i]) nbr[3 * std::size_t(fan[i]) + slot[i]] = found;
       }
     }
   });

@@ -10,6 +10,7 @@
 
 #include <glm/geometric.hpp>
 
+#include "host/parallel.hpp"
 #include "models/util/error.hpp"
 
 namespace ptp::host {
@@ -24,6 +25,12 @@ namespace {
 // Open-addressing hash map uint64 -> uint32 (no per-entry allocation).
 // ------------------------------------------------------------------------------------------
 
+// The slot of edge key (lo << 32 | hi) keeps neighbouring vertices' edges together: vertices
+// lo >> 4 share a randomly placed run of 128 slots (8 per vertex, by the low bits of hi). The
+// triangles of a pass come in refinement order and their vertices were numbered in that order, so
+// consecutive lookups hit the same few cache lines instead of one random line of a table of
+// hundreds of megabytes each (a plain mix64 of the key spent 3/4 of the refinement waiting on them).
+
 class EdgeMap {
  public:
   static constexpr uint64_t kEmpty = ~uint64_t{0};
@@ -35,8 +42,12 @@ class EdgeMap {
     mask_ = cap - 1;
   }
   // Returns a reference to the value slot for key, inserting `fresh` if absent; sets inserted.
+  std::size_t slot(uint64_t key) const {
+    const uint64_t lo = key >> 32, hi = key & 0xffffffffu;
+    return static_cast<std::size_t>(mix64(lo >> 4) + ((lo & 15) << 3) + (hi & 7)) & mask_;
+  }
   uint32_t& find_or_insert(uint64_t key, uint32_t fresh, bool& inserted) {
-    std::size_t i = static_cast<std::size_t>(mix64(key)) & mask_;
+    std::size_t i = slot(key);
     while (true) {
       if (keys_[i] == key) {
         inserted = false;
@@ -154,23 +165,44 @@ void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles, con
       on_crease[uint32_t(e)] = 1;
     }
   }
-  std::vector<std::array<uint32_t, 3>> tri = m.triangles, next;
-  std::vector<uint8_t> marks;  // per triangle: bit k = edge (v_k, v_{k+1}) is long
+  // A triangle no pass marks is final: its vertices never move, so no later pass marks it either.
+  // Pass p therefore looks only at levels[p], the children of pass p-1's splits (the input for
+  // p = 0), in the order the whole mesh would have them; marks[p][i] says which edges of
+  // levels[p][i] pass p split (0: final). The refined mesh is the depth-first walk of that forest
+  // (children in place of their parent), the same triangles in the same order as rewriting the
+  // whole mesh every pass, and the midpoints are made in the same order too.
+  std::vector<std::vector<std::array<uint32_t, 3>>> levels;
+  std::vector<std::vector<uint8_t>> level_marks;  // per triangle: bit k = edge (v_k, v_{k+1}) is long
+  levels.push_back(m.triangles);
+  std::size_t settled = 0;  // final triangles of the levels before the current one
   EdgeMap mid;
 
   while (true) {
-    // Pass 1: mark long edges, count children exactly.
-    marks.assign(tri.size(), 0);
-    std::size_t children = 0, marked_incidences = 0;
-    for (std::size_t i = 0; i < tri.size(); ++i) {
-      const auto& t = tri[i];
-      uint8_t mk = 0;
-      for (int k = 0; k < 3; ++k)
-        if (len2(pos[t[k]], pos[t[(k + 1) % 3]]) > l2) mk |= static_cast<uint8_t>(1u << k);
-      marks[i] = mk;
-      const int n = (mk & 1) + ((mk >> 1) & 1) + ((mk >> 2) & 1);
-      children += 1 + static_cast<std::size_t>(n);
-      marked_incidences += static_cast<std::size_t>(n);
+    const std::vector<std::array<uint32_t, 3>>& tri = levels.back();
+    level_marks.emplace_back(tri.size(), 0);
+    std::vector<uint8_t>& marks = level_marks.back();
+    // Pass 1: mark long edges, count children exactly (both cores: each slice its own counts).
+    const unsigned slices = slice_count(tri.size(), 0);
+    std::vector<std::size_t> slice_children(slices, 0), slice_marked(slices, 0);
+    parallel_slices(tri.size(), slices, [&](unsigned sl, std::size_t lo, std::size_t hi) {
+      std::size_t ch = 0, mi = 0;
+      for (std::size_t i = lo; i < hi; ++i) {
+        const auto& t = tri[i];
+        uint8_t mk = 0;
+        for (int k = 0; k < 3; ++k)
+          if (len2(pos[t[k]], pos[t[(k + 1) % 3]]) > l2) mk |= static_cast<uint8_t>(1u << k);
+        marks[i] = mk;
+        const int n = (mk & 1) + ((mk >> 1) & 1) + ((mk >> 2) & 1);
+        ch += 1 + static_cast<std::size_t>(n);
+        mi += static_cast<std::size_t>(n);
+      }
+      slice_children[sl] = ch;
+      slice_marked[sl] = mi;
+    });
+    std::size_t children = settled, marked_incidences = 0;
+    for (unsigned sl = 0; sl < slices; ++sl) {
+      children += slice_children[sl];
+      marked_incidences += slice_marked[sl];
     }
     if (marked_incidences == 0) break;
     if (children > max_triangles)
@@ -184,8 +216,10 @@ void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles, con
     mid.reset(marked_incidences);
     pos.reserve(pos.size() + marked_incidences);
     if (opt.normal_based) nrm.reserve(pos.capacity());
-    next.clear();
-    next.reserve(children);
+    std::size_t unmarked = 0;
+    for (uint8_t mk : marks) unmarked += mk == 0;
+    std::vector<std::array<uint32_t, 3>> next;
+    next.reserve(children - settled - unmarked);
     auto midpoint = [&](uint32_t a, uint32_t b) -> uint32_t {
       bool inserted = false;
       uint32_t& v = mid.find_or_insert(edge_key(a, b), static_cast<uint32_t>(pos.size()), inserted);
@@ -196,7 +230,8 @@ void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles, con
           if (trace) trace->flat.push_back(1);
         } else {
           const uint64_t e = edge_key(a, b);
-          const bool crease = sharp.count(e) != 0;
+          // Both ends of a crease edge are on a crease: only then can (a, b) be one.
+          const bool crease = on_crease[a] && on_crease[b] && sharp.count(e) != 0;
           const bool flat = crease || on_crease[a] || on_crease[b] || nrm[a] == glm::dvec3(0.0) ||
                             nrm[b] == glm::dvec3(0.0);
           glm::dvec3 p, n;
@@ -224,10 +259,7 @@ void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles, con
     for (std::size_t i = 0; i < tri.size(); ++i) {
       const uint8_t mk = marks[i];
       const auto& t = tri[i];
-      if (!mk) {
-        next.push_back(t);
-        continue;
-      }
+      if (!mk) continue;
       // Rotate so that edge 0 = (a,b) is the longest (it is marked); winding unchanged.
       double e[3];
       for (int k = 0; k < 3; ++k) e[k] = len2(pos[t[k]], pos[t[(k + 1) % 3]]);
@@ -254,11 +286,35 @@ void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles, con
         next.push_back({mab, b, c});
       }
     }
-    tri.swap(next);
+    settled += unmarked;
+    levels.push_back(std::move(next));
     if (trace) trace->pass_begin.push_back(trace->parents.size());
   }
+  // The forest, depth first: a marked triangle of level p is replaced by its children, the next
+  // 1 + (marked edges) triangles of level p + 1.
+  std::vector<std::array<uint32_t, 3>> out;
+  out.reserve(settled + levels.back().size());
+  std::vector<std::size_t> cursor(levels.size(), 0);
+  struct Walk {
+    const std::vector<std::vector<std::array<uint32_t, 3>>>& levels;
+    const std::vector<std::vector<uint8_t>>& marks;
+    std::vector<std::size_t>& cursor;
+    std::vector<std::array<uint32_t, 3>>& out;
+    void emit(std::size_t p, std::size_t i) {
+      const uint8_t mk = marks[p][i];
+      if (!mk) {
+        out.push_back(levels[p][i]);
+        return;
+      }
+      const int n = 1 + (mk & 1) + ((mk >> 1) & 1) + ((mk >> 2) & 1);
+      for (int c = 0; c < n; ++c) emit(p + 1, cursor[p + 1]++);
+    }
+  } walk{levels, level_marks, cursor, out};
+  for (std::size_t i = 0; i < levels[0].size(); ++i) walk.emit(0, i);
+  levels.clear();
+  level_marks.clear();
   m.positions.swap(pos);
-  m.triangles.swap(tri);
+  m.triangles.swap(out);
 }
 
 }  // namespace ptp::host
