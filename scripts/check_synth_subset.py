@@ -214,7 +214,7 @@ def top_level(body):
 # Files of hw/modules that ICSC has not been run on yet (not in scripts/synth/blocks.cpp): their ICSC
 # findings are reported, not failures. Every Fig. 3 block translates (docs/hw.md), so the rules
 # are failures everywhere else.
-ICSC_PENDING = {"modules/fb_writer.hpp", "modules/fb_ram.hpp", "modules/decoder.hpp", "modules/top.hpp"}
+ICSC_PENDING = {"modules/decoder.hpp", "modules/top.hpp"}
 
 
 class Checker:

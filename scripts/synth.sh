@@ -36,7 +36,7 @@ done
 ALL_BLOCKS=(${PTP_SYNTH_BLOCKS:-ray_index ray_index_pipe4 ray_index_pipe16 fb_bank})
 [ ${#BLOCKS[@]} -gt 0 ] || BLOCKS=("${ALL_BLOCKS[@]}")
 for b in "${BLOCKS[@]}"; do
-  case " vertex_unit index_unit splitter tn_unit fact_unit ray_index ray_index_pipe4 ray_index_pipe6 ray_index_pipe16 fb_bank " in *" $b "*) ;; *) echo "synth.sh: unknown block '$b'" >&2; exit 2 ;; esac
+  case " vertex_unit index_unit splitter tn_unit fact_unit ray_index ray_index_pipe4 ray_index_pipe6 ray_index_pipe16 fb_bank fb_writer decoder top " in *" $b "*) ;; *) echo "synth.sh: unknown block '$b'" >&2; exit 2 ;; esac
 done
 if [ ! -f "$IHOME/ptp-env.sh" ]; then
   [ -n "$SRC" ] || { echo "synth.sh: no ICSC in $IHOME (no ptp-env.sh): give --icsc-src DIR to build it" >&2; exit 2; }

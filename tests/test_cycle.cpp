@@ -322,7 +322,8 @@ TEST_CASE("cycle: the simulator skips untouched frame-buffer tiles and the idle 
   CHECK(a.j["cycle"]["fb_tiles_skipped"].get<uint64_t>() > 0);
   CHECK(b.j["cycle"]["fb_tiles_skipped"].get<uint64_t>() == 0);
   CHECK(a.j["cycle"]["cycles_readback"].get<uint64_t>() < b.j["cycle"]["cycles_readback"].get<uint64_t>());
-  CHECK(b.j["cycle"]["cycles_readback"].get<uint64_t>() == 320u * 240u / 4u + 1u);  // one beat per 2 x 2 block
+  // one beat per 2 x 2 block, plus the banks' three clocks from a read to its data and the end clock
+  CHECK(b.j["cycle"]["cycles_readback"].get<uint64_t>() == 320u * 240u / 4u + 4u);
   // the bus reads the whole frame buffer either way; the frame ends when the bus read-back does
   CHECK(a.j["bus"]["fb_payload_received"] == b.j["bus"]["fb_payload_received"]);
   CHECK(a.j["bus"]["frame_seconds"].get<double>() <= b.j["bus"]["frame_seconds"].get<double>() + 1e-9);

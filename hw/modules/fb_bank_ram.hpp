@@ -20,8 +20,6 @@
 // Timing: an operation on the ports at edge e (op_v) has its result after edge e + 1: rd_v, rd_data
 // (the old word, for a read-and-clear) and repl (a depth write that stored its key); its write
 // reaches the macro at edge e + 2. One operation per clock, no stall.
-// Not yet used by FbWriter, whose RAM is still a member array (docs/hw.md "The frame-buffer RAM as a
-// macro" says why and what its adoption changes).
 #include <systemc>
 
 #include <cstdint>

@@ -40,11 +40,15 @@ constexpr int FB_DIV_SHIFT = 36;
 inline uint64_t fb_row_magic(uint32_t ws) {  // host side: the frame set-up loads it
   return ((uint64_t(1) << FB_DIV_SHIFT) + ws - 1) / ws;
 }
-inline void fb_place(uint32_t rel, uint32_t ws, uint64_t magic, uint32_t* bank, uint32_t* word) {
+inline void fb_place(uint32_t rel, uint32_t ws, uint64_t magic, uint32_t& bank, uint32_t& word) {
   const uint32_t row = uint32_t((uint64_t(rel) * magic) >> FB_DIV_SHIFT);
   const uint32_t col = rel - row * ws;
-  *bank = ((row & 1u) << 1) | (col & 1u);
-  *word = (row >> 1) * (ws >> 1) + (col >> 1);
+  bank = ((row & 1u) << 1) | (col & 1u);
+  word = (row >> 1) * (ws >> 1) + (col >> 1);
+}
+// (by reference for the hardware, ICSC takes no &x; the pointer form for the software callers)
+inline void fb_place(uint32_t rel, uint32_t ws, uint64_t magic, uint32_t* bank, uint32_t* word) {
+  fb_place(rel, ws, magic, *bank, *word);
 }
 static_assert(FB_BANKS == 4, "the 2 x 2 interleave needs four banks");
 

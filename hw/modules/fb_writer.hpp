@@ -2,12 +2,16 @@
 // Fig. 3 block 5, the frame-buffer write block, with the internal RAM (fb_ram.hpp), shared by
 // the K special processors of a top.
 //
-// RAM: FB_BANKS banks interleaved 2 x 2 in screen space (fb_ram.hpp), each a simple dual-port RAM
-// doing one read-modify-write per clock: the depth compare keeps the smaller stored word, i.e. the smaller
-// key dp::fb_key(t, code) (the min-key rule of docs/conventions.md, so the result does not depend
-// on arrival order or on K). Writes from all units' lanes compete for the banks; each clock every
+// RAM: FB_BANKS banks interleaved 2 x 2 in screen space (fb_ram.hpp), each an FbBank
+// (fb_bank_ram.hpp): the bank's memory macro (a simple dual-port RAM, an ICSC black box, not flip-flops)
+// behind a read-modify-write port taking one operation per clock: a depth write keeps the smaller
+// stored word, i.e. the smaller key dp::fb_key(t, code) (the min-key rule of docs/conventions.md, so
+// the result does not depend on arrival order or on K); a read-and-clear gives the word to the
+// read-back and leaves it empty. Writes from all units' lanes compete for the banks; each clock every
 // bank takes at most one, the unit order rotating each clock; what is left waits (the unit's input
-// stalls). Modelled in one clock; in RTL read and write are a clock apart with a one-entry bypass.
+// stalls). An operation issued at a clock has its result three clocks later (the bank's port samples
+// it, the macro reads, the port compares; its two-entry bypass covers the writes still in flight), so
+// the read-back keeps up to RB_SLOTS beats in flight or waiting in a small queue, one beat a clock.
 //
 // Tiling: the RAM holds FB_CAPACITY_SAMPLES; a frame of more samples is rendered in passes over
 // the stream, each pass owning a band of tile_rows whole rows, [base, base + tile) in sample
@@ -20,6 +24,7 @@
 #include <systemc>
 
 #include "hw/modules/channels.hpp"
+#include "hw/modules/fb_bank_ram.hpp"
 #include "hw/modules/fb_ram.hpp"
 
 namespace ptp::hw {
@@ -43,6 +48,13 @@ struct FbWriter : sc_core::sc_module {
   sc_core::sc_out<bool> frame_done;
 
   enum Phase { CLEAR = 0, STREAM = 1, READBACK = 2, DONE = 3 };
+  static constexpr uint32_t RB_SLOTS = 4;  // read-back beats in the banks' pipelines or queued (3 + 1: one a clock)
+
+  // the four banks (memory macro + read-modify-write port) and their operation / result signals
+  sc_core::sc_vector<FbBank<FB_BANK_WORD_BITS>> bank;
+  sc_core::sc_vector<sc_core::sc_signal<bool>> b_op_v, b_op_clear, b_rd_v, b_repl;
+  sc_core::sc_vector<sc_core::sc_signal<uint32_t>> b_op_word;
+  sc_core::sc_vector<sc_core::sc_signal<uint64_t>> b_op_key, b_rd_data;
 
   // status registers
   uint64_t writes = 0;          // read-modify-writes performed
@@ -65,19 +77,31 @@ struct FbWriter : sc_core::sc_module {
   SC_HAS_PROCESS(FbWriter);
   FbWriter(sc_core::sc_module_name n, int units)
       : sc_core::sc_module(n), in_valid("in_valid", units), in_data("in_data", units), in_ready("in_ready", units),
-        units_(units) {
-    for (uint32_t b = 0; b < FB_BANKS; ++b)
-      for (uint32_t w = 0; w < FB_BANK_WORDS; ++w) ram_[b][w] = FB_WORD_EMPTY;  // power-on contents
+        bank("bank", FB_BANKS), b_op_v("b_op_v", FB_BANKS), b_op_clear("b_op_clear", FB_BANKS),
+        b_rd_v("b_rd_v", FB_BANKS), b_repl("b_repl", FB_BANKS), b_op_word("b_op_word", FB_BANKS),
+        b_op_key("b_op_key", FB_BANKS), b_rd_data("b_rd_data", FB_BANKS), units_(units) {
+    for (int b = 0; b < FB_BANKS; ++b) {  // (the macros' power-on contents are empty)
+      bank[b].clk(clk);
+      bank[b].rst(rst);
+      bank[b].op_v(b_op_v[b]);
+      bank[b].op_clear(b_op_clear[b]);
+      bank[b].op_word(b_op_word[b]);
+      bank[b].op_key(b_op_key[b]);
+      bank[b].rd_v(b_rd_v[b]);
+      bank[b].repl(b_repl[b]);
+      bank[b].rd_data(b_rd_data[b]);
+    }
     SC_CTHREAD(run, clk.pos());
     reset_signal_is(rst, true);
   }
 
+#ifndef __SC_TOOL__
   // Host back door for testbenches (not used by the model's own read-back path).
-  uint64_t peek(uint32_t bank, uint32_t word) const { return ram_[bank][word]; }
+  uint64_t peek(uint32_t b, uint32_t word) const { return bank[b].ram.peek(word); }
+#endif
 
  private:
   const int units_;
-  uint64_t ram_[FB_BANKS][FB_BANK_WORDS];
   // per-unit input registers
   uint32_t pend_[MAX_UNITS] = {};
   uint32_t bank_[MAX_UNITS][LANES] = {};
@@ -86,7 +110,22 @@ struct FbWriter : sc_core::sc_module {
   bool rdy_[MAX_UNITS] = {};
   bool dirty_[FB_DIRTY_TILES];  // a write touched this run of words since the last read-back
   bool rdy_q_[MAX_UNITS] = {};
+  bool op_q_[FB_BANKS] = {};  // what b_op_v holds
+  // the read-back queue: a slot is taken when its beat's reads are issued, filled when the banks
+  // answer (in order), freed when the beat goes out
+  uint32_t rbq_addr_[RB_SLOTS] = {};
+  uint64_t rbq_word_[RB_SLOTS][FB_BANKS] = {};
   FrameCfg cfg_;
+
+  // one operation on bank b this clock (op_v is written on a change, the rest only with an operation)
+  void issue(int b, bool clear, uint32_t word, uint64_t key) {
+    b_op_clear[b].write(clear);
+    b_op_word[b].write(word);
+    b_op_key[b].write(key);
+    r_we[b] = true;
+    r_word[b] = word;
+    r_data[b] = key;
+  }
 
   void set_ready(bool v) {
     for (int u = 0; u < MAX_UNITS; ++u) {
@@ -101,10 +140,16 @@ struct FbWriter : sc_core::sc_module {
     uint32_t pass = 0, base = 0, row0 = 0, w = 0, eop_seen = 0, rr = 0;
     uint32_t rb_r = 0, rb_c = 0;  // the read-back's 2 x 2 block: row pair and column pair
     bool rb_v = false;
+    uint32_t rbq_take = 0, rbq_fill = 0, rbq_out = 0, rbq_used = 0, rbq_ready = 0;  // the queue's pointers and counts
     const uint32_t all_units = units_ >= 32 ? ~0u : ((1u << units_) - 1);
     writes = replaced = dropped_tile = conflict_cycles = combined = 0;
     for (int b = 0; b < FB_BANKS; ++b) {
       bank_writes[b] = 0;
+      b_op_v[b].write(false);
+      b_op_clear[b].write(false);
+      b_op_word[b].write(0);
+      b_op_key[b].write(0);
+      op_q_[b] = false;
       r_we[b] = false;
       r_word[b] = 0;
       r_data[b] = 0;
@@ -113,29 +158,34 @@ struct FbWriter : sc_core::sc_module {
     for (uint32_t t = 0; t < FB_DIRTY_TILES; ++t) dirty_[t] = false;  // reset: the RAM is empty
     act.clear();
     for (int u = 0; u < MAX_UNITS; ++u) pend_[u] = 0;
-    cfg_ = cfg.read();  // the frame registers are stable from reset to frame_done
-    phase = cfg_.clear_first ? CLEAR : STREAM;
-    set_ready(phase == STREAM);
+    const FrameCfg c0 = cfg.read();  // the frame registers are stable from reset to frame_done
+    cfg_ = c0;
+    const bool stream0 = !c0.clear_first;  // (a local: the reset section reads no register)
+    phase = stream0 ? STREAM : CLEAR;
     for (int u = 0; u < MAX_UNITS; ++u) {
       if (u >= units_) break;
-      in_ready[u].write(rdy_[u]);
-      rdy_q_[u] = rdy_[u];
+      rdy_[u] = stream0;
+      in_ready[u].write(stream0);
+      rdy_q_[u] = stream0;
     }
     bool rb_q = false, pulse_q = false;  // what the output signals hold (written only on a change)
     rb_valid.write(false);
     count_en.write(true);
     pass_done.write(false);
     frame_done.write(false);
-    r_phase = phase;
+    r_phase = stream0 ? STREAM : CLEAR;
     r_pass = 0;
     wait();
     while (true) {
       const FrameCfg& c = cfg_;
       bool pulse = false;
-      for (int b = 0; b < FB_BANKS; ++b) r_we[b] = false;
+      for (int b = 0; b < FB_BANKS; ++b) {
+        r_we[b] = false;
+        if (b_repl[b].read()) ++replaced;  // a depth write of three clocks ago stored its key
+      }
       if (phase == CLEAR) {
         ++cycles_clear;
-        for (int b = 0; b < FB_BANKS; ++b) ram_[b][w] = FB_WORD_EMPTY;
+        for (int b = 0; b < FB_BANKS; ++b) issue(b, true, w, 0);  // read-and-clear, the word unused
         ++w;
         if (w >= (c.tile_rows >> 1) * (c.ws >> 1)) {
           w = 0;
@@ -169,8 +219,11 @@ struct FbWriter : sc_core::sc_module {
                   if (merged) {
                     ++combined;
                   } else {
-                    fb_place(x.addr[q] - base, c.ws, c.ws_magic, &bank_[u][q], &word_[u][q]);
-                    dirty_[word_[u][q] >> FB_DIRTY_SHIFT] = true;
+                    uint32_t pb = 0, pw = 0;  // (locals: ICSC takes no reference to a variable-index element)
+                    fb_place(x.addr[q] - base, c.ws, c.ws_magic, pb, pw);
+                    bank_[u][q] = pb;
+                    word_[u][q] = pw;
+                    dirty_[pw >> FB_DIRTY_SHIFT] = true;
                     key_[u][q] = fb_pack(x.key[q]);
                     pend_[u] |= 1u << q;
                   }
@@ -198,18 +251,10 @@ struct FbWriter : sc_core::sc_module {
             if ((pend_[u] >> q) & 1u) {
               const uint32_t bank = bank_[u][q];
               if (!((used >> bank) & 1u)) {
-                const uint32_t word = word_[u][q];
-                const uint64_t k = key_[u][q];
-                if (k < ram_[bank][word]) {
-                  ram_[bank][word] = k;
-                  ++replaced;
-                }
+                issue(int(bank), false, word_[u][q], key_[u][q]);
                 ++writes;
                 ++act.out;
                 ++bank_writes[bank];
-                r_we[bank] = true;
-                r_word[bank] = word;
-                r_data[bank] = k;
                 used |= 1u << bank;
                 pend_[u] &= ~(1u << q);
               }
@@ -234,44 +279,55 @@ struct FbWriter : sc_core::sc_module {
         ++cycles_readback;
         if (rb_v && rb_ready.read()) {
           rb_v = false;
-          ++w;
           ++beats;
+        }
+        if (b_rd_v[0].read()) {  // the banks answer a beat's reads (all four in step), in issue order
+          for (int b = 0; b < FB_BANKS; ++b) rbq_word_[rbq_fill][b] = b_rd_data[b].read();
+          rbq_fill = rbq_fill + 1 == RB_SLOTS ? 0 : rbq_fill + 1;
+          ++rbq_ready;
+        }
+        if (!rb_v && rbq_ready != 0) {
+          ReadbackBeat beat;
+          beat.addr = rbq_addr_[rbq_out];
+          for (int b = 0; b < FB_BANKS; ++b) beat.word[b] = rbq_word_[rbq_out][b];
+          rb_data.write(beat);
+          rb_v = true;
+          rbq_out = rbq_out + 1 == RB_SLOTS ? 0 : rbq_out + 1;
+          --rbq_ready;
+          --rbq_used;
         }
         const uint32_t rows_left = c.hs - row0;
         const uint32_t rows = rows_left < c.tile_rows ? rows_left : c.tile_rows;
         const uint32_t n_beats = (rows >> 1) * (c.ws >> 1);
-        if (!rb_v) {
-          if (w < n_beats && !c.read_all && !dirty_[w >> FB_DIRTY_SHIFT]) {
-            // an untouched run: still empty, nothing to read or clear; the next run's first word
-            w = (w | (FB_DIRTY_WORDS - 1)) + 1;
-            ++tiles_skipped;
-          } else if (w < n_beats) {
+        if (w < n_beats && !c.read_all && !dirty_[w >> FB_DIRTY_SHIFT]) {
+          // an untouched run: still empty, nothing to read or clear; the next run's first word
+          w = (w | (FB_DIRTY_WORDS - 1)) + 1;
+          ++tiles_skipped;
+        } else if (w < n_beats) {
+          if (rbq_used < RB_SLOTS) {  // read and clear word w of every bank
             rb_r = uint32_t((uint64_t(w) * c.ws2_magic) >> FB_DIV_SHIFT);  // the row pair: w / (ws / 2)
             rb_c = w - rb_r * (c.ws >> 1);
-            ReadbackBeat beat;
-            beat.addr = base + (2 * rb_r) * c.ws + 2 * rb_c;
-            for (int b = 0; b < FB_BANKS; ++b) {
-              beat.word[b] = ram_[b][w];
-              ram_[b][w] = FB_WORD_EMPTY;  // read and clear: the write port clears what the read port read
-            }
-            rb_data.write(beat);
-            rb_v = true;
+            rbq_addr_[rbq_take] = base + (2 * rb_r) * c.ws + 2 * rb_c;
+            rbq_take = rbq_take + 1 == RB_SLOTS ? 0 : rbq_take + 1;
+            ++rbq_used;
+            for (int b = 0; b < FB_BANKS; ++b) issue(b, true, w, 0);
+            ++w;
+          }
+        } else if (rbq_used == 0 && !rb_v) {
+          ++pass;
+          w = rb_r = rb_c = 0;
+          for (uint32_t t = 0; t < FB_DIRTY_TILES; ++t) dirty_[t] = false;  // all read back: empty
+          if (pass < c.passes) {
+            base += c.tile_samples;
+            row0 += c.tile_rows;
+            eop_seen = 0;
+            pulse = true;
+            phase = STREAM;
+            set_ready(true);
+            count_en.write(false);
           } else {
-            ++pass;
-            w = rb_r = rb_c = 0;
-            for (uint32_t t = 0; t < FB_DIRTY_TILES; ++t) dirty_[t] = false;  // all read back: empty
-            if (pass < c.passes) {
-              base += c.tile_samples;
-              row0 += c.tile_rows;
-              eop_seen = 0;
-              pulse = true;
-              phase = STREAM;
-              set_ready(true);
-              count_en.write(false);
-            } else {
-              phase = DONE;
-              frame_done.write(true);
-            }
+            phase = DONE;
+            frame_done.write(true);
           }
         }
       }
@@ -279,7 +335,16 @@ struct FbWriter : sc_core::sc_module {
       r_pass = pass;
       for (int u = 0; u < MAX_UNITS; ++u) {
         if (u >= units_) break;
-        write_on_change(in_ready[u], rdy_[u], rdy_q_[u]);
+        if (rdy_[u] != rdy_q_[u]) {  // (write_on_change, inline: ICSC takes no reference to a variable-index element)
+          in_ready[u].write(rdy_[u]);
+          rdy_q_[u] = rdy_[u];
+        }
+      }
+      for (int b = 0; b < FB_BANKS; ++b) {
+        if (r_we[b] != op_q_[b]) {
+          b_op_v[b].write(r_we[b]);
+          op_q_[b] = r_we[b];
+        }
       }
       write_on_change(rb_valid, rb_v, rb_q);
       write_on_change(pass_done, pulse, pulse_q);

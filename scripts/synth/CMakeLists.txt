@@ -6,10 +6,12 @@ project(ptp_synth CXX)
 find_package(SVC REQUIRED)
 set(PTP_ROOT ${CMAKE_CURRENT_SOURCE_DIR}/../..)
 set(PTP_SYNTH_LANES 1 CACHE STRING "splitter lanes of the synthesised blocks")
+set(PTP_SYNTH_UNITS 1 CACHE STRING "units K of the synthesised fb_writer and top")
 # name:block[:K], K the restoring steps per stage of the pipelined divider pair (ray_index_pipeP:
 # P = 15 / K + 1 register stages, hw/modules/ray_index_pipe.hpp)
 foreach(pair vertex_unit:1 index_unit:2 splitter:3 tn_unit:4 fact_unit:5 ray_index:6
-        ray_index_pipe4:7:5 ray_index_pipe6:7:3 ray_index_pipe16:7:1 fb_bank:8)
+        ray_index_pipe4:7:5 ray_index_pipe6:7:3 ray_index_pipe16:7:1 fb_bank:8
+        fb_writer:9 decoder:10 top:11)
   string(REPLACE ":" ";" p ${pair})
   list(GET p 0 name)
   list(GET p 1 id)
@@ -21,6 +23,7 @@ foreach(pair vertex_unit:1 index_unit:2 splitter:3 tn_unit:4 fact_unit:5 ray_ind
   add_executable(${name} blocks.cpp)
   target_include_directories(${name} PUBLIC ${PTP_ROOT})
   target_compile_definitions(${name} PUBLIC PTP_SYNTH_BLOCK=${id} PTP_SYNTH_LANES=${PTP_SYNTH_LANES}
+                             PTP_SYNTH_UNITS=${PTP_SYNTH_UNITS}
                              PTP_SYNTH_DIV_K=${k})
   svc_target(${name} ELAB_TOP tb.dut)
 endforeach()

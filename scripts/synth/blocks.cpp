@@ -12,6 +12,7 @@
 #include "hw/modules/ray_index_pipe.hpp"
 #include "hw/modules/splitter.hpp"
 #include "hw/modules/tn_unit.hpp"
+#include "hw/modules/top.hpp"
 #include "hw/modules/vertex_unit.hpp"
 #include "hw/datapath/hw_forms.hpp"
 
@@ -21,10 +22,14 @@
 #ifndef PTP_SYNTH_LANES
 #define PTP_SYNTH_LANES 1
 #endif
+#ifndef PTP_SYNTH_UNITS
+#define PTP_SYNTH_UNITS 1
+#endif
 
 namespace ptp::hw::synth {
 
 constexpr int LANES = PTP_SYNTH_LANES;
+constexpr int UNITS = PTP_SYNTH_UNITS;  // K, the special processors of a Top (and the writer's inputs)
 
 // The index unit's datapath alone (block 6, `ray_index`): dp::ray_index_hw, the eqs. (4), (6)
 // divider pair sharing the divisor 2l, between input and output registers, with flat ports. Not a
@@ -118,8 +123,30 @@ struct Tb : sc_module {
   sc_signal<bool> op_v{"op_v"}, op_clear{"op_clear"}, rd_v{"rd_v"}, repl{"repl"};
   sc_signal<uint32_t> op_word{"op_word"};
   sc_signal<uint64_t> op_key{"op_key"}, rd_data{"rd_data"};
+#elif PTP_SYNTH_BLOCK == 9
+  // Fig. 3 block 5: the frame-buffer writer on its four banks (K unit inputs)
+  FbWriter<LANES> dut{"dut", UNITS};
+  sc_vector<sc_signal<bool>> in_valid{"in_valid", UNITS}, in_ready{"in_ready", UNITS};
+  sc_vector<sc_signal<WBundle<LANES>>> in_data{"in_data", UNITS};
+  sc_signal<bool> rb_valid{"rb_valid"}, rb_ready{"rb_ready"}, count_en{"count_en"}, pass_done{"pass_done"},
+      frame_done{"frame_done"};
+  sc_signal<ReadbackBeat> rb_data{"rb_data"};
+#elif PTP_SYNTH_BLOCK == 10
+  // the stream decoder of one unit (decoder.hpp)
+  StreamDecoder dut{"dut"};
+  sc_signal<bool> in_valid{"in_valid"}, in_ready{"in_ready"}, out_valid{"out_valid"}, out_ready{"out_ready"},
+      chunk_done{"chunk_done"};
+  sc_signal<StreamBeat> in_data{"in_data"};
+  sc_signal<SrcVertex> out_data{"out_data"};
+#elif PTP_SYNTH_BLOCK == 11
+  // the whole processor: the dispatcher, K units, the frame-buffer writer (top.hpp)
+  Top<LANES> dut{"dut", UNITS};
+  sc_signal<bool> in_valid{"in_valid"}, in_ready{"in_ready"}, rb_valid{"rb_valid"}, rb_ready{"rb_ready"},
+      pass_done{"pass_done"}, frame_done{"frame_done"};
+  sc_signal<StreamBeat> in_data{"in_data"};
+  sc_signal<ReadbackBeat> rb_data{"rb_data"};
 #else
-#error "PTP_SYNTH_BLOCK: 1 vertex, 2 index, 3 splitter, 4 tn, 5 fact, 6 ray_index, 7 ray_index_pipe, 8 fb_bank"
+#error "PTP_SYNTH_BLOCK: 1 vertex, 2 index, 3 splitter, 4 tn, 5 fact, 6 ray_index, 7 ray_index_pipe, 8 fb_bank, 9 fb_writer, 10 decoder, 11 top"
 #endif
   SC_CTOR(Tb) {
 #if PTP_SYNTH_BLOCK == 6 || PTP_SYNTH_BLOCK == 7
@@ -145,6 +172,34 @@ struct Tb : sc_module {
     dut.rd_v(rd_v);
     dut.repl(repl);
     dut.rd_data(rd_data);
+#elif PTP_SYNTH_BLOCK >= 9
+    dut.clk(clk);
+    dut.rst(s.rst);
+    dut.cfg(s.cfg);
+#if PTP_SYNTH_BLOCK == 9
+    for (int u = 0; u < UNITS; ++u) {
+      dut.in_valid[u](in_valid[u]);
+      dut.in_data[u](in_data[u]);
+      dut.in_ready[u](in_ready[u]);
+    }
+    dut.count_en(count_en);
+#else
+    dut.in_valid(in_valid);
+    dut.in_data(in_data);
+    dut.in_ready(in_ready);
+#endif
+#if PTP_SYNTH_BLOCK == 10
+    dut.out_valid(out_valid);
+    dut.out_data(out_data);
+    dut.out_ready(out_ready);
+    dut.chunk_done(chunk_done);
+#else
+    dut.rb_valid(rb_valid);
+    dut.rb_data(rb_data);
+    dut.rb_ready(rb_ready);
+    dut.pass_done(pass_done);
+    dut.frame_done(frame_done);
+#endif
 #else
     s.bind(dut, clk);
 #endif
