@@ -503,96 +503,127 @@ EncodedStream encode(const GridMesh& gm, const EncodeOptions& opt) {
   std::vector<uint32_t> patch_of(nt, NONE);
   for (uint32_t p = 0; p < patches.size(); ++p)
     for (uint32_t t : patches[p]) patch_of[t] = p;
-  uint32_t cur_patch = 0;
   std::vector<char> visited(nt, 0);
   std::vector<uint8_t> degree(nt, 0);
-  std::vector<std::vector<uint32_t>> bucket(4);
   auto same = [&](uint32_t t, uint32_t u) { return u != NONE && patch_of[u] == patch_of[t]; };
-  for (std::size_t t = 0; t < nt; ++t) {
-    uint8_t d = 0;
-    for (int k = 0; k < 3; ++k) d += same(uint32_t(t), nbr[3 * t + k]);
-    degree[t] = d;
-  }
-  auto free_nbr = [&](uint32_t u) { return u != NONE && !visited[u] && patch_of[u] == cur_patch; };
-  auto visit = [&](uint32_t t) {
-    visited[t] = 1;
-    for (int k = 0; k < 3; ++k) {
-      const uint32_t u = nbr[3 * t + k];
-      if (same(t, u) && !visited[u] && degree[u] > 0) {
-        --degree[u];
-        bucket[degree[u]].push_back(u);
-      }
+  parallel_for(nt, 0, [&](std::size_t lo, std::size_t hi) {
+    for (std::size_t t = lo; t < hi; ++t) {
+      uint8_t d = 0;
+      for (int k = 0; k < 3; ++k) d += same(uint32_t(t), nbr[3 * t + k]);
+      degree[t] = d;
     }
-  };
+  });
 
   // The walk is recorded as a plan; the plan is then encoded (encode_plan: the two halves of the
-  // chunks on two cores) in a format whose residual widths fit the plan's steps.
+  // chunks on two cores) in a format whose residual widths fit the plan's steps. A patch's walk
+  // reads and writes only its own triangles' state, so runs of patches are walked on both cores
+  // and their plans joined in patch order (the same plan as one walk).
   if (gm.v.size() >= (std::size_t(1) << 30)) throw Error("a strip plan holds at most 2^30 vertices");
   StripPlan local;
   StripPlan& plan = opt.plan ? *opt.plan : local;
   plan = StripPlan{};
   plan.closed = closed;
   plan.orientation = orientation;
-  plan.ops.reserve(nt + 2 * patches.size());
-  plan.tri.reserve(nt);
-  for (cur_patch = 0; cur_patch < patches.size(); ++cur_patch) {
-  const std::vector<uint32_t>& members = patches[cur_patch];
-  for (auto& bk : bucket) bk.clear();
-  for (int d = 3; d >= 0; --d)
-    for (std::size_t i = members.size(); i-- > 0;)
-      if (degree[members[i]] == d) bucket[std::size_t(d)].push_back(members[i]);
-  std::size_t done = 0;
-  while (done < members.size()) {
-    // Start: an unvisited triangle with the fewest unvisited neighbours.
-    uint32_t start = NONE;
-    for (auto& bk : bucket) {
-      while (!bk.empty()) {
-        const uint32_t t = bk.back();
-        if (visited[t] || &bk != &bucket[degree[t]]) { bk.pop_back(); continue; }
-        start = t;
-        break;
-      }
-      if (start != NONE) break;
-    }
-    if (start == NONE) break;  // cannot happen
-    // Rotation: the triple (x0, x1, x2) can leave across (x2->x0) and (x1->x2), not (x0->x1);
-    // leave out the edge whose neighbour is taken (or has the most other free neighbours).
-    int rot = 0, best = -1;
-    for (int r = 0; r < 3; ++r) {
-      const uint32_t excluded = nbr[3 * start + r];  // edge (T[r] -> T[r+1]) = (x0 -> x1)
-      const int score = !free_nbr(excluded) ? 10 : int(degree[excluded]);
-      if (score > best) { best = score; rot = r; }
-    }
-    uint32_t x0 = T[start][rot], x1 = T[start][(rot + 1) % 3], x2 = T[start][(rot + 2) % 3];
-    uint32_t cur = start;
-    visit(cur);
-    ++done;
-    plan.ops.insert(plan.ops.end(), {StripPlan::START | x0, x1, x2});
-    plan.tri.push_back(start);
-    for (;;) {
-      const uint32_t u0 = wk.across(cur, x2, x0), u1 = wk.across(cur, x1, x2);
-      const bool f0 = free_nbr(u0), f1 = free_nbr(u1);
-      if (!f0 && !f1) break;
-      uint32_t swap;
-      if (f0 && f1) swap = degree[u0] <= degree[u1] ? 0 : 1;
-      else swap = f0 ? 0 : 1;
-      const uint32_t u = swap == 0 ? u0 : u1;
-      const uint32_t n = swap == 0 ? wk.third(u, x2, x0) : wk.third(u, x1, x2);
-      // new triple: swap 0 -> (x0, x2, n); swap 1 -> (x2, x1, n)
-      uint32_t y0, y1;
-      if (swap == 0) { y0 = x0; y1 = x2; } else { y0 = x2; y1 = x1; }
-      visit(u);
-      ++done;
-      plan.ops.push_back(swap << 30 | n);
-      plan.tri.push_back(u);
-      x0 = y0;
-      x1 = y1;
-      x2 = n;
-      cur = u;
+  const unsigned slices = slice_count(patches.size(), 0, 16);
+  std::vector<StripPlan> part(slices);
+  std::vector<std::size_t> patch_cut(slices + 1, patches.size());  // by triangles, not by patches
+  {
+    std::size_t acc = 0, s = 1;
+    patch_cut[0] = 0;
+    for (std::size_t p = 0; p < patches.size() && s < slices; ++p) {
+      acc += patches[p].size();
+      if (acc * slices >= nt * s) patch_cut[s++] = p + 1;
     }
   }
-  plan.chunk_end.push_back(plan.ops.size());  // one chunk per patch
-  plan.chunk_tri_end.push_back(plan.tri.size());
+  parallel_slices(slices, slices, [&](unsigned sl, std::size_t, std::size_t) {
+    StripPlan& out = sl == 0 ? plan : part[sl];
+    std::vector<uint32_t>& ops = out.ops;
+    std::vector<uint32_t>& tri = out.tri;
+    std::size_t sl_tris = 0;
+    for (std::size_t p = patch_cut[sl]; p < patch_cut[sl + 1]; ++p) sl_tris += patches[p].size();
+    ops.reserve(sl_tris + 2 * (patch_cut[sl + 1] - patch_cut[sl]));
+    tri.reserve(sl_tris);
+    std::vector<std::vector<uint32_t>> bucket(4);
+    uint32_t cur_patch = 0;
+    // (the patch first: another core may be walking u's patch)
+    auto free_nbr = [&](uint32_t u) { return u != NONE && patch_of[u] == cur_patch && !visited[u]; };
+    auto visit = [&](uint32_t t) {
+      visited[t] = 1;
+      for (int k = 0; k < 3; ++k) {
+        const uint32_t u = nbr[3 * t + k];
+        if (same(t, u) && !visited[u] && degree[u] > 0) {
+          --degree[u];
+          bucket[degree[u]].push_back(u);
+        }
+      }
+    };
+    for (cur_patch = uint32_t(patch_cut[sl]); cur_patch < patch_cut[sl + 1]; ++cur_patch) {
+      const std::vector<uint32_t>& members = patches[cur_patch];
+      for (auto& bk : bucket) bk.clear();
+      for (int d = 3; d >= 0; --d)
+        for (std::size_t i = members.size(); i-- > 0;)
+          if (degree[members[i]] == d) bucket[std::size_t(d)].push_back(members[i]);
+      std::size_t done = 0;
+      while (done < members.size()) {
+        // Start: an unvisited triangle with the fewest unvisited neighbours.
+        uint32_t start = NONE;
+        for (auto& bk : bucket) {
+          while (!bk.empty()) {
+            const uint32_t t = bk.back();
+            if (visited[t] || &bk != &bucket[degree[t]]) { bk.pop_back(); continue; }
+            start = t;
+            break;
+          }
+          if (start != NONE) break;
+        }
+        if (start == NONE) break;  // cannot happen
+        // Rotation: the triple (x0, x1, x2) can leave across (x2->x0) and (x1->x2), not (x0->x1);
+        // leave out the edge whose neighbour is taken (or has the most other free neighbours).
+        int rot = 0, best = -1;
+        for (int r = 0; r < 3; ++r) {
+          const uint32_t excluded = nbr[3 * start + r];  // edge (T[r] -> T[r+1]) = (x0 -> x1)
+          const int score = !free_nbr(excluded) ? 10 : int(degree[excluded]);
+          if (score > best) { best = score; rot = r; }
+        }
+        uint32_t x0 = T[start][rot], x1 = T[start][(rot + 1) % 3], x2 = T[start][(rot + 2) % 3];
+        uint32_t cur = start;
+        visit(cur);
+        ++done;
+        ops.insert(ops.end(), {StripPlan::START | x0, x1, x2});
+        tri.push_back(start);
+        for (;;) {
+          const uint32_t u0 = wk.across(cur, x2, x0), u1 = wk.across(cur, x1, x2);
+          const bool f0 = free_nbr(u0), f1 = free_nbr(u1);
+          if (!f0 && !f1) break;
+          uint32_t swap;
+          if (f0 && f1) swap = degree[u0] <= degree[u1] ? 0 : 1;
+          else swap = f0 ? 0 : 1;
+          const uint32_t u = swap == 0 ? u0 : u1;
+          const uint32_t n = swap == 0 ? wk.third(u, x2, x0) : wk.third(u, x1, x2);
+          // new triple: swap 0 -> (x0, x2, n); swap 1 -> (x2, x1, n)
+          uint32_t y0, y1;
+          if (swap == 0) { y0 = x0; y1 = x2; } else { y0 = x2; y1 = x1; }
+          visit(u);
+          ++done;
+          ops.push_back(swap << 30 | n);
+          tri.push_back(u);
+          x0 = y0;
+          x1 = y1;
+          x2 = n;
+          cur = u;
+        }
+      }
+      out.chunk_end.push_back(ops.size());  // one chunk per patch
+      out.chunk_tri_end.push_back(tri.size());
+    }
+  });
+  for (unsigned sl = 1; sl < slices; ++sl) {
+    const std::size_t ops0 = plan.ops.size(), tri0 = plan.tri.size();
+    plan.ops.insert(plan.ops.end(), part[sl].ops.begin(), part[sl].ops.end());
+    plan.tri.insert(plan.tri.end(), part[sl].tri.begin(), part[sl].tri.end());
+    for (std::size_t e : part[sl].chunk_end) plan.chunk_end.push_back(ops0 + e);
+    for (std::size_t e : part[sl].chunk_tri_end) plan.chunk_tri_end.push_back(tri0 + e);
+    part[sl] = StripPlan{};
   }
   dp::StreamFormat f = plan_format(gm, plan, n_off);
   if (opt.format) {

@@ -8,6 +8,7 @@
 #include <glm/mat3x3.hpp>
 
 #include "host/default_scene.hpp"
+#include "host/parallel.hpp"
 #include "host/uts_reeval.hpp"
 #include "models/util/error.hpp"
 
@@ -170,7 +171,9 @@ PreparedScene prepare_scene(const SceneOptions& opt, const CameraSpec& cam) {
 void deform_points(std::vector<glm::dvec3>& points, const Bounds& b, const Deformation& d) {
   if (!(d.amplitude > 0)) return;
   const Wave w(b, d);
-  for (auto& x : points) w.apply(x);
+  parallel_for(points.size(), 0, [&](std::size_t lo, std::size_t hi) {  // every frame of a moving surface
+    for (std::size_t i = lo; i < hi; ++i) w.apply(points[i]);
+  });
 }
 
 ObjectExtent object_extent(const SceneOptions& opt) {

@@ -6,6 +6,8 @@
 #include <mutex>
 #include <thread>
 
+#include <time.h>
+
 #include <glm/geometric.hpp>
 
 #include "host/parallel.hpp"
@@ -20,6 +22,12 @@ double since(Clock::time_point& t) {
   const double s = std::chrono::duration<double>(now - t).count();
   t = now;
   return s;
+}
+
+double process_cpu_seconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
 }
 
 }  // namespace
@@ -99,6 +107,7 @@ PreparedScene DynamicScene::evaluate(std::vector<glm::dvec3> moved, const Deform
   if (!reevaluable_)
     throw Error(base_.name + ": the near-equilateral UTS (--uts-method grid) is not re-evaluated; it is prepared anew");
   ReevalReport rep;
+  const double cpu0 = process_cpu_seconds();
   Clock::time_point t = Clock::now();
   rep.deform_seconds = std::chrono::duration<double>(t - t_start).count();
   // 1. the input, moved
@@ -216,6 +225,7 @@ PreparedScene DynamicScene::evaluate(std::vector<glm::dvec3> moved, const Deform
   sc.uts_triangles = T.size() - rep.stretched_triangles + rep.split_triangles;
   sc.longest_edge = rep.longest_edge;
   rep.seconds = std::chrono::duration<double>(Clock::now() - t_start).count();
+  rep.cpu_seconds = process_cpu_seconds() - cpu0;
   sc.prep_seconds = rep.seconds;
   if (report) *report = rep;
   return sc;

@@ -30,7 +30,8 @@ struct DynamicRecord {
   StripPlan plan;
 };
 
-// Per frame: what re-evaluation did and what it cost (wall seconds, this machine).
+// Per frame: what re-evaluation did and what it cost (wall seconds, this machine; cpu_seconds: the
+// process's CPU time over the whole re-evaluation, every core, which the others' load does not inflate).
 struct ReevalReport {
   std::size_t uts_vertices = 0;
   std::size_t stretched_triangles = 0;  // base triangles with an edge past L_max this frame (split)
@@ -38,6 +39,7 @@ struct ReevalReport {
   double longest_edge = 0.0;            // world, after the local splitting (<= L_max: eq. 1)
   double seconds = 0, deform_seconds = 0, vertex_seconds = 0, check_seconds = 0, split_seconds = 0,
          quantise_seconds = 0, encode_seconds = 0;  // encode: strips and chunk bounds
+  double cpu_seconds = 0;
 };
 
 // The vertices refine_to_edge_length would make from `input` (same connectivity as when `trace`

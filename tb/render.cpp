@@ -253,6 +253,7 @@ RenderResult render(const RenderOptions& opt, const host::MultiScene* pre, host:
         const fast::Result r = fast::run(draws[i].fr.regs, v, rr.fb, opt.threads);
         pc.add(r.counters);
         res.seconds += r.seconds;
+        res.cpu_seconds += r.cpu_seconds;
         res.threads = r.threads;
       }
     }
@@ -435,6 +436,7 @@ RenderResult render(const RenderOptions& opt, const host::MultiScene* pre, host:
   j["overflow_by_stage"] = {{"t", c.t_saturations}, {"index", c.index_saturations}};
   j["fb_sha256"] = fb_sha256(rr.fb);
   j["model_seconds"] = res.seconds;
+  if (opt.model == "fast") j["model_cpu_seconds"] = res.cpu_seconds;
   j["threads"] = res.threads;
   j["triangles_per_second"] = res.seconds > 0 ? double(c.triangles_in) / res.seconds : 0.0;
   if (timed) {
@@ -615,6 +617,7 @@ nlohmann::json render_sequence(const RenderOptions& opt) {
                         {"prep_seconds", dynamic ? moving.prep_seconds : 0.0},
                         {"model_seconds", j["model_seconds"]},
                         {"objects", j["objects"]}};
+    if (j.contains("model_cpu_seconds")) e["model_cpu_seconds"] = j["model_cpu_seconds"];
     for (const char* k : {"bus_bytes", "frame_seconds", "fps", "meets_frame_budget", "bound_by", "png", "fb", "peer_speed"})
       if (j.contains(k)) e[k] = j[k];
     if (dyn && f > 0) {
@@ -624,6 +627,7 @@ nlohmann::json render_sequence(const RenderOptions& opt) {
                      {"longest_edge", rv.longest_edge},
                      {"longest_edge_over_l_max", rv.longest_edge / moving.objects[0].levels[0].uts.l_max},
                      {"host_seconds", rv.seconds},
+                     {"host_cpu_seconds", rv.cpu_seconds},
                      {"stages", {{"deform", rv.deform_seconds}, {"vertices", rv.vertex_seconds},
                                  {"eq1_check", rv.check_seconds}, {"split", rv.split_seconds},
                                  {"quantise", rv.quantise_seconds}, {"encode", rv.encode_seconds}}}};
