@@ -182,13 +182,9 @@ bool remesh_isotropic(const Mesh& in, const RemeshOptions& opt, CoarseMesh& out,
     auto ecm = sm.add_property_map<SM::Edge_index, bool>("e:crease", false).first;
     PMP::detect_sharp_edges(sm, opt.crease_deg, ecm);
     std::vector<SM::Edge_index> constrained;
-    std::vector<char> in_crease(in.positions.size(), 0);
     for (SM::Edge_index e : sm.edges()) {
       if (sm.is_border(e)) ecm[e] = true;
-      if (ecm[e]) {
-        constrained.push_back(e);
-        in_crease[orig[sm.vertex(e, 0).idx()]] = in_crease[orig[sm.vertex(e, 1).idx()]] = 1;
-      }
+      if (ecm[e]) constrained.push_back(e);
     }
     // Long constrained edges first (CGAL's own advice), then the remeshing proper.
     PMP::split_long_edges(constrained, opt.target * 4.0 / 3.0, sm, CGAL::parameters::edge_is_constrained_map(ecm));
@@ -205,7 +201,6 @@ bool remesh_isotropic(const Mesh& in, const RemeshOptions& opt, CoarseMesh& out,
     Tree tree(ref.faces().begin(), ref.faces().end(), ref);
     tree.accelerate_distance_queries();
     out = CoarseMesh{};
-    out.input_crease_vertex = std::move(in_crease);
     auto extract = [&] {
       out.mesh.positions.assign(sm.number_of_vertices(), glm::dvec3(0.0));
       out.normals.assign(sm.number_of_vertices(), glm::dvec3(0.0));

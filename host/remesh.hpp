@@ -28,7 +28,6 @@ struct CoarseMesh {
   // coordinates there (what lifts it onto the input's PN surface, host/uts_grid.cpp).
   std::vector<uint32_t> foot_triangle;
   std::vector<std::array<double, 3>> foot_bary;
-  std::vector<char> input_crease_vertex;  // per input vertex: on a feature edge or a boundary
   // Per coarse face: its refinement level; the face was remeshed at target / 2^level.
   std::vector<uint8_t> face_level;
 };

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <memory>
 #include <thread>
+#include <unordered_map>
 
 #include <glm/geometric.hpp>
 
@@ -74,8 +75,9 @@ struct CoarseSurface {
 };
 
 // The input's smooth surface, as the edge refinement sees it: the PN triangle of every input
-// triangle over its area-weighted vertex normals, flat at crease and boundary vertices (the input
-// itself with --refine flat), and the closest point on it of any point near it.
+// triangle over its area-weighted vertex normals, flat at crease vertices (crease_vertices();
+// boundaries curve, as the refinement's; the input itself with --refine flat), and the closest
+// point on it of any point near it.
 struct InputSurface {
   const Mesh& in;
   std::vector<char> crease_v;
@@ -103,14 +105,25 @@ struct InputSurface {
   }
 };
 
-// Moves every coarse vertex that is not on a crease onto the input's smooth surface at its
-// closest input point (CGAL leaves it on the input's flat facets).
+// Moves every coarse vertex onto the input's smooth surface at its closest input point (CGAL
+// leaves it on the input's flat facets; on a crease the smooth surface is those facets).
 void lift_to_input_pn(CoarseMesh& c, const InputSurface& s) {
-  std::vector<char> coarse_crease(c.mesh.positions.size(), 0);
-  for (uint64_t e : c.crease_edges) coarse_crease[uint32_t(e >> 32)] = coarse_crease[uint32_t(e)] = 1;
-  for (std::size_t v = 0; v < c.mesh.positions.size(); ++v)
-    if (!coarse_crease[v]) c.mesh.positions[v] = s.at(c.foot_triangle[v], c.foot_bary[v]);
+  for (std::size_t v = 0; v < c.mesh.positions.size(); ++v) c.mesh.positions[v] = s.at(c.foot_triangle[v], c.foot_bary[v]);
 }
+
+// The cubic of coarse edge (u, v), u < v, as the grid places its points (flat on creases).
+struct EdgeCubic {
+  glm::dvec3 p0, c1, c2, p1;
+  EdgeCubic(const CoarseMesh& c, const CoarseSurface& surf, uint32_t u, uint32_t v) {
+    const bool fl = surf.flat(u, v);
+    p0 = c.mesh.positions[u], p1 = c.mesh.positions[v];
+    c1 = ctrl(p0, p1, c.normals[u], fl), c2 = ctrl(p1, p0, c.normals[v], fl);
+  }
+  glm::dvec3 at(int t, int n) const {
+    const double s = double(t) / n, r = 1.0 - s;
+    return r * r * r * p0 + 3.0 * r * r * s * c1 + 3.0 * r * s * s * c2 + s * s * s * p1;
+  }
+};
 
 // The median edge length of a mesh (a sample of its triangles for large meshes).
 double median_edge(const Mesh& m) {
@@ -126,6 +139,75 @@ double median_edge(const Mesh& m) {
 }
 
 }  // namespace
+
+std::size_t flip_long_edges(Mesh& m, double l_max) {
+  const double l2 = l_max * l_max;
+  auto len2 = [&](uint32_t a, uint32_t b) {
+    const glm::dvec3 d = m.positions[a] - m.positions[b];
+    return glm::dot(d, d);
+  };
+  // The triangles with a long edge, and per long edge its two triangles (directed a -> b in one).
+  std::unordered_map<uint64_t, std::array<uint32_t, 2>> side;
+  for (std::size_t i = 0; i < m.triangles.size(); ++i) {
+    const auto& t = m.triangles[i];
+    for (int k = 0; k < 3; ++k)
+      if (len2(t[k], t[(k + 1) % 3]) > l2) {
+        auto it = side.emplace(key(t[k], t[(k + 1) % 3]), std::array<uint32_t, 2>{UINT32_MAX, UINT32_MAX}).first;
+        (it->second[0] == UINT32_MAX ? it->second[0] : it->second[1]) = uint32_t(i);
+      }
+  }
+  if (side.empty()) return 0;
+  // The triangles around every vertex of those triangles (to refuse a flip onto an existing edge).
+  std::unordered_map<uint32_t, std::vector<uint32_t>> around;
+  std::vector<char> wanted(m.positions.size(), 0);
+  for (const auto& kv : side)
+    for (uint32_t t : kv.second)
+      if (t != UINT32_MAX)
+        for (uint32_t v : m.triangles[t]) wanted[v] = 1;
+  for (std::size_t i = 0; i < m.triangles.size(); ++i)
+    for (uint32_t v : m.triangles[i])
+      if (wanted[v]) around[v].push_back(uint32_t(i));
+  auto has_edge = [&](uint32_t c, uint32_t d) {
+    for (uint32_t t : around[c])
+      for (uint32_t v : m.triangles[t])
+        if (v == d) return true;
+    return false;
+  };
+  auto normal = [&](uint32_t a, uint32_t b, uint32_t c) {
+    return glm::cross(m.positions[b] - m.positions[a], m.positions[c] - m.positions[a]);
+  };
+  std::vector<uint64_t> order;
+  for (const auto& kv : side) order.push_back(kv.first);
+  std::sort(order.begin(), order.end());  // a fixed order: the same UTS on every run
+  std::size_t flipped = 0;
+  for (uint64_t e : order) {
+    const auto tt = side[e];
+    if (tt[1] == UINT32_MAX) continue;  // a border or an edge already flipped away
+    const uint32_t a0 = uint32_t(e >> 32), b0 = uint32_t(e);
+    auto& t1 = m.triangles[tt[0]];
+    auto& t2 = m.triangles[tt[1]];
+    // t1 = (a, b, c) and t2 = (b, a, d), rotated so.
+    int k1 = -1, k2 = -1;
+    for (int k = 0; k < 3; ++k) {
+      if ((t1[k] == a0 && t1[(k + 1) % 3] == b0) || (t1[k] == b0 && t1[(k + 1) % 3] == a0)) k1 = k;
+      if ((t2[k] == a0 && t2[(k + 1) % 3] == b0) || (t2[k] == b0 && t2[(k + 1) % 3] == a0)) k2 = k;
+    }
+    if (k1 < 0 || k2 < 0) continue;  // one of them changed by an earlier flip
+    const uint32_t a = t1[k1], b = t1[(k1 + 1) % 3], c = t1[(k1 + 2) % 3], d = t2[(k2 + 2) % 3];
+    if (t2[k2] != b || t2[(k2 + 1) % 3] != a || c == d) continue;  // not consistently wound
+    if (len2(c, d) > l2 || has_edge(c, d)) continue;
+    const glm::dvec3 n0 = normal(a, b, c) + normal(b, a, d);
+    if (glm::dot(normal(a, d, c), n0) <= 0 || glm::dot(normal(d, b, c), n0) <= 0) continue;
+    t1 = {a, d, c};
+    t2 = {d, b, c};
+    around[a].erase(std::remove(around[a].begin(), around[a].end(), tt[1]), around[a].end());
+    around[b].erase(std::remove(around[b].begin(), around[b].end(), tt[0]), around[b].end());
+    around[c].push_back(tt[1]);
+    around[d].push_back(tt[0]);
+    ++flipped;
+  }
+  return flipped;
+}
 
 std::vector<char> split_long_edges_locally(Mesh& m, double l_max, const UtsBuildOptions& opt) {
   const double l2 = l_max * l_max;
@@ -176,43 +258,77 @@ std::vector<char> split_long_edges_locally(Mesh& m, double l_max, const UtsBuild
 
 namespace {
 
-// The n that gives the fewest triangles after the local splitting, from the coarse edges: a face
-// with k sides longer than n L_max (stretched by 2 % for the PN curve) has all k of its grid
-// edge families too long, and red-green splitting makes each of its n^2 triangles 1 + k.
-// Faces remeshed finer (level > 0) are left out: their grids are finer anyway, and counting them
-// would trade the coarse faces' n for theirs.
-int best_grid_n(const CoarseMesh& cm, double l_max, int n0) {
-  const Mesh& c = cm.mesh;
-  std::vector<std::array<double, 3>> side;
-  side.reserve(c.triangles.size());
-  for (std::size_t f = 0; f < c.triangles.size(); ++f) {
-    if (f < cm.face_level.size() && cm.face_level[f] > 0) continue;
-    side.emplace_back();
+// Segments per coarse edge for the per-edge grid: the fewest n_e for which the edge's points, at
+// t / n_e on its cubic and moved onto the input's surface as the grid's are, lie at most L_max
+// apart (starting from edge_stretch x the cubic's length / L_max). Edges in key order.
+struct EdgeSegments {
+  std::vector<uint64_t> edges;
+  std::vector<int> n;
+  int max_n = 0;
+  double mean_n = 0;
+  double triangles = 0;  // sum over faces of n_f^2 (an upper bound of the grid's count)
+};
+
+EdgeSegments edge_segments(const CoarseMesh& c, const InputSurface& input, double l_max, const UtsBuildOptions& opt) {
+  EdgeSegments s;
+  const Mesh& cm = c.mesh;
+  for (const auto& t : cm.triangles)
+    for (int k = 0; k < 3; ++k) s.edges.push_back(key(t[k], t[(k + 1) % 3]));
+  std::sort(s.edges.begin(), s.edges.end());
+  s.edges.erase(std::unique(s.edges.begin(), s.edges.end()), s.edges.end());
+  s.n.assign(s.edges.size(), 1);
+  const CoarseSurface surf(c);
+  parallel_for(s.edges.size(), opt.threads, [&](std::size_t b, std::size_t e) {
+    for (std::size_t i = b; i < e; ++i) {
+      const uint32_t u = uint32_t(s.edges[i] >> 32), v = uint32_t(s.edges[i]);
+      const EdgeCubic cubic(c, surf, u, v);
+      double len = 0;
+      glm::dvec3 prev = cubic.p0;
+      for (int t = 1; t <= 16; ++t) {
+        const glm::dvec3 q = cubic.at(t, 16);
+        len += glm::length(q - prev);
+        prev = q;
+      }
+      int n = std::max(1, int(std::ceil(opt.edge_stretch * len / l_max - 1e-9)));
+      // A few more at most: where the move jumps (a closest point on another sheet) no n fits,
+      // and the local splitting after the grid takes what is left.
+      const int n_cap = std::min(1024, n + 2 + n / 4);
+      for (; n < n_cap; ++n) {
+        bool fits = true;
+        prev = cubic.p0;
+        for (int t = 1; t <= n && fits; ++t) {
+          const glm::dvec3 q = t < n ? input.onto(cubic.at(t, n)) : cubic.p1;
+          fits = glm::length(q - prev) <= l_max;
+          prev = q;
+        }
+        if (fits) break;
+      }
+      s.n[i] = n;
+    }
+  });
+  double sum = 0;
+  for (int n : s.n) {
+    s.max_n = std::max(s.max_n, n);
+    sum += n;
+  }
+  s.mean_n = s.n.empty() ? 0.0 : sum / double(s.n.size());
+  for (const auto& t : cm.triangles) {
+    int nf = 0;
     for (int k = 0; k < 3; ++k)
-      side.back()[k] = 1.02 * glm::length(c.positions[c.triangles[f][k]] - c.positions[c.triangles[f][(k + 1) % 3]]);
+      nf = std::max(nf, s.n[std::size_t(std::lower_bound(s.edges.begin(), s.edges.end(), key(t[k], t[(k + 1) % 3])) - s.edges.begin())]);
+    s.triangles += double(nf) * nf;
   }
-  int best = n0;
-  double best_cost = -1;
-  for (int n = std::max(1, n0 - 3); n <= n0 + 4; ++n) {
-    double cost = 0;
-    for (const auto& sd : side) {
-      const double r = std::max(sd[0], std::max(sd[1], sd[2])) / (n * l_max);
-      // Beyond one bisection (r > sqrt 2) the splitting repeats: about r^2 times the grid, and worse.
-      cost += double(n) * n *
-              (r > 1.41 ? 2.0 * r * r : 1 + (sd[0] > n * l_max) + (sd[1] > n * l_max) + (sd[2] > n * l_max));
-    }
-    if (best_cost < 0 || cost < best_cost) {
-      best_cost = cost;
-      best = n;
-    }
-  }
-  return best;
+  return s;
 }
 
 }  // namespace
 
 Mesh grid_split(const CoarseMesh& c, int n, unsigned threads) {
   if (n < 1 || n > 1024) throw Error("grid_split: n must lie in 1..1024 (got " + std::to_string(n) + ")");
+  return grid_split_edges(c, [n](uint32_t, uint32_t) { return n; }, threads);
+}
+
+Mesh grid_split_edges(const CoarseMesh& c, const std::function<int(uint32_t, uint32_t)>& edge_n, unsigned threads) {
   const Mesh& cm = c.mesh;
   const std::size_t V = cm.positions.size(), F = cm.triangles.size();
   // Edges: one id per undirected edge, in key order.
@@ -227,69 +343,103 @@ Mesh grid_split(const CoarseMesh& c, int n, unsigned threads) {
   for (std::size_t i = 0; i < 3 * F; ++i)
     face_edge[i] = uint32_t(std::lower_bound(edges.begin(), edges.end(), keys[i]) - edges.begin());
   keys = {};
+  // Segments per edge, and where each edge's inner points start (prefix sums of n_e - 1).
+  std::vector<int> en(E);
+  std::vector<std::size_t> edge_off(E + 1, 0);
+  for (std::size_t i = 0; i < E; ++i) {
+    en[i] = edge_n(uint32_t(edges[i] >> 32), uint32_t(edges[i]));
+    if (en[i] < 1 || en[i] > 1024)
+      throw Error("grid_split: segments per edge must lie in 1..1024 (got " + std::to_string(en[i]) + ")");
+    edge_off[i + 1] = edge_off[i] + std::size_t(en[i] - 1);
+  }
+  // A face's grid has n_f = the most segments of its three edges; an edge with fewer has the
+  // face's boundary points merged onto its own (the triangles that collapse are dropped).
+  std::vector<int> fn(F);
+  std::vector<std::size_t> face_off(F + 1, 0);
+  for (std::size_t f = 0; f < F; ++f) {
+    fn[f] = std::max(en[face_edge[3 * f]], std::max(en[face_edge[3 * f + 1]], en[face_edge[3 * f + 2]]));
+    face_off[f + 1] = face_off[f] + std::size_t(fn[f] - 1) * std::size_t(std::max(0, fn[f] - 2)) / 2;
+  }
   const CoarseSurface surf(c);
-  auto flat_edge = [&](uint32_t a, uint32_t b) { return surf.flat(a, b); };
-  const std::size_t per_edge = std::size_t(n - 1), per_face = std::size_t(n - 1) * std::size_t(n - 2) / 2;
-  const std::size_t total_v = V + E * per_edge + F * per_face;
-  if (total_v >= UINT32_MAX || F * std::size_t(n) * std::size_t(n) >= UINT32_MAX)
-    throw Error("grid_split: the grid needs more than 32-bit indices");
+  const std::size_t face_base = V + edge_off[E];
+  const std::size_t total_v = face_base + face_off[F];
+  if (total_v >= UINT32_MAX) throw Error("grid_split: the grid needs more than 32-bit indices");
   Mesh out;
   out.positions.resize(total_v);
-  out.triangles.resize(F * std::size_t(n) * std::size_t(n));
   std::copy(cm.positions.begin(), cm.positions.end(), out.positions.begin());
-  const auto& P = cm.positions;
-  const auto& N = c.normals;
   // Edge points, from the lower vertex id to the higher: the edge's cubic alone.
   parallel_for(E, threads, [&](std::size_t b, std::size_t e) {
     for (std::size_t i = b; i < e; ++i) {
-      const uint32_t u = uint32_t(edges[i] >> 32), v = uint32_t(edges[i]);
-      const bool fl = flat_edge(u, v);
-      const glm::dvec3 c1 = ctrl(P[u], P[v], N[u], fl), c2 = ctrl(P[v], P[u], N[v], fl);
-      for (int t = 1; t < n; ++t) {
-        const double s = double(t) / n, r = 1.0 - s;
-        out.positions[V + i * per_edge + std::size_t(t - 1)] =
-            r * r * r * P[u] + 3.0 * r * r * s * c1 + 3.0 * r * s * s * c2 + s * s * s * P[v];
-      }
+      const EdgeCubic cubic(c, surf, uint32_t(edges[i] >> 32), uint32_t(edges[i]));
+      for (int t = 1; t < en[i]; ++t) out.positions[V + edge_off[i] + std::size_t(t - 1)] = cubic.at(t, en[i]);
     }
   });
-  const std::size_t face_base = V + E * per_edge;
+  // Grid point (i, j, k) of face f, i + j + k = n_f: barycentric weights of its corners a, b, c.
+  auto vid = [&](std::size_t f, int i, int j, int k) -> uint32_t {
+    const auto& T = cm.triangles[f];
+    const int n = fn[f];
+    if (j == 0 && k == 0) return T[0];
+    if (i == 0 && k == 0) return T[1];
+    if (i == 0 && j == 0) return T[2];
+    // steps of 1/n_f from `from` towards `to`, onto the edge's own n_e points (every one of them
+    // is hit: consecutive steps move by 0 or 1 point, as n_e <= n_f).
+    auto on_edge = [&](int kk, uint32_t from, uint32_t to, int steps) -> uint32_t {
+      const std::size_t e = face_edge[3 * f + std::size_t(kk)];
+      const int ne = en[e];
+      const int t = from < to ? steps : n - steps;  // in the edge's direction (lower id first)
+      const int m = ne == n ? t : int((2 * int64_t(t) * ne + n) / (2 * int64_t(n)));  // round(t n_e / n_f)
+      if (m == 0) return std::min(from, to);
+      if (m == ne) return std::max(from, to);
+      return uint32_t(V + edge_off[e] + std::size_t(m - 1));
+    };
+    if (k == 0) return on_edge(0, T[0], T[1], j);
+    if (i == 0) return on_edge(1, T[1], T[2], k);
+    if (j == 0) return on_edge(2, T[2], T[0], i);
+    const std::size_t row = std::size_t(k - 1) * std::size_t(n - 1) - std::size_t(k - 1) * std::size_t(k) / 2;
+    return uint32_t(face_base + face_off[f] + row + std::size_t(j - 1));
+  };
+  // Rows of constant k: up triangles (i+1, j, k)(i, j+1, k)(i, j, k+1), down triangles
+  // (i, j+1, k+1)(i+1, j, k+1)(i+1, j+1, k); both keep the winding of (a, b, c). Those that an
+  // edge with fewer points collapsed are skipped.
+  auto each_triangle = [&](std::size_t f, auto&& emit) {
+    const int n = fn[f];
+    for (int k = 0; k < n; ++k)
+      for (int j = 0; j <= n - 1 - k; ++j) {
+        const int i = n - 1 - j - k;
+        const std::array<uint32_t, 3> up = {vid(f, i + 1, j, k), vid(f, i, j + 1, k), vid(f, i, j, k + 1)};
+        if (up[0] != up[1] && up[1] != up[2] && up[2] != up[0]) emit(up);
+        if (i >= 1) {
+          const std::array<uint32_t, 3> dn = {vid(f, i - 1, j + 1, k + 1), vid(f, i, j, k + 1), vid(f, i, j + 1, k)};
+          if (dn[0] != dn[1] && dn[1] != dn[2] && dn[2] != dn[0]) emit(dn);
+        }
+      }
+  };
+  std::vector<std::size_t> tri_off(F + 1, 0);
   parallel_for(F, threads, [&](std::size_t fb, std::size_t fe) {
     for (std::size_t f = fb; f < fe; ++f) {
-      const auto& T = cm.triangles[f];
-      const uint32_t a = T[0], b = T[1], cc = T[2];
+      if (fn[f] == en[face_edge[3 * f]] && fn[f] == en[face_edge[3 * f + 1]] && fn[f] == en[face_edge[3 * f + 2]]) {
+        tri_off[f + 1] = std::size_t(fn[f]) * std::size_t(fn[f]);
+        continue;
+      }
+      std::size_t cnt = 0;
+      each_triangle(f, [&](const std::array<uint32_t, 3>&) { ++cnt; });
+      tri_off[f + 1] = cnt;
+    }
+  });
+  for (std::size_t f = 0; f < F; ++f) tri_off[f + 1] += tri_off[f];
+  if (tri_off[F] >= UINT32_MAX) throw Error("grid_split: the grid needs more than 32-bit indices");
+  out.triangles.resize(tri_off[F]);
+  parallel_for(F, threads, [&](std::size_t fb, std::size_t fe) {
+    for (std::size_t f = fb; f < fe; ++f) {
       const PnPatch patch = surf.patch(f);  // edges flat as the edge points above
-      // Grid point (i, j, k), i + j + k = n: barycentric weights of a, b, c.
-      auto vid = [&](int i, int j, int k) -> uint32_t {
-        if (j == 0 && k == 0) return a;
-        if (i == 0 && k == 0) return b;
-        if (i == 0 && j == 0) return cc;
-        auto on_edge = [&](int kk, uint32_t from, uint32_t to, int steps) {
-          const std::size_t e = face_edge[3 * f + std::size_t(kk)];
-          const int t = from < to ? steps : n - steps;
-          return uint32_t(V + e * per_edge + std::size_t(t - 1));
-        };
-        if (k == 0) return on_edge(0, a, b, j);
-        if (i == 0) return on_edge(1, b, cc, k);
-        if (j == 0) return on_edge(2, cc, a, i);
-        const std::size_t row = std::size_t(k - 1) * std::size_t(n - 1) - std::size_t(k - 1) * std::size_t(k) / 2;
-        return uint32_t(face_base + f * per_face + row + std::size_t(j - 1));
-      };
+      const int n = fn[f];
       for (int k = 1; k <= n - 2; ++k)
         for (int j = 1; j <= n - 1 - k; ++j) {
           const int i = n - j - k;
-          const double u = double(i) / n, v = double(j) / n, w = double(k) / n;
-          out.positions[vid(i, j, k)] = patch.at(u, v, w);
+          out.positions[vid(f, i, j, k)] = patch.at(double(i) / n, double(j) / n, double(k) / n);
         }
-      // Rows of constant k: up triangles (i+1, j, k)(i, j+1, k)(i, j, k+1), down triangles
-      // (i, j+1, k+1)(i+1, j, k+1)(i+1, j+1, k); both keep the winding of (a, b, c).
-      std::size_t o = f * std::size_t(n) * std::size_t(n);
-      for (int k = 0; k < n; ++k) {
-        for (int j = 0; j <= n - 1 - k; ++j) {
-          const int i = n - 1 - j - k;
-          out.triangles[o++] = {vid(i + 1, j, k), vid(i, j + 1, k), vid(i, j, k + 1)};
-          if (i >= 1) out.triangles[o++] = {vid(i - 1, j + 1, k + 1), vid(i, j, k + 1), vid(i, j + 1, k)};
-        }
-      }
+      std::size_t o = tri_off[f];
+      each_triangle(f, [&](const std::array<uint32_t, 3>& t) { out.triangles[o++] = t; });
     }
   });
   return out;
@@ -351,16 +501,28 @@ void build_uts(Mesh& m, double l_max, const UtsBuildOptions& opt, UtsBuildReport
         rep.refined_coarse_triangles += l > 0;
         rep.levels = std::max(rep.levels, int(l));
       }
-    if (ok && !surface) surface.reset(new InputSurface(input, cm.input_crease_vertex, opt.refine.normal_based));
+    if (ok && !surface) surface.reset(new InputSurface(input, crease_vertices(input, opt.refine.crease_deg), opt.refine.normal_based));
     if (ok && opt.refine.normal_based) lift_to_input_pn(cm, *surface);
     rep.remesh_seconds = seconds_since(t0);
-    if (ok && opt.grid_n <= 0) n = rep.grid_n = best_grid_n(cm, l_max, n);
-    if (ok && double(cm.mesh.triangles.size()) * n * n <= double(opt.max_triangles)) {
-      if (!opt.refine.normal_based) std::fill(cm.normals.begin(), cm.normals.end(), glm::dvec3(0.0));
+    if (ok && !opt.refine.normal_based) std::fill(cm.normals.begin(), cm.normals.end(), glm::dvec3(0.0));
+    EdgeSegments seg;
+    if (ok && opt.grid_n <= 0) {
+      seg = edge_segments(cm, *surface, l_max, opt);
+      rep.grid_n = seg.max_n;
+      rep.grid_n_mean = seg.mean_n;
+    }
+    const double grid_estimate = opt.grid_n > 0 ? double(cm.mesh.triangles.size()) * n * n : seg.triangles;
+    if (ok && grid_estimate <= double(opt.max_triangles)) {
       rep.coarse_triangles = cm.mesh.triangles.size();
       const auto t1 = std::chrono::steady_clock::now();
       if (opt.on_stage) opt.on_stage("grid");
-      m = grid_split(cm, n, opt.threads);
+      if (opt.grid_n > 0) {
+        m = grid_split(cm, n, opt.threads);
+      } else {
+        m = grid_split_edges(cm, [&seg](uint32_t a, uint32_t b) {
+          return seg.n[std::size_t(std::lower_bound(seg.edges.begin(), seg.edges.end(), key(a, b)) - seg.edges.begin())];
+        }, opt.threads);
+      }
       // The grid's points onto the input's smooth surface (the coarse vertices are there already).
       const std::size_t v0 = cm.mesh.positions.size();
       parallel_for(m.positions.size() - v0, opt.threads, [&](std::size_t b, std::size_t e) {
@@ -378,6 +540,7 @@ void build_uts(Mesh& m, double l_max, const UtsBuildOptions& opt, UtsBuildReport
   if (rep.method == "remesh+grid") {
     const std::size_t before = m.triangles.size();
     if (opt.on_stage) opt.on_stage("split");
+    rep.flipped_edges = flip_long_edges(m, l_max);
     split_long_edges_locally(m, l_max, opt);
     rep.split_triangles = m.triangles.size() - before;
   } else {

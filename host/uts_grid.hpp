@@ -16,7 +16,8 @@ namespace ptp::host {
 
 struct UtsBuildOptions {
   bool near_equilateral = false; // true: remesh + regular grids (opt-in: docs/stream.md says why)
-  int grid_n = 0;                // segments per coarse edge; 0: chosen from the input (below)
+  int grid_n = 0;                // segments per coarse edge, the same on all; 0: per edge, from its length
+  double edge_stretch = 1.0;     // per-edge n: n_e = ceil(edge_stretch * curve length / L_max)
   double alpha = 0.85;           // coarse target edge L_c = alpha * n * L_max
   int iterations = 3;            // of CGAL's remeshing
   int relax_iterations = 30;     // of the edge-length equalisation after it (host/remesh.hpp)
@@ -35,12 +36,14 @@ struct UtsBuildOptions {
 struct UtsBuildReport {
   std::string method = "refine";   // "remesh+grid" or "refine"
   std::string fallback_reason;     // why "refine" when near_equilateral was asked for
-  int grid_n = 0;
+  int grid_n = 0;                  // n of the uniform grid; per-edge n: the largest n_e
+  double grid_n_mean = 0;          // per-edge n: the mean n_e (0 for the uniform grid)
   double coarse_target = 0.0;      // L_c given to CGAL, world units
   std::size_t coarse_triangles = 0;
   std::size_t refined_coarse_triangles = 0;  // of them, remeshed finer than L_c (level > 0)
   int levels = 0;                            // deepest level used (target L_c / 2^level)
   std::size_t grid_triangles = 0;  // n^2 per coarse triangle
+  std::size_t flipped_edges = 0;   // long edges flipped to the short diagonal before it (flip_long_edges)
   std::size_t split_triangles = 0; // added by the local eq. (1) splitting afterwards
   double remesh_seconds = 0, grid_seconds = 0, split_seconds = 0;
 };
@@ -51,12 +54,24 @@ struct UtsBuildReport {
 // the grid of coarse triangle f is triangles [f n², (f+1) n²), row by row.
 Mesh grid_split(const CoarseMesh& c, int n, unsigned threads = 0);
 
+// The same with n_e segments per coarse edge (edge_n(a, b) for the edge of coarse vertices a < b):
+// a face's grid has n_f = the most of its three edges, and on an edge with fewer the boundary
+// points merge onto the edge's own (t / n_f onto the nearest of its n_e points; the collapsed
+// triangles are dropped). Still conforming: both faces of an edge use exactly its points.
+Mesh grid_split_edges(const CoarseMesh& c, const std::function<int(uint32_t, uint32_t)>& edge_n, unsigned threads = 0);
+
 // Eq. (1) for every edge, locally: the triangles with an edge longer than l_max, and only they, are
 // refined (refine_to_edge_length on them as a submesh, opt.refine); the others keep their order at
 // the front of m.triangles and the children follow them. Returns which of the triangles given were
 // split (one flag each). The submesh's border edges are edges of untouched triangles, hence short,
 // and are never split: the whole stays conforming.
 std::vector<char> split_long_edges_locally(Mesh& m, double l_max, const UtsBuildOptions& opt);
+
+// Before the splitting: every edge longer than l_max whose two triangles (consistently wound)
+// form a quad with the other diagonal <= l_max, not an edge yet, and both new triangles facing
+// as the old pair, is flipped to it (the grid's merged rows, host/uts_grid.cpp, stretch such
+// edges). Same triangle count. Returns the number flipped.
+std::size_t flip_long_edges(Mesh& m, double l_max);
 
 // The UTS of `m` for edge length l_max (eq. 1): replaces m. Throws ptp::Error as
 // refine_to_edge_length does (limits, bad l_max).

@@ -125,6 +125,12 @@ std::unordered_set<uint64_t> crease_edges(const Mesh& m, double crease_deg) {
 }
 }  // namespace
 
+std::vector<char> crease_vertices(const Mesh& m, double crease_deg) {
+  std::vector<char> on(m.positions.size(), 0);
+  for (uint64_t e : crease_edges(m, crease_deg)) on[uint32_t(e >> 32)] = on[uint32_t(e)] = 1;
+  return on;
+}
+
 void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles, const RefineOptions& opt,
                            RefineTrace* trace) {
   if (trace) {

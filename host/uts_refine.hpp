@@ -40,6 +40,11 @@ struct RefineTrace {
   bool normal_based = false;
 };
 
+// Per vertex of m: on a crease as the edge refinement sees one (an edge whose faces meet at more
+// than crease_deg, or a non-manifold edge; boundaries are not creases). Edges touching such a
+// vertex are split flat.
+std::vector<char> crease_vertices(const Mesh& m, double crease_deg);
+
 // Red-green refinement until every edge is <= l_max. Shared edges are split once for both
 // neighbours, so the mesh stays conforming (no T-junctions). Throws ptp::Error if the result would
 // exceed max_triangles. trace: when given, records how every added vertex was made.

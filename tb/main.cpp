@@ -142,7 +142,7 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   prep->add_option("--relax-iterations", po.scene.build.relax_iterations,
                    "iterations of the edge-length equalisation after the remeshing")->capture_default_str();
-  prep->add_option("--grid-n", po.scene.build.grid_n, "segments per coarse edge of the grid method (0: from the input)");
+  prep->add_option("--grid-n", po.scene.build.grid_n, "grid method: N segments on every coarse edge (0: per edge, from its length)");
   prep->add_option("--grid-levels", po.scene.build.max_levels,
                    "grid method: coarse faces over dense input remeshed up to this many times finer")->capture_default_str();
   prep->add_option("--grid-alpha", po.scene.build.alpha, "coarse edge target L_c = alpha * n * L_max")->capture_default_str();

@@ -738,12 +738,13 @@ nlohmann::json uts_summary(const host::PreparedScene& sc) {
   if (sc.from_file) {
     const host::UtsBuildReport& b = sc.build;
     u["build"] = {{"method", b.method},
-                  {"grid_n", b.grid_n},
+                  {"grid_n", b.grid_n}, {"grid_n_mean", b.grid_n_mean},
                   {"coarse_edge_target", b.coarse_target},
                   {"coarse_triangles", b.coarse_triangles},
                   {"coarse_refined_triangles", b.refined_coarse_triangles},
                   {"coarse_levels", b.levels},
                   {"grid_triangles", b.grid_triangles},
+                  {"flipped_edges", b.flipped_edges},
                   {"split_triangles", b.split_triangles},
                   {"remesh_seconds", b.remesh_seconds},
                   {"grid_seconds", b.grid_seconds},

@@ -79,6 +79,76 @@ TEST_CASE("grid split on PN patches: watertight and near the sphere", "[uts_grid
   CHECK(pn < 0.2 * flat);    // the PN patches follow it
 }
 
+TEST_CASE("grid split with per-edge n: conforming across edges of different n, area kept", "[uts_grid]") {
+  // A 4 x 4 square of two triangles, each edge split into ceil(length) segments: legs 4, the
+  // diagonal 6, so both faces have n_f = 6 grids whose leg rows merge 6 points onto 4.
+  host::CoarseMesh c;
+  c.mesh.positions = {{0, 0, 0}, {4, 0, 0}, {4, 4, 0}, {0, 4, 0}};
+  c.mesh.triangles = {{0, 1, 2}, {0, 2, 3}};
+  c.normals.assign(4, glm::dvec3(0, 0, 1));
+  const auto n_of = [&](uint32_t a, uint32_t b) {
+    return int(std::ceil(glm::length(c.mesh.positions[a] - c.mesh.positions[b]) - 1e-9));
+  };
+  const host::Mesh g = host::grid_split_edges(c, n_of, 2);
+  // Points: 4 corners, 3 per leg, 5 on the diagonal, (6-1)(6-2)/2 = 10 inside each face.
+  CHECK(g.positions.size() == 4 + 4 * 3 + 5 + 2 * 10);
+  double area = 0;
+  std::map<std::pair<uint32_t, uint32_t>, int> directed;
+  for (const auto& t : g.triangles) {
+    const glm::dvec3 cr = glm::cross(g.positions[t[1]] - g.positions[t[0]], g.positions[t[2]] - g.positions[t[0]]);
+    CHECK(cr.z > 1e-9);  // no triangle flipped or degenerate by the merging
+    area += 0.5 * cr.z;
+    // Rows merged onto a leg stretch their edges to the row inside (the local splitting and
+    // flip_long_edges take them in build_uts); every triangle off the legs keeps its grid edges.
+    bool on_leg = false;
+    for (uint32_t v : t) {
+      const glm::dvec3& p = g.positions[v];
+      on_leg = on_leg || p.y == 0.0 || p.x == 4.0 || p.x == 0.0 || p.y == 4.0;
+    }
+    for (int k = 0; k < 3; ++k) {
+      ++directed[{t[k], t[(k + 1) % 3]}];
+      CHECK(glm::length(g.positions[t[k]] - g.positions[t[(k + 1) % 3]]) <= (on_leg ? 1.5 : 1.0) + 1e-9);
+    }
+  }
+  CHECK(area == Approx(16.0).epsilon(1e-12));
+  // Every edge inside is used once each way; the border is the square's 16 unit segments.
+  int border = 0;
+  for (const auto& [e, cnt] : directed) {
+    CHECK(cnt == 1);
+    if (directed.count({e.second, e.first}) == 0) {
+      ++border;
+      CHECK(glm::length(g.positions[e.first] - g.positions[e.second]) == Approx(1.0));
+    }
+  }
+  CHECK(border == 16);
+  // 36 per face less one for each of the 2 x 2 leg segments merged away.
+  CHECK(g.triangles.size() == 2 * (36 - 2 * 2));
+  // The same n on every edge gives grid_split's n x n grids exactly.
+  const host::Mesh u = host::grid_split_edges(c, [](uint32_t, uint32_t) { return 3; }, 1);
+  const host::Mesh r = host::grid_split(c, 3, 1);
+  CHECK(u.triangles == r.triangles);
+  CHECK(u.positions == r.positions);
+}
+
+TEST_CASE("flip_long_edges: a long edge goes to the quad's short diagonal, never onto a bad one", "[uts_grid]") {
+  // Two triangles over the long diagonal (0, 2) of a 1 x 0.4 rhombus-like quad: the other
+  // diagonal (1, 3) is short.
+  host::Mesh m;
+  m.positions = {{-1, 0, 0}, {0, -0.4, 0}, {1, 0, 0}, {0, 0.4, 0}};
+  m.triangles = {{0, 1, 2}, {2, 3, 0}};
+  CHECK(host::flip_long_edges(m, 1.2) == 1);
+  CHECK(host::longest_edge(m) <= 1.2);
+  CHECK(host::surface_area(m) == Approx(0.8));
+  for (const auto& t : m.triangles)  // still facing +z
+    CHECK(glm::cross(m.positions[t[1]] - m.positions[t[0]], m.positions[t[2]] - m.positions[t[0]]).z > 0);
+  // A non-convex quad: the short diagonal would fold the pair over, so nothing flips.
+  host::Mesh f;
+  f.positions = {{-1, 0, 0}, {0.9, -0.4, 0}, {0.5, 0, 0}, {0.9, 0.4, 0}};
+  f.triangles = {{0, 1, 2}, {2, 3, 0}};
+  CHECK(host::flip_long_edges(f, 1.2) == 0);
+  CHECK(f.triangles == std::vector<std::array<uint32_t, 3>>{{0, 1, 2}, {2, 3, 0}});
+}
+
 TEST_CASE("build_uts: near-equilateral, every edge <= L_max, close to eq. (19)", "[uts_grid]") {
   host::Mesh m = icosphere(4);  // 320 faces
   const double l_max = 0.02;
