@@ -46,6 +46,13 @@ class EdgeMap {
     const uint64_t lo = key >> 32, hi = key & 0xffffffffu;
     return static_cast<std::size_t>(mix64(lo >> 4) + ((lo & 15) << 3) + (hi & 7)) & mask_;
   }
+  // The value for key, or nullptr.
+  const uint32_t* find(uint64_t key) const {
+    for (std::size_t i = slot(key);; i = (i + 1) & mask_) {
+      if (keys_[i] == key) return &vals_[i];
+      if (keys_[i] == kEmpty) return nullptr;
+    }
+  }
   uint32_t& find_or_insert(uint64_t key, uint32_t fresh, bool& inserted) {
     std::size_t i = slot(key);
     while (true) {
@@ -174,14 +181,13 @@ void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles, con
   // A triangle no pass marks is final: its vertices never move, so no later pass marks it either.
   // Pass p therefore looks only at levels[p], the children of pass p-1's splits (the input for
   // p = 0), in the order the whole mesh would have them; marks[p][i] says which edges of
-  // levels[p][i] pass p split (0: final). The refined mesh is the depth-first walk of that forest
+  // levels[p][i] pass p split (0: final; bits 3-4: the rotation the split used). The refined mesh is the depth-first walk of that forest
   // (children in place of their parent), the same triangles in the same order as rewriting the
   // whole mesh every pass, and the midpoints are made in the same order too.
   std::vector<std::vector<std::array<uint32_t, 3>>> levels;
   std::vector<std::vector<uint8_t>> level_marks;  // per triangle: bit k = edge (v_k, v_{k+1}) is long
   levels.push_back(m.triangles);
   std::size_t settled = 0;  // final triangles of the levels before the current one
-  EdgeMap mid;
 
   while (true) {
     const std::vector<std::array<uint32_t, 3>>& tri = levels.back();
@@ -218,80 +224,165 @@ void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles, con
     if (pos.size() + marked_incidences >= static_cast<std::size_t>(UINT32_MAX))
       throw ptp::Error("refine_to_edge_length: too many vertices for 32-bit indices");
 
-    // Pass 2: split.
-    mid.reset(marked_incidences);
-    pos.reserve(pos.size() + marked_incidences);
-    if (opt.normal_based) nrm.reserve(pos.capacity());
-    std::size_t unmarked = 0;
-    for (uint8_t mk : marks) unmarked += mk == 0;
-    std::vector<std::array<uint32_t, 3>> next;
-    next.reserve(children - settled - unmarked);
-    auto midpoint = [&](uint32_t a, uint32_t b) -> uint32_t {
-      bool inserted = false;
-      uint32_t& v = mid.find_or_insert(edge_key(a, b), static_cast<uint32_t>(pos.size()), inserted);
-      if (inserted) {
-        if (trace) trace->parents.push_back({a, b});
-        if (!opt.normal_based) {
-          pos.push_back(0.5 * (pos[a] + pos[b]));
-          if (trace) trace->flat.push_back(1);
-        } else {
-          const uint64_t e = edge_key(a, b);
-          // Both ends of a crease edge are on a crease: only then can (a, b) be one.
-          const bool crease = on_crease[a] && on_crease[b] && sharp.count(e) != 0;
-          const bool flat = crease || on_crease[a] || on_crease[b] || nrm[a] == glm::dvec3(0.0) ||
-                            nrm[b] == glm::dvec3(0.0);
-          glm::dvec3 p, n;
-          if (flat) {
-            p = 0.5 * (pos[a] + pos[b]);
-            n = nrm[a] + nrm[b];
-            const double l = glm::length(n);
-            n = l > 0 ? n / l : glm::dvec3(0.0);
-          } else {
-            pn_edge_midpoint(pos[a], pos[b], nrm[a], nrm[b], p, n);
-          }
-          if (crease) {  // both halves of a crease stay creases
-            sharp.erase(e);
-            sharp.insert(edge_key(a, v));
-            sharp.insert(edge_key(v, b));
-          }
-          pos.push_back(p);
-          nrm.push_back(n);
-          on_crease.push_back(flat ? 1 : 0);
-          if (trace) trace->flat.push_back(flat ? 1 : 0);
-        }
-      }
-      return v;
+    // Pass 2: split, on the mark pass's slices (both cores), numbering the new vertices as one walk
+    // over the whole level would: in the order their edges are first met, each made from the
+    // triangle that meets it first (the PN curve's rounding depends on the edge's direction).
+    // A: each slice a table of the edges it splits, in the order it meets them.
+    struct SliceSplit {
+      EdgeMap map;
+      std::vector<uint32_t> inc;                    // per marked edge incidence met: its edge
+      std::vector<std::array<uint32_t, 2>> edges;   // per edge: (a, b) as first met
+      std::vector<uint32_t> gid, owned;             // per edge: its vertex; edges no earlier slice has
+      std::vector<std::array<uint32_t, 3>> creases; // (a, b, vertex) of crease edges split
+      std::size_t unmarked = 0, out_begin = 0;
     };
-    for (std::size_t i = 0; i < tri.size(); ++i) {
-      const uint8_t mk = marks[i];
-      const auto& t = tri[i];
-      if (!mk) continue;
-      // Rotate so that edge 0 = (a,b) is the longest (it is marked); winding unchanged.
-      double e[3];
-      for (int k = 0; k < 3; ++k) e[k] = len2(pos[t[k]], pos[t[(k + 1) % 3]]);
-      int r = 0;
-      if (e[1] > e[r]) r = 1;
-      if (e[2] > e[r]) r = 2;
-      const uint32_t a = t[r], b = t[(r + 1) % 3], c = t[(r + 2) % 3];
-      const bool mark_bc = (mk >> ((r + 1) % 3)) & 1, mark_ca = (mk >> ((r + 2) % 3)) & 1;
-      const uint32_t mab = midpoint(a, b);
-      // Half (a, mab, c): edge (c, a) may be marked.
-      if (mark_ca) {
-        const uint32_t mca = midpoint(c, a);
-        next.push_back({c, mca, mab});
-        next.push_back({mca, a, mab});
-      } else {
-        next.push_back({a, mab, c});
+    std::vector<SliceSplit> sp(slices);
+    // touched[s][v]: slice s splits an edge at v (an edge two slices share has both ends in both)
+    std::vector<std::vector<uint8_t>> touched(slices - 1, std::vector<uint8_t>(pos.size(), 0));
+    parallel_slices(tri.size(), slices, [&](unsigned sl, std::size_t lo, std::size_t hi) {
+      SliceSplit& S = sp[sl];
+      S.map.reset(slice_marked[sl]);
+      S.inc.reserve(slice_marked[sl]);
+      uint8_t* tch = sl + 1 < slices ? touched[sl].data() : nullptr;
+      auto meet = [&](uint32_t a, uint32_t b) {
+        bool inserted = false;
+        const uint32_t id = S.map.find_or_insert(edge_key(a, b), static_cast<uint32_t>(S.edges.size()), inserted);
+        if (inserted) {
+          S.edges.push_back({a, b});
+          if (tch) tch[a] = tch[b] = 1;
+        }
+        S.inc.push_back(id);
+      };
+      for (std::size_t i = lo; i < hi; ++i) {
+        const uint8_t mk = marks[i];
+        if (!mk) {
+          ++S.unmarked;
+          continue;
+        }
+        const auto& t = tri[i];
+        // Rotate so that edge 0 = (a,b) is the longest (it is marked); winding unchanged. The
+        // rotation is kept in bits 3-4 of the mark for the writing below.
+        double e[3];
+        for (int k = 0; k < 3; ++k) e[k] = len2(pos[t[k]], pos[t[(k + 1) % 3]]);
+        int r = 0;
+        if (e[1] > e[r]) r = 1;
+        if (e[2] > e[r]) r = 2;
+        marks[i] = static_cast<uint8_t>(mk | (r << 3));
+        const uint32_t a = t[r], b = t[(r + 1) % 3], c = t[(r + 2) % 3];
+        meet(a, b);
+        if ((mk >> ((r + 2) % 3)) & 1) meet(c, a);
+        if ((mk >> ((r + 1) % 3)) & 1) meet(b, c);
       }
-      // Half (mab, b, c): edge (b, c) may be marked.
-      if (mark_bc) {
-        const uint32_t mbc = midpoint(b, c);
-        next.push_back({b, mbc, mab});
-        next.push_back({mbc, c, mab});
-      } else {
-        next.push_back({mab, b, c});
+    });
+    // B: the numbering (one walk's order: slice by slice, an edge an earlier slice met is its).
+    uint32_t next_id = static_cast<uint32_t>(pos.size());
+    std::size_t unmarked = 0;
+    for (unsigned sl = 0; sl < slices; ++sl) {
+      SliceSplit& S = sp[sl];
+      S.gid.resize(S.edges.size());
+      for (std::size_t j = 0; j < S.edges.size(); ++j) {
+        const uint32_t a = S.edges[j][0], b = S.edges[j][1];
+        uint32_t g = UINT32_MAX;
+        for (unsigned s2 = 0; s2 < sl && g == UINT32_MAX; ++s2)
+          if (touched[s2][a] && touched[s2][b]) {
+            const uint32_t* f = sp[s2].map.find(edge_key(a, b));
+            if (f) g = sp[s2].gid[*f];
+          }
+        if (g == UINT32_MAX) {
+          g = next_id++;
+          S.owned.push_back(static_cast<uint32_t>(j));
+        }
+        S.gid[j] = g;
+      }
+      unmarked += S.unmarked;
+    }
+    touched.clear();
+    {
+      std::size_t o = 0;
+      for (unsigned sl = 0; sl < slices; ++sl) {
+        sp[sl].out_begin = o;
+        o += slice_children[sl] - sp[sl].unmarked;
       }
     }
+    // C: the new vertices (both cores; each slice those it owns).
+    const std::size_t m_in = trace ? trace->input_vertices : 0;
+    pos.resize(next_id);
+    if (opt.normal_based) {
+      nrm.resize(next_id);
+      on_crease.resize(next_id);
+    }
+    if (trace) {
+      trace->parents.resize(next_id - m_in);
+      trace->flat.resize(next_id - m_in);
+    }
+    parallel_slices(slices, slices, [&](unsigned sl, std::size_t, std::size_t) {
+      SliceSplit& S = sp[sl];
+      for (uint32_t j : S.owned) {
+        const uint32_t a = S.edges[j][0], b = S.edges[j][1], v = S.gid[j];
+        if (trace) trace->parents[v - m_in] = {a, b};
+        if (!opt.normal_based) {
+          pos[v] = 0.5 * (pos[a] + pos[b]);
+          if (trace) trace->flat[v - m_in] = 1;
+          continue;
+        }
+        // Both ends of a crease edge are on a crease: only then can (a, b) be one.
+        const bool crease = on_crease[a] && on_crease[b] && sharp.count(edge_key(a, b)) != 0;
+        const bool flat = crease || on_crease[a] || on_crease[b] || nrm[a] == glm::dvec3(0.0) ||
+                          nrm[b] == glm::dvec3(0.0);
+        glm::dvec3 p, n;
+        if (flat) {
+          p = 0.5 * (pos[a] + pos[b]);
+          n = nrm[a] + nrm[b];
+          const double l = glm::length(n);
+          n = l > 0 ? n / l : glm::dvec3(0.0);
+        } else {
+          pn_edge_midpoint(pos[a], pos[b], nrm[a], nrm[b], p, n);
+        }
+        if (crease) S.creases.push_back({a, b, v});
+        pos[v] = p;
+        nrm[v] = n;
+        on_crease[v] = flat ? 1 : 0;
+        if (trace) trace->flat[v - m_in] = flat ? 1 : 0;
+      }
+    });
+    for (const SliceSplit& S : sp)  // both halves of a crease stay creases
+      for (const auto& c : S.creases) {
+        sharp.erase(edge_key(c[0], c[1]));
+        sharp.insert(edge_key(c[0], c[2]));
+        sharp.insert(edge_key(c[2], c[1]));
+      }
+    // D: the children, each slice at its place in the level (both cores).
+    std::vector<std::array<uint32_t, 3>> next(children - settled - unmarked);
+    parallel_slices(tri.size(), slices, [&](unsigned sl, std::size_t lo, std::size_t hi) {
+      const SliceSplit& S = sp[sl];
+      std::size_t o = S.out_begin, q = 0;
+      for (std::size_t i = lo; i < hi; ++i) {
+        const uint8_t mk = marks[i];
+        if (!mk) continue;
+        const auto& t = tri[i];
+        const int r = mk >> 3;
+        const uint32_t a = t[r], b = t[(r + 1) % 3], c = t[(r + 2) % 3];
+        const bool mark_bc = (mk >> ((r + 1) % 3)) & 1, mark_ca = (mk >> ((r + 2) % 3)) & 1;
+        const uint32_t mab = S.gid[S.inc[q++]];
+        // Half (a, mab, c): edge (c, a) may be marked.
+        if (mark_ca) {
+          const uint32_t mca = S.gid[S.inc[q++]];
+          next[o++] = {c, mca, mab};
+          next[o++] = {mca, a, mab};
+        } else {
+          next[o++] = {a, mab, c};
+        }
+        // Half (mab, b, c): edge (b, c) may be marked.
+        if (mark_bc) {
+          const uint32_t mbc = S.gid[S.inc[q++]];
+          next[o++] = {b, mbc, mab};
+          next[o++] = {mbc, c, mab};
+        } else {
+          next[o++] = {mab, b, c};
+        }
+      }
+    });
+    sp.clear();
     settled += unmarked;
     levels.push_back(std::move(next));
     if (trace) trace->pass_begin.push_back(trace->parents.size());
