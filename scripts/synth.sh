@@ -11,8 +11,10 @@
 #                  index unit's divider pair alone), ray_index_pipeP (P = 4, 6, 16: the pair
 #                  pipelined into P register stages, hw/modules/ray_index_pipe.hpp); default
 #                  fb_bank (one frame-buffer bank: the RAM macro, a black box, and its port,
-#                  hw/modules/fb_bank_ram.hpp); default $PTP_SYNTH_BLOCKS, else the ones hw/rtl/
-#                  keeps (ray_index ray_index_pipe4 ray_index_pipe16 fb_bank)
+#                  hw/modules/fb_bank_ram.hpp), fb_writer (Fig. 3 block 5 on its four banks, K =
+#                  PTP_SYNTH_UNITS inputs, default 1), dispatch (translates), decoder, top (ICSC fails
+#                  yet: docs/hw.md); default $PTP_SYNTH_BLOCKS, else the ones hw/rtl/ keeps
+#                  (ray_index ray_index_pipe4 ray_index_pipe16 fb_bank fb_writer)
 #
 # Each hw/rtl/<block>.sv starts with a header naming the ICSC version and source revision, the LLVM
 # it was built against, and the hash of the hw/ sources (scripts/synth/hw_hash.sh) it came from;
@@ -33,10 +35,10 @@ while [ $# -gt 0 ]; do
     *) BLOCKS+=("$1"); shift ;;
   esac
 done
-ALL_BLOCKS=(${PTP_SYNTH_BLOCKS:-ray_index ray_index_pipe4 ray_index_pipe16 fb_bank})
+ALL_BLOCKS=(${PTP_SYNTH_BLOCKS:-ray_index ray_index_pipe4 ray_index_pipe16 fb_bank fb_writer})
 [ ${#BLOCKS[@]} -gt 0 ] || BLOCKS=("${ALL_BLOCKS[@]}")
 for b in "${BLOCKS[@]}"; do
-  case " vertex_unit index_unit splitter tn_unit fact_unit ray_index ray_index_pipe4 ray_index_pipe6 ray_index_pipe16 fb_bank fb_writer decoder top " in *" $b "*) ;; *) echo "synth.sh: unknown block '$b'" >&2; exit 2 ;; esac
+  case " vertex_unit index_unit splitter tn_unit fact_unit ray_index ray_index_pipe4 ray_index_pipe6 ray_index_pipe16 fb_bank fb_writer decoder dispatch top " in *" $b "*) ;; *) echo "synth.sh: unknown block '$b'" >&2; exit 2 ;; esac
 done
 if [ ! -f "$IHOME/ptp-env.sh" ]; then
   [ -n "$SRC" ] || { echo "synth.sh: no ICSC in $IHOME (no ptp-env.sh): give --icsc-src DIR to build it" >&2; exit 2; }

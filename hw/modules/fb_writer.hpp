@@ -108,7 +108,10 @@ struct FbWriter : sc_core::sc_module {
   uint32_t word_[MAX_UNITS][LANES] = {};
   uint64_t key_[MAX_UNITS][LANES] = {};
   bool rdy_[MAX_UNITS] = {};
-  bool dirty_[FB_DIRTY_TILES];  // a write touched this run of words since the last read-back
+  // a write touched this run of words since the last read-back: FB_DIRTY_TILES flags packed 64 to a
+  // word (a reset or clear loop of 64, which Verilator unrolls; of 4,096 single flags it does not)
+  static constexpr uint32_t DIRTY_WORDS = FB_DIRTY_TILES / 64;
+  uint64_t dirty_[DIRTY_WORDS];
   bool rdy_q_[MAX_UNITS] = {};
   bool op_q_[FB_BANKS] = {};  // what b_op_v holds
   // the read-back queue: a slot is taken when its beat's reads are issued, filled when the banks
@@ -155,18 +158,19 @@ struct FbWriter : sc_core::sc_module {
       r_data[b] = 0;
     }
     cycles_clear = cycles_stream = cycles_readback = beats = tiles_skipped = 0;
-    for (uint32_t t = 0; t < FB_DIRTY_TILES; ++t) dirty_[t] = false;  // reset: the RAM is empty
+    for (uint32_t t = 0; t < DIRTY_WORDS; ++t) dirty_[t] = 0;  // reset: the RAM is empty
     act.clear();
     for (int u = 0; u < MAX_UNITS; ++u) pend_[u] = 0;
     const FrameCfg c0 = cfg.read();  // the frame registers are stable from reset to frame_done
     cfg_ = c0;
     const bool stream0 = !c0.clear_first;  // (a local: the reset section reads no register)
     phase = stream0 ? STREAM : CLEAR;
-    for (int u = 0; u < MAX_UNITS; ++u) {
-      if (u >= units_) break;
-      rdy_[u] = stream0;
-      in_ready[u].write(stream0);
-      rdy_q_[u] = stream0;
+    for (int u = 0; u < MAX_UNITS; ++u) {  // (a static bound and no break: Verilator unrolls it)
+      if (u < units_) {
+        rdy_[u] = stream0;
+        in_ready[u].write(stream0);
+        rdy_q_[u] = stream0;
+      }
     }
     bool rb_q = false, pulse_q = false;  // what the output signals hold (written only on a change)
     rb_valid.write(false);
@@ -223,7 +227,8 @@ struct FbWriter : sc_core::sc_module {
                     fb_place(x.addr[q] - base, c.ws, c.ws_magic, pb, pw);
                     bank_[u][q] = pb;
                     word_[u][q] = pw;
-                    dirty_[pw >> FB_DIRTY_SHIFT] = true;
+                    const uint32_t run = pw >> FB_DIRTY_SHIFT;
+                    dirty_[run >> 6] |= uint64_t(1) << (run & 63u);
                     key_[u][q] = fb_pack(x.key[q]);
                     pend_[u] |= 1u << q;
                   }
@@ -299,7 +304,9 @@ struct FbWriter : sc_core::sc_module {
         const uint32_t rows_left = c.hs - row0;
         const uint32_t rows = rows_left < c.tile_rows ? rows_left : c.tile_rows;
         const uint32_t n_beats = (rows >> 1) * (c.ws >> 1);
-        if (w < n_beats && !c.read_all && !dirty_[w >> FB_DIRTY_SHIFT]) {
+        const uint32_t run = w >> FB_DIRTY_SHIFT;
+        const bool run_dirty = ((dirty_[(run >> 6) & (DIRTY_WORDS - 1)] >> (run & 63u)) & 1u) != 0;
+        if (w < n_beats && !c.read_all && !run_dirty) {
           // an untouched run: still empty, nothing to read or clear; the next run's first word
           w = (w | (FB_DIRTY_WORDS - 1)) + 1;
           ++tiles_skipped;
@@ -316,7 +323,7 @@ struct FbWriter : sc_core::sc_module {
         } else if (rbq_used == 0 && !rb_v) {
           ++pass;
           w = rb_r = rb_c = 0;
-          for (uint32_t t = 0; t < FB_DIRTY_TILES; ++t) dirty_[t] = false;  // all read back: empty
+          for (uint32_t t = 0; t < DIRTY_WORDS; ++t) dirty_[t] = 0;  // all read back: empty
           if (pass < c.passes) {
             base += c.tile_samples;
             row0 += c.tile_rows;

@@ -11,7 +11,7 @@ set(PTP_SYNTH_UNITS 1 CACHE STRING "units K of the synthesised fb_writer and top
 # P = 15 / K + 1 register stages, hw/modules/ray_index_pipe.hpp)
 foreach(pair vertex_unit:1 index_unit:2 splitter:3 tn_unit:4 fact_unit:5 ray_index:6
         ray_index_pipe4:7:5 ray_index_pipe6:7:3 ray_index_pipe16:7:1 fb_bank:8
-        fb_writer:9 decoder:10 top:11)
+        fb_writer:9 decoder:10 top:11 dispatch:12)
   string(REPLACE ":" ";" p ${pair})
   list(GET p 0 name)
   list(GET p 1 id)

@@ -145,8 +145,15 @@ struct Tb : sc_module {
       pass_done{"pass_done"}, frame_done{"frame_done"};
   sc_signal<StreamBeat> in_data{"in_data"};
   sc_signal<ReadbackBeat> rb_data{"rb_data"};
+#elif PTP_SYNTH_BLOCK == 12
+  // the input port's dispatcher (decoder.hpp), K unit outputs
+  StreamDispatch dut{"dut", UNITS};
+  sc_signal<bool> in_valid{"in_valid"}, in_ready{"in_ready"}, pass_done{"pass_done"};
+  sc_signal<StreamBeat> in_data{"in_data"};
+  sc_vector<sc_signal<bool>> out_valid{"out_valid", UNITS}, out_ready{"out_ready", UNITS}, chunk_done{"chunk_done", UNITS};
+  sc_vector<sc_signal<StreamBeat>> out_data{"out_data", UNITS};
 #else
-#error "PTP_SYNTH_BLOCK: 1 vertex, 2 index, 3 splitter, 4 tn, 5 fact, 6 ray_index, 7 ray_index_pipe, 8 fb_bank, 9 fb_writer, 10 decoder, 11 top"
+#error "PTP_SYNTH_BLOCK: 1 vertex, 2 index, 3 splitter, 4 tn, 5 fact, 6 ray_index, 7 ray_index_pipe, 8 fb_bank, 9 fb_writer, 10 decoder, 11 top, 12 dispatch"
 #endif
   SC_CTOR(Tb) {
 #if PTP_SYNTH_BLOCK == 6 || PTP_SYNTH_BLOCK == 7
@@ -172,6 +179,19 @@ struct Tb : sc_module {
     dut.rd_v(rd_v);
     dut.repl(repl);
     dut.rd_data(rd_data);
+#elif PTP_SYNTH_BLOCK == 12
+    dut.clk(clk);
+    dut.rst(s.rst);
+    dut.pass_done(pass_done);
+    dut.in_valid(in_valid);
+    dut.in_data(in_data);
+    dut.in_ready(in_ready);
+    for (int u = 0; u < UNITS; ++u) {
+      dut.out_valid[u](out_valid[u]);
+      dut.out_data[u](out_data[u]);
+      dut.out_ready[u](out_ready[u]);
+      dut.chunk_done[u](chunk_done[u]);
+    }
 #elif PTP_SYNTH_BLOCK >= 9
     dut.clk(clk);
     dut.rst(s.rst);

@@ -25,10 +25,17 @@ for f in "${files[@]}"; do
 done
 [ $bad -eq 0 ] || exit 1
 echo "check_rtl.sh: ${#files[@]} files match the hw/ sources ($want)"
+# Designs linted without Verilator's WIDTH warning: ICSC writes some constants narrower than the
+# operand they are assigned to or compared with (`phase == 1'h0` for a 32-bit phase), which
+# SystemVerilog extends by its rules (same value); every other warning stays fatal (docs/hw.md).
+NO_WIDTH=" fb_writer "
 if command -v verilator >/dev/null; then
   for f in "${files[@]}"; do
+    b=$(basename "$f" .sv)
+    w=()
+    case "$NO_WIDTH" in *" $b "*) w=(-Wno-WIDTH) ;; esac
     # the memory macros a design instantiates (ICSC black boxes) come from their behavioural models, as library files
-    verilator --lint-only "$f" -v "$HERE/ptp_fb_bank_ram.sv" || { echo "check_rtl.sh: Verilator rejects ${f#$ROOT/}" >&2; exit 1; }
+    verilator --lint-only ${w[@]+"${w[@]}"} "$f" -v "$HERE/ptp_fb_bank_ram.sv" || { echo "check_rtl.sh: Verilator rejects ${f#$ROOT/}" >&2; exit 1; }
   done
   echo "check_rtl.sh: Verilator lint passes on ${#files[@]} files"
 else

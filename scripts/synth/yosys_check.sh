@@ -5,6 +5,9 @@
 # docs/hw.md's cost table (the line `| \`DESIGN\` | ...`): coarse multipliers and dividers exactly,
 # gate cells, flip-flop bits, transistors and logic depth within TOL_PCT percent (default 2; Yosys
 # is pinned, so a change means the RTL changed). A design without a row fails: measure it and add it.
+# A design whose row says `| \`DESIGN\` | not read by Yosys 0.55: WHY |` (fb_writer: unpacked array
+# ports and whole-array register assignments) must still be rejected by Yosys;
+# once Yosys reads it the check fails, asking for its measured row.
 # Exit 77 (CTest SKIP_RETURN_CODE) only when Yosys or nodejs is absent.
 # Usage: scripts/synth/yosys_check.sh [REPO_ROOT]     (YOSYS_NPM_DIR: default ~/.cache/ptp-yosys)
 set -euo pipefail
@@ -17,10 +20,24 @@ if ! command -v node >/dev/null || [ ! -f "$YOSYS_NPM_DIR/node_modules/@yowasp/y
   exit 77
 fi
 shopt -s nullglob
-files=("$ROOT"/hw/rtl/*.sv)
-[ ${#files[@]} -gt 0 ] || { echo "rtl.yosys: no hw/rtl/*.sv" >&2; exit 1; }
+all=("$ROOT"/hw/rtl/*.sv)
+[ ${#all[@]} -gt 0 ] || { echo "rtl.yosys: no hw/rtl/*.sv" >&2; exit 1; }
+files=(); unread=()
+for f in "${all[@]}"; do
+  b=$(basename "$f" .sv)
+  if grep -qE "^\| \`$b\` \| not read by Yosys" "$ROOT/docs/hw.md"; then unread+=("$f"); else files+=("$f"); fi
+done
 out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
+for f in ${unread[@]+"${unread[@]}"}; do
+  b=$(basename "$f" .sv)
+  if COST_DIR="$out/unread" "$HERE/cost.sh" "$f" > /dev/null 2> "$out/$b.err"; then
+    echo "rtl.yosys: $b: docs/hw.md says Yosys does not read it, but Yosys synthesised it: measure it and replace the row"
+    exit 1
+  fi
+  echo "rtl.yosys: $b: still not read by Yosys, as docs/hw.md says ($(grep -m1 ERROR "$out/$b.err" | sed 's/^ *//'))"
+done
+[ ${#files[@]} -gt 0 ] || { echo "rtl.yosys: no design Yosys reads"; exit 0; }
 t0=$(date +%s)
 COST_DIR="$out" "$HERE/cost.sh" "${files[@]}" | tee "$out/table.md"
 echo "rtl.yosys: Yosys synthesised ${#files[@]} files in $(( $(date +%s) - t0 )) s"
