@@ -100,12 +100,21 @@ PTP_HOT int step_leaves(uint32_t swap) { return swap ? 0 : 1; }
 // One component of the new vertex: a + b - c + d.
 PTP_HOT int32_t step_predict(int32_t a, int32_t b, int32_t c, int32_t d) { return a + b - c + d; }
 
+// The class k of the prefix code 0 / 10 / 110 / 111 in the low bits of v (the first bit read is
+// bit 0): k = b0 + b0 b1 + b0 b1 b2, three AND gates and an adder, no branch (as a chain of
+// conditions the compiler made it two data-dependent branches, which mispredicted on streams of
+// mixed classes: 3.5 ns of the fast model's 43 per triangle, docs/benchmarks.md).
+PTP_HOT int step_class(uint64_t v) {
+  const int b0 = int(v & 1), b1 = int((v >> 1) & 1), b2 = int((v >> 2) & 1);
+  return b0 + (b0 & b1) + (b0 & b1 & b2);
+}
+
 // | swap:1 | class code:1..3 | d.x d.y d.z: res_w[class] bits each |
 PTP_HOT Step read_step(BitReader& br, const StreamFormat& f) {
   const uint64_t v = br.peek(step_bits(f));
   Step s;
   s.swap = uint32_t(v & 1);
-  const int k = ((v >> 1) & 1) == 0 ? 0 : ((v >> 2) & 1) == 0 ? 1 : 2 + int((v >> 3) & 1);
+  const int k = step_class(v >> 1);
   const int code = class_code_bits(k), w = f.res_w[k];
   const uint64_t mask = (uint64_t(1) << w) - 1;
   for (int q = 0; q < 3; ++q) s.d[q] = sign_extend((v >> (1 + code + q * w)) & mask, w);
