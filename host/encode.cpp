@@ -125,32 +125,128 @@ struct Walker {
   }
 };
 
-// Everything the encoder writes for one strip before it knows whether the strip continues.
+// The class of a residual of width w in format f (RES_CLASSES when none holds it).
+int class_of(const dp::StreamFormat& f, int w) {
+  int k = 0;
+  while (k < dp::RES_CLASSES && f.res_w[k] < w) ++k;
+  return k;
+}
+// A vertex code as the decoder reads it (dp::read_vcode): class k's code (0, 10, 110, 1110 read
+// LSB first) and residual d, or the reuse code 1111 and the history triangle h, vertex j.
+void put_vcode(BitWriter& bw, const dp::StreamFormat& f, int k, const int64_t d[3], uint32_t h = 0, uint32_t j = 0) {
+  const int code = dp::class_code_bits(k);
+  uint64_t v = (uint64_t(1) << (k < dp::VCODE_REUSE ? k : 4)) - 1;
+  if (k == dp::VCODE_REUSE) {
+    v |= uint64_t(h) << code | uint64_t(j) << (code + dp::HIST_BITS);
+  } else {
+    const int rw = f.res_w[k];
+    for (int q = 0; q < 3; ++q) v |= twos(d[q], rw) << (code + q * rw);
+  }
+  bw.put(v, dp::vcode_bits(f, k));
+}
+// Bits of a residual code of class k (RES_CLASSES: none fits).
+int residual_code_bits(const dp::StreamFormat& f, int k) { return k < dp::RES_CLASSES ? dp::vcode_bits(f, k) : 1 << 20; }
+
+// Everything the encoder writes for one strip before it knows whether the strip continues: the
+// start and the steps go to a strip buffer, and the header (whose length field's width depends on
+// the steps) and the buffer go to the stream when the strip ends. It mirrors the decoder's
+// triangle history (dp::TriHistory) as vertex numbers, to attach a start to a recent triangle.
 struct Emit {
   const GridMesh& gm;
   const dp::StreamFormat& f;
   BitWriter bw;
   EncodedStream& es;
   uint64_t chunk_tris = 0, chunk_strips = 0, chunk_bit = 0;
-  uint64_t header_pos = 0;  // where the current strip's length field is
-  uint32_t steps = 0;
+  uint32_t steps = 0, mode = 0;
+  std::vector<uint64_t> body_words = std::vector<uint64_t>(64, 0);
+  BitWriter body{body_words};
+  uint32_t hist[dp::HIST_TRIS][3] = {};
+  uint32_t hist_head = 0;
+  uint64_t hist_count = 0;  // triangles of this chunk so far
+  // Where each vertex was last pushed: (serial + 1) << 2 | slot, 0 = never; serial counts every
+  // push of this writer, chunk_serial is the first of the current chunk.
+  std::vector<uint32_t> seen = std::vector<uint32_t>(gm.v.size(), 0);
+  uint32_t serial = 0, chunk_serial = 0;
   const int32_t* P(uint32_t v) const { return gm.v[v].data(); }
+  bool same(uint32_t u, uint32_t v) const {
+    return u == v || (P(u)[0] == P(v)[0] && P(u)[1] == P(v)[1] && P(u)[2] == P(v)[2]);
+  }
+  void push(uint32_t a, uint32_t b, uint32_t c) {
+    hist[hist_head][0] = a;
+    hist[hist_head][1] = b;
+    hist[hist_head][2] = c;
+    hist_head = (hist_head + 1) & uint32_t(dp::HIST_TRIS - 1);
+    ++hist_count;
+    ++serial;
+    seen[a] = serial << 2 | 0;
+    seen[b] = serial << 2 | 1;
+    seen[c] = serial << 2 | 2;
+  }
+  // The newest history triangle and slot holding vertex v, if it is in this chunk's history.
+  bool reusable(uint32_t v, uint32_t& k, uint32_t& j) const {
+    const uint32_t s = seen[v] >> 2;
+    if (s == 0 || s <= chunk_serial || serial - s >= uint32_t(dp::HIST_TRIS)) return false;
+    k = serial - s;
+    j = seen[v] & 3u;
+    return true;
+  }
 
   void start(uint32_t a, uint32_t b, uint32_t c) {
-    header_pos = bw.pos;
     steps = 0;
-    bw.put(0, dp::STRIP_LEN_BITS);  // patched when the strip ends
+    // Attached: the newest history triangle with an edge (p, q) that the start runs the other way
+    // (q -> p), with the narrowest residual of the vertex across.
+    const uint32_t x[3] = {a, b, c};
+    int best_k = -1, best_cls = dp::RES_CLASSES, best_bits = 1 << 20;
+    uint32_t best_e = 0, best_r = 0;
+    int64_t best_d[3] = {0, 0, 0};
+    const uint64_t avail = std::min<uint64_t>(hist_count, dp::HIST_TRIS);
+    for (uint32_t k = 0; k < avail && best_cls > 0; ++k) {
+      const uint32_t* h = hist[(hist_head - 1u - k) & uint32_t(dp::HIST_TRIS - 1)];
+      for (uint32_t e = 0; e < 3; ++e) {
+        const uint32_t p = h[e], q = h[(e + 1) % 3], o = h[(e + 2) % 3];
+        for (uint32_t j = 0; j < 3; ++j) {  // the start's edge x[j] -> x[j+1] = (q -> p)
+          if (!same(x[j], q) || !same(x[(j + 1) % 3], p)) continue;
+          int64_t d[3];
+          const int k_cls = class_of(f, residual(P(q), P(p), P(o), P(x[(j + 2) % 3]), d));
+          const int bits = residual_code_bits(f, k_cls);
+          if (bits >= best_bits) continue;
+          best_bits = bits;
+          best_cls = k_cls;
+          best_k = int(k);
+          best_e = e;
+          best_r = (3 - j) % 3;  // (q, p, n) = (x[j], x[j+1], x[j+2]): x[i] = tri[(i + rot) mod 3]
+          for (int i = 0; i < 3; ++i) best_d[i] = d[i];
+        }
+      }
+    }
     bool compact = true;
     for (int q = 0; q < 3; ++q)
       compact = compact && fits(int64_t(P(b)[q]) - P(a)[q], f.n_off) && fits(int64_t(P(c)[q]) - P(a)[q], f.n_off);
-    bw.put(compact ? 0 : 1, 1);
-    for (int q = 0; q < 3; ++q) bw.put(uint64_t(int64_t(P(a)[q]) - f.base[q]), f.n_v);
-    for (uint32_t v : {b, c})
-      for (int q = 0; q < 3; ++q) {
-        if (compact) bw.put(twos(int64_t(P(v)[q]) - P(a)[q], f.n_off), f.n_off);
-        else bw.put(uint64_t(int64_t(P(v)[q]) - f.base[q]), f.n_v);
-      }
-    if (!compact) ++es.stats.long_starts;
+    const int plain_bits = compact ? dp::start_bits_compact(f) : dp::start_bits_long(f);
+    uint32_t rk = 0, rj = 0;
+    if (best_k >= 0 && reusable(x[((3 - best_r) % 3 + 2) % 3], rk, rj) &&
+        dp::vcode_bits(f, dp::VCODE_REUSE) < best_bits) {
+      best_cls = dp::VCODE_REUSE;
+      best_bits = dp::vcode_bits(f, dp::VCODE_REUSE);
+    }
+    if (best_k >= 0 && best_bits < (1 << 20) && dp::start_bits_attached(f, best_cls) < plain_bits) {
+      mode = dp::START_ATTACHED;
+      body.put(uint64_t(best_k), dp::HIST_BITS);
+      body.put(best_e, dp::START_EDGE_BITS);
+      body.put(best_r, dp::START_ROT_BITS);
+      put_vcode(body, f, best_cls, best_d, rk, rj);
+      ++es.stats.attached_starts;
+    } else {
+      mode = compact ? dp::START_COMPACT : dp::START_LONG;
+      for (int q = 0; q < 3; ++q) body.put(uint64_t(int64_t(P(a)[q]) - f.base[q]), f.n_v);
+      for (uint32_t v : {b, c})
+        for (int q = 0; q < 3; ++q) {
+          if (compact) body.put(twos(int64_t(P(v)[q]) - P(a)[q], f.n_off), f.n_off);
+          else body.put(uint64_t(int64_t(P(v)[q]) - f.base[q]), f.n_v);
+        }
+      if (!compact) ++es.stats.long_starts;
+    }
+    push(a, b, c);
     ++es.stats.strips;
     ++es.stats.triangles;
     ++chunk_strips;
@@ -161,17 +257,16 @@ struct Emit {
   bool step(uint32_t swap, uint32_t a, uint32_t b, uint32_t c, uint32_t n) {
     if (steps == dp::STRIP_MAX_STEPS) { ++es.stats.restarts_length; return false; }
     int64_t d[3];
-    const int w = residual(P(a), P(b), P(c), P(n), d);
-    int k = 0;
-    while (k < dp::RES_CLASSES && f.res_w[k] < w) ++k;
-    if (k == dp::RES_CLASSES) { ++es.stats.restarts_offset; return false; }
-    const int code = dp::class_code_bits(k), rw = f.res_w[k];
-    // class code: 0, 10, 110, 111 read LSB first after the swap bit
-    const uint64_t code_v = k == 0 ? 0u : k == 1 ? 1u : k == 2 ? 3u : 7u;
-    uint64_t v = swap | (code_v << 1);
-    for (int q = 0; q < 3; ++q) v |= twos(d[q], rw) << (1 + code + q * rw);
-    bw.put(v, 1 + code + 3 * rw);
-    ++es.stats.class_steps[k];
+    int k = class_of(f, residual(P(a), P(b), P(c), P(n), d));
+    uint32_t rk = 0, rj = 0;
+    const bool reuse = reusable(n, rk, rj) && dp::vcode_bits(f, dp::VCODE_REUSE) < residual_code_bits(f, k);
+    if (reuse) k = dp::VCODE_REUSE;
+    else if (k == dp::RES_CLASSES) { ++es.stats.restarts_offset; return false; }
+    body.put(swap, 1);
+    put_vcode(body, f, k, d, rk, rj);
+    push(a, b, n);
+    if (reuse) ++es.stats.reuse_steps;
+    else ++es.stats.class_steps[k];
     ++steps;
     ++es.stats.steps;
     ++es.stats.triangles;
@@ -179,17 +274,26 @@ struct Emit {
     return true;
   }
   void end_strip() {
-    // patch the length field
-    const uint64_t i = header_pos >> 6;
-    const int s = int(header_pos & 63);
-    es.words[i] |= uint64_t(steps) << s;
-    if (s + dp::STRIP_LEN_BITS > 64) es.words[i + 1] |= uint64_t(steps) >> (64 - s);
+    const bool long_len = steps >= (1u << dp::STRIP_LEN_SHORT_BITS);
+    bw.put(long_len ? 1 : 0, 1);
+    bw.put(steps, long_len ? dp::STRIP_LEN_BITS : dp::STRIP_LEN_SHORT_BITS);
+    bw.put(mode, dp::START_MODE_BITS);
+    for (uint64_t i = 0; i < body.pos; i += 64) {
+      const int n = int(std::min<uint64_t>(64, body.pos - i));
+      const uint64_t v = body_words[i >> 6];
+      bw.put(n == 64 ? v : v & ((uint64_t(1) << n) - 1), n);
+    }
+    std::fill(body_words.begin(), body_words.begin() + std::ptrdiff_t(std::min<uint64_t>(body_words.size(), (body.pos >> 6) + 2)), 0);
+    body.pos = 0;
   }
   void close_chunk() {
     if (chunk_strips) es.chunks.push_back({chunk_bit, chunk_strips, chunk_tris});
     chunk_bit = bw.pos;
     chunk_strips = 0;
     chunk_tris = 0;
+    hist_count = 0;
+    hist_head = 0;
+    chunk_serial = serial;
   }
 };
 
@@ -317,9 +421,11 @@ void append_stream(EncodedStream& a, const EncodedStream& b) {
   a.stats.triangles += b.stats.triangles;
   a.stats.steps += b.stats.steps;
   a.stats.long_starts += b.stats.long_starts;
+  a.stats.attached_starts += b.stats.attached_starts;
   a.stats.restarts_offset += b.stats.restarts_offset;
   a.stats.restarts_length += b.stats.restarts_length;
   for (int k = 0; k < dp::RES_CLASSES; ++k) a.stats.class_steps[k] += b.stats.class_steps[k];
+  a.stats.reuse_steps += b.stats.reuse_steps;
   a.stats.bits = total;
 }
 
@@ -411,7 +517,7 @@ struct BoundsAcc {
 // Connected patches of at most `cap` triangles whose face normals lie within the cone of the
 // seed's; the next seed is taken next to the previous patch so patches tile the surface in order.
 std::vector<std::vector<uint32_t>> grow_patches(const GridMesh& gm, const std::vector<uint32_t>& nbr, uint32_t cap,
-                                                double cone_deg) {
+                                                double cone_deg, uint32_t min_tris) {
   const std::size_t nt = gm.tri.size();
   std::vector<glm::dvec3> nf(nt);
   parallel_for(nt, 0, [&](std::size_t lo, std::size_t hi) {
@@ -448,7 +554,7 @@ std::vector<std::vector<uint32_t>> grow_patches(const GridMesh& gm, const std::v
         const uint32_t u = nbr[3 * t + k];
         if (u == NONE || patch_of[u] != NONE) continue;
         const bool fits_cone = !any || glm::dot(nf[u], nf[u]) == 0.0 || glm::dot(nf[u], axis) >= cos_cone;
-        if (fits_cone && p.size() < cap) {
+        if ((fits_cone || p.size() < min_tris) && p.size() < cap) {
           patch_of[u] = id;
           p.push_back(u);
         } else {
@@ -499,7 +605,7 @@ EncodedStream encode(const GridMesh& gm, const EncodeOptions& opt) {
   }
 
   // Chunks: normal-coherent patches; the strip walk stays inside the current patch.
-  const std::vector<std::vector<uint32_t>> patches = grow_patches(gm, nbr, opt.chunk_triangles, opt.cone_deg);
+  const std::vector<std::vector<uint32_t>> patches = grow_patches(gm, nbr, opt.chunk_triangles, opt.cone_deg, opt.chunk_min_triangles);
   std::vector<uint32_t> patch_of(nt, NONE);
   for (uint32_t p = 0; p < patches.size(); ++p)
     for (uint32_t t : patches[p]) patch_of[t] = p;
@@ -716,17 +822,48 @@ bool ChunkBounds::operator==(const ChunkBounds& o) const {
 }
 
 namespace {
+// The bits of the strip start at br (header and start triangle), from its header and class code
+// alone; throws when the stream ends inside it (so reading it never runs past the padding word).
+uint64_t checked_start_bits(const dp::BitReader& br, const dp::StreamFormat& f, uint64_t bits) {
+  const auto need = [&](uint64_t n) {
+    if (br.pos + n > bits) throw Error("stream ends inside a strip start");
+  };
+  need(uint64_t(1 + dp::STRIP_LEN_SHORT_BITS + dp::START_MODE_BITS));
+  const int hb = 1 + (br.peek(1) ? dp::STRIP_LEN_BITS : dp::STRIP_LEN_SHORT_BITS) + dp::START_MODE_BITS;
+  need(uint64_t(hb));
+  const uint32_t mode = uint32_t(br.peek(hb) >> (hb - dp::START_MODE_BITS));
+  uint64_t n = uint64_t(hb);
+  if (mode == dp::START_ATTACHED) {
+    const int fixed = dp::HIST_BITS + dp::START_EDGE_BITS + dp::START_ROT_BITS;
+    need(n + uint64_t(fixed) + 1);
+    const uint64_t code = br.peek(hb + fixed + 4) >> (hb + fixed);
+    const int k = (code & 1) == 0 ? 0 : ((code >> 1) & 1) == 0 ? 1 : ((code >> 2) & 1) == 0 ? 2 : 3 + int((code >> 3) & 1);
+    n += uint64_t(dp::start_bits_attached(f, k));
+  } else {
+    n += uint64_t(mode == dp::START_COMPACT ? dp::start_bits_compact(f) : dp::start_bits_long(f));
+  }
+  need(n);
+  return n;
+}
+
 // Calls fn(triangle) for every triangle of chunk c in stream order (grid vertices, winding order).
 template <class Fn>
 void for_each_triangle(const dp::StreamView& s, uint64_t c, Fn&& fn) {
   dp::BitReader br{s.words, s.chunks[c].bit};
+  dp::TriHistory hist;
   for (uint64_t st = 0; st < s.chunks[c].strips; ++st) {
-    if (br.pos + uint64_t(dp::STRIP_LEN_BITS) > s.bits) throw Error("stream ends inside a strip header");
+    (void)checked_start_bits(br, s.fmt, s.bits);
     int32_t x[3][3];
-    const uint32_t steps = dp::read_strip_start(br, s.fmt, x);
+    dp::StartFields sf;
+    const uint32_t steps = dp::read_strip_start(br, s.fmt, hist, x, &sf);
+    if (sf.mode == dp::START_ATTACHED &&
+        (sf.hist >= hist.count || (sf.vcode == dp::VCODE_REUSE && (sf.reuse_hist >= hist.count || sf.reuse_j > 2))))
+      throw Error("a strip start names a triangle before its chunk (corrupt stream)");
+    if (br.pos > s.bits) throw Error("stream ends inside a strip start");
     std::array<std::array<int32_t, 3>, 3> t;
     for (int k = 0; k < 3; ++k)
       for (int q = 0; q < 3; ++q) t[k][q] = x[k][q];
+    hist.push(t[0].data(), t[1].data(), t[2].data());
     fn(t);
     for (uint32_t i = 0; i < steps; ++i) {
       if (br.pos >= s.bits) throw Error("stream ends inside a strip");
@@ -735,8 +872,11 @@ void for_each_triangle(const dp::StreamView& s, uint64_t c, Fn&& fn) {
       const auto& b = t[dp::step_keep1(stp.swap)];
       const auto& c = t[dp::step_leaves(stp.swap)];
       std::array<int32_t, 3> n;
-      for (int q = 0; q < 3; ++q) n[q] = dp::step_predict(a[q], b[q], c[q], stp.d[q]);
+      if (stp.c.k == dp::VCODE_REUSE && (stp.c.hist >= hist.count || stp.c.j > 2))
+        throw Error("a step reuses a vertex before its chunk (corrupt stream)");
+      for (int q = 0; q < 3; ++q) n[q] = dp::code_vertex(stp.c, hist, a[q], b[q], c[q], q);
       t = {a, b, n};
+      hist.push(t[0].data(), t[1].data(), t[2].data());
       fn(t);
     }
     if (br.pos > s.bits) throw Error("stream ends inside a strip");
@@ -762,23 +902,31 @@ StreamBitCounts stream_bit_counts(const dp::StreamView& s) {
   const dp::StreamFormat& f = s.fmt;
   for (uint64_t c = 0; c < s.n_chunks; ++c) {
     dp::BitReader br{s.words, s.chunks[c].bit};
+    const dp::TriHistory hist;  // the positions do not matter here, only the fields' sizes
     for (uint64_t st = 0; st < s.chunks[c].strips; ++st) {
-      const uint64_t p0 = br.pos;
       int32_t x[3][3];
-      const uint32_t steps = dp::read_strip_start(br, f, x);
-      n.strip_header += dp::STRIP_LEN_BITS + 1;
-      n.first_vertex += uint64_t(3 * f.n_v);
-      n.start_rest += br.pos - p0 - uint64_t(dp::STRIP_LEN_BITS + 1 + 3 * f.n_v);
+      dp::StartFields sf;
+      const uint32_t steps = dp::read_strip_start(br, f, hist, x, &sf);
+      n.strip_header += uint64_t(sf.header_bits);
+      if (sf.mode == dp::START_ATTACHED) {
+        ++n.attached_starts;
+        n.attached += uint64_t(sf.bits - sf.header_bits);
+      } else {
+        n.first_vertex += uint64_t(3 * f.n_v);
+        n.start_rest += uint64_t(sf.bits - sf.header_bits - 3 * f.n_v);
+      }
       for (uint32_t i = 0; i < steps; ++i) {
-        const uint64_t q0 = br.pos;
-        (void)dp::read_step(br, f);
-        const uint64_t len = br.pos - q0;
-        int k = 0;
-        while (k + 1 < dp::RES_CLASSES && uint64_t(dp::class_step_bits(f, k)) != len) ++k;
+        const dp::Step stp = dp::read_step(br, f);
+        const int k = stp.c.k;
         ++n.swap;
         n.class_code += uint64_t(dp::class_code_bits(k));
-        n.residual[k] += uint64_t(3 * f.res_w[k]);
-        ++n.steps[k];
+        if (k == dp::VCODE_REUSE) {
+          n.reuse += uint64_t(dp::REUSE_BITS);
+          ++n.reuse_steps;
+        } else {
+          n.residual[k] += uint64_t(3 * f.res_w[k]);
+          ++n.steps[k];
+        }
       }
     }
   }
@@ -812,27 +960,42 @@ void validate_stream(const dp::StreamView& s, uint64_t strips, uint64_t triangle
     if (ch.bit != expect_bit) throw Error("chunk " + std::to_string(c) + " does not start where the previous one ended");
     if (ch.strips == 0 || ch.triangles < ch.strips) throw Error("chunk " + std::to_string(c) + " has implausible counts");
     dp::BitReader br{s.words, ch.bit};
+    dp::TriHistory hist;
     uint64_t tris = 0;
     for (uint64_t st = 0; st < ch.strips; ++st) {
-      if (br.pos + uint64_t(dp::start_bits_compact(f)) > s.bits) throw Error("stream ends inside a strip start");
+      (void)checked_start_bits(br, f, s.bits);
       int32_t x[3][3];
-      const uint32_t steps = dp::read_strip_start(br, f, x);
-      if (br.pos + uint64_t(steps) * uint64_t(dp::class_step_bits(f, 0)) > s.bits) throw Error("stream ends inside a strip");
+      dp::StartFields sf;
+      const uint32_t steps = dp::read_strip_start(br, f, hist, x, &sf);
+      if (br.pos > s.bits) throw Error("stream ends inside a strip start");
+      if (sf.mode > dp::START_ATTACHED) throw Error("a strip start has an unknown mode (corrupt stream)");
+      if (sf.mode == dp::START_ATTACHED) {
+        if (sf.edge > 2 || sf.rot > 2) throw Error("an attached strip start names an edge or rotation past 2 (corrupt stream)");
+        if (sf.hist >= hist.count) throw Error("a strip start names a triangle before its chunk (corrupt stream)");
+        if (sf.vcode == dp::VCODE_REUSE && (sf.reuse_hist >= hist.count || sf.reuse_j > 2))
+          throw Error("a strip start reuses a vertex before its chunk or past a triangle's third (corrupt stream)");
+      }
+      if (br.pos + uint64_t(steps) * uint64_t(dp::step_bits_min(f)) > s.bits) throw Error("stream ends inside a strip");
       int64_t t[3][3];
       for (int k = 0; k < 3; ++k)
         for (int q = 0; q < 3; ++q) {
           t[k][q] = x[k][q];
           if (!in_range(t[k][q])) throw Error("a strip start lies outside the vertex format");
         }
+      hist.push(x[0], x[1], x[2]);
       for (uint32_t i = 0; i < steps; ++i) {
         // the padding word lets a step be read from any position up to the end
         if (br.pos >= s.bits) throw Error("stream ends inside a strip");
         const dp::Step stp = dp::read_step(br, f);
         if (br.pos > s.bits) throw Error("stream ends inside a strip");
         const int a = dp::step_keep0(stp.swap), b = dp::step_keep1(stp.swap), c = dp::step_leaves(stp.swap);
+        const bool reuse = stp.c.k == dp::VCODE_REUSE;
+        if (reuse && stp.c.hist >= hist.count) throw Error("a step reuses a vertex before its chunk (corrupt stream)");
+        if (reuse && stp.c.j > 2) throw Error("a step reuses vertex 3 of a triangle (corrupt stream)");
         int64_t n[3];
         for (int q = 0; q < 3; ++q) {
-          n[q] = t[a][q] + t[b][q] - t[c][q] + stp.d[q];  // dp::step_predict, in 64 bits
+          // dp::code_vertex, the parallelogram in 64 bits
+          n[q] = reuse ? int64_t(hist.vertex(stp.c.hist, stp.c.j)[q]) : t[a][q] + t[b][q] - t[c][q] + stp.c.d[q];
           if (!in_range(n[q])) throw Error("a decoded vertex leaves the vertex format (corrupt stream)");
         }
         int64_t y0[3], y1[3];  // swap 0: (x0, x2, n); swap 1: (x2, x1, n)
@@ -840,11 +1003,14 @@ void validate_stream(const dp::StreamView& s, uint64_t strips, uint64_t triangle
           y0[q] = t[a][q];
           y1[q] = t[b][q];
         }
+        int32_t h[3][3];
         for (int q = 0; q < 3; ++q) {
           t[0][q] = y0[q];
           t[1][q] = y1[q];
           t[2][q] = n[q];
+          for (int k = 0; k < 3; ++k) h[k][q] = int32_t(t[k][q]);
         }
+        hist.push(h[0], h[1], h[2]);
       }
       tris += 1 + steps;
     }

@@ -31,9 +31,11 @@ struct EncodeStats {
   uint64_t triangles = 0;
   uint64_t steps = 0;              // triangles sent as one offset (all but the strip starts)
   uint64_t long_starts = 0;        // strip starts whose second and third vertex are absolute
+  uint64_t attached_starts = 0;    // strip starts across an edge of a recent triangle (dp::START_ATTACHED)
   uint64_t restarts_offset = 0;    // strips cut because a residual fit no class of the format
   uint64_t restarts_length = 0;    // strips cut at STRIP_MAX_STEPS
   uint64_t class_steps[dp::RES_CLASSES] = {};  // steps sent in each residual class
+  uint64_t reuse_steps = 0;        // steps whose new vertex is a vertex of the decoder's history
   uint64_t bits = 0;               // payload bits
   double bits_per_triangle() const { return triangles ? double(bits) / double(triangles) : 0.0; }
   double mean_strip_triangles() const { return strips ? double(triangles) / double(strips) : 0.0; }
@@ -59,6 +61,9 @@ struct EncodeOptions {
   int n_off = 6;
   uint32_t chunk_triangles = 4096;
   double cone_deg = 15.0;
+  // A patch smaller than this keeps growing past the cone (tiny chunks on detailed surfaces cost a
+  // whole absolute strip start each).
+  uint32_t chunk_min_triangles = 256;
   StripPlan* plan = nullptr;  // when given, encode() records its strip walk there
   // When given, the stream's format (base, n_v) instead of one from gm's bounds: for a part of a
   // surface whose stream is joined to another's (every vertex must lie inside it).
@@ -137,10 +142,13 @@ struct StreamBitCounts {
   uint64_t strip_header = 0;   // length fields and long-start flags
   uint64_t first_vertex = 0;   // V1 of each strip start (absolute)
   uint64_t start_rest = 0;     // V2, V3 of each strip start (offsets or absolute)
+  uint64_t attached = 0;       // the fields of the attached starts after their headers
+  uint64_t attached_starts = 0;
   uint64_t swap = 0;           // one per step
   uint64_t class_code = 0;     // the residual class codes
   uint64_t residual[dp::RES_CLASSES] = {};  // residual bits per class
   uint64_t steps[dp::RES_CLASSES] = {};     // steps per class
+  uint64_t reuse = 0, reuse_steps = 0;      // the reuse steps' history fields, and their number
 };
 StreamBitCounts stream_bit_counts(const dp::StreamView& s);
 

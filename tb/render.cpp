@@ -868,11 +868,13 @@ nlohmann::json prepare(const PrepareOptions& opt) {
     nlohmann::json b = {{"strip_header", double(n.strip_header) / tris},
                         {"first_vertex", double(n.first_vertex) / tris},
                         {"start_offsets", double(n.start_rest) / tris},
+                        {"attached_starts", double(n.attached) / tris},
                         {"swap", double(n.swap) / tris},
                         {"class_code", double(n.class_code) / tris}};
     double res = 0;
     for (int k = 0; k < dp::RES_CLASSES; ++k) res += double(n.residual[k]);
     b["residuals"] = res / tris;
+    b["reuse"] = double(n.reuse) / tris;
     b["payload"] = double(sc.stream.stats.bits) / tris;
     b["packet_descriptors"] = double(descriptor_bits) / tris;
     b["packet_padding"] = (double(port_bits) - double(descriptor_bits) - double(sc.stream.stats.bits)) / tris;
@@ -880,6 +882,9 @@ nlohmann::json prepare(const PrepareOptions& opt) {
     j["uts"]["stream"]["bits_per_triangle_by_field"] = b;
     j["uts"]["stream"]["packet_bits_per_triangle"] = double(port_bits) / tris;
     j["uts"]["stream"]["packets"] = packets - 1;
+    j["uts"]["stream"]["attached_starts"] = n.attached_starts;
+    j["uts"]["stream"]["reuse_steps"] = n.reuse_steps;
+    j["uts"]["stream"]["chunks"] = sc.stream.chunks.size();
   }
   if (sc.from_file)
     j["mesh_load"] = mesh_load_json(sc.load);

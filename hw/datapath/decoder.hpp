@@ -21,22 +21,62 @@ struct StreamFormat {
   int32_t base[3] = {0, 0, 0};  // grid coordinates of the stream's bounding-box minimum
   int res_w[RES_CLASSES] = {2, 4, 6, 8};  // the residual widths of the four step classes
 };
+// A strip header: | short:1 | steps: STRIP_LEN_SHORT_BITS (short = 0) or STRIP_LEN_BITS (short = 1)
+// | mode:2 | and the start triangle in that mode (START_*, read_strip_start).
 constexpr int STRIP_LEN_BITS = 12;                      // steps after the start triangle
+constexpr int STRIP_LEN_SHORT_BITS = 5;                 // the short length field (most strips)
 constexpr uint32_t STRIP_MAX_STEPS = (1u << STRIP_LEN_BITS) - 1;
+constexpr int START_MODE_BITS = 2;
+constexpr uint32_t START_COMPACT = 0, START_LONG = 1, START_ATTACHED = 2;
+// An attached start names a triangle of the decoder's history (TriHistory: the chunk's last
+// HIST_TRIS triangles) and one of its edges; the start triangle lies across that edge.
+constexpr int START_EDGE_BITS = 2, START_ROT_BITS = 2;
+constexpr int strip_len_field_bits(uint32_t steps) {
+  return 1 + (steps < (1u << STRIP_LEN_SHORT_BITS) ? STRIP_LEN_SHORT_BITS : STRIP_LEN_BITS);
+}
+constexpr int STRIP_HEADER_MAX_BITS = 1 + STRIP_LEN_BITS + START_MODE_BITS;
 constexpr int N_V_MAX = 24;                              // = VERTEX_BITS
 constexpr int N_OFF_MIN = 2, N_OFF_MAX = 12;
 
-// Bits of the class code of class k (1, 2, 3, 3) and of a whole step of that class.
-constexpr int class_code_bits(int k) { return k < 2 ? k + 1 : 3; }
-constexpr int class_step_bits(const StreamFormat& f, int k) { return 1 + class_code_bits(k) + 3 * f.res_w[k]; }
-// The longest step (class 3 holds the widest residual): what a decoder must have at hand.
-constexpr int step_bits(const StreamFormat& f) { return class_step_bits(f, RES_CLASSES - 1); }
+// A new vertex (of a step, or the third of an attached start) is coded as a residual in one of the
+// four classes or as a reuse of a vertex of the triangle history (HIST_BITS + 2 bits: which
+// triangle, which of its vertices). The code, read first to last: 0 -> class 0, 10 -> class 1,
+// 110 -> class 2, 1110 -> class 3, 1111 -> reuse. VCODE_REUSE stands for the reuse "class".
+constexpr int VCODE_REUSE = RES_CLASSES;
+constexpr int HIST_BITS = 6;  // the triangle history (TriHistory): its last HIST_TRIS triangles
+constexpr int HIST_TRIS = 1 << HIST_BITS;
+constexpr int REUSE_BITS = HIST_BITS + 2;
+// Bits of the code of class k (1, 2, 3, 4; reuse 4), of the vertex after it, and of a whole step.
+constexpr int class_code_bits(int k) { return k < 3 ? k + 1 : 4; }
+constexpr int vcode_bits(const StreamFormat& f, int k) { return class_code_bits(k) + (k == VCODE_REUSE ? REUSE_BITS : 3 * f.res_w[k]); }
+constexpr int class_step_bits(const StreamFormat& f, int k) { return 1 + vcode_bits(f, k); }
+constexpr int vcode_max_bits(const StreamFormat& f) {
+  return vcode_bits(f, RES_CLASSES - 1) > vcode_bits(f, VCODE_REUSE) ? vcode_bits(f, RES_CLASSES - 1) : vcode_bits(f, VCODE_REUSE);
+}
+// The longest step: what a decoder must have at hand; and the shortest.
+constexpr int step_bits(const StreamFormat& f) { return 1 + vcode_max_bits(f); }
+constexpr int step_bits_min(const StreamFormat& f) {
+  return class_step_bits(f, 0) < class_step_bits(f, VCODE_REUSE) ? class_step_bits(f, 0) : class_step_bits(f, VCODE_REUSE);
+}
 constexpr bool residual_widths_valid(const StreamFormat& f) {
   return f.res_w[0] >= 1 && f.res_w[0] <= f.res_w[1] && f.res_w[1] <= f.res_w[2] && f.res_w[2] <= f.res_w[3] &&
          f.res_w[3] <= N_RES_MAX;
 }
-constexpr int start_bits_compact(const StreamFormat& f) { return STRIP_LEN_BITS + 1 + 3 * f.n_v + 6 * f.n_off; }
-constexpr int start_bits_long(const StreamFormat& f) { return STRIP_LEN_BITS + 1 + 9 * f.n_v; }
+// Bits of a start triangle after the header, per mode; the longest whole strip start.
+constexpr int start_bits_compact(const StreamFormat& f) { return 3 * f.n_v + 6 * f.n_off; }
+constexpr int start_bits_long(const StreamFormat& f) { return 9 * f.n_v; }
+constexpr int start_bits_attached(const StreamFormat& f, int k) {
+  return HIST_BITS + START_EDGE_BITS + START_ROT_BITS + vcode_bits(f, k);
+}
+constexpr int max2(int a, int b) { return a > b ? a : b; }
+constexpr int start_bits_max(const StreamFormat& f) {
+  return STRIP_HEADER_MAX_BITS + max2(max2(start_bits_compact(f), start_bits_long(f)),
+                                      HIST_BITS + START_EDGE_BITS + START_ROT_BITS + vcode_max_bits(f));
+}
+// The shortest strip start (a short header and the narrowest attached start, or a compact one).
+constexpr int start_bits_min(const StreamFormat& f) {
+  return 1 + STRIP_LEN_SHORT_BITS + START_MODE_BITS + (start_bits_attached(f, 0) < start_bits_compact(f) ? start_bits_attached(f, 0) : start_bits_compact(f));
+}
 
 // Where a thread may start decoding: every chunk begins with a strip header.
 struct ChunkEntry {
@@ -78,6 +118,40 @@ PTP_HOT int32_t sign_extend(uint64_t v, int n) {
   return int32_t(int64_t((v ^ m) - m));
 }
 
+// The code's class k (0 / 10 / 110 / 1110 / 1111 in the low bits of v, the first bit read is bit
+// 0): k = b0 + b0 b1 + b0 b1 b2 + b0 b1 b2 b3, AND gates and an adder, no branch (as a chain of
+// conditions the compiler made it data-dependent branches, which mispredicted on streams of mixed
+// classes: 3.5 ns of the fast model's 43 per triangle, docs/benchmarks.md).
+PTP_HOT int step_class(uint64_t v) {
+  const int b0 = int(v & 1), b1 = int((v >> 1) & 1), b2 = int((v >> 2) & 1), b3 = int((v >> 3) & 1);
+  return b0 + (b0 & b1) + (b0 & b1 & b2) + (b0 & b1 & b2 & b3);
+}
+
+// A vertex code as read (after a step's swap bit, or in an attached start): a residual in class
+// k, or (k == VCODE_REUSE) vertex j of the history's triangle `hist`.
+struct VCode {
+  int k;
+  uint32_t hist, j;
+  int32_t d[3];
+};
+// v: the stream's bits from the code on (at least vcode_max_bits of them); returns the bits read.
+PTP_HOT int read_vcode(uint64_t v, const StreamFormat& f, VCode& c) {
+  const int k = step_class(v);
+  c.k = k;
+  const int code = class_code_bits(k);
+  if (k == VCODE_REUSE) {
+    c.hist = uint32_t((v >> code) & ((1u << (REUSE_BITS - 2)) - 1));
+    c.j = uint32_t((v >> (code + REUSE_BITS - 2)) & 3u);
+    c.d[0] = c.d[1] = c.d[2] = 0;
+    return code + REUSE_BITS;
+  }
+  c.hist = c.j = 0;
+  const int w = f.res_w[k];
+  const uint64_t mask = (uint64_t(1) << w) - 1;
+  for (int q = 0; q < 3; ++q) c.d[q] = sign_extend((v >> (code + q * w)) & mask, w);
+  return code + 3 * w;
+}
+
 // The decoder keeps the current triangle as a winding-ordered triple x0, x1, x2 (x2 the newest
 // vertex). A step crosses one of the two edges at x2 to the neighbouring triangle, whose winding
 // runs the shared edge the other way:
@@ -90,7 +164,7 @@ PTP_HOT int32_t sign_extend(uint64_t v, int n) {
 // off, so most residuals take the narrowest class. Standard strips alternate swap 0, 1, 0, 1, ...
 struct Step {
   uint32_t swap;
-  int32_t d[3];
+  VCode c;  // the new vertex: a residual (n = a + b - c + d) or a reuse of a history vertex
 };
 
 // The triple's indices of a step's a, b (kept, in the new triple's order) and c (leaving).
@@ -100,36 +174,110 @@ PTP_HOT int step_leaves(uint32_t swap) { return swap ? 0 : 1; }
 // One component of the new vertex: a + b - c + d.
 PTP_HOT int32_t step_predict(int32_t a, int32_t b, int32_t c, int32_t d) { return a + b - c + d; }
 
-// The class k of the prefix code 0 / 10 / 110 / 111 in the low bits of v (the first bit read is
-// bit 0): k = b0 + b0 b1 + b0 b1 b2, three AND gates and an adder, no branch (as a chain of
-// conditions the compiler made it two data-dependent branches, which mispredicted on streams of
-// mixed classes: 3.5 ns of the fast model's 43 per triangle, docs/benchmarks.md).
-PTP_HOT int step_class(uint64_t v) {
-  const int b0 = int(v & 1), b1 = int((v >> 1) & 1), b2 = int((v >> 2) & 1);
-  return b0 + (b0 & b1) + (b0 & b1 & b2);
-}
-
-// | swap:1 | class code:1..3 | d.x d.y d.z: res_w[class] bits each |
+// | swap:1 | code:1..4 | d.x d.y d.z: res_w[class] bits each, or hist:HIST_BITS j:2 (reuse) |
 PTP_HOT Step read_step(BitReader& br, const StreamFormat& f) {
   const uint64_t v = br.peek(step_bits(f));
   Step s;
   s.swap = uint32_t(v & 1);
-  const int k = step_class(v >> 1);
-  const int code = class_code_bits(k), w = f.res_w[k];
-  const uint64_t mask = (uint64_t(1) << w) - 1;
-  for (int q = 0; q < 3; ++q) s.d[q] = sign_extend((v >> (1 + code + q * w)) & mask, w);
-  br.pos += uint64_t(1 + code + 3 * w);
+  br.pos += uint64_t(1 + read_vcode(v >> 1, f, s.c));
   return s;
 }
 
-// Strip header and start triangle; returns the number of steps that follow.
-PTP_HOT uint32_t read_strip_start(BitReader& br, const StreamFormat& f, int32_t x[3][3]) {
-  const uint32_t steps = uint32_t(br.read(STRIP_LEN_BITS));
-  const bool long_start = br.read(1) != 0;
-  for (int q = 0; q < 3; ++q) x[0][q] = f.base[q] + int32_t(br.read(f.n_v));
-  for (int k = 1; k < 3; ++k)
-    for (int q = 0; q < 3; ++q)
-      x[k][q] = long_start ? f.base[q] + int32_t(br.read(f.n_v)) : x[0][q] + sign_extend(br.read(f.n_off), f.n_off);
+// The decoder's triangle history: the last HIST_TRIS triangles of the chunk, as decoded (the
+// triple after each start and step). A ring; k = 0 is the newest. Cleared at every chunk start
+// by the software decoders (an encoder never names a triangle of an earlier chunk, so the
+// hardware decoder, which sees merged chunks as one packet, need not know where chunks begin).
+struct TriHistory {
+  int32_t t[HIST_TRIS][3][3] = {};
+  uint32_t head = 0;   // where the next triangle goes
+  uint64_t count = 0;  // triangles pushed since the last clear
+  PTP_HOT void clear() { head = 0; count = 0; }
+  PTP_HOT void push(const int32_t* a, const int32_t* b, const int32_t* c) {
+    int32_t(&e)[3][3] = t[head];
+    for (int q = 0; q < 3; ++q) {
+      e[0][q] = a[q];
+      e[1][q] = b[q];
+      e[2][q] = c[q];
+    }
+    head = (head + 1) & uint32_t(HIST_TRIS - 1);
+    ++count;
+  }
+  PTP_HOT const int32_t (&at(uint32_t k) const)[3][3] { return t[(head - 1u - k) & uint32_t(HIST_TRIS - 1)]; }
+  // Vertex j of triangle k (j = 3, invalid, reads vertex 2).
+  PTP_HOT const int32_t* vertex(uint32_t k, uint32_t j) const { return at(k)[j > 2 ? 2 : j]; }
+};
+
+// Component q of the vertex a code gives: the parallelogram over (a, b) with c leaving, or the reuse.
+PTP_HOT int32_t code_vertex(const VCode& c, const TriHistory& h, int32_t a, int32_t b, int32_t cc, int q) {
+  return c.k == VCODE_REUSE ? h.vertex(c.hist, c.j)[q] : step_predict(a, b, cc, c.d[q]);
+}
+
+// The fields of a strip start (for the validator and the bit counts).
+struct StartFields {
+  uint32_t mode = 0;
+  uint32_t hist = 0, edge = 0, rot = 0;  // attached starts
+  int header_bits = 0, bits = 0;         // the header's bits, and the whole start's
+  int vcode = 0;                         // attached: the third vertex's code (class or reuse)
+  uint32_t reuse_hist = 0, reuse_j = 0;
+};
+
+// Strip header and start triangle x (winding order); returns the number of steps that follow.
+//   compact  (mode 0): V1 absolute (3 x n_v, unsigned from base), V2 - V1, V3 - V1 (6 x n_off)
+//   long     (mode 1): V1, V2, V3 absolute (9 x n_v)
+//   attached (mode 2): | hist:HIST_BITS | edge:2 | rot:2 | class code | d: 3 x res_w[class] |
+//     h = the history's triangle `hist` (0 = newest); its edge (p, q) = (h[edge], h[edge+1 mod 3])
+//     and o the third; the new triangle across it is (q, p, n), n = q + p - o + d (step_predict),
+//     or n a vertex of the history when the code is a reuse (code_vertex);
+//     the start triple is that triangle rotated by rot: x[j] = (q, p, n)[(j + rot) mod 3].
+//   (mode 3, edge 3 or rot 3: invalid; validate_stream refuses them, the decoders read them as
+//   mode 1 / edge 2 / rot 2, never outside their registers.)
+PTP_HOT uint32_t read_strip_start(BitReader& br, const StreamFormat& f, const TriHistory& hist, int32_t x[3][3],
+                                  StartFields* info = nullptr) {
+  const uint64_t p0 = br.pos;
+  const bool long_len = br.read(1) != 0;
+  const uint32_t steps = uint32_t(br.read(long_len ? STRIP_LEN_BITS : STRIP_LEN_SHORT_BITS));
+  const uint32_t mode = uint32_t(br.read(START_MODE_BITS));
+  const int header = int(br.pos - p0);
+  uint32_t k = 0, e = 0, r = 0;
+  if (mode == START_ATTACHED) {
+    k = uint32_t(br.read(HIST_BITS));
+    e = uint32_t(br.read(START_EDGE_BITS));
+    r = uint32_t(br.read(START_ROT_BITS));
+    VCode c;
+    br.pos += uint64_t(read_vcode(br.peek(vcode_max_bits(f)), f, c));
+    const int32_t(&h)[3][3] = hist.at(k);
+    const int ec = e > 2 ? 2 : int(e), rc = r > 2 ? 2 : int(r);
+    const int ip = ec, iq = ec == 2 ? 0 : ec + 1, io = ec == 0 ? 2 : ec - 1;
+    int32_t tri[3][3];
+    for (int q = 0; q < 3; ++q) {
+      tri[0][q] = h[iq][q];
+      tri[1][q] = h[ip][q];
+      tri[2][q] = code_vertex(c, hist, h[iq][q], h[ip][q], h[io][q], q);
+    }
+    if (info) {
+      info->vcode = c.k;
+      info->reuse_j = c.j;
+      info->reuse_hist = c.hist;
+    }
+    for (int j = 0; j < 3; ++j) {
+      const int src = (j + rc) % 3;
+      for (int q = 0; q < 3; ++q) x[j][q] = tri[src][q];
+    }
+  } else {
+    const bool long_start = mode != START_COMPACT;
+    for (int q = 0; q < 3; ++q) x[0][q] = f.base[q] + int32_t(br.read(f.n_v));
+    for (int j = 1; j < 3; ++j)
+      for (int q = 0; q < 3; ++q)
+        x[j][q] = long_start ? f.base[q] + int32_t(br.read(f.n_v)) : x[0][q] + sign_extend(br.read(f.n_off), f.n_off);
+  }
+  if (info) {
+    info->mode = mode;
+    info->hist = k;
+    info->edge = e;
+    info->rot = r;
+    info->header_bits = header;
+    info->bits = int(br.pos - p0);
+  }
   return steps;
 }
 

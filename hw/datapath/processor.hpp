@@ -88,6 +88,7 @@ struct SplitScratch {
   std::vector<VertexIndex> idx;
   std::vector<VertexFrac> frac;  // the remainders of the unrounded grid points (exact coverage only)
   StripBuffer strip;             // process_encoded's strip (sized on first use)
+  TriHistory hist;               // process_encoded's triangle history (attached strip starts)
   SplitScratch()
       : s(grid_vertex_count(K_MAX_LIMIT)), idx(grid_vertex_count(K_MAX_LIMIT)), frac(grid_vertex_count(K_MAX_LIMIT)) {}
 };
@@ -276,10 +277,16 @@ PTP_HOT void process_tri(const FrameRegs& g, const TripleVertex& a, const Triple
 }
 
 // The decoder pass of one strip: positions of its 3 + steps vertices and its 1 + steps triangles
-// (the triple of decoder.hpp, held as indices). Returns steps.
-PTP_HOT uint32_t decode_strip(const StreamFormat& f, BitReader& br, StripBuffer& b) {
+// (the triple of decoder.hpp, held as indices); every triangle goes into the history.
+// Returns steps.
+PTP_HOT void push_triangle(TriHistory& hist, const int32_t* px, const int32_t* py, const int32_t* pz, const uint16_t* o) {
+  const int32_t a[3] = {px[o[0]], py[o[0]], pz[o[0]]}, b[3] = {px[o[1]], py[o[1]], pz[o[1]]},
+                c[3] = {px[o[2]], py[o[2]], pz[o[2]]};
+  hist.push(a, b, c);
+}
+PTP_HOT uint32_t decode_strip(const StreamFormat& f, BitReader& br, StripBuffer& b, TriHistory& hist) {
   int32_t s0[3][3];
-  const uint32_t steps = read_strip_start(br, f, s0);
+  const uint32_t steps = read_strip_start(br, f, hist, s0);
   b.fit(3 + std::size_t(steps));
   int32_t* px = b.x.data();
   int32_t* py = b.y.data();
@@ -291,6 +298,7 @@ PTP_HOT uint32_t decode_strip(const StreamFormat& f, BitReader& br, StripBuffer&
     pz[k] = s0[k][2];
     tri[k] = uint16_t(k);
   }
+  hist.push(s0[0], s0[1], s0[2]);
   uint32_t t[3] = {0, 1, 2};  // the triple x0, x1, x2 as vertex numbers
   for (uint32_t i = 0; i < steps; ++i) {
     const Step s = read_step(br, f);
@@ -298,9 +306,9 @@ PTP_HOT uint32_t decode_strip(const StreamFormat& f, BitReader& br, StripBuffer&
     const uint32_t n0 = t[step_keep0(s.swap)];  // swap 0: (x0, x2, n); swap 1: (x2, x1, n)
     const uint32_t n1 = t[step_keep1(s.swap)];
     const uint32_t c = t[step_leaves(s.swap)];
-    px[fresh] = step_predict(px[n0], px[n1], px[c], s.d[0]);
-    py[fresh] = step_predict(py[n0], py[n1], py[c], s.d[1]);
-    pz[fresh] = step_predict(pz[n0], pz[n1], pz[c], s.d[2]);
+    px[fresh] = code_vertex(s.c, hist, px[n0], px[n1], px[c], 0);
+    py[fresh] = code_vertex(s.c, hist, py[n0], py[n1], py[c], 1);
+    pz[fresh] = code_vertex(s.c, hist, pz[n0], pz[n1], pz[c], 2);
     t[0] = n0;
     t[1] = n1;
     t[2] = fresh;
@@ -308,6 +316,7 @@ PTP_HOT uint32_t decode_strip(const StreamFormat& f, BitReader& br, StripBuffer&
     o[0] = uint16_t(n0);
     o[1] = uint16_t(n1);
     o[2] = uint16_t(fresh);
+    push_triangle(hist, px, py, pz, o);
   }
   return steps;
 }
@@ -321,8 +330,9 @@ template <class Sink>
 inline void process_encoded(const FrameRegs& g, const StreamFormat& f, BitReader& br, uint64_t strips,
                             SplitScratch& scratch, Counters& n, Sink& sink, bool simd = vertex_simd_enabled()) {
   StripBuffer& b = scratch.strip;
+  scratch.hist.clear();  // br is at a chunk's start: attached starts name only this chunk's triangles
   for (uint64_t st = 0; st < strips; ++st) {
-    const uint32_t steps = decode_strip(f, br, b);
+    const uint32_t steps = decode_strip(f, br, b, scratch.hist);
     const uint32_t nv = 3 + steps;
     TripleVertex* v = b.v.data();
     load_strip_vertices(g, b.x.data(), b.y.data(), b.z.data(), nv, v, simd);

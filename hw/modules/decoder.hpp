@@ -14,8 +14,10 @@
 // registers and which holds x0, x1, x2). Per clock it moves one beat from the FIFO into the
 // window and hands one strip vertex {v, first, swap, eop} to the vertex unit: a strip start
 // (dp::read_strip_start) gives three vertices in three clocks, a step (dp::read_step, the
-// parallelogram dp::step_predict, dp::step_slots) one. It decodes a start only with
-// dp::start_bits_long bits in the window and a step only with dp::step_bits, the longest step (or
+// parallelogram dp::step_predict, dp::step_slots) one; every triangle also goes into the triangle
+// history (dp::TriHistory, HIST_TRIS triangles: one write per clock), which an attached start
+// reads once. It decodes a start only with dp::start_bits_max bits in the window and a step only
+// with dp::step_bits, the longest step (or
 // with the chunk's last word in), so a field never reads past what has arrived. At the end of a chunk it drops the window and toggles
 // chunk_done for the dispatcher.
 #include <systemc>
@@ -26,7 +28,7 @@
 namespace ptp::hw {
 
 constexpr int DEC_FIFO_BEATS = 4096;  // per decoder: 64 KiB, about 1.5 chunks of 2^14 triangles
-constexpr int DEC_WINDOW_WORDS = 6;   // a long strip start (12 + 1 + 9 x 24 bits) from any bit of word 0
+constexpr int DEC_WINDOW_WORDS = 6;   // a long strip start (15 + 9 x 24 bits) from any bit of word 0
 static_assert((DEC_FIFO_BEATS & (DEC_FIFO_BEATS - 1)) == 0, "the FIFO depth is a power of two");
 
 struct StreamDecoder : sc_core::sc_module {
@@ -65,6 +67,7 @@ struct StreamDecoder : sc_core::sc_module {
   uint64_t win_[DEC_WINDOW_WORDS];
   int32_t x_[3][3];  // the strip's three vertex registers
   int slot_[3] = {0, 1, 2};
+  dp::TriHistory hist_;  // the packet's last HIST_TRIS triangles
   dp::StreamFormat fmt_;
 
  public:
@@ -78,7 +81,8 @@ struct StreamDecoder : sc_core::sc_module {
     max_level = 0;
     for (int q = 0; q < DEC_WINDOW_WORDS; ++q) win_[q] = 0;
     fmt_ = fmt_of(cfg.read());  // the stream registers are stable from reset to frame_done
-    const int start_need = dp::start_bits_long(fmt_), step_need = dp::step_bits(fmt_);
+    const int start_need = dp::start_bits_max(fmt_), step_need = dp::step_bits(fmt_);
+    hist_.clear();
     in_ready.write(true);
     out_valid.write(false);
     chunk_done.write(false);
@@ -121,10 +125,11 @@ struct StreamDecoder : sc_core::sc_module {
           if (avail >= (phase == START ? start_need : step_need) || beats_left == 0) {
             dp::BitReader br{win_, uint64_t(pos)};
             if (phase == START) {
-              steps_left = dp::read_strip_start(br, fmt_, x_);
+              steps_left = dp::read_strip_start(br, fmt_, hist_, x_);
               slot_[0] = 0;
               slot_[1] = 1;
               slot_[2] = 2;
+              hist_.push(x_[0], x_[1], x_[2]);
               for (int q = 0; q < 3; ++q) o.v[q] = x_[0][q];
               o.first = true;
               phase = SV1;
@@ -134,12 +139,13 @@ struct StreamDecoder : sc_core::sc_module {
               const int ra = slot_[dp::step_keep0(s.swap)], rb = slot_[dp::step_keep1(s.swap)];
               const int rc = slot_[dp::step_leaves(s.swap)];
               int32_t nv[3];
-              for (int q = 0; q < 3; ++q) nv[q] = dp::step_predict(x_[ra][q], x_[rb][q], x_[rc][q], s.d[q]);
+              for (int q = 0; q < 3; ++q) nv[q] = dp::code_vertex(s.c, hist_, x_[ra][q], x_[rb][q], x_[rc][q], q);
               const int fresh = dp::step_slots(s.swap, slot_);  // the swap rule
               for (int q = 0; q < 3; ++q) {
                 x_[fresh][q] = nv[q];
                 o.v[q] = nv[q];
               }
+              hist_.push(x_[slot_[0]], x_[slot_[1]], x_[slot_[2]]);
               o.swap = s.swap != 0;
               --steps_left;
               if (steps_left == 0) strip_end = true;

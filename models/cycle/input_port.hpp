@@ -27,9 +27,10 @@ namespace ptp::cycle {
 // is not the end.
 inline uint64_t chunk_end_bit(const dp::StreamView& s, uint64_t c) {
   dp::BitReader br{s.words, s.chunks[c].bit};
+  const dp::TriHistory hist;  // the fields' sizes do not depend on the positions
   for (uint64_t st = 0; st < s.chunks[c].strips; ++st) {
     int32_t x[3][3];
-    const uint32_t steps = dp::read_strip_start(br, s.fmt, x);
+    const uint32_t steps = dp::read_strip_start(br, s.fmt, hist, x);
     for (uint32_t i = 0; i < steps; ++i) (void)dp::read_step(br, s.fmt);
   }
   return br.pos;

@@ -900,14 +900,17 @@ json tb_decoder(uint64_t seed, uint64_t items) {
   const dp::StreamView sv = es.view();
   // golden: each chunk's strip vertices, decoded in software from memory
   std::vector<std::vector<hw::SrcVertex>> want(sv.n_chunks);
-  uint64_t long_starts = 0;
+  uint64_t long_starts = 0, attached_starts = 0;
   for (uint64_t c = 0; c < sv.n_chunks; ++c) {
     dp::BitReader br{sv.words, sv.chunks[c].bit};
+    dp::TriHistory hist;
     for (uint64_t st = 0; st < sv.chunks[c].strips; ++st) {
       int32_t x[3][3];
-      const uint64_t p0 = br.pos;
-      const uint32_t steps = dp::read_strip_start(br, sv.fmt, x);
-      long_starts += br.pos - p0 == uint64_t(dp::start_bits_long(sv.fmt));
+      dp::StartFields sf;
+      const uint32_t steps = dp::read_strip_start(br, sv.fmt, hist, x, &sf);
+      long_starts += sf.mode == dp::START_LONG;
+      attached_starts += sf.mode == dp::START_ATTACHED;
+      hist.push(x[0], x[1], x[2]);
       for (int k = 0; k < 3; ++k) {
         hw::SrcVertex v;
         for (int q = 0; q < 3; ++q) v.v[q] = x[k][q];
@@ -918,13 +921,14 @@ json tb_decoder(uint64_t seed, uint64_t items) {
         const dp::Step s = dp::read_step(br, sv.fmt);
         int32_t n[3];
         for (int q = 0; q < 3; ++q)
-          n[q] = dp::step_predict(x[dp::step_keep0(s.swap)][q], x[dp::step_keep1(s.swap)][q],
-                                  x[dp::step_leaves(s.swap)][q], s.d[q]);
+          n[q] = dp::code_vertex(s.c, hist, x[dp::step_keep0(s.swap)][q], x[dp::step_keep1(s.swap)][q],
+                                 x[dp::step_leaves(s.swap)][q], q);
         for (int q = 0; q < 3; ++q) {  // the triple as processor.hpp keeps it
           if (s.swap) x[0][q] = x[2][q];
           else x[1][q] = x[2][q];
           x[2][q] = n[q];
         }
+        hist.push(x[0], x[1], x[2]);
         hw::SrcVertex v;
         for (int q = 0; q < 3; ++q) v.v[q] = n[q];
         v.swap = s.swap != 0;
@@ -1035,14 +1039,14 @@ json tb_decoder(uint64_t seed, uint64_t items) {
     starve += dec[u]->act.starve;
   }
   json j{{"module", "decoder"}, {"units", K}, {"chunks", sv.n_chunks}, {"strips", es.stats.strips},
-         {"long_starts", long_starts}, {"triangles", es.stats.triangles}, {"beats", pk.size()},
+         {"long_starts", long_starts}, {"attached_starts", attached_starts}, {"triangles", es.stats.triangles}, {"beats", pk.size()},
          {"chunks_matched", matched}, {"chunks_unmatched", unmatched}, {"eops", eop_ok}, {"leftover_vertices", leftover},
          {"chunks_per_unit", per_unit}, {"cycles", cyc}, {"protocol_errors", protocol},
          {"dispatch_wait_pass", disp.wait_pass}, {"decoder_fifo_max", fifo_max}, {"decoder_starve", starve}};
   bool balanced = true;
   for (int u = 0; u < K; ++u) balanced = balanced && per_unit[u] > 0;
   const bool ok = unmatched == 0 && matched == 2 * sv.n_chunks && eop_ok == 2 * K && leftover == 0 && protocol == 0 &&
-                  long_starts > 0 && balanced && sv.n_chunks > 10 && disp.wait_pass > 0;
+                  long_starts > 0 && attached_starts > 0 && balanced && sv.n_chunks > 10 && disp.wait_pass > 0;
   return verdict(j, ok, "decoded vertices differ from the software decoder, chunks were lost, split or duplicated, "
                         "or a held output changed");
 }
