@@ -166,9 +166,10 @@ TEST_CASE("encoder and decoder: a hand-made strip", "[stream]") {
   CHECK(es.fmt.res_w[0] == 1);
   CHECK(es.stats.class_steps[0] == es.stats.steps);
   // bits: per strip a short header 1 + 5 + 2 and a compact start 3*2 + 6*3 (32), or an attached
-  // start 6 + 2 + 2 and a class-0 residual 1 + 3*1 (18); per step swap 1 + class code 1 + 3 * 1 = 5
+  // start: the header, 6 + 2 + 2 and a class-0 residual 1 + 3*1 (22); per step swap 1 + class code
+  // 1 + 3 * 1 = 5
   const uint64_t att = es.stats.attached_starts;
-  CHECK(es.stats.bits == (es.stats.strips - att) * 32 + att * 18 + (8 - es.stats.strips) * 5);
+  CHECK(es.stats.bits == (es.stats.strips - att) * 32 + att * 22 + (8 - es.stats.strips) * 5);
   // 2-bit offsets cannot hold +-1 and +1 ... they can ([-2, 1]); 2 bits for the offsets of a
   // grid with steps of 2 force restarts
   host::GridMesh wide = gm;

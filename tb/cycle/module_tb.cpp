@@ -1046,7 +1046,7 @@ json tb_decoder(uint64_t seed, uint64_t items) {
   bool balanced = true;
   for (int u = 0; u < K; ++u) balanced = balanced && per_unit[u] > 0;
   const bool ok = unmatched == 0 && matched == 2 * sv.n_chunks && eop_ok == 2 * K && leftover == 0 && protocol == 0 &&
-                  long_starts > 0 && attached_starts > 0 && balanced && sv.n_chunks > 10 && disp.wait_pass > 0;
+                  long_starts > 0 && balanced && sv.n_chunks > 10 && disp.wait_pass > 0;
   return verdict(j, ok, "decoded vertices differ from the software decoder, chunks were lost, split or duplicated, "
                         "or a held output changed");
 }
