@@ -33,6 +33,10 @@ every Fig. 3 block translates, docs/hw.md; in the files ICSC has not been run on
                                I4 no static record constant (`constexpr Format R{..}`: R.frac_bits) in
                                   process code; I5 no address-of (`f(&x)`) in process code;
                                I6 no channel (sc_in/sc_out/sc_signal/link) of a record that holds records
+                               I7 no channel of a record with an array field, no array of ports (ICSC
+                                  makes them unpacked array ports and whole-array copies, which Yosys
+                                  0.55 rejects; arrays sized by LANES are the multi-lane forms, whose
+                                  1-lane specialisation is what synthesis gets)
 Notes (reported, not failures): __int128 in reached datapath code (a wide integer: sc_bigint in an HLS
 flow), __builtin_* calls (priority encoders).
 """
@@ -253,8 +257,12 @@ class Checker:
                      if c[0] not in self.module_classes]
         self.records = {c[0] for (_, c) in rec_spans}
         self.nested = set()
+        self.array_records = set()
         for (src, c) in rec_spans:
             body = top_level(src.code[c[3] + 1:c[4] - 1])  # fields only, not the member functions' locals
+            for am in re.finditer(r"^\s*[\w:<>]+\s+[^;()]*?\w+\s*\[([^\]]*)\][^;()]*;", body, re.M):
+                if "LANES" not in am.group(1):
+                    self.array_records.add(c[0])
             for fm in re.finditer(r"^\s*(?:(?:dp|hw|ptp)::)*(\w+)(?:<[^<>;]*>)?\s+\w+\s*(\[[^\]]*\])*\s*(\{[^;]*\}|=[^;]*)?;",
                                   body, re.M):
                 if fm.group(1) in self.records:
@@ -283,6 +291,15 @@ class Checker:
                 if m.group(2) in self.nested:
                     self.icsc(s, m.start(), "I6", "%s<%s>: a channel of a record holding records (ICSC: \"No "
                               "declaration for channel record field\")" % (m.group(1), m.group(2)))
+
+        for s in self.modules:
+            for m in re.finditer(r"\b(?:sc_core::)?(sc_in|sc_out|sc_signal|link)<\s*(\w+)(?:<[^<>]*>)?\s*[,>]", s.code):
+                if m.group(2) in self.array_records:
+                    self.icsc(s, m.start(), "I7", "%s<%s>: a channel of a record with an array field (ICSC: an "
+                              "unpacked array port; Yosys 0.55 reads none)" % (m.group(1), m.group(2)))
+            for m in re.finditer(r"\b(?:sc_core::)?(sc_in|sc_out)<[^;()]*>\s+(\w+)\s*\[", s.code):
+                self.icsc(s, m.start(), "I7", "%s array %s: an unpacked array port (Lanes<>, channels.hpp)" %
+                          (m.group(1), m.group(2)))
 
     def check_icsc_body(self, s, b0, body, where):
         for m in re.finditer(r"\?[^;?]*?:\s*([\w.]+?)(?:\[[^\]]*\])?\.read\s*\(\s*\)", body):
@@ -531,6 +548,9 @@ ICSC_PLANTS = [
     ("I6", "modules/vertex_unit.hpp", ("struct VertexUnit : Stage {", "  sc_core::sc_out<StageVertex> out_data;"),
      ("struct Spare {\n  dp::VertexIndex n;\n};\nstruct VertexUnit : Stage {",
       "  sc_core::sc_out<StageVertex> out_data;\n  sc_core::sc_out<Spare> spy;")),
+    ("I7", "modules/vertex_unit.hpp", ("struct VertexUnit : Stage {", "  sc_core::sc_out<StageVertex> out_data;"),
+     ("struct Spare {\n  int32_t w[2];\n};\nstruct VertexUnit : Stage {",
+      "  sc_core::sc_out<StageVertex> out_data;\n  sc_core::sc_out<Spare> spy;\n  sc_core::sc_in<bool> pins[2];")),
 ]
 
 

@@ -198,13 +198,19 @@ PTP_HOT int64_t bary(int64_t a, int64_t b, int64_t c, int i, int j, int k) {
 
 // (Since issue 13 only r, for t, and l, for V_vm, come from here; d_z and d_y, whose rounding
 // moved the children's edges, are left 0: the coverage values are child_index_with's.)
-PTP_HOT VertexState child_vertex(const VertexState& a, const VertexState& b, const VertexState& c,
-                                int i, int j, int k) {
-  VertexState s;
+// (The hardware form fills s through a reference: ICSC copies a returned record with an array
+// field as a whole array, which Yosys rejects, docs/hw.md finding I7.)
+PTP_HOT void child_vertex(const VertexState& a, const VertexState& b, const VertexState& c, int i, int j, int k,
+                          VertexState& s) {
   for (int q = 0; q < 3; ++q) s.r[q] = bary(a.r[q], b.r[q], c.r[q], i, j, k);
   s.l = bary(a.l, b.l, c.l, i, j, k);
   s.d_z = 0;
   s.d_y = 0;
+}
+PTP_HOT VertexState child_vertex(const VertexState& a, const VertexState& b, const VertexState& c,
+                                int i, int j, int k) {
+  VertexState s;
+  child_vertex(a, b, c, i, j, k, s);
   return s;
 }
 
@@ -267,15 +273,20 @@ PTP_HOT __int128 bary_exact(int64_t a, int64_t b, int64_t c, int i, int j, int k
 
 // The unrounded grid point (i, j) of a depth-k split on the 64-bit path (cover_fits64): l, d_z,
 // d_y scaled by 2^k (r is not needed: the divider reads l, d_z, d_y).
-PTP_HOT VertexState child_point64(const VertexState& a, const VertexState& b, const VertexState& c, int i, int j,
-                                  int k) {
-  VertexState u;
+// (u through a reference, as child_vertex's hardware form.)
+PTP_HOT void child_point64(const VertexState& a, const VertexState& b, const VertexState& c, int i, int j, int k,
+                           VertexState& u) {
   u.r[0] = 0;
   u.r[1] = 0;
   u.r[2] = 0;
   u.l = bary_exact64(a.l, b.l, c.l, i, j, k);
   u.d_z = bary_exact64(a.d_z, b.d_z, c.d_z, i, j, k);
   u.d_y = bary_exact64(a.d_y, b.d_y, c.d_y, i, j, k);
+}
+PTP_HOT VertexState child_point64(const VertexState& a, const VertexState& b, const VertexState& c, int i, int j,
+                                  int k) {
+  VertexState u;
+  child_point64(a, b, c, i, j, k, u);
   return u;
 }
 // Indices and remainders of grid point (i, j) on the wide path (!cover_fits64: 128-bit words).
@@ -480,13 +491,17 @@ struct Cross {
   int64_t n[3];
   bool zero() const { return (n[0] | n[1] | n[2]) == 0; }
 };
-PTP_HOT Cross face_cross(const int32_t a[3], const int32_t b[3], const int32_t c[3]) {
+// (x through a reference in the hardware form, as child_vertex.)
+PTP_HOT void face_cross(const int32_t a[3], const int32_t b[3], const int32_t c[3], Cross& x) {
   const int64_t u0 = int64_t(b[0]) - a[0], u1 = int64_t(b[1]) - a[1], u2 = int64_t(b[2]) - a[2];
   const int64_t v0 = int64_t(c[0]) - a[0], v1 = int64_t(c[1]) - a[1], v2 = int64_t(c[2]) - a[2];
-  Cross x;  // (a named record: the synthesizer takes no list-initialised record, finding I2)
   x.n[0] = u1 * v2 - u2 * v1;
   x.n[1] = u2 * v0 - u0 * v2;
   x.n[2] = u0 * v1 - u1 * v0;
+}
+PTP_HOT Cross face_cross(const int32_t a[3], const int32_t b[3], const int32_t c[3]) {
+  Cross x;  // (a named record: the synthesizer takes no list-initialised record, finding I2)
+  face_cross(a, b, c, x);
   return x;
 }
 inline uint32_t normal_code(const Cross& cr) {

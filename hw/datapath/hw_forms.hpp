@@ -60,7 +60,8 @@ PTP_HOT VertexIndex child_index_hw(const VertexState& a, const VertexState& b, c
                                    int k, bool fits64, VertexFrac& frac) {
   VertexIndex n;
   if (fits64) {
-    const VertexState u = child_point64(a, b, c, i, j, k);
+    VertexState u;
+    child_point64(a, b, c, i, j, k, u);
     n = ray_index_hw(u);
     frac = vertex_frac(u, n);
   } else {

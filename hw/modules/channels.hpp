@@ -12,6 +12,7 @@
 #include <cstdint>
 #include <ostream>
 #include <string>
+#include <type_traits>
 
 #include <systemc>
 
@@ -43,10 +44,101 @@ constexpr int MAX_LANES = 16;
 
 // --- per-frame configuration (host registers, stable while a frame runs) ----------------------
 // A channel payload holds no record (ICSC: "No declaration for channel record field", docs/hw.md
-// "Through a real synthesizer", finding I6): the frame registers and the stream's constants are
-// the record's two base records, and a block copies the registers it computes with into its own
-// dp::FrameRegs (load_regs; ICSC takes no derived record where a base reference is expected).
-struct FrameCfg : dp::FrameRegs, dp::StreamFormat {
+// "Through a real synthesizer", finding I6) and no array (I7: ICSC makes an array field an unpacked
+// array port and copies it as a whole array, `x_h = cfg_h;`, and Yosys 0.55 reads neither). So the
+// frame registers and the stream's constants are two flat base records of scalar fields, with
+// functions that fill the datapath's records (dp::FrameRegs, dp::StreamFormat) field by field, and
+// a block copies the registers it computes with into its own CfgRegs (load_regs; ICSC takes no
+// derived record where a base reference is expected).
+struct CfgRegs {  // dp::FrameRegs, flat
+  int64_t h0 = 0, h1 = 0, h2 = 0;
+  int64_t n_z0 = 0, n_z1 = 0, n_z2 = 0;
+  int64_t n_y0 = 0, n_y1 = 0, n_y2 = 0;
+  int64_t f0 = 0, f1 = 0, f2 = 0;
+  int64_t l_near = 1;
+  int32_t half_w = 0, half_h = 0, t_shift = 0, k_max = 0, coverage_exact = 0;
+
+  void get_regs(dp::FrameRegs& g) const {
+    g.h[0] = h0;
+    g.h[1] = h1;
+    g.h[2] = h2;
+    g.n_z[0] = n_z0;
+    g.n_z[1] = n_z1;
+    g.n_z[2] = n_z2;
+    g.n_y[0] = n_y0;
+    g.n_y[1] = n_y1;
+    g.n_y[2] = n_y2;
+    g.f[0] = f0;
+    g.f[1] = f1;
+    g.f[2] = f2;
+    g.l_near = l_near;
+    g.half_w = half_w;
+    g.half_h = half_h;
+    g.t_shift = t_shift;
+    g.k_max = k_max;
+    g.coverage_exact = coverage_exact;
+  }
+  void set_regs(const dp::FrameRegs& g) {
+    h0 = g.h[0];
+    h1 = g.h[1];
+    h2 = g.h[2];
+    n_z0 = g.n_z[0];
+    n_z1 = g.n_z[1];
+    n_z2 = g.n_z[2];
+    n_y0 = g.n_y[0];
+    n_y1 = g.n_y[1];
+    n_y2 = g.n_y[2];
+    f0 = g.f[0];
+    f1 = g.f[1];
+    f2 = g.f[2];
+    l_near = g.l_near;
+    half_w = g.half_w;
+    half_h = g.half_h;
+    t_shift = g.t_shift;
+    k_max = g.k_max;
+    coverage_exact = g.coverage_exact;
+  }
+  dp::FrameRegs regs() const {  // (the testbench side's copy; the blocks call get_regs)
+    dp::FrameRegs g;
+    get_regs(g);
+    return g;
+  }
+};
+struct CfgFormat {  // dp::StreamFormat, flat
+  int32_t n_v = 16, n_off = 6;
+  int32_t base0 = 0, base1 = 0, base2 = 0;
+  int32_t res_w0 = 2, res_w1 = 4, res_w2 = 6, res_w3 = 8;
+  static_assert(dp::RES_CLASSES == 4, "CfgFormat holds four residual widths");
+
+  void get_fmt(dp::StreamFormat& f) const {
+    f.n_v = n_v;
+    f.n_off = n_off;
+    f.base[0] = base0;
+    f.base[1] = base1;
+    f.base[2] = base2;
+    f.res_w[0] = res_w0;
+    f.res_w[1] = res_w1;
+    f.res_w[2] = res_w2;
+    f.res_w[3] = res_w3;
+  }
+  void set_fmt(const dp::StreamFormat& f) {
+    n_v = f.n_v;
+    n_off = f.n_off;
+    base0 = f.base[0];
+    base1 = f.base[1];
+    base2 = f.base[2];
+    res_w0 = f.res_w[0];
+    res_w1 = f.res_w[1];
+    res_w2 = f.res_w[2];
+    res_w3 = f.res_w[3];
+  }
+  dp::StreamFormat fmt() const {
+    dp::StreamFormat f;
+    get_fmt(f);
+    return f;
+  }
+};
+struct FrameCfg : CfgRegs, CfgFormat {
   uint32_t total_samples = 0;  // W*S * H*S
   uint32_t ws = 0, hs = 0;     // sample columns (the row pitch) and rows
   uint64_t ws_magic = 0;       // fb_row_magic(ws): the row of an address by a multiply (fb_ram.hpp)
@@ -58,13 +150,19 @@ struct FrameCfg : dp::FrameRegs, dp::StreamFormat {
   bool read_all = false;       // read back every word, touched or not (to measure the dirty tiles)
 };
 // The frame registers of a configuration, field by field (what a block's reset section loads).
-inline void load_regs(const FrameCfg& c, dp::FrameRegs& g) {
-  for (int q = 0; q < 3; ++q) {
-    g.h[q] = c.h[q];
-    g.n_z[q] = c.n_z[q];
-    g.n_y[q] = c.n_y[q];
-    g.f[q] = c.f[q];
-  }
+inline void load_regs(const FrameCfg& c, CfgRegs& g) {
+  g.h0 = c.h0;
+  g.h1 = c.h1;
+  g.h2 = c.h2;
+  g.n_z0 = c.n_z0;
+  g.n_z1 = c.n_z1;
+  g.n_z2 = c.n_z2;
+  g.n_y0 = c.n_y0;
+  g.n_y1 = c.n_y1;
+  g.n_y2 = c.n_y2;
+  g.f0 = c.f0;
+  g.f1 = c.f1;
+  g.f2 = c.f2;
   g.l_near = c.l_near;
   g.half_w = c.half_w;
   g.half_h = c.half_h;
@@ -72,21 +170,16 @@ inline void load_regs(const FrameCfg& c, dp::FrameRegs& g) {
   g.k_max = c.k_max;
   g.coverage_exact = c.coverage_exact;
 }
-// The testbench side's views of the two parts (not hardware: a base reference).
-inline dp::FrameRegs& regs_of(FrameCfg& c) { return c; }
-inline const dp::FrameRegs& regs_of(const FrameCfg& c) { return c; }
-inline dp::StreamFormat& fmt_of(FrameCfg& c) { return c; }
-inline const dp::StreamFormat& fmt_of(const FrameCfg& c) { return c; }
 inline bool operator==(const FrameCfg& a, const FrameCfg& b) {
-  for (int q = 0; q < 3; ++q)
-    if (a.h[q] != b.h[q] || a.n_z[q] != b.n_z[q] || a.n_y[q] != b.n_y[q] || a.f[q] != b.f[q]) return false;
-  return a.l_near == b.l_near && a.half_w == b.half_w && a.half_h == b.half_h && a.t_shift == b.t_shift &&
+  return a.h0 == b.h0 && a.h1 == b.h1 && a.h2 == b.h2 && a.n_z0 == b.n_z0 && a.n_z1 == b.n_z1 && a.n_z2 == b.n_z2 &&
+         a.n_y0 == b.n_y0 && a.n_y1 == b.n_y1 && a.n_y2 == b.n_y2 && a.f0 == b.f0 && a.f1 == b.f1 && a.f2 == b.f2 &&
+         a.l_near == b.l_near && a.half_w == b.half_w && a.half_h == b.half_h && a.t_shift == b.t_shift &&
          a.k_max == b.k_max && a.coverage_exact == b.coverage_exact && a.total_samples == b.total_samples &&
          a.ws == b.ws && a.hs == b.hs && a.ws_magic == b.ws_magic && a.ws2_magic == b.ws2_magic &&
          a.tile_rows == b.tile_rows && a.tile_samples == b.tile_samples && a.passes == b.passes &&
          a.clear_first == b.clear_first && a.read_all == b.read_all && a.n_v == b.n_v && a.n_off == b.n_off &&
-         a.base[0] == b.base[0] && a.base[1] == b.base[1] && a.base[2] == b.base[2] && a.res_w[0] == b.res_w[0] &&
-         a.res_w[1] == b.res_w[1] && a.res_w[2] == b.res_w[2] && a.res_w[3] == b.res_w[3];
+         a.base0 == b.base0 && a.base1 == b.base1 && a.base2 == b.base2 && a.res_w0 == b.res_w0 &&
+         a.res_w1 == b.res_w1 && a.res_w2 == b.res_w2 && a.res_w3 == b.res_w3;
 }
 inline std::ostream& operator<<(std::ostream& o, const FrameCfg& c) {
   return o << "FrameCfg{tile=" << c.tile_samples << " passes=" << c.passes << "}";
@@ -130,48 +223,77 @@ inline StreamBeat chunk_descriptor(uint64_t first_bit, uint64_t strips, uint64_t
 // A step's vertex forms the next triangle with two of the current triple (x0, x1, x2) as the
 // decoder of hw/datapath/decoder.hpp defines: swap 0 -> (x0, x2, new), swap 1 -> (x2, x1, new).
 // A standard strip alternates swap 1, 0, 1, ... . eop marks the end of a unit's share of a pass.
+// Every payload below has scalar fields only (I6, I7 above); get_/set_ functions move the
+// datapath's records and arrays in and out, field by field. (No function returns a record that
+// holds an array: ICSC copies a returned record as a whole, `TMP_r = s_r;`, which Yosys rejects;
+// such records come back through a reference parameter.)
 struct SrcVertex {
-  int32_t v[3] = {0, 0, 0};  // grid coordinates (format VERTEX)
+  int32_t v0 = 0, v1 = 0, v2 = 0;  // grid coordinates (format VERTEX)
   bool first = false;
   bool swap = false;
   bool eop = false;
+
+  void get_v(int32_t v[3]) const {
+    v[0] = v0;
+    v[1] = v1;
+    v[2] = v2;
+  }
+  void set_v(const int32_t v[3]) {
+    v0 = v[0];
+    v1 = v[1];
+    v2 = v[2];
+  }
 };
 inline bool operator==(const SrcVertex& a, const SrcVertex& b) {
-  return a.v[0] == b.v[0] && a.v[1] == b.v[1] && a.v[2] == b.v[2] && a.first == b.first && a.swap == b.swap &&
-         a.eop == b.eop;
+  return a.v0 == b.v0 && a.v1 == b.v1 && a.v2 == b.v2 && a.first == b.first && a.swap == b.swap && a.eop == b.eop;
 }
 inline std::ostream& operator<<(std::ostream& o, const SrcVertex& x) {
-  return o << "SrcVertex{" << x.v[0] << "," << x.v[1] << "," << x.v[2] << (x.first ? " first" : "")
+  return o << "SrcVertex{" << x.v0 << "," << x.v1 << "," << x.v2 << (x.first ? " first" : "")
            << (x.swap ? " swap" : "") << (x.eop ? " eop" : "") << "}";
 }
 inline void sc_trace(sc_core::sc_trace_file* tf, const SrcVertex& x, const std::string& n) {
-  for (int q = 0; q < 3; ++q) sc_core::sc_trace(tf, x.v[q], n + ".v" + std::to_string(q));
+  sc_core::sc_trace(tf, x.v0, n + ".v0");
+  sc_core::sc_trace(tf, x.v1, n + ".v1");
+  sc_core::sc_trace(tf, x.v2, n + ".v2");
   sc_core::sc_trace(tf, x.first, n + ".first");
   sc_core::sc_trace(tf, x.swap, n + ".swap");
   sc_core::sc_trace(tf, x.eop, n + ".eop");
 }
 
 // --- vertex unit -> index unit -> splitter: a vertex with its stage-1 state (and indices) --------
-// Flat (I6: a channel payload holds no record): the fields of dp::VertexState and dp::VertexIndex
-// side by side; state() / index() build the datapath's records from them, set_state() /
-// set_index() store them (the blocks compute on the records).
+// The fields of dp::VertexState and dp::VertexIndex side by side; get_state() / index() build the
+// datapath's records from them, set_state() / set_index() store them (the blocks compute on the
+// records).
 struct StageVertex {
-  int32_t v[3] = {0, 0, 0};
-  int64_t r[3] = {0, 0, 0};  // r, l, d_z, d_y: dp::VertexState (stage 1)
+  int32_t v0 = 0, v1 = 0, v2 = 0;
+  int64_t r0 = 0, r1 = 0, r2 = 0;  // r, l, d_z, d_y: dp::VertexState (stage 1)
   int64_t l = 0, d_z = 0, d_y = 0;
   int32_t n_z = 0, n_y = 0;  // N_z, N_y: dp::VertexIndex (eqs. 4, 6; filled by the index unit)
   bool first = false;
   bool swap = false;
   bool eop = false;
 
-  dp::VertexState state() const {
-    dp::VertexState s;
-    s.r[0] = r[0];
-    s.r[1] = r[1];
-    s.r[2] = r[2];
+  void get_v(int32_t v[3]) const {
+    v[0] = v0;
+    v[1] = v1;
+    v[2] = v2;
+  }
+  void set_v(const int32_t v[3]) {
+    v0 = v[0];
+    v1 = v[1];
+    v2 = v[2];
+  }
+  void get_state(dp::VertexState& s) const {
+    s.r[0] = r0;
+    s.r[1] = r1;
+    s.r[2] = r2;
     s.l = l;
     s.d_z = d_z;
     s.d_y = d_y;
+  }
+  dp::VertexState state() const {  // (the testbench side; the blocks call get_state)
+    dp::VertexState s;
+    get_state(s);
     return s;
   }
   dp::VertexIndex index() const {
@@ -181,9 +303,9 @@ struct StageVertex {
     return x;
   }
   void set_state(const dp::VertexState& s) {
-    r[0] = s.r[0];
-    r[1] = s.r[1];
-    r[2] = s.r[2];
+    r0 = s.r[0];
+    r1 = s.r[1];
+    r2 = s.r[2];
     l = s.l;
     d_z = s.d_z;
     d_y = s.d_y;
@@ -204,8 +326,9 @@ inline bool operator==(const dp::VertexIndex& a, const dp::VertexIndex& b) {
   return a.n_z == b.n_z && a.n_y == b.n_y;
 }
 inline bool operator==(const StageVertex& a, const StageVertex& b) {
-  return a.v[0] == b.v[0] && a.v[1] == b.v[1] && a.v[2] == b.v[2] && a.state() == b.state() &&
-         a.index() == b.index() && a.first == b.first && a.swap == b.swap && a.eop == b.eop;
+  return a.v0 == b.v0 && a.v1 == b.v1 && a.v2 == b.v2 && a.r0 == b.r0 && a.r1 == b.r1 && a.r2 == b.r2 &&
+         a.l == b.l && a.d_z == b.d_z && a.d_y == b.d_y && a.n_z == b.n_z && a.n_y == b.n_y && a.first == b.first &&
+         a.swap == b.swap && a.eop == b.eop;
 }
 inline std::ostream& operator<<(std::ostream& o, const StageVertex& x) {
   return o << "StageVertex{l=" << x.l << " d_z=" << x.d_z << " d_y=" << x.d_y << " N=" << x.n_z << "," << x.n_y
@@ -227,24 +350,22 @@ struct SplitHeader {
   uint32_t mask = 0;     // valid lanes
   bool k0 = false;       // lane 0 is an unsplit triangle (its degenerate check is still to come)
   bool eop = false;
-  int64_t cross[3] = {0, 0, 0};  // the parent's face cross product, dp::Cross (normal block, multiplier half)
+  int64_t cross0 = 0, cross1 = 0, cross2 = 0;  // the parent's face cross product, dp::Cross (normal block, multiplier half)
 
-  dp::Cross face() const {
-    dp::Cross c;
-    c.n[0] = cross[0];
-    c.n[1] = cross[1];
-    c.n[2] = cross[2];
-    return c;
+  void get_face(dp::Cross& c) const {
+    c.n[0] = cross0;
+    c.n[1] = cross1;
+    c.n[2] = cross2;
   }
   void set_face(const dp::Cross& c) {
-    cross[0] = c.n[0];
-    cross[1] = c.n[1];
-    cross[2] = c.n[2];
+    cross0 = c.n[0];
+    cross1 = c.n[1];
+    cross2 = c.n[2];
   }
 };
 inline bool operator==(const SplitHeader& a, const SplitHeader& b) {
-  return a.mask == b.mask && a.k0 == b.k0 && a.eop == b.eop && a.cross[0] == b.cross[0] &&
-         a.cross[1] == b.cross[1] && a.cross[2] == b.cross[2];
+  return a.mask == b.mask && a.k0 == b.k0 && a.eop == b.eop && a.cross0 == b.cross0 && a.cross1 == b.cross1 &&
+         a.cross2 == b.cross2;
 }
 inline std::ostream& operator<<(std::ostream& o, const SplitHeader& x) {
   return o << "SplitHeader{mask=" << x.mask << (x.k0 ? " k0" : "") << (x.eop ? " eop" : "") << "}";
@@ -255,106 +376,154 @@ inline void sc_trace(sc_core::sc_trace_file* tf, const SplitHeader& x, const std
   sc_core::sc_trace(tf, x.eop, n + ".eop");
 }
 
-// One (child) triangle in the parent's winding order: per vertex q its dp::VertexState, its
+// What a lane carries per vertex q = 0, 1, 2 from the splitter to the frame-buffer address: its
 // dp::VertexIndex and its dp::VertexFrac (the index dividers' remainders, read by the exact
-// coverage test only), flat (I6): state(q) / index(q) / frac(q) build the records, the set_
-// functions store them. r of vertex q is r[3 q .. 3 q + 2].
-struct TriLane {
-  int64_t r[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
-  int64_t l[3] = {0, 0, 0}, d_z[3] = {0, 0, 0}, d_y[3] = {0, 0, 0};
-  int32_t n_z[3] = {0, 0, 0}, n_y[3] = {0, 0, 0};
-  int64_t rho_z[3] = {0, 0, 0}, rho_y[3] = {0, 0, 0}, b[3] = {0, 0, 0};
+// coverage test only). The base record of TriLane (which adds the vertices' states) and of TLane
+// (which adds t). The vertex is chosen by a compare chain (q is a loop constant in every caller).
+struct LaneIndex {
+  int32_t n_z0 = 0, n_z1 = 0, n_z2 = 0, n_y0 = 0, n_y1 = 0, n_y2 = 0;
+  int64_t rho_z0 = 0, rho_z1 = 0, rho_z2 = 0, rho_y0 = 0, rho_y1 = 0, rho_y2 = 0, b0 = 0, b1 = 0, b2 = 0;
 
-  dp::VertexState state(int q) const {
-    dp::VertexState s;
-    s.r[0] = r[3 * q];
-    s.r[1] = r[3 * q + 1];
-    s.r[2] = r[3 * q + 2];
-    s.l = l[q];
-    s.d_z = d_z[q];
-    s.d_y = d_y[q];
-    return s;
-  }
   dp::VertexIndex index(int q) const {
     dp::VertexIndex x;
-    x.n_z = n_z[q];
-    x.n_y = n_y[q];
+    x.n_z = q == 0 ? n_z0 : q == 1 ? n_z1 : n_z2;
+    x.n_y = q == 0 ? n_y0 : q == 1 ? n_y1 : n_y2;
     return x;
   }
   dp::VertexFrac frac(int q) const {
     dp::VertexFrac f;
-    f.rho_z = rho_z[q];
-    f.rho_y = rho_y[q];
-    f.b = b[q];
+    f.rho_z = q == 0 ? rho_z0 : q == 1 ? rho_z1 : rho_z2;
+    f.rho_y = q == 0 ? rho_y0 : q == 1 ? rho_y1 : rho_y2;
+    f.b = q == 0 ? b0 : q == 1 ? b1 : b2;
     return f;
   }
-  void set_state(int q, const dp::VertexState& s) {
-    r[3 * q] = s.r[0];
-    r[3 * q + 1] = s.r[1];
-    r[3 * q + 2] = s.r[2];
-    l[q] = s.l;
-    d_z[q] = s.d_z;
-    d_y[q] = s.d_y;
-  }
   void set_index(int q, const dp::VertexIndex& x) {
-    n_z[q] = x.n_z;
-    n_y[q] = x.n_y;
+    if (q == 0) {
+      n_z0 = x.n_z;
+      n_y0 = x.n_y;
+    } else if (q == 1) {
+      n_z1 = x.n_z;
+      n_y1 = x.n_y;
+    } else {
+      n_z2 = x.n_z;
+      n_y2 = x.n_y;
+    }
   }
   void set_frac(int q, const dp::VertexFrac& f) {
-    rho_z[q] = f.rho_z;
-    rho_y[q] = f.rho_y;
-    b[q] = f.b;
+    if (q == 0) {
+      rho_z0 = f.rho_z;
+      rho_y0 = f.rho_y;
+      b0 = f.b;
+    } else if (q == 1) {
+      rho_z1 = f.rho_z;
+      rho_y1 = f.rho_y;
+      b1 = f.b;
+    } else {
+      rho_z2 = f.rho_z;
+      rho_y2 = f.rho_y;
+      b2 = f.b;
+    }
+  }
+};
+// The index part of one lane record into another (a TriLane's into a TLane), field by field (a
+// template on the two records: ICSC takes no derived record where a base reference is expected).
+template <class To, class From>
+inline void copy_lane_index(To& to, const From& from) {
+  to.n_z0 = from.n_z0;
+  to.n_z1 = from.n_z1;
+  to.n_z2 = from.n_z2;
+  to.n_y0 = from.n_y0;
+  to.n_y1 = from.n_y1;
+  to.n_y2 = from.n_y2;
+  to.rho_z0 = from.rho_z0;
+  to.rho_z1 = from.rho_z1;
+  to.rho_z2 = from.rho_z2;
+  to.rho_y0 = from.rho_y0;
+  to.rho_y1 = from.rho_y1;
+  to.rho_y2 = from.rho_y2;
+  to.b0 = from.b0;
+  to.b1 = from.b1;
+  to.b2 = from.b2;
+}
+inline bool same_index(const LaneIndex& a, const LaneIndex& b) {
+  for (int q = 0; q < 3; ++q)
+    if (!(a.index(q) == b.index(q)) || !(a.frac(q) == b.frac(q))) return false;
+  return true;
+}
+
+// One (child) triangle in the parent's winding order: per vertex q its dp::VertexState (vertex
+// q's r is rq_0 .. rq_2) and, from the base, its index and remainders.
+struct TriLane : LaneIndex {
+  int64_t r0_0 = 0, r0_1 = 0, r0_2 = 0, r1_0 = 0, r1_1 = 0, r1_2 = 0, r2_0 = 0, r2_1 = 0, r2_2 = 0;
+  int64_t l0 = 0, l1 = 0, l2 = 0, d_z0 = 0, d_z1 = 0, d_z2 = 0, d_y0 = 0, d_y1 = 0, d_y2 = 0;
+
+  void get_state(int q, dp::VertexState& s) const {
+    s.r[0] = q == 0 ? r0_0 : q == 1 ? r1_0 : r2_0;
+    s.r[1] = q == 0 ? r0_1 : q == 1 ? r1_1 : r2_1;
+    s.r[2] = q == 0 ? r0_2 : q == 1 ? r1_2 : r2_2;
+    s.l = q == 0 ? l0 : q == 1 ? l1 : l2;
+    s.d_z = q == 0 ? d_z0 : q == 1 ? d_z1 : d_z2;
+    s.d_y = q == 0 ? d_y0 : q == 1 ? d_y1 : d_y2;
+  }
+  dp::VertexState state(int q) const {  // (the testbench side; the blocks call get_state)
+    dp::VertexState s;
+    get_state(q, s);
+    return s;
+  }
+  void set_state(int q, const dp::VertexState& s) {
+    if (q == 0) {
+      r0_0 = s.r[0];
+      r0_1 = s.r[1];
+      r0_2 = s.r[2];
+      l0 = s.l;
+      d_z0 = s.d_z;
+      d_y0 = s.d_y;
+    } else if (q == 1) {
+      r1_0 = s.r[0];
+      r1_1 = s.r[1];
+      r1_2 = s.r[2];
+      l1 = s.l;
+      d_z1 = s.d_z;
+      d_y1 = s.d_y;
+    } else {
+      r2_0 = s.r[0];
+      r2_1 = s.r[1];
+      r2_2 = s.r[2];
+      l2 = s.l;
+      d_z2 = s.d_z;
+      d_y2 = s.d_y;
+    }
   }
 };
 inline bool operator==(const TriLane& a, const TriLane& b) {
   for (int q = 0; q < 3; ++q)
-    if (!(a.state(q) == b.state(q)) || !(a.index(q) == b.index(q)) || !(a.frac(q) == b.frac(q))) return false;
-  return true;
+    if (!(a.state(q) == b.state(q))) return false;
+  return same_index(a, b);
 }
 inline std::ostream& operator<<(std::ostream& o, const TriLane& x) {
-  return o << "TriLane{N=(" << x.n_z[0] << "," << x.n_y[0] << ")(" << x.n_z[1] << "," << x.n_y[1] << ")(" << x.n_z[2]
-           << "," << x.n_y[2] << ")}";
+  return o << "TriLane{N=(" << x.n_z0 << "," << x.n_y0 << ")(" << x.n_z1 << "," << x.n_y1 << ")(" << x.n_z2 << ","
+           << x.n_y2 << ")}";
 }
 inline void sc_trace(sc_core::sc_trace_file* tf, const TriLane& x, const std::string& n) {
   for (int q = 0; q < 3; ++q) {
-    sc_core::sc_trace(tf, x.n_z[q], n + ".n_z" + std::to_string(q));
-    sc_core::sc_trace(tf, x.n_y[q], n + ".n_y" + std::to_string(q));
+    const dp::VertexIndex i = x.index(q);
+    sc_core::sc_trace(tf, i.n_z, n + ".n_z" + std::to_string(q));
+    sc_core::sc_trace(tf, i.n_y, n + ".n_y" + std::to_string(q));
   }
 }
 
 // --- t/normal unit -> intersection-fact comparator ----------------------------------------------
-// A bundle of LANES lanes, flat (I6: no record inside a channel payload): lane p's vertex q has
-// its index and remainders at [3 p + q], its t and saturation flag at [p]. TLane is one lane as a
-// (flat) record of its own: lane(p) / set_lane(p, .) move it in and out.
-struct TLane {
-  int32_t n_z[3] = {0, 0, 0}, n_y[3] = {0, 0, 0};                           // the vertices' indices
-  int64_t rho_z[3] = {0, 0, 0}, rho_y[3] = {0, 0, 0}, b[3] = {0, 0, 0};     // remainders for the exact coverage test
+// One lane: the index part (the base) and t with its saturation flag (format T).
+struct TLane : LaneIndex {
   uint32_t t = 0;
   bool sat = false;  // t saturated (format T)
-
-  dp::VertexIndex index(int q) const {
-    dp::VertexIndex x;
-    x.n_z = n_z[q];
-    x.n_y = n_y[q];
-    return x;
-  }
-  dp::VertexFrac frac(int q) const {
-    dp::VertexFrac f;
-    f.rho_z = rho_z[q];
-    f.rho_y = rho_y[q];
-    f.b = b[q];
-    return f;
-  }
-  void set_index(int q, const dp::VertexIndex& x) {
-    n_z[q] = x.n_z;
-    n_y[q] = x.n_y;
-  }
-  void set_frac(int q, const dp::VertexFrac& f) {
-    rho_z[q] = f.rho_z;
-    rho_y[q] = f.rho_y;
-    b[q] = f.b;
-  }
 };
+inline bool operator==(const TLane& a, const TLane& b) { return same_index(a, b) && a.t == b.t && a.sat == b.sat; }
+
+// A bundle of LANES lanes: the header and lane p (lane(p) / set_lane(p, .) move it in and out).
+// LANES lanes side by side in arrays ([3 p + q] per vertex), what the cycle model simulates with
+// several lanes; one lane (the specialisation below, what synthesis gets) is the header beside a
+// TLane base, scalars only (I7).
 template <int LANES>
 struct TBundle {
   uint32_t mask = 0;
@@ -370,11 +539,15 @@ struct TBundle {
   TLane lane(int p) const {
     TLane x;
     for (int q = 0; q < 3; ++q) {
-      x.n_z[q] = n_z[3 * p + q];
-      x.n_y[q] = n_y[3 * p + q];
-      x.rho_z[q] = rho_z[3 * p + q];
-      x.rho_y[q] = rho_y[3 * p + q];
-      x.b[q] = b[3 * p + q];
+      dp::VertexIndex i;
+      i.n_z = n_z[3 * p + q];
+      i.n_y = n_y[3 * p + q];
+      dp::VertexFrac f;
+      f.rho_z = rho_z[3 * p + q];
+      f.rho_y = rho_y[3 * p + q];
+      f.b = b[3 * p + q];
+      x.set_index(q, i);
+      x.set_frac(q, f);
     }
     x.t = t[p];
     x.sat = sat[p];
@@ -382,21 +555,67 @@ struct TBundle {
   }
   void set_lane(int p, const TLane& x) {
     for (int q = 0; q < 3; ++q) {
-      n_z[3 * p + q] = x.n_z[q];
-      n_y[3 * p + q] = x.n_y[q];
-      rho_z[3 * p + q] = x.rho_z[q];
-      rho_y[3 * p + q] = x.rho_y[q];
-      b[3 * p + q] = x.b[q];
+      const dp::VertexIndex i = x.index(q);
+      const dp::VertexFrac f = x.frac(q);
+      n_z[3 * p + q] = i.n_z;
+      n_y[3 * p + q] = i.n_y;
+      rho_z[3 * p + q] = f.rho_z;
+      rho_y[3 * p + q] = f.rho_y;
+      b[3 * p + q] = f.b;
     }
     t[p] = x.t;
     sat[p] = x.sat;
   }
 };
-inline bool operator==(const TLane& a, const TLane& b) {
-  for (int q = 0; q < 3; ++q)
-    if (!(a.index(q) == b.index(q)) || !(a.frac(q) == b.frac(q))) return false;
-  return a.t == b.t && a.sat == b.sat;
-}
+template <>
+struct TBundle<1> : TLane {
+  uint32_t mask = 0;
+  bool k0 = false;
+  bool zero = false;
+  bool eop = false;
+  uint32_t code = 0;
+
+  TLane lane(int) const {
+    TLane x;  // (field by field: ICSC takes no `*this` as a reference argument)
+    x.n_z0 = n_z0;
+    x.n_z1 = n_z1;
+    x.n_z2 = n_z2;
+    x.n_y0 = n_y0;
+    x.n_y1 = n_y1;
+    x.n_y2 = n_y2;
+    x.rho_z0 = rho_z0;
+    x.rho_z1 = rho_z1;
+    x.rho_z2 = rho_z2;
+    x.rho_y0 = rho_y0;
+    x.rho_y1 = rho_y1;
+    x.rho_y2 = rho_y2;
+    x.b0 = b0;
+    x.b1 = b1;
+    x.b2 = b2;
+    x.t = t;
+    x.sat = sat;
+    return x;
+  }
+  void set_lane(int, const TLane& x) {
+    n_z0 = x.n_z0;
+    n_z1 = x.n_z1;
+    n_z2 = x.n_z2;
+    n_y0 = x.n_y0;
+    n_y1 = x.n_y1;
+    n_y2 = x.n_y2;
+    rho_z0 = x.rho_z0;
+    rho_z1 = x.rho_z1;
+    rho_z2 = x.rho_z2;
+    rho_y0 = x.rho_y0;
+    rho_y1 = x.rho_y1;
+    rho_y2 = x.rho_y2;
+    b0 = x.b0;
+    b1 = x.b1;
+    b2 = x.b2;
+    t = x.t;
+    sat = x.sat;
+  }
+};
 // Bundles compare equal when everything a consumer may look at is equal: the flags and the valid
 // lanes (what an invalid lane holds is not part of the value), so a write that changes only dead
 // lanes costs no update.
@@ -415,22 +634,48 @@ template <int LANES>
 inline void sc_trace(sc_core::sc_trace_file* tf, const TBundle<LANES>& x, const std::string& n) {
   sc_core::sc_trace(tf, x.mask, n + ".mask");
   sc_core::sc_trace(tf, x.code, n + ".code");
-  for (int q = 0; q < LANES; ++q) sc_core::sc_trace(tf, x.t[q], n + ".t" + std::to_string(q));
+  for (int q = 0; q < LANES; ++q) {
+    const uint32_t t = x.lane(q).t;
+    sc_core::sc_trace(tf, t, n + ".t" + std::to_string(q));
+  }
 }
 
 // --- intersection-fact comparator -> frame-buffer writer: up to LANES writes --------------------
+// Lane q's write: addr(q), key(q); set_write(q, addr, key) stores it. As TBundle: arrays for
+// several lanes, scalars for one.
 template <int LANES>
 struct WBundle {
   uint32_t mask = 0;  // lanes holding a write (a hit: eq. 7 held, ray on screen)
   bool eop = false;
-  uint32_t addr[LANES]{};
-  uint64_t key[LANES]{};  // dp::fb_key(t, normal code)
+  uint32_t addr_[LANES]{};
+  uint64_t key_[LANES]{};  // dp::fb_key(t, normal code)
+
+  uint32_t addr(int q) const { return addr_[q]; }
+  uint64_t key(int q) const { return key_[q]; }
+  void set_write(int q, uint32_t a, uint64_t k) {
+    addr_[q] = a;
+    key_[q] = k;
+  }
+};
+template <>
+struct WBundle<1> {
+  uint32_t mask = 0;
+  bool eop = false;
+  uint32_t addr0 = 0;
+  uint64_t key0 = 0;
+
+  uint32_t addr(int) const { return addr0; }
+  uint64_t key(int) const { return key0; }
+  void set_write(int, uint32_t a, uint64_t k) {
+    addr0 = a;
+    key0 = k;
+  }
 };
 template <int LANES>
 inline bool operator==(const WBundle<LANES>& a, const WBundle<LANES>& b) {  // valid lanes only, as TBundle
   if (a.mask != b.mask || a.eop != b.eop) return false;
   for (int q = 0; q < LANES; ++q)
-    if (((a.mask >> q) & 1u) && (a.addr[q] != b.addr[q] || a.key[q] != b.key[q])) return false;
+    if (((a.mask >> q) & 1u) && (a.addr(q) != b.addr(q) || a.key(q) != b.key(q))) return false;
   return true;
 }
 template <int LANES>
@@ -440,8 +685,38 @@ inline std::ostream& operator<<(std::ostream& o, const WBundle<LANES>& x) {
 template <int LANES>
 inline void sc_trace(sc_core::sc_trace_file* tf, const WBundle<LANES>& x, const std::string& n) {
   sc_core::sc_trace(tf, x.mask, n + ".mask");
-  for (int q = 0; q < LANES; ++q) sc_core::sc_trace(tf, x.addr[q], n + ".addr" + std::to_string(q));
+  for (int q = 0; q < LANES; ++q) {
+    const uint32_t a = x.addr(q);
+    sc_core::sc_trace(tf, a, n + ".addr" + std::to_string(q));
+  }
 }
+
+// --- a block's lanes: LANES ports (or registers) are an array, one is a plain member -------------
+// (I7: an array of ports is an unpacked array port, which Yosys 0.55 does not read, so a 1-lane
+// block, what synthesis gets, has a scalar one.) Lanes<T, N> is the member's type; the lane_
+// functions read, write and bind lane q of either form.
+template <class T, int N>
+using Lanes = std::conditional_t<N == 1, T, T[N]>;
+template <class P, class T>
+inline void lane_write(P& p, int, const T& x) { p.write(x); }
+template <class P, std::size_t N, class T>
+inline void lane_write(P (&p)[N], int q, const T& x) { p[q].write(x); }
+template <class P, class T>
+inline void lane_read(P& p, int, T& x) { x = p.read(); }
+template <class P, std::size_t N, class T>
+inline void lane_read(P (&p)[N], int q, T& x) { x = p[q].read(); }
+template <class T>
+inline void lane_set(T& r, int, const T& x) { r = x; }
+template <class T, std::size_t N>
+inline void lane_set(T (&r)[N], int q, const T& x) { r[q] = x; }
+template <class T>
+inline void lane_get(const T& r, int, T& x) { x = r; }
+template <class T, std::size_t N>
+inline void lane_get(const T (&r)[N], int q, T& x) { x = r[q]; }
+template <class P>
+inline P& lane_port(P& p, int) { return p; }  // (elaboration: binding)
+template <class P, std::size_t N>
+inline P& lane_port(P (&p)[N], int q) { return p[q]; }
 
 // --- frame-buffer read-back (to the host): one word per bank per beat ---------------------------
 constexpr int FB_BANKS = 4;

@@ -80,7 +80,7 @@ struct StreamDecoder : sc_core::sc_module {
     chunks = strips = vertices = 0;
     max_level = 0;
     for (int q = 0; q < DEC_WINDOW_WORDS; ++q) win_[q] = 0;
-    fmt_ = fmt_of(cfg.read());  // the stream registers are stable from reset to frame_done
+    cfg.read().get_fmt(fmt_);  // the stream registers are stable from reset to frame_done
     const int start_need = dp::start_bits_max(fmt_), step_need = dp::step_bits(fmt_);
     hist_.clear();
     in_ready.write(true);
@@ -116,7 +116,7 @@ struct StreamDecoder : sc_core::sc_module {
           phase = DESC;
         } else if (phase == SV1 || phase == SV2) {
           const int r = slot_[phase == SV1 ? 1 : 2];
-          for (int q = 0; q < 3; ++q) o.v[q] = x_[r][q];
+          o.set_v(x_[r]);
           emit = true;
           phase = phase == SV1 ? SV2 : STEP;
           if (phase == STEP && steps_left == 0) strip_end = true;
@@ -130,7 +130,7 @@ struct StreamDecoder : sc_core::sc_module {
               slot_[1] = 1;
               slot_[2] = 2;
               hist_.push(x_[0], x_[1], x_[2]);
-              for (int q = 0; q < 3; ++q) o.v[q] = x_[0][q];
+              o.set_v(x_[0]);
               o.first = true;
               phase = SV1;
               ++strips;
@@ -141,10 +141,8 @@ struct StreamDecoder : sc_core::sc_module {
               int32_t nv[3];
               for (int q = 0; q < 3; ++q) nv[q] = dp::code_vertex(s.c, hist_, x_[ra][q], x_[rb][q], x_[rc][q], q);
               const int fresh = dp::step_slots(s.swap, slot_);  // the swap rule
-              for (int q = 0; q < 3; ++q) {
-                x_[fresh][q] = nv[q];
-                o.v[q] = nv[q];
-              }
+              for (int q = 0; q < 3; ++q) x_[fresh][q] = nv[q];
+              o.set_v(nv);
               hist_.push(x_[slot_[0]], x_[slot_[1]], x_[slot_[2]]);
               o.swap = s.swap != 0;
               --steps_left;

@@ -37,7 +37,8 @@ struct FactUnit : Stage {
       x = hold_;
     else
       x = in_data.read();
-    const dp::FrameRegs& g = this->regs_;
+    dp::FrameRegs g;
+    this->frame_regs(g);
     const bool cnt = this->count_en.read();
     o.mask = 0;
     o.eop = x.eop;
@@ -62,8 +63,7 @@ struct FactUnit : Stage {
                 ++hits;
                 if (l.sat) ++t_saturations;
               }
-              o.addr[q] = addr;
-              o.key[q] = dp::fb_key(l.t, x.code);
+              o.set_write(q, addr, dp::fb_key(l.t, x.code));
               o.mask |= 1u << q;
             }
           }

@@ -209,13 +209,13 @@ struct FbWriter : sc_core::sc_module {
             if (x.eop) eop_seen |= 1u << u;
             for (int q = 0; q < LANES; ++q) {
               if ((x.mask >> q) & 1u) {
-                if (x.addr[q] - base < c.tile_samples) {
+                if (x.addr(q) - base < c.tile_samples) {
                   // write combining: a lane to the sample of an earlier lane of the bundle folds
                   // into it (the smaller key; the rule is a minimum)
                   bool merged = false;
                   for (int p = 0; p < LANES; ++p) {
-                    if (p < q && !merged && ((pend_[u] >> p) & 1u) && x.addr[p] == x.addr[q]) {
-                      const uint64_t k = fb_pack(x.key[q]);
+                    if (p < q && !merged && ((pend_[u] >> p) & 1u) && x.addr(p) == x.addr(q)) {
+                      const uint64_t k = fb_pack(x.key(q));
                       if (k < key_[u][p]) key_[u][p] = k;
                       merged = true;
                     }
@@ -224,12 +224,12 @@ struct FbWriter : sc_core::sc_module {
                     ++combined;
                   } else {
                     uint32_t pb = 0, pw = 0;  // (locals: ICSC takes no reference to a variable-index element)
-                    fb_place(x.addr[q] - base, c.ws, c.ws_magic, pb, pw);
+                    fb_place(x.addr(q) - base, c.ws, c.ws_magic, pb, pw);
                     bank_[u][q] = pb;
                     word_[u][q] = pw;
                     const uint32_t run = pw >> FB_DIRTY_SHIFT;
                     dirty_[run >> 6] |= uint64_t(1) << (run & 63u);
-                    key_[u][q] = fb_pack(x.key[q]);
+                    key_[u][q] = fb_pack(x.key(q));
                     pend_[u] |= 1u << q;
                   }
                 } else {

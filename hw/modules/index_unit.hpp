@@ -33,7 +33,9 @@ struct IndexUnit : Stage {
       o = in_data.read();
     if (!o.eop) {
       if (o.l >= regs_.l_near) {
-        o.set_index(dp::ray_index_hw(o.state()));
+        dp::VertexState s;
+        o.get_state(s);
+        o.set_index(dp::ray_index_hw(s));
       } else {
         o.n_z = 0;
         o.n_y = 0;

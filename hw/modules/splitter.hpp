@@ -33,7 +33,7 @@ struct Splitter : Stage {
 
   sc_core::sc_in<StageVertex> in_data;
   sc_core::sc_out<SplitHeader> out_hdr;
-  sc_core::sc_out<TriLane> out_lane[LANES];
+  Lanes<sc_core::sc_out<TriLane>, LANES> out_lane;  // (one lane: a plain port, channels.hpp "a block's lanes")
 
   // status registers
   uint64_t triangles_in = 0, culled_near = 0, culled_degenerate = 0, triangles_split = 0, split_limited = 0,
@@ -54,9 +54,9 @@ struct Splitter : Stage {
     child_cycles = 0;
     r_k = 0;
     r_busy = false;
-    slot_[0] = 0;
-    slot_[1] = 1;
-    slot_[2] = 2;
+    slot0_ = 0;
+    slot1_ = 1;
+    slot2_ = 2;
     pos_ = 0;
     k_ = 0;
     n_ = 1;
@@ -81,13 +81,15 @@ struct Splitter : Stage {
 
  private:
   StageVertex hold_;  // the skid register
-  // triangle assembly: the three slot registers and which holds x0, x1, x2
-  StageVertex reg_[3];
-  int slot_[3] = {0, 1, 2};
+  // triangle assembly: the three slot registers and which holds x0, x1, x2 (scalar registers, no
+  // arrays: ICSC copies a register array as a whole, which Yosys rejects, finding I7)
+  StageVertex reg0_, reg1_, reg2_;
+  int slot0_ = 0, slot1_ = 1, slot2_ = 2;
   int pos_ = 0;
-  // the split in progress
-  dp::VertexState pa_{}, pb_{}, pc_{};
-  dp::Cross cross_{{0, 0, 0}};
+  // the split in progress: the parent's vertex states (flat StageVertex records: only their state
+  // fields are used) and its face cross product
+  StageVertex pa_, pb_, pc_;
+  int64_t cross0_ = 0, cross1_ = 0, cross2_ = 0;
   int k_ = 0, n_ = 1, ci_ = 0, cj_ = 0;
   bool cdown_ = false, busy_ = false;
   bool fits_ = true;  // the unrounded grid points fit 64-bit words (dp::cover_fits64)
@@ -97,10 +99,14 @@ struct Splitter : Stage {
   // reference: ICSC does not see an array field of a member record read through a reference
   // parameter, and makes the member a latch instead of a register.)
   void emit_children() {
-    const dp::Cross cross = cross_;
-    const dp::VertexState pa = pa_, pb = pb_, pc = pc_;
+    dp::VertexState pa, pb, pc;
+    pa_.get_state(pa);
+    pb_.get_state(pb);
+    pc_.get_state(pc);
     SplitHeader h;
-    h.set_face(cross);
+    h.cross0 = cross0_;
+    h.cross1 = cross1_;
+    h.cross2 = cross2_;
     for (int q = 0; q < LANES; ++q) {
       if (busy_) {
         int ci[3], cj[3];
@@ -108,11 +114,13 @@ struct Splitter : Stage {
         TriLane lane;
         for (int c = 0; c < 3; ++c) {
           dp::VertexFrac f;
-          lane.set_state(c, dp::child_vertex(pa, pb, pc, ci[c], cj[c], k_));
+          dp::VertexState s;
+          dp::child_vertex(pa, pb, pc, ci[c], cj[c], k_, s);
+          lane.set_state(c, s);
           lane.set_index(c, dp::child_index_hw(pa, pb, pc, ci[c], cj[c], k_, fits_, f));
           lane.set_frac(c, f);
         }
-        out_lane[q].write(lane);
+        lane_write(out_lane, q, lane);
         h.mask |= 1u << q;
         busy_ = dp::next_child(ci_, cj_, cdown_, n_);  // in the order of dp::split_triangle
       }
@@ -126,7 +134,10 @@ struct Splitter : Stage {
   bool triangle(const StageVertex& a, const StageVertex& b, const StageVertex& c, const dp::FrameRegs& g, bool cnt) {
     bool filled = false;
     if (cnt) ++triangles_in;
-    const dp::VertexState sa = a.state(), sb = b.state(), sc = c.state();
+    dp::VertexState sa, sb, sc;
+    a.get_state(sa);
+    b.get_state(sb);
+    c.get_state(sc);
     const dp::VertexIndex ia = a.index(), ib = b.index(), ic = c.index();
     const int64_t l_bc = dp::min64(b.l, c.l);
     const int64_t l_vm = dp::min64(a.l, l_bc);
@@ -136,7 +147,12 @@ struct Splitter : Stage {
       bool limited = false;
       const int64_t measure = dp::split_measure(sa, sb, sc, ia, ib, ic);
       const int k = dp::split_depth_hw(measure, l_vm, g.k_max, limited);
-      const dp::Cross cross = dp::face_cross(a.v, b.v, c.v);
+      int32_t va[3], vb[3], vc[3];
+      a.get_v(va);
+      b.get_v(vb);
+      c.get_v(vc);
+      dp::Cross cross;
+      dp::face_cross(va, vb, vc, cross);
       if (k == 0) {
         TriLane lane;
         lane.set_state(0, sa);
@@ -150,7 +166,7 @@ struct Splitter : Stage {
           lane.set_frac(1, dp::vertex_frac(sb, ib));
           lane.set_frac(2, dp::vertex_frac(sc, ic));
         }
-        out_lane[0].write(lane);
+        lane_write(out_lane, 0, lane);
         SplitHeader h;
         h.mask = 1;
         h.k0 = true;
@@ -168,10 +184,12 @@ struct Splitter : Stage {
           split_vertices += uint64_t(dp::grid_vertex_count(k));
         }
         fits_ = dp::cover_fits64(sa, sb, sc, k);
-        pa_ = sa;
-        pb_ = sb;
-        pc_ = sc;
-        cross_ = cross;
+        pa_.set_state(sa);
+        pb_.set_state(sb);
+        pc_.set_state(sc);
+        cross0_ = cross.n[0];
+        cross1_ = cross.n[1];
+        cross2_ = cross.n[2];
         k_ = k;
         n_ = 1 << k;
         ci_ = cj_ = 0;
@@ -194,26 +212,57 @@ struct Splitter : Stage {
       out_hdr.write(h);
       filled = true;
     } else if (x.first) {
-      slot_[0] = 0;
-      slot_[1] = 1;
-      slot_[2] = 2;
-      reg_[0] = x;
+      slot0_ = 0;
+      slot1_ = 1;
+      slot2_ = 2;
+      reg0_ = x;
       pos_ = 1;
     } else {
       bool complete = true;
       if (pos_ < 3) {  // the start triangle's second and third vertices
-        reg_[slot_[pos_]] = x;
+        set_reg(pos_ == 1 ? slot1_ : slot2_, x);
         ++pos_;
         complete = pos_ == 3;
       } else {
-        reg_[dp::step_slots(x.swap, slot_)] = x;  // the swap rule of hw/datapath/decoder.hpp
+        int slot[3];
+        slot[0] = slot0_;
+        slot[1] = slot1_;
+        slot[2] = slot2_;
+        const int fresh = dp::step_slots(x.swap, slot);  // the swap rule of hw/datapath/decoder.hpp
+        slot0_ = slot[0];
+        slot1_ = slot[1];
+        slot2_ = slot[2];
+        set_reg(fresh, x);
       }
       if (complete) {
-        const StageVertex a = reg_[slot_[0]], b = reg_[slot_[1]], c = reg_[slot_[2]];
-        filled = triangle(a, b, c, this->regs_, cnt);
+        StageVertex a, b, c;
+        get_reg(slot0_, a);
+        get_reg(slot1_, b);
+        get_reg(slot2_, c);
+        dp::FrameRegs g;
+        this->frame_regs(g);
+        filled = triangle(a, b, c, g, cnt);
       }
     }
     return filled;
+  }
+
+  // The slot registers by number.
+  void set_reg(int i, const StageVertex& x) {
+    if (i == 0)
+      reg0_ = x;
+    else if (i == 1)
+      reg1_ = x;
+    else
+      reg2_ = x;
+  }
+  void get_reg(int i, StageVertex& x) const {
+    if (i == 0)
+      x = reg0_;
+    else if (i == 1)
+      x = reg1_;
+    else
+      x = reg2_;
   }
 };
 

@@ -62,7 +62,10 @@ struct Stage : sc_core::sc_module {
   virtual bool resume() { return false; }
 
  protected:
-  dp::FrameRegs regs_;  // the frame registers, stable from reset to frame_done
+  CfgRegs regs_;  // the frame registers, stable from reset to frame_done (flat: a register
+                  // array is copied as a whole by ICSC, which Yosys rejects, finding I7)
+  // The frame registers as the datapath's record, for a transform's calls (a local: wires).
+  void frame_regs(dp::FrameRegs& g) const { regs_.get_regs(g); }
 
  public:
   void run() {

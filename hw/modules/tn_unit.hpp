@@ -17,7 +17,7 @@ namespace ptp::hw {
 template <int LANES>
 struct TNUnit : Stage {
   sc_core::sc_in<SplitHeader> in_hdr;
-  sc_core::sc_in<TriLane> in_lane[LANES];
+  Lanes<sc_core::sc_in<TriLane>, LANES> in_lane;  // (one lane: a plain port, channels.hpp "a block's lanes")
   sc_core::sc_out<TBundle<LANES>> out_data;
 
   explicit TNUnit(sc_core::sc_module_name n) : Stage(n) {}
@@ -25,8 +25,13 @@ struct TNUnit : Stage {
   void reset_block() override {}
   void latch() override {
     hold_hdr_ = in_hdr.read();
-    for (int q = 0; q < LANES; ++q)
-      if ((hold_hdr_.mask >> q) & 1u) hold_lane_[q] = in_lane[q].read();
+    for (int q = 0; q < LANES; ++q) {
+      if ((hold_hdr_.mask >> q) & 1u) {
+        TriLane x;
+        lane_read(in_lane, q, x);
+        lane_set(hold_lane_, q, x);
+      }
+    }
   }
   // The bundle from the skid buffer (from_skid) or straight from the input signals.
   bool accept(bool from_skid) override {
@@ -38,7 +43,8 @@ struct TNUnit : Stage {
       h = hold_hdr_;
     else
       h = in_hdr.read();
-    const dp::Cross cross = h.face();
+    dp::Cross cross;
+    h.get_face(cross);
     o.mask = h.mask;
     o.k0 = h.k0;
     o.eop = h.eop;
@@ -48,22 +54,21 @@ struct TNUnit : Stage {
     for (int q = 0; q < LANES; ++q) {
       if ((h.mask >> q) & 1u) {
         if (from_skid)
-          x = hold_lane_[q];
+          lane_get(hold_lane_, q, x);
         else
-          x = in_lane[q].read();
-        const dp::VertexState s0 = x.state(0), s1 = x.state(1), s2 = x.state(2);
+          lane_read(in_lane, q, x);
+        dp::VertexState s0, s1, s2, sm;
+        x.get_state(0, s0);
+        x.get_state(1, s1);
+        x.get_state(2, s2);
         const int m = dp::nearest_vertex(s0, s1, s2);
+        x.get_state(m, sm);
         bool sat = false;
-        const dp::VertexState sm = x.state(m);
-        o.t[q] = dp::t_param(sm, this->regs_.t_shift, sat);
-        o.sat[q] = sat;
-        for (int c = 0; c < 3; ++c) {
-          o.n_z[3 * q + c] = x.n_z[c];
-          o.n_y[3 * q + c] = x.n_y[c];
-          o.rho_z[3 * q + c] = x.rho_z[c];
-          o.rho_y[3 * q + c] = x.rho_y[c];
-          o.b[3 * q + c] = x.b[c];
-        }
+        TLane t;
+        copy_lane_index(t, x);
+        t.t = dp::t_param(sm, this->regs_.t_shift, sat);
+        t.sat = sat;
+        o.set_lane(q, t);
       }
     }
     out_data.write(o);
@@ -72,7 +77,7 @@ struct TNUnit : Stage {
 
  private:
   SplitHeader hold_hdr_;  // the skid register
-  TriLane hold_lane_[LANES];
+  Lanes<TriLane, LANES> hold_lane_;
 };
 
 }  // namespace ptp::hw

@@ -106,7 +106,7 @@ struct Unit : sc_core::sc_module {
     splitter.in_ready(i_ready);
     splitter.out_valid(s_valid);
     splitter.out_hdr(s_hdr);
-    for (int q = 0; q < LANES; ++q) splitter.out_lane[q](s_lane[q]);
+    for (int q = 0; q < LANES; ++q) lane_port(splitter.out_lane, q)(s_lane[q]);
     splitter.out_ready(s_ready);
 
     tn.clk(clk);
@@ -115,7 +115,7 @@ struct Unit : sc_core::sc_module {
     tn.count_en(count_en);
     tn.in_valid(s_valid);
     tn.in_hdr(s_hdr);
-    for (int q = 0; q < LANES; ++q) tn.in_lane[q](s_lane[q]);
+    for (int q = 0; q < LANES; ++q) lane_port(tn.in_lane, q)(s_lane[q]);
     tn.in_ready(s_ready);
     tn.out_valid(t_valid);
     tn.out_data(t_data);

@@ -34,10 +34,12 @@ struct VertexUnit : Stage {
     o.swap = x.swap;
     o.eop = x.eop;
     if (!x.eop) {  // (the end of the pass carries no vertex: o stays all zero)
-      o.v[0] = x.v[0];
-      o.v[1] = x.v[1];
-      o.v[2] = x.v[2];
-      dp::stage1(regs_, o.v, s);
+      int32_t v[3];
+      dp::FrameRegs g;
+      x.get_v(v);
+      o.set_v(v);
+      frame_regs(g);
+      dp::stage1(g, v, s);
       o.set_state(s);
       if (count_en.read()) ++vertices;
     }

@@ -41,7 +41,7 @@ inline hw::FrameCfg frame_cfg(const dp::FrameRegs& regs, const dp::StreamFormat&
                 std::to_string(ws) + " samples");
   if (tile_rows > hs) tile_rows = hs;
   hw::FrameCfg c;
-  regs_of(c) = regs;
+  c.set_regs(regs);
   c.total_samples = uint32_t(total);
   c.ws = ws;
   c.hs = hs;
@@ -52,7 +52,7 @@ inline hw::FrameCfg frame_cfg(const dp::FrameRegs& regs, const dp::StreamFormat&
   c.passes = (hs + tile_rows - 1) / tile_rows;
   c.clear_first = clear_first;
   c.read_all = read_all;
-  fmt_of(c) = fmt;
+  c.set_fmt(fmt);
   return c;
 }
 

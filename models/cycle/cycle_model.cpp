@@ -200,7 +200,7 @@ struct Bench : BenchBase {
         probe_bool(s, "in_valid", x.d_valid);
         probe_bool(s, "in_ready", x.d_ready);
         for (int q = 0; q < 3; ++q)
-          probe(s, "in_v" + std::to_string(q), V, x.d_data, [q](const hw::SrcVertex& a) { return a.v[q]; });
+          probe(s, "in_v" + std::to_string(q), V, x.d_data, [q](const hw::SrcVertex& a) { return q == 0 ? a.v0 : q == 1 ? a.v1 : a.v2; });
         probe(s, "in_first", 1, x.d_data, [](const hw::SrcVertex& a) { return a.first; });
         probe(s, "in_swap", 1, x.d_data, [](const hw::SrcVertex& a) { return a.swap; });
         probe(s, "in_eop", 1, x.d_data, [](const hw::SrcVertex& a) { return a.eop; });
@@ -232,8 +232,8 @@ struct Bench : BenchBase {
         for (int q = 0; q < L; ++q)
           for (int c = 0; c < 3; ++c) {
             const std::string ln = "lane" + std::to_string(q) + "_";
-            probe(s, ln + "n_z" + std::to_string(c), N, x.s_lane[q], [c](const hw::TriLane& a) { return a.n_z[c]; });
-            probe(s, ln + "n_y" + std::to_string(c), N, x.s_lane[q], [c](const hw::TriLane& a) { return a.n_y[c]; });
+            probe(s, ln + "n_z" + std::to_string(c), N, x.s_lane[q], [c](const hw::TriLane& a) { return a.index(c).n_z; });
+            probe(s, ln + "n_y" + std::to_string(c), N, x.s_lane[q], [c](const hw::TriLane& a) { return a.index(c).n_y; });
           }
       }
       {
@@ -245,9 +245,9 @@ struct Bench : BenchBase {
         probe(s, "out_zero", 1, x.t_data, [](const hw::TBundle<L>& a) { return a.zero; });
         for (int q = 0; q < L; ++q) {
           probe(s, "lane" + std::to_string(q) + "_t", dp::T_BITS, x.t_data,
-                [q](const hw::TBundle<L>& a) { return a.t[q]; });
+                [q](const hw::TBundle<L>& a) { return a.lane(q).t; });
           probe(s, "lane" + std::to_string(q) + "_sat", 1, x.t_data,
-                [q](const hw::TBundle<L>& a) { return a.sat[q]; });
+                [q](const hw::TBundle<L>& a) { return a.lane(q).sat; });
         }
       }
       {
@@ -258,8 +258,8 @@ struct Bench : BenchBase {
         for (int q = 0; q < L; ++q) {
           const std::string ln = "lane" + std::to_string(q) + "_";
           probe(s, ln + "hit", 1, top.w_data[u], [q](const hw::WBundle<L>& a) { return (a.mask >> q) & 1u; });
-          probe(s, ln + "addr", 32, top.w_data[u], [q](const hw::WBundle<L>& a) { return a.addr[q]; });
-          probe(s, ln + "key", 64, top.w_data[u], [q](const hw::WBundle<L>& a) { return a.key[q]; });
+          probe(s, ln + "addr", 32, top.w_data[u], [q](const hw::WBundle<L>& a) { return a.addr(q); });
+          probe(s, ln + "key", 64, top.w_data[u], [q](const hw::WBundle<L>& a) { return a.key(q); });
         }
       }
     }

@@ -229,10 +229,10 @@ struct Tb : sc_module {
 #elif PTP_SYNTH_BLOCK == 3
     dut.in_data(in_data);
     dut.out_hdr(out_hdr);
-    for (int q = 0; q < LANES; ++q) dut.out_lane[q](out_lane[q]);
+    for (int q = 0; q < LANES; ++q) lane_port(dut.out_lane, q)(out_lane[q]);
 #elif PTP_SYNTH_BLOCK == 4
     dut.in_hdr(in_hdr);
-    for (int q = 0; q < LANES; ++q) dut.in_lane[q](in_lane[q]);
+    for (int q = 0; q < LANES; ++q) lane_port(dut.in_lane, q)(in_lane[q]);
     dut.out_data(out_data);
 #endif
   }

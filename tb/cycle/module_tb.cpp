@@ -211,8 +211,8 @@ std::vector<TestStrip> random_strips(std::mt19937_64& rng, const dp::FrameRegs& 
 
 hw::StageVertex stage_vertex(const dp::FrameRegs& g, const std::array<int32_t, 3>& v, bool first, bool swap) {
   hw::StageVertex x;
-  for (int q = 0; q < 3; ++q) x.v[q] = v[q];
-  const dp::VertexState s = dp::stage1(g, x.v);
+  x.set_v(v.data());
+  const dp::VertexState s = dp::stage1(g, v.data());
   x.set_state(s);
   x.set_index(s.l >= g.l_near ? dp::ray_index(s) : dp::VertexIndex{0, 0});  // software form
   x.first = first;
@@ -241,13 +241,15 @@ json tb_vertex(uint64_t seed, uint64_t items) {
   Driver<hw::SrcVertex>& drv = b.drv;
   Monitor<hw::StageVertex>& mon = b.mon;
   hw::FrameCfg cfg;
-  regs_of(cfg) = random_frame(rng, 4);
+  cfg.set_regs(random_frame(rng, 4));
   c.cfg.write(cfg);
   c.count_en.write(true);
   uint64_t n_vertices = 0;
   for (uint64_t i = 0; i < items; ++i) {
     hw::SrcVertex x;
-    for (int q = 0; q < 3; ++q) x.v[q] = int32_t(rng() % (2 * uint64_t(dp::VERTEX_MAX) + 1)) - dp::VERTEX_MAX;
+    int32_t v[3];
+    for (int q = 0; q < 3; ++q) v[q] = int32_t(rng() % (2 * uint64_t(dp::VERTEX_MAX) + 1)) - dp::VERTEX_MAX;
+    x.set_v(v);
     x.first = rng() % 8 == 0;
     x.swap = rng() & 1;
     x.eop = rng() % 500 == 0;
@@ -263,8 +265,10 @@ json tb_vertex(uint64_t seed, uint64_t items) {
     want.swap = x.swap;
     want.eop = x.eop;
     if (!x.eop) {
-      for (int q = 0; q < 3; ++q) want.v[q] = x.v[q];
-      want.set_state(dp::stage1(regs_of(cfg), want.v));
+      int32_t v[3];
+      x.get_v(v);
+      want.set_v(v);
+      want.set_state(dp::stage1(cfg.regs(), v));
     }
     bad += !(mon.got[i] == want);
   }
@@ -283,7 +287,7 @@ json tb_index(uint64_t seed, uint64_t items) {
   Driver<hw::StageVertex>& drv = b.drv;
   Monitor<hw::StageVertex>& mon = b.mon;
   hw::FrameCfg cfg;
-  regs_of(cfg) = random_frame(rng, 4);
+  cfg.set_regs(random_frame(rng, 4));
   c.cfg.write(cfg);
   uint64_t sat = 0, near = 0;
   for (uint64_t i = 0; i < items; ++i) {
@@ -366,7 +370,11 @@ std::vector<SplitOut> golden_split(const dp::FrameRegs& g, const std::vector<hw:
     bool limited;
     const int k = dp::split_depth(dp::split_measure(sa, sb, sc, ia, ib, ic), l_vm, g.k_max,
                                   &limited);  // software form
-    const dp::Cross cr = dp::face_cross(a.v, b.v, c.v);
+    int32_t va[3], vb[3], vc[3];
+    a.get_v(va);
+    b.get_v(vb);
+    c.get_v(vc);
+    const dp::Cross cr = dp::face_cross(va, vb, vc);
     if (k == 0) {
       SplitOut o;
       o.hdr.mask = 1;
@@ -493,17 +501,17 @@ json tb_splitter(uint64_t seed, uint64_t items) {
   dut.clk(c.clk); dut.rst(c.rst); dut.cfg(c.cfg); dut.count_en(c.count_en);
   dut.in_valid(iv); dut.in_data(id); dut.in_ready(ir); dut.out_valid(ov); dut.out_hdr(oh); dut.out_ready(orr);
   for (int q = 0; q < L; ++q) {
-    dut.out_lane[q](ol[q]);
+    lane_port(dut.out_lane, q)(ol[q]);
     mon.lane[q](ol[q]);
   }
   drv.clk(c.clk); drv.rst(c.rst); drv.valid(iv); drv.data(id); drv.ready(ir);
   mon.clk(c.clk); mon.rst(c.rst); mon.valid(ov); mon.hdr(oh); mon.ready(orr);
   hw::FrameCfg cfg;
-  regs_of(cfg) = random_frame(rng, 1 + int(rng() % 4));
+  cfg.set_regs(random_frame(rng, 1 + int(rng() % 4)));
   c.cfg.write(cfg);
   c.count_en.write(true);
-  for (const TestStrip& s : random_strips(rng, regs_of(cfg), items)) {
-    for (std::size_t i = 0; i < s.v.size(); ++i) drv.items.push_back(stage_vertex(regs_of(cfg), s.v[i], i == 0, s.swap[i]));
+  for (const TestStrip& s : random_strips(rng, cfg.regs(), items)) {
+    for (std::size_t i = 0; i < s.v.size(); ++i) drv.items.push_back(stage_vertex(cfg.regs(), s.v[i], i == 0, s.swap[i]));
     if (rng() % 20 == 0) {
       hw::StageVertex e;
       e.eop = true;
@@ -511,7 +519,7 @@ json tb_splitter(uint64_t seed, uint64_t items) {
     }
   }
   dp::Counters want_n;
-  const std::vector<SplitOut> want = golden_split(regs_of(cfg), drv.items, L, want_n);
+  const std::vector<SplitOut> want = golden_split(cfg.regs(), drv.items, L, want_n);
   const uint64_t cyc = run_until(c, [&] { return mon.got.size() >= want.size() && drv.done(); }, 400 * items + 10000);
   std::size_t bad = 0, first_bad = want.size();
   for (std::size_t i = 0; i < std::min(want.size(), mon.got.size()); ++i)
@@ -524,7 +532,7 @@ json tb_splitter(uint64_t seed, uint64_t items) {
                            dut.triangles_split == want_n.triangles_split && dut.split_limited == want_n.split_limited &&
                            dut.split_children == want_n.split_children && dut.split_vertices == want_n.vertices_stage1 &&
                            dut.max_depth == want_n.max_depth;
-  json j{{"module", "splitter"}, {"lanes", L}, {"frame", cfg_summary(regs_of(cfg))}, {"vertices", drv.items.size()},
+  json j{{"module", "splitter"}, {"lanes", L}, {"frame", cfg_summary(cfg.regs())}, {"vertices", drv.items.size()},
          {"bundles_expected", want.size()}, {"bundles_received", mon.got.size()}, {"mismatches", bad},
          {"first_mismatch", first_bad == want.size() ? -1 : int64_t(first_bad)}, {"cycles", cyc},
          {"protocol_errors", mon.protocol_errors}, {"output_stall_cycles", mon.stall_cycles},
@@ -608,13 +616,13 @@ json tb_tn(uint64_t seed, uint64_t items) {
   dut.clk(c.clk); dut.rst(c.rst); dut.cfg(c.cfg); dut.count_en(c.count_en);
   dut.in_valid(iv); dut.in_hdr(ih); dut.in_ready(ir); dut.out_valid(ov); dut.out_data(od); dut.out_ready(orr);
   for (int q = 0; q < L; ++q) {
-    dut.in_lane[q](il[q]);
+    lane_port(dut.in_lane, q)(il[q]);
     drv.lane[q](il[q]);
   }
   drv.clk(c.clk); drv.rst(c.rst); drv.valid(iv); drv.hdr(ih); drv.ready(ir);
   mon.clk(c.clk); mon.rst(c.rst); mon.valid(ov); mon.data(od); mon.ready(orr);
   hw::FrameCfg cfg;
-  regs_of(cfg) = random_frame(rng, 4);
+  cfg.set_regs(random_frame(rng, 4));
   cfg.t_shift = int(rng() % 24);
   c.cfg.write(cfg);
   uint64_t sats = 0, zeros = 0;
@@ -624,7 +632,9 @@ json tb_tn(uint64_t seed, uint64_t items) {
     x.hdr.k0 = rng() & 1;
     x.hdr.eop = rng() % 300 == 0;
     const bool zero = rng() % 10 == 0;
-    for (int q = 0; q < 3; ++q) x.hdr.cross[q] = zero ? 0 : int64_t(rng() >> (15 + rng() % 48)) * ((rng() & 1) ? 1 : -1);
+    dp::Cross cr;
+    for (int q = 0; q < 3; ++q) cr.n[q] = zero ? 0 : int64_t(rng() >> (15 + rng() % 48)) * ((rng() & 1) ? 1 : -1);
+    x.hdr.set_face(cr);
     for (int q = 0; q < L; ++q)
       for (int v = 0; v < 3; ++v) {
         x.lanes[q].set_state(v, random_state(rng));
@@ -640,9 +650,11 @@ json tb_tn(uint64_t seed, uint64_t items) {
     want.mask = x.hdr.mask;
     want.k0 = x.hdr.k0;
     want.eop = x.hdr.eop;
-    want.zero = x.hdr.face().zero();
+    dp::Cross face;
+    x.hdr.get_face(face);
+    want.zero = face.zero();
     zeros += want.zero;
-    want.code = x.hdr.mask ? dp::normal_code(x.hdr.face()) : 0;
+    want.code = x.hdr.mask ? dp::normal_code(face) : 0;
     for (int q = 0; q < L; ++q)
       if ((x.hdr.mask >> q) & 1u) {
         const hw::TriLane& ln = x.lanes[q];
@@ -674,7 +686,7 @@ json tb_fact(uint64_t seed, uint64_t items) {
   Driver<hw::TBundle<L>>& drv = b.drv;
   Monitor<hw::WBundle<L>>& mon = b.mon;
   hw::FrameCfg cfg;
-  regs_of(cfg) = random_frame(rng, 4);
+  cfg.set_regs(random_frame(rng, 4));
   c.cfg.write(cfg);
   c.count_en.write(true);
   const int32_t hw_ = cfg.half_w, hh = cfg.half_h;
@@ -708,12 +720,11 @@ json tb_fact(uint64_t seed, uint64_t items) {
       if (!dp::intersects(i0, i1, i2)) continue;
       if (x.k0 && x.zero) { ++n.culled_degenerate; continue; }
       uint32_t a;
-      if (!dp::fb_address(regs_of(cfg), dp::ray_of(i0, i1, i2), &a)) { ++n.off_screen; continue; }
+      if (!dp::fb_address(cfg.regs(), dp::ray_of(i0, i1, i2), &a)) { ++n.off_screen; continue; }
       ++n.hits;
       n.t_saturations += l.sat;
       w.mask |= 1u << q;
-      w.addr[q] = a;
-      w.key[q] = dp::fb_key(l.t, x.code);
+      w.set_write(q, a, dp::fb_key(l.t, x.code));
     }
     if (w.mask || w.eop) want.push_back(w);
   }
@@ -823,10 +834,10 @@ json tb_fb(uint64_t seed, uint64_t items) {
       const uint32_t base = uint32_t(rng() % fb.key.size());
       for (int q = 0; q < L; ++q) {
         // neighbouring samples (bank conflicts unless a 2 x 2 block), small t range (ties by the code)
-        w.addr[q] = (base + uint32_t(rng() % 3) + 96 * uint32_t(rng() % 3)) % uint32_t(fb.key.size());
-        w.key[q] = dp::fb_key(uint32_t(rng() % 64), uint32_t(rng() & ((1u << 30) - 1)));
+        const uint32_t a = (base + uint32_t(rng() % 3) + 96 * uint32_t(rng() % 3)) % uint32_t(fb.key.size());
+        w.set_write(q, a, dp::fb_key(uint32_t(rng() % 64), uint32_t(rng() & ((1u << 30) - 1))));
         if ((w.mask >> q) & 1u) {
-          want[w.addr[q]] = std::min(want[w.addr[q]], w.key[q]);
+          want[w.addr(q)] = std::min(want[w.addr(q)], w.key(q));
           ++n_writes;
         }
       }
@@ -913,7 +924,7 @@ json tb_decoder(uint64_t seed, uint64_t items) {
       hist.push(x[0], x[1], x[2]);
       for (int k = 0; k < 3; ++k) {
         hw::SrcVertex v;
-        for (int q = 0; q < 3; ++q) v.v[q] = x[k][q];
+        v.set_v(x[k]);
         v.first = k == 0;
         want[c].push_back(v);
       }
@@ -930,7 +941,7 @@ json tb_decoder(uint64_t seed, uint64_t items) {
         }
         hist.push(x[0], x[1], x[2]);
         hw::SrcVertex v;
-        for (int q = 0; q < 3; ++q) v.v[q] = n[q];
+        v.set_v(n);
         v.swap = s.swap != 0;
         want[c].push_back(v);
       }
@@ -970,7 +981,7 @@ json tb_decoder(uint64_t seed, uint64_t items) {
     mon.push_back(&m);
   }
   hw::FrameCfg cfg;
-  fmt_of(cfg) = sv.fmt;
+  cfg.set_fmt(sv.fmt);
   c.cfg.write(cfg);
   pd.write(false);
   auto eops = [&](int u) {
