@@ -61,6 +61,23 @@ struct DivLink : sc_core::sc_module {
   (C).v_o(v##S), (C).zn_o(zn##S), (C).zs_o(zs##S), (C).yn_o(yn##S), (C).ys_o(ys##S); \
   (C).d_o(d##S), (C).zr_o(zr##S), (C).yr_o(yr##S), (C).zq_o(zq##S), (C).yq_o(yq##S)
 
+// One quotient's dp::DivState from its four stage-boundary ports, and into them (port references:
+// what ICSC takes in a process's function, as write_on_change in channels.hpp).
+template <class R, class Q, class B>
+inline void div_state_read(R& r, Q& q, B& neg, B& sat, dp::DivState& x) {
+  x.r = r.read();
+  x.q = q.read();
+  x.neg = neg.read();
+  x.sat = sat.read();
+}
+template <class R, class Q, class B>
+inline void div_state_write(R& r, Q& q, B& neg, B& sat, const dp::DivState& x) {
+  r.write(x.r);
+  q.write(x.q);
+  neg.write(x.neg);
+  sat.write(x.sat);
+}
+
 // One stage of K restoring steps on both quotients, its outputs registered.
 template <int K>
 struct DivStage : DivLink {
@@ -75,25 +92,13 @@ struct DivStage : DivLink {
     while (true) {
       if (en.read()) {
         dp::DivState z, y;
-        z.r = zr_i.read();
-        z.q = zq_i.read();
-        z.neg = zn_i.read();
-        z.sat = zs_i.read();
-        y.r = yr_i.read();
-        y.q = yq_i.read();
-        y.neg = yn_i.read();
-        y.sat = ys_i.read();
+        div_state_read(zr_i, zq_i, zn_i, zs_i, z);
+        div_state_read(yr_i, yq_i, yn_i, ys_i, y);
         const uint64_t d = d_i.read();
         dp::div_stage<K>(d, z);
         dp::div_stage<K>(d, y);
-        zr_o.write(z.r);
-        zq_o.write(z.q);
-        zn_o.write(z.neg);
-        zs_o.write(z.sat);
-        yr_o.write(y.r);
-        yq_o.write(y.q);
-        yn_o.write(y.neg);
-        ys_o.write(y.sat);
+        div_state_write(zr_o, zq_o, zn_o, zs_o, z);
+        div_state_write(yr_o, yq_o, yn_o, ys_o, y);
         d_o.write(d >> K);
         v_o.write(v_i.read());
       }
@@ -160,14 +165,8 @@ struct RayIndexPipe : sc_core::sc_module {
         dp::DivState z, y;
         d0.write(dp::div_prep<dp::DIV_Q>(2 * d_z.read() + ll, b, z));
         dp::div_prep<dp::DIV_Q>(2 * d_y.read() + ll, b, y);
-        zr0.write(z.r);
-        zq0.write(z.q);
-        zn0.write(z.neg);
-        zs0.write(z.sat);
-        yr0.write(y.r);
-        yq0.write(y.q);
-        yn0.write(y.neg);
-        ys0.write(y.sat);
+        div_state_write(zr0, zq0, zn0, zs0, z);
+        div_state_write(yr0, yq0, yn0, ys0, y);
         v0.write(in_valid.read());
       }
       wait();
@@ -183,14 +182,8 @@ struct RayIndexPipe : sc_core::sc_module {
     while (true) {
       if (en.read()) {
         dp::DivState z, y;
-        z.r = zr1.read();
-        z.q = zq1.read();
-        z.neg = zn1.read();
-        z.sat = zs1.read();
-        y.r = yr1.read();
-        y.q = yq1.read();
-        y.neg = yn1.read();
-        y.sat = ys1.read();
+        div_state_read(zr1, zq1, zn1, zs1, z);
+        div_state_read(yr1, yq1, yn1, ys1, y);
         const uint64_t d = d1.read();
         dp::div_stage<K>(d, z);
         dp::div_stage<K>(d, y);

@@ -1,7 +1,8 @@
 #!/bin/bash
 # iCE40 fit and Fmax of a design of hw/rtl/: Yosys 0.55 (npm, scripts/synth/yosys.mjs) synth_ice40 on
 # the design inside a pin wrapper (a shift register in, a fold out: scripts/synth/ice40_wrap.sv for
-# ray_index, ice40_wrap_pipe.sv for ray_index_pipeP), then Debian's nextpnr-ice40
+# ray_index, ice40_wrap_pipe.sv for ray_index_pipeP, for a Fig. 3 block the one ice40_wrap_gen.py
+# writes from its ports), then Debian's nextpnr-ice40
 # (apt-get install nextpnr-ice40) on an HX8K (ct256), seed 1, --freq FREQ MHz asked (default 12).
 #   YOSYS_NPM_DIR=DIR scripts/synth/fmax_ice40.sh [DESIGN] [OUT_DIR]      (DESIGN default ray_index)
 # Prints the logic cells used and nextpnr's "Max frequency for clock". ($scopeinfo cells, which Yosys 0.55
@@ -12,17 +13,19 @@ ROOT=$(cd "$HERE/../.." && pwd)
 DESIGN=${1:-ray_index}
 OUT=${2:-$(mktemp -d)}
 FREQ=${FREQ:-12}
+[ -f "$ROOT/hw/rtl/$DESIGN.sv" ] || { echo "fmax_ice40.sh: no hw/rtl/$DESIGN.sv (scripts/synth.sh $DESIGN)" >&2; exit 2; }
+mkdir -p "$OUT"
+WDIR=$HERE
 case "$DESIGN" in
   ray_index) WRAP=ice40_wrap.sv ;;
   ray_index_pipe*) WRAP=ice40_wrap_pipe.sv ;;
-  *) echo "fmax_ice40.sh: no pin wrapper for '$DESIGN' (ray_index, ray_index_pipeP)" >&2; exit 2 ;;
+  # any other design (a Fig. 3 block): the wrapper generated from its ports
+  *) WRAP=ice40_wrap_gen.sv; WDIR=$OUT; python3 "$HERE/ice40_wrap_gen.py" "$ROOT/hw/rtl/$DESIGN.sv" > "$OUT/$WRAP" ;;
 esac
-[ -f "$ROOT/hw/rtl/$DESIGN.sv" ] || { echo "fmax_ice40.sh: no hw/rtl/$DESIGN.sv (scripts/synth.sh $DESIGN)" >&2; exit 2; }
-mkdir -p "$OUT"
 command -v nextpnr-ice40 >/dev/null || { echo "fmax_ice40.sh: nextpnr-ice40 not found (apt-get install nextpnr-ice40)" >&2; exit 2; }
 cd "$OUT"
 printf 'read_verilog -sv %s.sv %s\nsynth_ice40 -top ice40_wrap\ndelete t:$scopeinfo\nwrite_json wrap.json\ntee -q -o ice40_stat.txt stat\n' "$DESIGN" "$WRAP" > ice40.ys
-node "$HERE/yosys.mjs" ice40.ys "$ROOT/hw/rtl/$DESIGN.sv" "$HERE/$WRAP" > yosys.log 2>&1 ||
+node "$HERE/yosys.mjs" ice40.ys "$ROOT/hw/rtl/$DESIGN.sv" "$WDIR/$WRAP" > yosys.log 2>&1 ||
   { tail -20 yosys.log >&2; exit 1; }
 # --timing-allow-fail: a design slower than FREQ is reported, not an error
 nextpnr-ice40 --hx8k --package ct256 --json wrap.json --freq "$FREQ" --seed 1 --timing-allow-fail > nextpnr.log 2>&1 ||
