@@ -3,7 +3,7 @@
 
 Usage:
   check_synth_subset.py [--icsc] [HW_DIR]  check HW_DIR (default: hw/ beside this script); exit 1 on a violation
-                                        (the ICSC rules I1-I6 included; --icsc is accepted and changes nothing)
+                                        (the ICSC rules I1-I7 included; --icsc is accepted and changes nothing)
   check_synth_subset.py --self-test     plant each kind of violation in a copy of hw/ and check it is caught
 
 The rules and their source (Accellera SystemC Synthesizable Subset, version 1.4 draft, 2016) are

@@ -6,6 +6,9 @@
 # a design instantiates (ptp_fb_bank_ram, an ICSC black box) is read as a black box (-lib): its bits
 # are the macro's, not counted as cells or flip-flops.
 #   scripts/synth/cost.sh [FILE.sv...]      (YOSYS_NPM_DIR: where npm installed @yowasp/yosys)
+# COST_COARSE_ONLY="DESIGN..." stops those designs after the coarse pass (`synth -run :fine`: read,
+# elaborated, multipliers and dividers counted), their gate columns "-" (CTest rtl.yosys does so for
+# the Fig. 3 blocks, whose gate-level synthesis takes minutes of CPU each: docs/hw.md).
 # Output: a markdown table on stdout; the full Yosys reports in $COST_DIR (default a temp dir).
 set -euo pipefail
 HERE=$(cd "$(dirname "$0")" && pwd)
@@ -20,22 +23,30 @@ for f in "${FILES[@]}"; do
   f=$(realpath "$f")
   b=$(basename "$f" .sv)
   d="$OUT/$b"; mkdir -p "$d"
-  cat > "$d/cost.ys" <<YS
-read_verilog -sv -lib ptp_fb_bank_ram.sv
-read_verilog -sv $(basename "$f")
-hierarchy -check -auto-top
-synth -run :fine
-tee -q -o coarse.txt stat
-synth -run fine:
-tee -q -o gates.txt stat
-tee -q -o cmos.txt stat -tech cmos
-tee -q -o ltp.txt ltp -noff
-YS
+  coarse_only=0
+  case " ${COST_COARSE_ONLY:-} " in *" $b "*) coarse_only=1 ;; esac
+  {
+    echo "read_verilog -sv -lib ptp_fb_bank_ram.sv"
+    echo "read_verilog -sv $(basename "$f")"
+    echo "hierarchy -check -auto-top"
+    echo "synth -run :fine"
+    echo "tee -q -o coarse.txt stat"
+    if [ $coarse_only -eq 0 ]; then
+      echo "synth -run fine:"
+      echo "tee -q -o gates.txt stat"
+      echo "tee -q -o cmos.txt stat -tech cmos"
+      echo "tee -q -o ltp.txt ltp -noff"
+    fi
+  } > "$d/cost.ys"
   if ! (cd "$d" && node "$HERE/yosys.mjs" cost.ys "$f" "$HERE/ptp_fb_bank_ram.sv" > yosys.log 2>&1); then
     echo "cost.sh: Yosys failed on $f:" >&2; grep -iE "error|syntax" -A2 "$d/yosys.log" | head -20 >&2; exit 1
   fi
   mul=$(awk '$1 ~ /^\$(mul|macc|macc_v2)$/{s+=$2} END{print s+0}' "$d/coarse.txt")
   div=$(awk '$1~/^\$(div|mod|divfloor|modfloor)$/{s+=$2} END{print s+0}' "$d/coarse.txt")
+  if [ $coarse_only -eq 1 ]; then  # the front end and the coarse pass only: the gate columns not measured
+    echo "| $b | $mul | $div | - | - | - | - |"
+    continue
+  fi
   # the top's section of the gate report (the last === block when there are submodules is the design hierarchy)
   cells=$(grep -E "Number of cells" "$d/gates.txt" | tail -1 | awk '{print $NF}')
   ffs=$(awk '$1 ~ /DFF/ {s+=$2} END{print s+0}' "$d/gates.txt")

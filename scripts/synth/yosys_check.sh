@@ -39,6 +39,10 @@ for f in ${unread[@]+"${unread[@]}"}; do
 done
 [ ${#files[@]} -gt 0 ] || { echo "rtl.yosys: no design Yosys reads"; exit 0; }
 t0=$(date +%s)
+# The Fig. 3 blocks: read, elaborated and their multipliers and dividers counted (the coarse pass);
+# their gate-level rows in docs/hw.md are scripts/synth/cost.sh's (minutes of CPU a block, which
+# would take the suite past its 15 minutes), not re-measured here.
+export COST_COARSE_ONLY=${COST_COARSE_ONLY-vertex_unit index_unit splitter tn_unit fact_unit}
 COST_DIR="$out" "$HERE/cost.sh" "${files[@]}" | tee "$out/table.md"
 echo "rtl.yosys: Yosys synthesised ${#files[@]} files in $(( $(date +%s) - t0 )) s"
 python3 - "$out/table.md" "$ROOT/docs/hw.md" "$TOL" <<'PY'
@@ -50,8 +54,8 @@ def rows(path):
         m = re.match(r"^\|\s*`?([A-Za-z0-9_]+)`?\s*\|((?:[^|]*\|){6})\s*$", line.strip())
         if m:
             vals = [c.strip().replace(",", "").rstrip("+") for c in m.group(2).split("|")[:6]]
-            if all(re.fullmatch(r"\d+", v) for v in vals):
-                r[m.group(1)] = [int(v) for v in vals]
+            if all(re.fullmatch(r"\d+|-", v) for v in vals) and re.fullmatch(r"\d+", vals[0]):
+                r[m.group(1)] = [int(v) if v != "-" else None for v in vals]
     return r
 got, want = rows(measured), rows(docs)
 names = ["$mul/$macc", "$div/$mod", "gate cells", "flip-flop bits", "transistors", "logic depth"]
@@ -63,7 +67,9 @@ for d, g in got.items():
         continue
     w = want[d]
     for k, (a, b) in enumerate(zip(g, w)):
-        ok = a == b if k < 2 else abs(a - b) <= tol / 100 * b
+        if a is None:  # not measured here (the coarse pass only)
+            continue
+        ok = b is not None and (a == b if k < 2 else abs(a - b) <= tol / 100 * b)
         if not ok:
             print(f"rtl.yosys: {d}: {names[k]} measured {a}, docs/hw.md says {b} (tolerance {'0' if k < 2 else tol} %)")
             bad = 1
