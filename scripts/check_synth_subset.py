@@ -219,6 +219,9 @@ def top_level(body):
 # findings are reported, not failures. Every Fig. 3 block translates (docs/hw.md), so the rules
 # are failures everywhere else.
 ICSC_PENDING = {"modules/decoder.hpp", "modules/top.hpp"}
+# Translated by ICSC, but the RTL not yet read by Yosys: I7 (an array field in a channel's record,
+# ReadbackBeat::word[]) is reported there, not failed, until the writer's RTL goes to hw/rtl/.
+I7_PENDING = {"modules/fb_writer.hpp"}
 
 
 class Checker:
@@ -280,7 +283,7 @@ class Checker:
 
     def icsc(self, src, pos, rule, msg):
         e = "%s:%d: [%s] %s" % (src.rel, line_of(src.code, pos), rule, msg)
-        if self.icsc_strict and src.rel not in ICSC_PENDING:
+        if self.icsc_strict and src.rel not in ICSC_PENDING and not (rule == "I7" and src.rel in I7_PENDING):
             self.errors.append(e)
         elif e not in self.icsc_findings:
             self.icsc_findings.append(e)
@@ -528,9 +531,9 @@ PLANTS = [
     ("P4", "modules/decoder.hpp", "  void run() {", "  void run() {\n    for (int z = 0; z < depth_; ++z) {}"),
     ("F2", "modules/channels.hpp", "struct StageActivity {", "struct StageActivity {\n  virtual int hook() { return 0; }"),
     ("F2", "modules/channels.hpp", "struct SrcVertex {", "struct Tagged { int tag = 0; };\nstruct SrcVertex : virtual Tagged {"),
-    ("F1", "modules/channels.hpp", "struct FrameCfg : dp::FrameRegs, dp::StreamFormat {",
-     "struct FrameCfg : dp::FrameRegs, dp::StreamFormat {\n  sc_dt::sc_fixed<16, 8> gain;"),
-    ("P1", "modules/index_unit.hpp", "dp::ray_index_hw(o.state())", "dp::ray_index(o.state())"),
+    ("F1", "modules/channels.hpp", "struct FrameCfg : CfgRegs, CfgFormat {",
+     "struct FrameCfg : CfgRegs, CfgFormat {\n  sc_dt::sc_fixed<16, 8> gain;"),
+    ("P1", "modules/index_unit.hpp", "dp::ray_index_hw(s)", "dp::ray_index(s)"),
     ("C1", "modules/stage.hpp", "    reset_signal_is(rst, true);\n", ""),
     ("C1", "modules/decoder.hpp", "    reset_signal_is(rst, true);\n", ""),
     ("P5", "modules/splitter.hpp", "  void emit_children() {", "  void emit_children() {\n    if (!busy_) emit_children();"),
