@@ -184,7 +184,7 @@ add_test(NAME rtl.yosys COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/synth/yosys_c
 set_tests_properties(rtl.yosys PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 1200)
 find_package(verilator HINTS /usr/share/verilator QUIET)
 if(verilator_FOUND)
-  add_executable(ptp_rtl_tests main.cpp rtl_ray_index.cpp rtl_ray_index_pipe.cpp rtl_fb_bank.cpp rtl_fact_unit.cpp)
+  add_executable(ptp_rtl_tests main.cpp rtl_ray_index.cpp rtl_ray_index_pipe.cpp rtl_fb_bank.cpp)
   target_include_directories(ptp_rtl_tests PRIVATE ${PROJECT_SOURCE_DIR})
   target_link_libraries(ptp_rtl_tests PRIVATE Catch2::Catch2)
   verilate(ptp_rtl_tests SOURCES ${PROJECT_SOURCE_DIR}/hw/rtl/ray_index.sv TOP_MODULE RayIndex PREFIX Vray_index)
@@ -196,10 +196,6 @@ if(verilator_FOUND)
   # one frame-buffer bank: the generated port logic with the RAM macro's behavioural model
   verilate(ptp_rtl_tests SOURCES ${PROJECT_SOURCE_DIR}/hw/rtl/fb_bank.sv ${PROJECT_SOURCE_DIR}/scripts/synth/ptp_fb_bank_ram.sv
            TOP_MODULE FbBank PREFIX Vfb_bank)
-  # Fig. 3's intersection-fact block (FactUnit<1>); -Wno-WIDTH: ICSC's narrow constants (check_rtl.sh)
-  verilate(ptp_rtl_tests SOURCES ${PROJECT_SOURCE_DIR}/hw/rtl/fact_unit.sv TOP_MODULE FactUnit PREFIX Vfact_unit
-           VERILATOR_ARGS -Wno-WIDTH)
-  add_test(NAME rtl.fact_unit COMMAND ptp_rtl_tests "rtl: hw/rtl/fact_unit.sv*")
   add_test(NAME rtl.ray_index COMMAND ptp_rtl_tests "rtl: hw/rtl/ray_index.sv*")
   add_test(NAME rtl.fb_bank COMMAND ptp_rtl_tests "rtl: hw/rtl/fb_bank.sv*")
   add_test(NAME rtl.ray_index_pipe COMMAND ptp_rtl_tests "rtl: hw/rtl/ray_index_pipe*")

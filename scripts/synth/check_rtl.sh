@@ -29,7 +29,7 @@ echo "check_rtl.sh: ${#files[@]} files match the hw/ sources ($want)"
 # operand they are assigned to or compared with (`phase == 1'h0` for a 32-bit phase, `ONE = 2'sh1 <<<
 # R_FRAC` for a 64-bit ONE), which SystemVerilog extends by its rules (same value); every other
 # warning stays fatal (docs/hw.md).
-NO_WIDTH=" fb_writer vertex_unit splitter tn_unit fact_unit "
+NO_WIDTH=" fb_writer vertex_unit splitter tn_unit fact_unit "  # (splitter, tn_unit: when their RTL is in hw/rtl/)
 if command -v verilator >/dev/null; then
   for f in "${files[@]}"; do
     b=$(basename "$f" .sv)
