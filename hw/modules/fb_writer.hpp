@@ -203,7 +203,7 @@ struct FbWriter : sc_core::sc_module {
         for (int u = 0; u < MAX_UNITS; ++u) {
           if (u >= units_) break;
           if (rdy_[u] && in_valid[u].read()) {
-            const WBundle<LANES>& x = in_data[u].read();
+            const WBundle<LANES> x = in_data[u].read();  // (a copy: ICSC finds no record for a member call through a reference to a read)
             any_in = true;
             ++act.in;
             if (x.eop) eop_seen |= 1u << u;
