@@ -70,6 +70,7 @@ TEST_CASE("chunks: bounds hold their triangles, cones hold their normals, closed
   host::EncodeOptions eo;
   eo.chunk_triangles = 500;
   eo.cone_deg = 15.0;
+  eo.chunk_min_triangles = 0;  // the cone alone bounds a chunk here (the minimum is checked below)
   const host::EncodedStream es = host::encode(gm, eo);
   REQUIRE(es.bounds.size() == es.chunks.size());
   CHECK(es.chunks.size() > 20);
@@ -98,6 +99,26 @@ TEST_CASE("chunks: bounds hold their triangles, cones hold their normals, closed
     CHECK(double(b.cos_half) >= std::cos(2 * 15.0 * M_PI / 180.0) - 1e-6);
   }
   CHECK(tris == gm.tri.size());
+  // With a minimum of 256 triangles a patch grows past the cone: fewer chunks, wider cones, and
+  // the cones still hold every normal of their chunk.
+  {
+    host::EncodeOptions em = eo;
+    em.chunk_min_triangles = 256;
+    const host::EncodedStream ms = host::encode(gm, em);
+    CHECK(ms.chunks.size() < es.chunks.size());
+    for (std::size_t c = 0; c < ms.chunks.size(); ++c) {
+      dp::StreamView v = ms.view();
+      v.chunks = &ms.chunks[c];
+      v.n_chunks = 1;
+      const host::ChunkBounds& b = ms.bounds[c];
+      const glm::dvec3 axis(b.axis[0], b.axis[1], b.axis[2]);
+      for (const Tri& t : host::decode_triangles(v)) {
+        const glm::dvec3 a(t[0][0], t[0][1], t[0][2]), bb(t[1][0], t[1][1], t[1][2]), cc(t[2][0], t[2][1], t[2][2]);
+        const glm::dvec3 n = glm::cross(bb - a, cc - a);
+        if (glm::length(n) > 0) CHECK(glm::dot(glm::normalize(n), axis) / glm::length(axis) >= double(b.cos_half));
+      }
+    }
+  }
   // Flipped winding: still closed, normals point in.
   host::GridMesh flipped = gm;
   for (auto& t : flipped.tri) std::swap(t[1], t[2]);
