@@ -175,11 +175,16 @@ PTP_HOT int step_leaves(uint32_t swap) { return swap ? 0 : 1; }
 PTP_HOT int32_t step_predict(int32_t a, int32_t b, int32_t c, int32_t d) { return a + b - c + d; }
 
 // | swap:1 | code:1..4 | d.x d.y d.z: res_w[class] bits each, or hist:HIST_BITS j:2 (reuse) |
-PTP_HOT Step read_step(BitReader& br, const StreamFormat& f) {
+// The step's fields into c; returns its swap bit. (The form the hardware decoder calls: ICSC
+// takes no record inside a local record, issue 14 finding I3.)
+PTP_HOT uint32_t read_step_code(BitReader& br, const StreamFormat& f, VCode& c) {
   const uint64_t v = br.peek(step_bits(f));
+  br.pos += uint64_t(1 + read_vcode(v >> 1, f, c));
+  return uint32_t(v & 1);
+}
+PTP_HOT Step read_step(BitReader& br, const StreamFormat& f) {
   Step s;
-  s.swap = uint32_t(v & 1);
-  br.pos += uint64_t(1 + read_vcode(v >> 1, f, s.c));
+  s.swap = read_step_code(br, f, s.c);
   return s;
 }
 
@@ -193,16 +198,16 @@ struct TriHistory {
   uint64_t count = 0;  // triangles pushed since the last clear
   PTP_HOT void clear() { head = 0; count = 0; }
   PTP_HOT void push(const int32_t* a, const int32_t* b, const int32_t* c) {
-    int32_t(&e)[3][3] = t[head];
     for (int q = 0; q < 3; ++q) {
-      e[0][q] = a[q];
-      e[1][q] = b[q];
-      e[2][q] = c[q];
+      t[head][0][q] = a[q];
+      t[head][1][q] = b[q];
+      t[head][2][q] = c[q];
     }
     head = (head + 1) & uint32_t(HIST_TRIS - 1);
     ++count;
   }
-  PTP_HOT const int32_t (&at(uint32_t k) const)[3][3] { return t[(head - 1u - k) & uint32_t(HIST_TRIS - 1)]; }
+  PTP_HOT uint32_t slot(uint32_t k) const { return (head - 1u - k) & uint32_t(HIST_TRIS - 1); }  // triangle k's entry
+  PTP_HOT const int32_t (&at(uint32_t k) const)[3][3] { return t[slot(k)]; }
   // Vertex j of triangle k (j = 3, invalid, reads vertex 2).
   PTP_HOT const int32_t* vertex(uint32_t k, uint32_t j) const { return at(k)[j > 2 ? 2 : j]; }
 };
@@ -245,14 +250,14 @@ PTP_HOT uint32_t read_strip_start(BitReader& br, const StreamFormat& f, const Tr
     r = uint32_t(br.read(START_ROT_BITS));
     VCode c;
     br.pos += uint64_t(read_vcode(br.peek(vcode_max_bits(f)), f, c));
-    const int32_t(&h)[3][3] = hist.at(k);
+    const uint32_t hs = hist.slot(k);  // triangle k of the history, hist.t[hs] (no reference: ICSC, I5)
     const int ec = e > 2 ? 2 : int(e), rc = r > 2 ? 2 : int(r);
     const int ip = ec, iq = ec == 2 ? 0 : ec + 1, io = ec == 0 ? 2 : ec - 1;
     int32_t tri[3][3];
     for (int q = 0; q < 3; ++q) {
-      tri[0][q] = h[iq][q];
-      tri[1][q] = h[ip][q];
-      tri[2][q] = code_vertex(c, hist, h[iq][q], h[ip][q], h[io][q], q);
+      tri[0][q] = hist.t[hs][iq][q];
+      tri[1][q] = hist.t[hs][ip][q];
+      tri[2][q] = code_vertex(c, hist, hist.t[hs][iq][q], hist.t[hs][ip][q], hist.t[hs][io][q], q);
     }
     if (info) {
       info->vcode = c.k;

@@ -135,16 +135,17 @@ struct StreamDecoder : sc_core::sc_module {
               phase = SV1;
               ++strips;
             } else {
-              const dp::Step s = dp::read_step(br, fmt_);
-              const int ra = slot_[dp::step_keep0(s.swap)], rb = slot_[dp::step_keep1(s.swap)];
-              const int rc = slot_[dp::step_leaves(s.swap)];
+              dp::VCode sc;
+              const uint32_t swap = dp::read_step_code(br, fmt_, sc);
+              const int ra = slot_[dp::step_keep0(swap)], rb = slot_[dp::step_keep1(swap)];
+              const int rc = slot_[dp::step_leaves(swap)];
               int32_t nv[3];
-              for (int q = 0; q < 3; ++q) nv[q] = dp::code_vertex(s.c, hist_, x_[ra][q], x_[rb][q], x_[rc][q], q);
-              const int fresh = dp::step_slots(s.swap, slot_);  // the swap rule
+              for (int q = 0; q < 3; ++q) nv[q] = dp::code_vertex(sc, hist_, x_[ra][q], x_[rb][q], x_[rc][q], q);
+              const int fresh = dp::step_slots(swap, slot_);  // the swap rule
               for (int q = 0; q < 3; ++q) x_[fresh][q] = nv[q];
               o.set_v(nv);
               hist_.push(x_[slot_[0]], x_[slot_[1]], x_[slot_[2]]);
-              o.swap = s.swap != 0;
+              o.swap = swap != 0;
               --steps_left;
               if (steps_left == 0) strip_end = true;
             }
