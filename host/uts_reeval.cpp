@@ -6,12 +6,11 @@
 #include <mutex>
 #include <thread>
 
-#include <time.h>
-
 #include <glm/geometric.hpp>
 
 #include "host/parallel.hpp"
 #include "host/uts_grid.hpp"
+#include "models/util/cpu_time.hpp"
 #include "models/util/error.hpp"
 
 namespace ptp::host {
@@ -24,11 +23,6 @@ double since(Clock::time_point& t) {
   return s;
 }
 
-double process_cpu_seconds() {
-  timespec ts{};
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-  return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
-}
 
 }  // namespace
 

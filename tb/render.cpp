@@ -1,6 +1,5 @@
 #include "tb/render.hpp"
 
-#include <time.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -23,6 +22,7 @@
 #include "models/cycle/input_port.hpp"
 #include "models/fast/fast_model.hpp"
 #include "models/util/atomic_file.hpp"
+#include "models/util/cpu_time.hpp"
 #include "models/util/error.hpp"
 #include "tb/compare.hpp"
 #include "tb/image.hpp"
@@ -803,11 +803,7 @@ class StageProgress {
  private:
   // CPU seconds of the whole process (all threads): on a shared machine the work a stage did,
   // where its wall time also counts the others' load.
-  static double cpu_now() {
-    timespec ts{};
-    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-    return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
-  }
+  static double cpu_now() { return process_cpu_seconds(); }
   void end_stage() {
     if (cur_.empty()) return;
     const double s = since(t_);

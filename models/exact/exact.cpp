@@ -20,6 +20,7 @@
 #include "hw/datapath/processor.hpp"
 #include "models/exact/metrics.hpp"
 #include "models/fast/fast_model.hpp"
+#include "models/util/cpu_time.hpp"
 #include "models/util/error.hpp"
 
 namespace ptp::exact {
@@ -562,14 +563,6 @@ double PeerSpeed::dynamic_seconds() const {
   return std::min(build_seconds + trace_seconds, build_low_seconds + trace_low_seconds);
 }
 double PeerSpeed::static_seconds() const { return std::min(trace_seconds, trace_low_seconds); }
-
-namespace {
-double process_cpu_seconds() {
-  timespec ts{};
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-  return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
-}
-}  // namespace
 
 PeerSpeed peer_speed(const host::PreparedScene& sc, const host::Frame& fr, int threads, int repeat) {
   if (repeat < 1) throw Error("peer speed: --repeat must be at least 1");

@@ -1,4 +1,5 @@
 #include "models/fast/fast_model.hpp"
+#include "models/util/cpu_time.hpp"
 
 #include <algorithm>
 #include <atomic>
@@ -26,13 +27,6 @@ struct PlainMinSink {
     if (k < key[addr]) key[addr] = k;
   }
 };
-
-// CPU time of the calling thread (the machine is shared: wall time alone says little).
-double thread_cpu_seconds() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
-}
 
 // Runs work(item, scratch, counters, sink) over items [0, n): inline with a plain sink on one
 // thread, or handed out item by item to a pool sharing the frame buffer through an atomic-min
