@@ -125,17 +125,21 @@ struct Walker {
   }
 };
 
-// The class of a residual of width w in format f (RES_CLASSES when none holds it).
+// The class of a residual of width w in format f: the one of fewest bits that holds it (the widths
+// need not rise; RES_CLASSES when none holds it).
 int class_of(const dp::StreamFormat& f, int w) {
-  int k = 0;
-  while (k < dp::RES_CLASSES && f.res_w[k] < w) ++k;
-  return k;
+  int best = dp::RES_CLASSES;
+  for (int k = 0; k < dp::RES_CLASSES; ++k)
+    if (f.res_w[k] >= w && (best == dp::RES_CLASSES || dp::vcode_bits(f, k) < dp::vcode_bits(f, best))) best = k;
+  return best;
 }
-// A vertex code as the decoder reads it (dp::read_vcode): class k's code (0, 10, 110, 1110 read
-// LSB first) and residual d, or the reuse code 1111 and the history triangle h, vertex j.
+// A vertex code as the decoder reads it (dp::read_vcode): the code word of class k (0, 10, 110,
+// 1110, 1111 read LSB first; which word is which class is the format's reuse_code) and residual
+// d, or the reuse's word and the history triangle h, vertex j.
 void put_vcode(BitWriter& bw, const dp::StreamFormat& f, int k, const int64_t d[3], uint32_t h = 0, uint32_t j = 0) {
-  const int code = dp::class_code_bits(k);
-  uint64_t v = (uint64_t(1) << (k < dp::VCODE_REUSE ? k : 4)) - 1;
+  const int word = dp::symbol_code_word(f, k);
+  const int code = dp::code_word_bits(word);
+  uint64_t v = (uint64_t(1) << (word < 4 ? word : 4)) - 1;
   if (k == dp::VCODE_REUSE) {
     v |= uint64_t(h) << code | uint64_t(j) << (code + dp::HIST_BITS);
   } else {
@@ -322,29 +326,55 @@ dp::StreamFormat stream_format(const GridMesh& gm, int n_off) {
 }  // namespace
 
 void choose_residual_widths(const uint64_t hist[dp::N_RES_MAX + 2], dp::StreamFormat& f) {
+  const uint64_t none[dp::N_RES_MAX + 2] = {};
+  choose_residual_widths(hist, none, f);
+}
+
+void choose_residual_widths(const uint64_t hist[dp::N_RES_MAX + 2], const uint64_t reusable[dp::N_RES_MAX + 2],
+                            dp::StreamFormat& f) {
   int top = 1;  // the widest residual (wider ones than N_RES_MAX restart their strips)
   for (int w = 1; w <= dp::N_RES_MAX; ++w)
     if (hist[w]) top = w;
-  // The widths (w0 <= w1 <= w2 <= top) of least total step bits; ties keep the narrower set.
+  // The widths (each 1..top, one of them top) and the reuse's code word of least total step bits:
+  // a step takes the class of fewest bits that holds its residual, or the reuse when it can and
+  // that is shorter. Ties keep the first found: the reuse at 1111 (today's layout), wider widths.
+  constexpr int INF = 1 << 20;
   double best = -1.0;
-  int pick[dp::RES_CLASSES] = {top, top, top, top};
-  for (int w0 = 1; w0 <= top; ++w0)
-    for (int w1 = w0; w1 <= top; ++w1)
-      for (int w2 = w1; w2 <= top; ++w2) {
-        const int ws[dp::RES_CLASSES] = {w0, w1, w2, top};
-        double bits = 0.0;
-        for (int w = 1; w <= top; ++w) {
-          if (!hist[w]) continue;
-          int k = 0;
-          while (ws[k] < w) ++k;
-          bits += double(hist[w]) * double(1 + dp::class_code_bits(k) + 3 * ws[k]);
-        }
-        if (best < 0.0 || bits < best) {
-          best = bits;
-          for (int k = 0; k < dp::RES_CLASSES; ++k) pick[k] = ws[k];
-        }
-      }
+  int pick[dp::RES_CLASSES] = {top, top, top, top}, pick_reuse = dp::CODE_WORDS - 1;
+  dp::StreamFormat c = f;
+  for (int p = dp::CODE_WORDS - 1; p >= 0; --p) {
+    c.reuse_code = p;
+    const int reuse_bits = dp::vcode_bits(c, dp::VCODE_REUSE);
+    for (int w0 = top; w0 >= 1; --w0)
+      for (int w1 = top; w1 >= 1; --w1)
+        for (int w2 = top; w2 >= 1; --w2)
+          for (int w3 = top; w3 >= 1; --w3) {
+            if (w0 != top && w1 != top && w2 != top && w3 != top) continue;
+            c.res_w[0] = w0;
+            c.res_w[1] = w1;
+            c.res_w[2] = w2;
+            c.res_w[3] = w3;
+            int cheapest[dp::N_RES_MAX + 2];  // the fewest code bits of a class of width >= w
+            for (int w = 1; w <= top + 1; ++w) cheapest[w] = INF;
+            for (int k = 0; k < dp::RES_CLASSES; ++k)
+              if (dp::vcode_bits(c, k) < cheapest[c.res_w[k]]) cheapest[c.res_w[k]] = dp::vcode_bits(c, k);
+            for (int w = top - 1; w >= 1; --w)
+              if (cheapest[w + 1] < cheapest[w]) cheapest[w] = cheapest[w + 1];
+            double bits = 0.0;
+            for (int w = 1; w <= top; ++w) {
+              if (!hist[w]) continue;
+              const uint64_t r = reusable[w] < hist[w] ? reusable[w] : hist[w];
+              bits += double(hist[w] - r) * double(cheapest[w]) + double(r) * double(std::min(cheapest[w], reuse_bits));
+            }
+            if (best < 0.0 || bits < best) {
+              best = bits;
+              for (int k = 0; k < dp::RES_CLASSES; ++k) pick[k] = c.res_w[k];
+              pick_reuse = p;
+            }
+          }
+  }
   for (int k = 0; k < dp::RES_CLASSES; ++k) f.res_w[k] = pick[k];
+  f.reuse_code = pick_reuse;
 }
 
 dp::StreamFormat plan_format(const GridMesh& gm, const StripPlan& plan, int n_off) {
@@ -361,15 +391,31 @@ dp::StreamFormat plan_format(const GridMesh& gm, const StripPlan& plan, int n_of
     while (it != plan.chunk_end.end() && *it < nops && !(plan.ops[*it] & StripPlan::START)) ++it;
     cut[s] = std::max(cut[s - 1], it == plan.chunk_end.end() ? nops : *it);
   }
-  std::vector<std::array<uint64_t, dp::N_RES_MAX + 2>> part(slices);
+  // Beside it, the histogram of the steps whose new vertex the decoder's history will still hold
+  // (the encoder's Emit::reusable, by vertex number: the triangles pushed are the plan's triples),
+  // since a reuse step sends no residual.
+  std::vector<std::array<uint64_t, dp::N_RES_MAX + 2>> part(slices), part_reuse(slices);
   std::vector<const char*> err(slices, nullptr);
   const uint32_t nv = uint32_t(gm.v.size());
   parallel_slices(slices, slices, [&](unsigned s, std::size_t, std::size_t) {
     uint64_t* hist = part[s].data();
+    uint64_t* rhist = part_reuse[s].data();
     std::fill(hist, hist + dp::N_RES_MAX + 2, 0);
+    std::fill(rhist, rhist + dp::N_RES_MAX + 2, 0);
+    std::vector<uint32_t> seen(nv, 0);  // the serial of the last triangle pushed holding the vertex
+    uint32_t serial = 0, chunk_serial = 0;
+    auto push = [&](uint32_t a, uint32_t b, uint32_t c) {
+      ++serial;
+      seen[a] = seen[b] = seen[c] = serial;
+    };
+    auto ce = std::upper_bound(plan.chunk_end.begin(), plan.chunk_end.end(), cut[s]);
     uint32_t x0 = 0, x1 = 0, x2 = 0;
     const std::size_t end = cut[s + 1];
     for (std::size_t i = cut[s]; i < end;) {
+      while (ce != plan.chunk_end.end() && *ce <= i) {  // a new chunk: the history starts empty
+        chunk_serial = serial;
+        ++ce;
+      }
       const uint32_t w = plan.ops[i];
       if (w & StripPlan::START) {
         if (i + 3 > end) { err[s] = "strip plan: a start runs past its end"; return; }
@@ -377,6 +423,7 @@ dp::StreamFormat plan_format(const GridMesh& gm, const StripPlan& plan, int n_of
         x1 = plan.ops[i + 1];
         x2 = plan.ops[i + 2];
         if (x0 >= nv || x1 >= nv || x2 >= nv) { err[s] = "strip plan: vertex out of range"; return; }
+        push(x0, x1, x2);
         i += 3;
         continue;
       }
@@ -384,7 +431,10 @@ dp::StreamFormat plan_format(const GridMesh& gm, const StripPlan& plan, int n_of
       if (n >= nv || swap > 1) { err[s] = "strip plan: bad step"; return; }
       const uint32_t y0 = swap == 0 ? x0 : x2, y1 = swap == 0 ? x2 : x1, c = swap == 0 ? x1 : x0;
       int64_t d[3];
-      ++hist[std::min(residual(gm.v[y0].data(), gm.v[y1].data(), gm.v[c].data(), gm.v[n].data(), d), dp::N_RES_MAX + 1)];
+      const int rw = std::min(residual(gm.v[y0].data(), gm.v[y1].data(), gm.v[c].data(), gm.v[n].data(), d), dp::N_RES_MAX + 1);
+      ++hist[rw];
+      if (seen[n] > chunk_serial && serial - seen[n] < uint32_t(dp::HIST_TRIS)) ++rhist[rw];
+      push(y0, y1, n);
       x0 = y0;
       x1 = y1;
       x2 = n;
@@ -393,10 +443,13 @@ dp::StreamFormat plan_format(const GridMesh& gm, const StripPlan& plan, int n_of
   });
   for (const char* e : err)
     if (e) throw Error(e);
-  uint64_t hist[dp::N_RES_MAX + 2] = {};
-  for (const auto& p : part)
-    for (int w = 0; w < dp::N_RES_MAX + 2; ++w) hist[w] += p[std::size_t(w)];
-  choose_residual_widths(hist, f);
+  uint64_t hist[dp::N_RES_MAX + 2] = {}, rhist[dp::N_RES_MAX + 2] = {};
+  for (unsigned s = 0; s < slices; ++s)
+    for (int w = 0; w < dp::N_RES_MAX + 2; ++w) {
+      hist[w] += part[s][std::size_t(w)];
+      rhist[w] += part_reuse[s][std::size_t(w)];
+    }
+  choose_residual_widths(hist, rhist, f);
   return f;
 }
 
@@ -837,8 +890,7 @@ uint64_t checked_start_bits(const dp::BitReader& br, const dp::StreamFormat& f, 
     const int fixed = dp::HIST_BITS + dp::START_EDGE_BITS + dp::START_ROT_BITS;
     need(n + uint64_t(fixed) + 1);
     const uint64_t code = br.peek(hb + fixed + 4) >> (hb + fixed);
-    const int k = (code & 1) == 0 ? 0 : ((code >> 1) & 1) == 0 ? 1 : ((code >> 2) & 1) == 0 ? 2 : 3 + int((code >> 3) & 1);
-    n += uint64_t(dp::start_bits_attached(f, k));
+    n += uint64_t(dp::start_bits_attached(f, dp::code_word_symbol(f, dp::code_word(code))));
   } else {
     n += uint64_t(mode == dp::START_COMPACT ? dp::start_bits_compact(f) : dp::start_bits_long(f));
   }
@@ -919,7 +971,7 @@ StreamBitCounts stream_bit_counts(const dp::StreamView& s) {
         const dp::Step stp = dp::read_step(br, f);
         const int k = stp.c.k;
         ++n.swap;
-        n.class_code += uint64_t(dp::class_code_bits(k));
+        n.class_code += uint64_t(dp::class_code_bits(f, k));
         if (k == dp::VCODE_REUSE) {
           n.reuse += uint64_t(dp::REUSE_BITS);
           ++n.reuse_steps;
@@ -948,9 +1000,10 @@ void validate_stream(const dp::StreamView& s, uint64_t strips, uint64_t triangle
   if (f.n_v < 1 || f.n_v > dp::N_V_MAX || f.n_off < dp::N_OFF_MIN || f.n_off > dp::N_OFF_MAX)
     throw Error("stream format out of range (n_v " + std::to_string(f.n_v) + ", n_off " + std::to_string(f.n_off) + ")");
   if (!dp::residual_widths_valid(f))
-    throw Error("stream format's residual widths out of range (" + std::to_string(f.res_w[0]) + ", " +
+    throw Error("stream format's residual widths or reuse code out of range (" + std::to_string(f.res_w[0]) + ", " +
                 std::to_string(f.res_w[1]) + ", " + std::to_string(f.res_w[2]) + ", " + std::to_string(f.res_w[3]) +
-                "; they must rise from 1 to at most " + std::to_string(dp::N_RES_MAX) + ")");
+                ", reuse code " + std::to_string(f.reuse_code) + "; the widths must lie in 1.." + std::to_string(dp::N_RES_MAX) +
+                ", the code in 0.." + std::to_string(dp::CODE_WORDS - 1) + ")");
   for (int q = 0; q < 3; ++q)
     if (std::llabs(int64_t(f.base[q])) > dp::VERTEX_MAX) throw Error("stream base outside the vertex format");
   uint64_t st_total = 0, tri_total = 0, expect_bit = 0;

@@ -110,11 +110,16 @@ EncodedStream encode(const GridMesh& gm, int n_off);
 EncodedStream encode(const GridMesh& gm, const EncodeOptions& opt);
 
 // The stream format for gm's vertices and a plan's steps: base and n_v from the grid bounds, and
-// the four residual widths of least total step bits over the histogram of the plan's residuals.
+// the four residual widths and the reuse's code word of least total step bits over the histograms
+// of the plan's residuals (all steps, and those whose vertex the history will hold).
 dp::StreamFormat plan_format(const GridMesh& gm, const StripPlan& plan, int n_off);
 // The residual widths of least step bits for a histogram of residual widths (hist[w]: steps whose
 // residual needs w bits, w = 1..N_RES_MAX; hist[N_RES_MAX + 1]: wider, sent as strip restarts).
 void choose_residual_widths(const uint64_t hist[dp::N_RES_MAX + 2], dp::StreamFormat& f);
+// The same with reusable[w] of those steps able to reuse a vertex of the decoder's history instead
+// (dp::VCODE_REUSE): the four widths (in any order) and the reuse's code word (reuse_code).
+void choose_residual_widths(const uint64_t hist[dp::N_RES_MAX + 2], const uint64_t reusable[dp::N_RES_MAX + 2],
+                            dp::StreamFormat& f);
 
 // The same walk as `plan` over gm's (moved) vertices, in format fmt: strips restart where a
 // residual no longer fits fmt's widest class; triangles with skip[t] set are left out (their

@@ -88,6 +88,7 @@ void write_uts(const PreparedScene& sc, const std::string& path) {
   w.u32(es.closed ? 1 : 0);
   w.i32(es.orientation);
   for (int k = 0; k < dp::RES_CLASSES; ++k) w.b.push_back((unsigned char)es.fmt.res_w[k]);
+  w.b.push_back((unsigned char)es.fmt.reuse_code);
   if (w.b.size() > HEADER_BYTES) throw Error("internal: .uts header overflow");
   w.b.resize(HEADER_BYTES, 0);
   for (std::size_t i = 0; i < es.chunks.size(); ++i) {
@@ -202,6 +203,8 @@ PreparedScene read_uts(std::istream& in, const std::string& path) {
   es.orientation = r.i32();
   for (int k = 0; k < dp::RES_CLASSES; ++k) es.fmt.res_w[k] = int(head[r.pos + std::size_t(k)]);
   r.pos += dp::RES_CLASSES;
+  es.fmt.reuse_code = int(head[r.pos]);
+  r.pos += 1;
   if (closed > 1 || es.orientation < -1 || es.orientation > 1 || (!closed && es.orientation != 0))
     throw Error(path + ": .uts header holds an invalid closed/orientation flag");
   es.closed = closed == 1;

@@ -8,8 +8,9 @@
 
 namespace ptp::host {
 
-constexpr uint32_t UTS_VERSION = 4;  // 2: chunk bounds and normal cones, closed flag; 3: parallelogram residual steps;
-                                     // 4: short strip lengths and starts attached to a recent triangle
+constexpr uint32_t UTS_VERSION = 5;  // 2: chunk bounds and normal cones, closed flag; 3: parallelogram residual steps;
+                                     // 4: short strip lengths and starts attached to a recent triangle;
+                                     // 5: the reuse's code word per stream, residual widths in any order
 
 void write_uts(const PreparedScene& sc, const std::string& path);  // atomic
 // Reads and fully validates a .uts file (size, checksum, version, ranges, and a decode of the

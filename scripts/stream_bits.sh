@@ -29,13 +29,13 @@ done
 python3 - "$out" <<'PY'
 import json, sys, glob, os
 out = sys.argv[1]
-print("| mesh | view | UTS tris | mean strip | residual widths | payload bits/tri | packet bits/tri | strip header | V1 | V2, V3 | attached | swap | class code | residuals | reuse | descriptors | padding |")
+print("| mesh | view | UTS tris | mean strip | residual widths, reuse word | payload bits/tri | packet bits/tri | strip header | V1 | V2, V3 | attached | swap | class code | residuals | reuse | descriptors | padding |")
 print("|---|---|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
 for j in sorted(glob.glob(os.path.join(out, "*.json"))):
     s = json.load(open(j))["uts"]["stream"]; b = s["bits_per_triangle_by_field"]
     name, view = os.path.basename(j)[:-5].rsplit("_", 1)
     print("| %s | %s | %d | %.1f | %s | %.2f | **%.2f** | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f |" % (
-        name, view, s["payload_bits"] / b["payload"], s["mean_strip_triangles"], "/".join(map(str, s["residual_widths"])),
+        name, view, s["payload_bits"] / b["payload"], s["mean_strip_triangles"], "/".join(map(str, s["residual_widths"])) + " r%d" % s.get("reuse_code", 4),
         b["payload"], b["packets"], b["strip_header"], b["first_vertex"], b["start_offsets"], b.get("attached_starts", 0.0), b["swap"],
         b["class_code"], b["residuals"], b.get("reuse", 0.0), b["packet_descriptors"], b["packet_padding"]))
 PY

@@ -762,6 +762,7 @@ nlohmann::json uts_summary(const host::PreparedScene& sc) {
                  {"payload_bits", st.bits},
                  {"bits_per_triangle", st.bits_per_triangle()},
                  {"residual_widths", std::vector<int>(sc.stream.fmt.res_w, sc.stream.fmt.res_w + dp::RES_CLASSES)},
+                 {"reuse_code", sc.stream.fmt.reuse_code},
                  {"class_steps", std::vector<uint64_t>(st.class_steps, st.class_steps + dp::RES_CLASSES)},
                  {"bytes_in_memory", sc.stream.bytes()}};
   return u;

@@ -33,7 +33,7 @@ TEST_CASE("register map: reset values and read-only registers", "[ip]") {
   const std::map<uint32_t, uint32_t> reset = {
       {0x000, 0x50545031}, {0x004, 0x00000100}, {0x008, 1u | 4u << 8}, {0x00C, 1u << 20}, {0x010, 0}, {0x014, 0},
       {0x018, 0},          {0x01C, 0},          {0x020, 0},            {0x024, 0},         {0x028, 0}, {0x02C, 0},
-      {0x030, 0},          {0x034, 0},          {0x038, 16u | 6u << 8 | 0x8642u << 16}, {0x03C, 0},        {0x040, 0}, {0x044, 0},
+      {0x030, 0},          {0x034, 0},          {0x038, 16u | 6u << 8 | 4u << 12 | 0x8642u << 16}, {0x03C, 0},        {0x040, 0}, {0x044, 0},
       {0x048, 1},          {0x04C, 0}};
   const std::map<uint32_t, bool> read_only = {{0x000, true}, {0x004, true}, {0x008, true}, {0x00C, true},
                                               {0x014, true}, {0x020, true}, {0x0B0, true}, {0x0B4, true},

@@ -198,6 +198,47 @@ TEST_CASE("residual widths: the least-bits classes for a histogram", "[stream]")
   one[4] = 7;
   host::choose_residual_widths(one, f);
   CHECK((f.res_w[0] == 4 && f.res_w[3] == 4));
+  CHECK(f.reuse_code == dp::CODE_WORDS - 1);
+  // The code words follow the counts, not the widths: 100 steps of 5 bits and 10 of 1 bit cost
+  // 100 * (1 + 1 + 15) + 10 * (1 + 2 + 3) = 1760 bits with the 5-bit class on word 0 and the
+  // 1-bit one on word 10, against 10 * (1 + 1 + 3) + 100 * (1 + 2 + 15) = 1850 the other way.
+  uint64_t wide[dp::N_RES_MAX + 2] = {};
+  wide[1] = 10;
+  wide[5] = 100;
+  host::choose_residual_widths(wide, f);
+  CHECK(f.res_w[0] == 5);
+  CHECK(f.res_w[1] == 1);
+  CHECK(f.reuse_code == dp::CODE_WORDS - 1);  // no reuse: it keeps the last word
+  CHECK(dp::vcode_bits(f, 0) == 16);
+  CHECK(dp::vcode_bits(f, 1) == 5);
+  // When the 5-bit steps can all reuse a history vertex, the reuse takes word 0 (1 + 8 bits
+  // instead of 1 + 2 + 15) and the 1-bit class word 10.
+  uint64_t reusable[dp::N_RES_MAX + 2] = {};
+  reusable[5] = 100;
+  host::choose_residual_widths(wide, reusable, f);
+  CHECK(f.reuse_code == 0);
+  CHECK(dp::class_code_bits(f, dp::VCODE_REUSE) == 1);
+  CHECK(f.res_w[0] == 1);
+  CHECK(dp::class_code_bits(f, 0) == 2);
+  CHECK(dp::residual_widths_valid(f));
+}
+
+TEST_CASE("stream format: the reuse's code word and the classes' words", "[stream]") {
+  dp::StreamFormat f;
+  for (int p = 0; p < dp::CODE_WORDS; ++p) {
+    f.reuse_code = p;
+    // every word stands for one symbol and back
+    for (int i = 0; i < dp::CODE_WORDS; ++i) CHECK(dp::symbol_code_word(f, dp::code_word_symbol(f, i)) == i);
+    CHECK(dp::code_word_symbol(f, p) == dp::VCODE_REUSE);
+    // the words as read: i ones then a zero (i < 4), or four ones
+    for (int i = 0; i < dp::CODE_WORDS; ++i) {
+      const uint64_t bits = (uint64_t(1) << (i < 4 ? i : 4)) - 1;
+      CHECK(dp::code_word(bits) == i);
+      CHECK(dp::code_word(bits | uint64_t(0xf0)) == i);  // the bits after the word do not matter
+    }
+  }
+  f.reuse_code = dp::CODE_WORDS;
+  CHECK_FALSE(dp::residual_widths_valid(f));
 }
 
 TEST_CASE("a residual wider than the format's widest class restarts its strip", "[stream]") {
@@ -383,16 +424,19 @@ TEST_CASE(".uts file: corrupt, truncated, wrong version, lying counts", "[stream
       CHECK(std::string(e.what()).find("re-run ptp prepare") != std::string::npos);
     }
   }
-  // residual widths that do not rise (with a valid checksum): refused by name
-  {
+  // a residual width past N_RES_MAX or a reuse code word past the fifth (with a valid checksum):
+  // refused by name
+  for (int field = 0; field < 3; ++field) {
     host::PreparedScene liar = sc;
-    liar.stream.fmt.res_w[0] = liar.stream.fmt.res_w[3] + 1;
+    if (field == 0) liar.stream.fmt.res_w[0] = dp::N_RES_MAX + 1;
+    if (field == 1) liar.stream.fmt.res_w[2] = 0;
+    if (field == 2) liar.stream.fmt.reuse_code = dp::CODE_WORDS;
     host::write_uts(liar, bad);
     try {
       host::read_uts(bad);
-      FAIL("falling residual widths accepted");
+      FAIL("an out-of-range stream format accepted (field " << field << ")");
     } catch (const Error& e) {
-      CHECK(std::string(e.what()).find("residual widths") != std::string::npos);
+      CHECK(std::string(e.what()).find("residual widths or reuse code out of range") != std::string::npos);
     }
   }
   // not a .uts at all

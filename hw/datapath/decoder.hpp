@@ -9,8 +9,10 @@
 namespace ptp::dp {
 
 // A step's residual (the new vertex less its parallelogram prediction) is sent in one of
-// RES_CLASSES widths, chosen per step by a prefix code: 0 -> res_w[0], 10 -> res_w[1],
-// 110 -> res_w[2], 111 -> res_w[3] (each 1..N_RES_MAX bits, two's complement, per component).
+// RES_CLASSES widths res_w[k] (each 1..N_RES_MAX bits, two's complement, per component; in any
+// order), or the step reuses a vertex of the decoder's history. Which of the five is sent is a
+// prefix code word (code_word): 0, 10, 110, 1110, 1111; the stream's reuse_code says which word
+// is the reuse, and the classes take the other four words in order.
 constexpr int RES_CLASSES = 4;
 constexpr int N_RES_MAX = 15;
 
@@ -20,6 +22,7 @@ struct StreamFormat {
   int n_off = 6;         // bits of an offset component of a strip start (two's complement)
   int32_t base[3] = {0, 0, 0};  // grid coordinates of the stream's bounding-box minimum
   int res_w[RES_CLASSES] = {2, 4, 6, 8};  // the residual widths of the four step classes
+  int reuse_code = 4;    // the code word (0..CODE_WORDS - 1) of a reuse; the classes take the others
 };
 // A strip header: | short:1 | steps: STRIP_LEN_SHORT_BITS (short = 0) or STRIP_LEN_BITS (short = 1)
 // | mode:2 | and the start triangle in that mode (START_*, read_strip_start).
@@ -40,27 +43,48 @@ constexpr int N_OFF_MIN = 2, N_OFF_MAX = 12;
 
 // A new vertex (of a step, or the third of an attached start) is coded as a residual in one of the
 // four classes or as a reuse of a vertex of the triangle history (HIST_BITS + 2 bits: which
-// triangle, which of its vertices). The code, read first to last: 0 -> class 0, 10 -> class 1,
-// 110 -> class 2, 1110 -> class 3, 1111 -> reuse. VCODE_REUSE stands for the reuse "class".
+// triangle, which of its vertices). The code word i, read first to last: 0 -> 0, 10 -> 1,
+// 110 -> 2, 1110 -> 3, 1111 -> 4; word f.reuse_code is the reuse, the others are classes 0..3 in
+// order (with reuse_code = 4: 0 -> class 0, ..., 1110 -> class 3, 1111 -> reuse). The encoder
+// picks reuse_code and the widths per stream, so the most frequent kind of step gets the shortest
+// word. VCODE_REUSE stands for the reuse "class".
 constexpr int VCODE_REUSE = RES_CLASSES;
+constexpr int CODE_WORDS = RES_CLASSES + 1;
 constexpr int HIST_BITS = 6;  // the triangle history (TriHistory): its last HIST_TRIS triangles
 constexpr int HIST_TRIS = 1 << HIST_BITS;
 constexpr int REUSE_BITS = HIST_BITS + 2;
-// Bits of the code of class k (1, 2, 3, 4; reuse 4), of the vertex after it, and of a whole step.
-constexpr int class_code_bits(int k) { return k < 3 ? k + 1 : 4; }
-constexpr int vcode_bits(const StreamFormat& f, int k) { return class_code_bits(k) + (k == VCODE_REUSE ? REUSE_BITS : 3 * f.res_w[k]); }
+// Bits of code word i (1, 2, 3, 4, 4); the word of class k (or of the reuse, k = VCODE_REUSE) and
+// the class a word stands for.
+constexpr int code_word_bits(int i) { return i < 3 ? i + 1 : 4; }
+constexpr int symbol_code_word(const StreamFormat& f, int k) {
+  return k == VCODE_REUSE ? f.reuse_code : (k < f.reuse_code ? k : k + 1);
+}
+constexpr int code_word_symbol(const StreamFormat& f, int i) {
+  return i == f.reuse_code ? VCODE_REUSE : (i < f.reuse_code ? i : i - 1);
+}
+// Bits of the code of class k (or of the reuse), of the vertex after it, and of a whole step.
+constexpr int class_code_bits(const StreamFormat& f, int k) { return code_word_bits(symbol_code_word(f, k)); }
+constexpr int vcode_bits(const StreamFormat& f, int k) {
+  return class_code_bits(f, k) + (k == VCODE_REUSE ? REUSE_BITS : 3 * f.res_w[k]);
+}
 constexpr int class_step_bits(const StreamFormat& f, int k) { return 1 + vcode_bits(f, k); }
 constexpr int vcode_max_bits(const StreamFormat& f) {
-  return vcode_bits(f, RES_CLASSES - 1) > vcode_bits(f, VCODE_REUSE) ? vcode_bits(f, RES_CLASSES - 1) : vcode_bits(f, VCODE_REUSE);
+  int m = 0;
+  for (int k = 0; k < CODE_WORDS; ++k) m = vcode_bits(f, k) > m ? vcode_bits(f, k) : m;
+  return m;
+}
+constexpr int vcode_min_bits(const StreamFormat& f) {
+  int m = vcode_bits(f, 0);
+  for (int k = 1; k < CODE_WORDS; ++k) m = vcode_bits(f, k) < m ? vcode_bits(f, k) : m;
+  return m;
 }
 // The longest step: what a decoder must have at hand; and the shortest.
 constexpr int step_bits(const StreamFormat& f) { return 1 + vcode_max_bits(f); }
-constexpr int step_bits_min(const StreamFormat& f) {
-  return class_step_bits(f, 0) < class_step_bits(f, VCODE_REUSE) ? class_step_bits(f, 0) : class_step_bits(f, VCODE_REUSE);
-}
+constexpr int step_bits_min(const StreamFormat& f) { return 1 + vcode_min_bits(f); }
 constexpr bool residual_widths_valid(const StreamFormat& f) {
-  return f.res_w[0] >= 1 && f.res_w[0] <= f.res_w[1] && f.res_w[1] <= f.res_w[2] && f.res_w[2] <= f.res_w[3] &&
-         f.res_w[3] <= N_RES_MAX;
+  bool ok = f.reuse_code >= 0 && f.reuse_code < CODE_WORDS;
+  for (int k = 0; k < RES_CLASSES; ++k) ok = ok && f.res_w[k] >= 1 && f.res_w[k] <= N_RES_MAX;
+  return ok;
 }
 // Bits of a start triangle after the header, per mode; the longest whole strip start.
 constexpr int start_bits_compact(const StreamFormat& f) { return 3 * f.n_v + 6 * f.n_off; }
@@ -73,9 +97,10 @@ constexpr int start_bits_max(const StreamFormat& f) {
   return STRIP_HEADER_MAX_BITS + max2(max2(start_bits_compact(f), start_bits_long(f)),
                                       HIST_BITS + START_EDGE_BITS + START_ROT_BITS + vcode_max_bits(f));
 }
-// The shortest strip start (a short header and the narrowest attached start, or a compact one).
+// The shortest strip start (a short header and the shortest attached start, or a compact one).
 constexpr int start_bits_min(const StreamFormat& f) {
-  return 1 + STRIP_LEN_SHORT_BITS + START_MODE_BITS + (start_bits_attached(f, 0) < start_bits_compact(f) ? start_bits_attached(f, 0) : start_bits_compact(f));
+  const int attached = HIST_BITS + START_EDGE_BITS + START_ROT_BITS + vcode_min_bits(f);
+  return 1 + STRIP_LEN_SHORT_BITS + START_MODE_BITS + (attached < start_bits_compact(f) ? attached : start_bits_compact(f));
 }
 
 // Where a thread may start decoding: every chunk begins with a strip header.
@@ -118,11 +143,11 @@ PTP_HOT int32_t sign_extend(uint64_t v, int n) {
   return int32_t(int64_t((v ^ m) - m));
 }
 
-// The code's class k (0 / 10 / 110 / 1110 / 1111 in the low bits of v, the first bit read is bit
-// 0): k = b0 + b0 b1 + b0 b1 b2 + b0 b1 b2 b3, AND gates and an adder, no branch (as a chain of
+// The code word i (0 / 10 / 110 / 1110 / 1111 in the low bits of v, the first bit read is bit 0):
+// i = b0 + b0 b1 + b0 b1 b2 + b0 b1 b2 b3, AND gates and an adder, no branch (as a chain of
 // conditions the compiler made it data-dependent branches, which mispredicted on streams of mixed
 // classes: 3.5 ns of the fast model's 43 per triangle, docs/benchmarks.md).
-PTP_HOT int step_class(uint64_t v) {
+PTP_HOT int code_word(uint64_t v) {
   const int b0 = int(v & 1), b1 = int((v >> 1) & 1), b2 = int((v >> 2) & 1), b3 = int((v >> 3) & 1);
   return b0 + (b0 & b1) + (b0 & b1 & b2) + (b0 & b1 & b2 & b3);
 }
@@ -136,9 +161,10 @@ struct VCode {
 };
 // v: the stream's bits from the code on (at least vcode_max_bits of them); returns the bits read.
 PTP_HOT int read_vcode(uint64_t v, const StreamFormat& f, VCode& c) {
-  const int k = step_class(v);
+  const int i = code_word(v);
+  const int k = code_word_symbol(f, i);
   c.k = k;
-  const int code = class_code_bits(k);
+  const int code = code_word_bits(i);
   if (k == VCODE_REUSE) {
     c.hist = uint32_t((v >> code) & ((1u << (REUSE_BITS - 2)) - 1));
     c.j = uint32_t((v >> (code + REUSE_BITS - 2)) & 3u);
@@ -174,7 +200,7 @@ PTP_HOT int step_leaves(uint32_t swap) { return swap ? 0 : 1; }
 // One component of the new vertex: a + b - c + d.
 PTP_HOT int32_t step_predict(int32_t a, int32_t b, int32_t c, int32_t d) { return a + b - c + d; }
 
-// | swap:1 | code:1..4 | d.x d.y d.z: res_w[class] bits each, or hist:HIST_BITS j:2 (reuse) |
+// | swap:1 | code word:1..4 | d.x d.y d.z: res_w[class] bits each, or hist:HIST_BITS j:2 (reuse) |
 // The step's fields into c; returns its swap bit. (The form the hardware decoder calls: ICSC
 // takes no record inside a local record, issue 14 finding I3.)
 PTP_HOT uint32_t read_step_code(BitReader& br, const StreamFormat& f, VCode& c) {

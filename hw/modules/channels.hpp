@@ -108,6 +108,7 @@ struct CfgFormat {  // dp::StreamFormat, flat
   int32_t n_v = 16, n_off = 6;
   int32_t base0 = 0, base1 = 0, base2 = 0;
   int32_t res_w0 = 2, res_w1 = 4, res_w2 = 6, res_w3 = 8;
+  int32_t reuse_code = 4;  // the code word of a reuse (dp::StreamFormat::reuse_code)
   static_assert(dp::RES_CLASSES == 4, "CfgFormat holds four residual widths");
 
   void get_fmt(dp::StreamFormat& f) const {
@@ -120,6 +121,7 @@ struct CfgFormat {  // dp::StreamFormat, flat
     f.res_w[1] = res_w1;
     f.res_w[2] = res_w2;
     f.res_w[3] = res_w3;
+    f.reuse_code = reuse_code;
   }
   void set_fmt(const dp::StreamFormat& f) {
     n_v = f.n_v;
@@ -131,6 +133,7 @@ struct CfgFormat {  // dp::StreamFormat, flat
     res_w1 = f.res_w[1];
     res_w2 = f.res_w[2];
     res_w3 = f.res_w[3];
+    reuse_code = f.reuse_code;
   }
   dp::StreamFormat fmt() const {
     dp::StreamFormat f;
@@ -179,7 +182,8 @@ inline bool operator==(const FrameCfg& a, const FrameCfg& b) {
          a.tile_rows == b.tile_rows && a.tile_samples == b.tile_samples && a.passes == b.passes &&
          a.clear_first == b.clear_first && a.read_all == b.read_all && a.n_v == b.n_v && a.n_off == b.n_off &&
          a.base0 == b.base0 && a.base1 == b.base1 && a.base2 == b.base2 && a.res_w0 == b.res_w0 &&
-         a.res_w1 == b.res_w1 && a.res_w2 == b.res_w2 && a.res_w3 == b.res_w3;
+         a.res_w1 == b.res_w1 && a.res_w2 == b.res_w2 && a.res_w3 == b.res_w3 &&
+         a.reuse_code == b.reuse_code;
 }
 inline std::ostream& operator<<(std::ostream& o, const FrameCfg& c) {
   return o << "FrameCfg{tile=" << c.tile_samples << " passes=" << c.passes << "}";

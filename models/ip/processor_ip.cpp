@@ -45,7 +45,7 @@ std::string hex(uint64_t a) {
 }  // namespace
 
 uint32_t stream_fmt_word(const dp::StreamFormat& fmt) {
-  uint32_t v = uint32_t(fmt.n_v & 0xff) | uint32_t(fmt.n_off & 0xff) << 8;
+  uint32_t v = uint32_t(fmt.n_v & 0xff) | uint32_t(fmt.n_off & 0xf) << 8 | uint32_t(fmt.reuse_code & 0x7) << 12;
   for (int k = 0; k < dp::RES_CLASSES; ++k) v |= uint32_t(fmt.res_w[k] & 0xf) << (16 + 4 * k);
   return v;
 }
@@ -268,7 +268,8 @@ tlm_response_status Processor::reg_write(uint32_t off, uint32_t v) {
     case reg::K_MAX: regs_.k_max = int32_t(v); break;
     case reg::STREAM_FMT:
       fmt_.n_v = int(v & 0xff);
-      fmt_.n_off = int((v >> 8) & 0xff);
+      fmt_.n_off = int((v >> 8) & 0xf);
+      fmt_.reuse_code = int((v >> 12) & 0x7);
       for (int k = 0; k < dp::RES_CLASSES; ++k) fmt_.res_w[k] = int((v >> (16 + 4 * k)) & 0xf);
       break;
     case reg::STREAM_BASE: fmt_.base[0] = int32_t(v); break;
@@ -305,7 +306,8 @@ std::string Processor::setup_problem(hw::FrameCfg& c) const {
     return "STREAM_FMT: n_v must lie in 1.." + std::to_string(dp::N_V_MAX) + " and n_off in " +
            std::to_string(dp::N_OFF_MIN) + ".." + std::to_string(dp::N_OFF_MAX);
   if (!dp::residual_widths_valid(fmt_))
-    return "STREAM_FMT: the four residual widths [31:16] must rise from 1 to at most " + std::to_string(dp::N_RES_MAX);
+    return "STREAM_FMT: the four residual widths [31:16] must lie in 1.." + std::to_string(dp::N_RES_MAX) +
+           " and the reuse code word [14:12] in 0.." + std::to_string(dp::CODE_WORDS - 1);
   dp::FrameRegs g = regs_;
   g.half_w = int32_t(ws_ / 2);
   g.half_h = int32_t(hs_ / 2);

@@ -58,7 +58,7 @@ constexpr uint32_t FRAME_WS = 0x028;      // RW  W*S: sample columns (even); Fra
 constexpr uint32_t FRAME_HS = 0x02C;      // RW  H*S: sample rows (even); FrameRegs::half_h = FRAME_HS / 2
 constexpr uint32_t T_SHIFT = 0x030;       // RW  FrameRegs::t_shift (signed)
 constexpr uint32_t K_MAX = 0x034;         // RW  FrameRegs::k_max, deepest split (<= K_MAX_LIMIT)
-constexpr uint32_t STREAM_FMT = 0x038;    // RW  n_v [7:0], n_off [15:8], res_w[0..3] [31:16] (4 bits each; the .uts header's formats)
+constexpr uint32_t STREAM_FMT = 0x038;    // RW  n_v [7:0], n_off [11:8], reuse code word [14:12], res_w[0..3] [31:16] (4 bits each; the .uts header's formats)
 constexpr uint32_t STREAM_BASE = 0x03C;   // RW  3 words: the stream's grid base x, y, z (signed)
 constexpr uint32_t L_NEAR = 0x048;        // RW  _LO, _HI at +4: FrameRegs::l_near (format D)
 constexpr uint32_t H = 0x050;             // RW  3 x 64 bits (x at 0x050, y at 0x058, z at 0x060), format H
