@@ -15,6 +15,7 @@
 #include "host/encode.hpp"
 #include "host/uts.hpp"
 #include "hw/datapath/strip_vertex.hpp"
+#include "models/fast/lean_loop.hpp"
 #include "onepass_decoder.hpp"
 
 using namespace ptp;
@@ -40,10 +41,10 @@ struct Run {
   dp::Counters n;
 };
 
-template <class F>
+template <class F, class Scratch = dp::SplitScratch>
 Run run_stream(const dp::StreamView& v, const dp::FrameRegs& regs, F process) {
   Run r;
-  dp::SplitScratch scratch;
+  Scratch scratch;
   for (uint64_t c = 0; c < v.n_chunks; ++c) {
     dp::BitReader br{v.words, v.chunks[c].bit};
     process(regs, v.fmt, br, v.chunks[c].strips, scratch, r.n, r.sink);
@@ -89,7 +90,17 @@ TEST_CASE("strip passes: process_encoded equals the one-pass decoder", "[strip_p
           const Run a = run_stream(v, fr.regs, [](auto&&... x) { dp::process_encoded(x..., true); });
           const Run s = run_stream(v, fr.regs, [](auto&&... x) { dp::process_encoded(x..., false); });
           const Run o = run_stream(v, fr.regs, [](auto&&... x) { test::process_encoded_onepass(x...); });
+          // the fast model's loop with the lean path (models/fast/lean_loop.hpp), both forms
+          const auto lean = [](bool simd) {
+            return [simd](auto&&... x) { fast::process_encoded_lean(x..., simd); };
+          };
+          const Run la = run_stream<decltype(lean(true)), fast::LeanScratch>(v, fr.regs, lean(true));
+          const Run ls = run_stream<decltype(lean(false)), fast::LeanScratch>(v, fr.regs, lean(false));
           INFO("n_sub " << n_sub << " exact " << exact << " near " << near);
+          CHECK(fields(la.n) == fields(o.n));
+          CHECK(la.sink.w == o.sink.w);
+          CHECK(fields(ls.n) == fields(o.n));
+          CHECK(ls.sink.w == o.sink.w);
           CHECK(fields(a.n) == fields(o.n));
           CHECK(a.sink.w == o.sink.w);
           CHECK(fields(s.n) == fields(o.n));

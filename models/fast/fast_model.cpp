@@ -1,4 +1,5 @@
 #include "models/fast/fast_model.hpp"
+#include "models/fast/lean_loop.hpp"
 #include "models/util/cpu_time.hpp"
 
 #include <algorithm>
@@ -39,7 +40,7 @@ Result run_items(std::size_t n, int threads, FrameBuffer& fb, Work&& work) {
   if (n < 2) threads = 1;
   res.threads = threads;
   if (threads == 1) {
-    dp::SplitScratch scratch;
+    LeanScratch scratch;
     PlainMinSink sink{fb.key.data()};
     const double c0 = thread_cpu_seconds();
     for (std::size_t i = 0; i < n; ++i) work(i, scratch, res.counters, sink);
@@ -51,7 +52,7 @@ Result run_items(std::size_t n, int threads, FrameBuffer& fb, Work&& work) {
     std::vector<std::thread> pool;
     for (int t = 0; t < threads; ++t)
       pool.emplace_back([&, t] {
-        dp::SplitScratch scratch;
+        LeanScratch scratch;
         AtomicMinSink sink{fb.key.data()};
         dp::Counters local;  // thread-local: neighbouring Counters would share cache lines
         const double c0 = thread_cpu_seconds();
@@ -80,18 +81,18 @@ Result run(const dp::FrameRegs& regs, const StripView& stream, FrameBuffer& fb, 
     if (acc >= target) { blocks.push_back(s + 1); acc = 0; }
   }
   if (blocks.back() != stream.strips) blocks.push_back(stream.strips);
-  return run_items(blocks.size() - 1, threads, fb, [&](std::size_t b, dp::SplitScratch& scratch, dp::Counters& n, auto& sink) {
+  return run_items(blocks.size() - 1, threads, fb, [&](std::size_t b, LeanScratch& scratch, dp::Counters& n, auto& sink) {
     for (std::size_t s = blocks[b]; s < blocks[b + 1]; ++s)
       dp::process_strip(regs, stream.xyz + 3 * std::size_t(stream.begin[s]), stream.begin[s + 1] - stream.begin[s],
-                        scratch, n, sink);
+                        scratch.split, n, sink);
   });
 }
 
 Result run(const dp::FrameRegs& regs, const dp::StreamView& stream, FrameBuffer& fb, int threads) {
   // Work items: the stream's chunks, each decodable on its own.
-  return run_items(stream.n_chunks, threads, fb, [&](std::size_t c, dp::SplitScratch& scratch, dp::Counters& n, auto& sink) {
+  return run_items(stream.n_chunks, threads, fb, [&](std::size_t c, LeanScratch& scratch, dp::Counters& n, auto& sink) {
     dp::BitReader br{stream.words, stream.chunks[c].bit};
-    dp::process_encoded(regs, stream.fmt, br, stream.chunks[c].strips, scratch, n, sink);
+    process_encoded_lean(regs, stream.fmt, br, stream.chunks[c].strips, scratch, n, sink);
   });
 }
 

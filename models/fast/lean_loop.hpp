@@ -1,0 +1,261 @@
+#pragma once
+// The fast model's loop over the encoded stream (issue 15, round 4): dp::process_encoded's three
+// passes with a lean common path. At N_sub 1 about 89 % of the triangles neither write nor split
+// nor change a counter (their box holds no ray, eq. 7 fails, k = 0); the loop finds those with a
+// filter over the strip's vertices held as arrays (structure of arrays) and hands only the rest,
+// in stream order, to dp::process_tri, the datapath's own form. So the writes, their order and
+// every counter are those of dp::process_encoded (tests/test_fast_passes.cpp compares them write
+// for write with the one-pass decoder); only the work for the skipped triangles is gone.
+//
+// The filter's test for triangle (a, b, c) (sufficient for "nothing happens", never necessary: a
+// triangle it does not pass takes the full path):
+//   no corner has l < l_near or a saturated index        (no culled_near, no index_saturations)
+//   max N - min N <= 1 on both axes (span_one)            (the split measure is eq. 13's Δd_max)
+//   Δd_max < l_vm, or k_max = 0                           (k = 0: no split)
+//   all N_z equal or all N_y equal (not eq. 7)            (no write, no unsplit_fact_passes)
+// The vertex pass and the filter run eight at a time in AVX-512 lanes where the CPU has them
+// (run-time dispatch, dp::vertex_simd_enabled; PTP_SIMD=0 takes the scalar forms).
+#include <cstdint>
+#include <vector>
+
+#include "hw/datapath/processor.hpp"
+
+namespace ptp::fast {
+
+// A decoded strip's vertices as arrays, one entry per vertex: what the filter reads, and what
+// a triangle taking the full path is rebuilt from (dp::TripleVertex, r recomputed as stage 1 does).
+struct LeanStrip {
+  std::vector<int64_t> l, lf, dz, dy, nz, ny;  // lf: l, or -1 when l < l_near or an index saturated
+  std::size_t cap = 0;
+  void fit(std::size_t vertices) {
+    if (vertices <= cap) return;
+    cap = vertices;
+    for (auto* a : {&l, &lf, &dz, &dy, &nz, &ny}) a->assign(vertices + 16, 0);
+  }
+};
+
+struct LeanScratch {
+  dp::SplitScratch split;
+  LeanStrip lean;
+};
+
+// Strip vertex p as dp::load_triple_vertex makes it.
+PTP_HOT void lean_vertex(const dp::FrameRegs& g, const dp::StripBuffer& b, const LeanStrip& s, uint32_t p,
+                         dp::TripleVertex& o) {
+  constexpr int64_t ONE = int64_t(1) << dp::R_FRAC;
+  o.v[0] = b.x[p];
+  o.v[1] = b.y[p];
+  o.v[2] = b.z[p];
+  for (int q = 0; q < 3; ++q) o.s.r[q] = int64_t(o.v[q]) * ONE - g.h[q];
+  o.s.l = s.l[p];
+  o.s.d_z = s.dz[p];
+  o.s.d_y = s.dy[p];
+  o.idx.n_z = int32_t(s.nz[p]);
+  o.idx.n_y = int32_t(s.ny[p]);
+  o.saturated = dp::index_saturated(o.idx);
+}
+
+// The scalar vertex pass: dp::load_triple_vertex per vertex, into the arrays.
+inline void lean_vertices_scalar(const dp::FrameRegs& g, const dp::StripBuffer& b, uint32_t n, LeanStrip& s) {
+  for (uint32_t i = 0; i < n; ++i) {
+    dp::TripleVertex t;
+    t.v[0] = b.x[i];
+    t.v[1] = b.y[i];
+    t.v[2] = b.z[i];
+    dp::load_triple_vertex(g, t);
+    s.l[i] = t.s.l;
+    s.dz[i] = t.s.d_z;
+    s.dy[i] = t.s.d_y;
+    s.nz[i] = t.idx.n_z;
+    s.ny[i] = t.idx.n_y;
+    s.lf[i] = (t.s.l < g.l_near || t.saturated) ? -1 : t.s.l;
+  }
+}
+
+// Whether triangle (a, b, c) takes the full path (the filter above, scalar).
+PTP_HOT bool lean_acts(const LeanStrip& s, uint32_t a, uint32_t b, uint32_t c, int64_t l_near, bool k0) {
+  using dp::max64;
+  using dp::min64;
+  const int64_t lvm = min64(s.lf[a], min64(s.lf[b], s.lf[c]));
+  const int64_t z0 = min64(s.nz[a], min64(s.nz[b], s.nz[c])), z1 = max64(s.nz[a], max64(s.nz[b], s.nz[c]));
+  const int64_t y0 = min64(s.ny[a], min64(s.ny[b], s.ny[c])), y1 = max64(s.ny[a], max64(s.ny[b], s.ny[c]));
+  const int64_t dz = max64(s.dz[a], max64(s.dz[b], s.dz[c])) - min64(s.dz[a], min64(s.dz[b], s.dz[c]));
+  const int64_t dy = max64(s.dy[a], max64(s.dy[b], s.dy[c])) - min64(s.dy[a], min64(s.dy[b], s.dy[c]));
+  const bool quiet = (lvm >= l_near) & (lvm >= 0) & (z1 - z0 <= 1) & (y1 - y0 <= 1) &
+                     ((z1 == z0) | (y1 == y0)) & (k0 | (max64(dz, dy) < lvm));
+  return !quiet;
+}
+
+#ifdef PTP_VERTEX_AVX512
+// The vector vertex pass for vertices [0, 8) of the arrays (dp::load_vertices_x8's arithmetic).
+PTP_AVX512 inline void lean_vertices_x8(const dp::FrameRegs& g, const int32_t* x, const int32_t* y, const int32_t* z,
+                                        int n, int64_t* l_, int64_t* lf_, int64_t* dz_, int64_t* dy_, int64_t* nz_,
+                                        int64_t* ny_) {
+  using namespace dp;
+  const __m512i r0 = avx512_r(x, g.h[0]), r1 = avx512_r(y, g.h[1]), r2 = avx512_r(z, g.h[2]);
+  const __m512i d_z = avx512_dot(r0, r1, r2, g.n_z), d_y = avx512_dot(r0, r1, r2, g.n_y);
+  const __m512i l = _mm512_srai_epi64(avx512_dot(r0, r1, r2, g.f), L_SHIFT);
+  const __m512d inv_b = _mm512_div_pd(_mm512_set1_pd(1.0), _mm512_cvtepi64_pd(_mm512_add_epi64(l, l)));
+  __mmask8 fix = 0;
+  __m512i n_z = avx512_ceil_index(d_z, l, inv_b, &fix), n_y = avx512_ceil_index(d_y, l, inv_b, &fix);
+  const __mmask8 near = _mm512_cmplt_epi64_mask(l, _mm512_set1_epi64(g.l_near));
+  fix = __mmask8(fix & ~near & ((1u << n) - 1u));
+  if (__builtin_expect(fix != 0, 0)) {  // near an integer: the scalar form decides
+    alignas(64) int64_t L[8], DZ[8], DY[8], NZ[8], NY[8];
+    _mm512_store_si512(L, l);
+    _mm512_store_si512(DZ, d_z);
+    _mm512_store_si512(DY, d_y);
+    _mm512_store_si512(NZ, n_z);
+    _mm512_store_si512(NY, n_y);
+    for (int k = 0; k < 8; ++k)
+      if ((fix >> k) & 1) {
+        VertexState s{};
+        s.l = L[k];
+        s.d_z = DZ[k];
+        s.d_y = DY[k];
+        const VertexIndex i = ray_index(s);
+        NZ[k] = i.n_z;
+        NY[k] = i.n_y;
+      }
+    n_z = _mm512_load_si512(NZ);
+    n_y = _mm512_load_si512(NY);
+  }
+  n_z = _mm512_maskz_mov_epi64(__mmask8(~near), n_z);
+  n_y = _mm512_maskz_mov_epi64(__mmask8(~near), n_y);
+  const __m512i sat = _mm512_set1_epi64(INDEX_SAT);
+  const __mmask8 odd = near | _mm512_cmpge_epi64_mask(_mm512_abs_epi64(n_z), sat) |
+                       _mm512_cmpge_epi64_mask(_mm512_abs_epi64(n_y), sat);
+  _mm512_storeu_si512(l_, l);
+  _mm512_storeu_si512(lf_, _mm512_mask_mov_epi64(l, odd, _mm512_set1_epi64(-1)));
+  _mm512_storeu_si512(dz_, d_z);
+  _mm512_storeu_si512(dy_, d_y);
+  _mm512_storeu_si512(nz_, n_z);
+  _mm512_storeu_si512(ny_, n_y);
+}
+
+// The filter for triangles [0, n) (n <= 8) of the corner list tri (3 per triangle); bit i of the
+// result: triangle i takes the full path. The corners are read from a window of 16 vertices by
+// permutes (gathers are slow on this CPU); a group whose corners lie outside it gathers.
+PTP_AVX512 inline __m512i lean_min3(__m512i a, __m512i b, __m512i c) { return _mm512_min_epi64(a, _mm512_min_epi64(b, c)); }
+PTP_AVX512 inline __m512i lean_max3(__m512i a, __m512i b, __m512i c) { return _mm512_max_epi64(a, _mm512_max_epi64(b, c)); }
+// tri: 24 readable corners (a tail group is padded by its caller with a live triangle's corners).
+PTP_AVX512 inline uint32_t lean_filter_x8(const LeanStrip& s, const uint16_t* tri, int n, int64_t l_near, bool k0) {
+  // corners e = 0..23 from two 16-corner loads, [0, 16) and [8, 24): e < 16 is lane e of the
+  // first, e >= 16 lane e - 8 of the second (selector e + 8)
+  const __m512i lo16 = _mm512_cvtepu16_epi32(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(tri)));
+  const __m512i hi16 = _mm512_cvtepu16_epi32(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(tri + 8)));
+  const __m512i sel_ab = _mm512_set_epi32(30, 27, 24, 13, 10, 7, 4, 1, 29, 26, 15, 12, 9, 6, 3, 0);
+  const __m512i sel_c = _mm512_set_epi32(0, 0, 0, 0, 0, 0, 0, 0, 31, 28, 25, 14, 11, 8, 5, 2);
+  const __m512i ab = _mm512_permutex2var_epi32(lo16, sel_ab, hi16);
+  const __m512i cc = _mm512_permutex2var_epi32(lo16, sel_c, hi16);
+  __m512i ia = _mm512_cvtepu32_epi64(_mm512_castsi512_si256(ab));
+  __m512i ib = _mm512_cvtepu32_epi64(_mm512_extracti64x4_epi64(ab, 1));
+  __m512i ic = _mm512_cvtepu32_epi64(_mm512_castsi512_si256(cc));
+  const __mmask8 live = __mmask8((1u << n) - 1u);
+  const __m512i lo = _mm512_min_epu64(ia, _mm512_min_epu64(ib, ic));
+  const __m512i hi = _mm512_max_epu64(ia, _mm512_max_epu64(ib, ic));
+  const int64_t w0 = _mm512_reduce_min_epu64(lo);
+  const uint64_t w1 = _mm512_reduce_max_epu64(hi);
+  __m512i la, lb, lc, za, zb, zc, ya, yb, yc, dza, dzb, dzc, dya, dyb, dyc;
+  if (__builtin_expect(w1 - uint64_t(w0) < 16, 1)) {
+    const __m512i w = _mm512_set1_epi64(w0);
+    ia = _mm512_sub_epi64(ia, w);
+    ib = _mm512_sub_epi64(ib, w);
+    ic = _mm512_sub_epi64(ic, w);
+#define PTP_LEAN_PERM(arr, A, B, C)                                              \
+  {                                                                              \
+    const __m512i v0 = _mm512_loadu_si512(s.arr.data() + w0);                    \
+    const __m512i v1 = _mm512_loadu_si512(s.arr.data() + w0 + 8);                \
+    A = _mm512_permutex2var_epi64(v0, ia, v1);                                   \
+    B = _mm512_permutex2var_epi64(v0, ib, v1);                                   \
+    C = _mm512_permutex2var_epi64(v0, ic, v1);                                   \
+  }
+    PTP_LEAN_PERM(lf, la, lb, lc)
+    PTP_LEAN_PERM(nz, za, zb, zc)
+    PTP_LEAN_PERM(ny, ya, yb, yc)
+    PTP_LEAN_PERM(dz, dza, dzb, dzc)
+    PTP_LEAN_PERM(dy, dya, dyb, dyc)
+#undef PTP_LEAN_PERM
+  } else {
+#define PTP_LEAN_GATHER(arr, A, B, C)                                            \
+  {                                                                              \
+    A = _mm512_i64gather_epi64(ia, s.arr.data(), 8);                             \
+    B = _mm512_i64gather_epi64(ib, s.arr.data(), 8);                             \
+    C = _mm512_i64gather_epi64(ic, s.arr.data(), 8);                             \
+  }
+    PTP_LEAN_GATHER(lf, la, lb, lc)
+    PTP_LEAN_GATHER(nz, za, zb, zc)
+    PTP_LEAN_GATHER(ny, ya, yb, yc)
+    PTP_LEAN_GATHER(dz, dza, dzb, dzc)
+    PTP_LEAN_GATHER(dy, dya, dyb, dyc)
+#undef PTP_LEAN_GATHER
+  }
+  const __m512i lvm = lean_min3(la, lb, lc);
+  const __m512i z0 = lean_min3(za, zb, zc), z1 = lean_max3(za, zb, zc), y0 = lean_min3(ya, yb, yc), y1 = lean_max3(ya, yb, yc);
+  const __m512i ddz = _mm512_sub_epi64(lean_max3(dza, dzb, dzc), lean_min3(dza, dzb, dzc));
+  const __m512i ddy = _mm512_sub_epi64(lean_max3(dya, dyb, dyc), lean_min3(dya, dyb, dyc));
+  const __m512i zr = _mm512_sub_epi64(z1, z0), yr = _mm512_sub_epi64(y1, y0);
+  const __m512i one = _mm512_set1_epi64(1);
+  __mmask8 quiet = _mm512_cmpge_epi64_mask(lvm, _mm512_set1_epi64(l_near < 0 ? 0 : l_near)) &
+                   _mm512_cmple_epi64_mask(zr, one) & _mm512_cmple_epi64_mask(yr, one) &
+                   (_mm512_cmpeq_epi64_mask(zr, _mm512_setzero_si512()) |
+                    _mm512_cmpeq_epi64_mask(yr, _mm512_setzero_si512()));
+  if (!k0) quiet &= _mm512_cmplt_epi64_mask(_mm512_max_epi64(ddz, ddy), lvm);
+  return uint32_t(__mmask8(~quiet & live));
+}
+#endif
+
+// dp::process_encoded with the filter: the same calls of dp::process_tri in the same order for
+// every triangle that acts, nothing for the others.
+template <class Sink>
+inline void process_encoded_lean(const dp::FrameRegs& g, const dp::StreamFormat& f, dp::BitReader& br, uint64_t strips,
+                                 LeanScratch& scratch, dp::Counters& n, Sink& sink,
+                                 bool simd = dp::vertex_simd_enabled()) {
+  dp::StripBuffer& b = scratch.split.strip;
+  LeanStrip& s = scratch.lean;
+  scratch.split.hist.clear();  // br is at a chunk's start: attached starts name only this chunk's triangles
+  const bool k0 = g.k_max <= 0;
+  for (uint64_t st = 0; st < strips; ++st) {
+    const uint32_t steps = dp::decode_strip(f, br, b, scratch.split.hist);
+    const uint32_t nv = 3 + steps, nt = 1 + steps;
+    s.fit(nv);
+    n.triangles_in += nt;
+    n.vertices_stage1 += nv;
+    const uint16_t* tri = b.tri.data();
+    dp::TripleVertex ta, tb, tc;
+    const auto act = [&](uint32_t i) {
+      const uint16_t* o = tri + 3 * std::size_t(i);
+      lean_vertex(g, b, s, o[0], ta);
+      lean_vertex(g, b, s, o[1], tb);
+      lean_vertex(g, b, s, o[2], tc);
+      dp::process_tri(g, ta, tb, tc, scratch.split, n, sink, simd);
+    };
+#ifdef PTP_VERTEX_AVX512
+    if (simd) {
+      for (uint32_t i = 0; i < nv; i += 8)
+        lean_vertices_x8(g, b.x.data() + i, b.y.data() + i, b.z.data() + i, int(nv - i < 8 ? nv - i : 8),
+                         s.l.data() + i, s.lf.data() + i, s.dz.data() + i, s.dy.data() + i, s.nz.data() + i,
+                         s.ny.data() + i);
+      for (uint32_t i = 0; i < nt; i += 8) {
+        const int m = int(nt - i < 8 ? nt - i : 8);
+        const uint16_t* o = tri + 3 * std::size_t(i);
+        uint16_t pad[24];
+        if (m < 8) {  // a tail: the dead lanes repeat the group's first triangle
+          for (int e = 0; e < 24; ++e) pad[e] = e < 3 * m ? o[e] : o[e % 3];
+          o = pad;
+        }
+        for (uint32_t bits = lean_filter_x8(s, o, m, g.l_near, k0); bits; bits &= bits - 1)
+          act(i + uint32_t(__builtin_ctz(bits)));
+      }
+      continue;
+    }
+#endif
+    lean_vertices_scalar(g, b, nv, s);
+    for (uint32_t i = 0; i < nt; ++i) {
+      const uint16_t* o = tri + 3 * std::size_t(i);
+      if (lean_acts(s, o[0], o[1], o[2], g.l_near, k0)) act(i);
+    }
+  }
+}
+
+}  // namespace ptp::fast
