@@ -3,7 +3,7 @@
 
 Usage:
   check_synth_subset.py [--icsc] [HW_DIR]  check HW_DIR (default: hw/ beside this script); exit 1 on a violation
-                                        (the ICSC rules I1-I7 included; --icsc is accepted and changes nothing)
+                                        (the ICSC rules I1-I8 and I10 included; --icsc is accepted and changes nothing)
   check_synth_subset.py --self-test     plant each kind of violation in a copy of hw/ and check it is caught
 
 The rules and their source (Accellera SystemC Synthesizable Subset, version 1.4 draft, 2016) are
@@ -37,6 +37,10 @@ every Fig. 3 block translates, docs/hw.md; in the files ICSC has not been run on
                                   makes them unpacked array ports and whole-array copies, which Yosys
                                   0.55 rejects; arrays sized by LANES are the multi-lane forms, whose
                                   1-lane specialisation is what synthesis gets)
+                               I10 every parameter of a function named (ICSC 1.7.6 throws on an unnamed
+                                  one it inlines: "SystemC-to-Verilog translation, ERROR", no message)
+                               I8 no chained assignment `a = b = 0` (ICSC writes it in a reset section
+                                  as `b <= 0; a <= b`: a gets the old b)
 Notes (reported, not failures): __int128 in reached datapath code (a wide integer: sc_bigint in an HLS
 flow), __builtin_* calls (priority encoders).
 """
@@ -218,10 +222,21 @@ def top_level(body):
 # Files of hw/modules that ICSC has not been run on yet (not in scripts/synth/blocks.cpp): their ICSC
 # findings are reported, not failures. Every Fig. 3 block translates (docs/hw.md), so the rules
 # are failures everywhere else.
+# I8: a chained assignment `a = b = x` as a statement (after a statement start ; { } or a line start):
+# ICSC writes it in a reset section as `b <= x; a <= b`, which gives a the old b.
+CHAINED_RE = re.compile(r"(?:^|[;{}])\s*([A-Za-z_][\w.]*(?:\[[^\]=]*\])?)\s*=(?!=)\s*"
+                        r"([A-Za-z_][\w.]*(?:\[[^\]=]*\])?)\s*=(?!=)", re.M)
+# I10: a function definition (a return type or specifier, the name, the parameters, the body) and a
+# parameter that is a type alone (`int`, `const T&`, `uint64_t*`).
+PARAMS_DEF_RE = re.compile(r"\b[\w:>&*]+\s+[&*]*(\w+)\s*\(([^()]*)\)\s*(?:const\s*)?(?:override\s*)?\{")
+UNNAMED_PARAM_RE = re.compile(r"(?:const\s+)?(?:unsigned\s+)?[\w:]+(?:<[^<>]*>)?(?:\s*const)?\s*[&*]*")
 ICSC_PENDING = {"modules/decoder.hpp", "modules/top.hpp"}
 # Translated by ICSC, but the RTL not yet read by Yosys: I7 (an array field in a channel's record,
 # ReadbackBeat::word[]) is reported there, not failed, until the writer's RTL goes to hw/rtl/.
 I7_PENDING = {"modules/fb_writer.hpp"}
+# I8 in the stream decoder's datapath (reached only from the decoder module, itself ICSC_PENDING; its
+# bit format is being changed under issue 12): reported until the decoder translates.
+I8_PENDING = {"datapath/decoder.hpp"}
 
 
 class Checker:
@@ -283,7 +298,8 @@ class Checker:
 
     def icsc(self, src, pos, rule, msg):
         e = "%s:%d: [%s] %s" % (src.rel, line_of(src.code, pos), rule, msg)
-        if self.icsc_strict and src.rel not in ICSC_PENDING and not (rule == "I7" and src.rel in I7_PENDING):
+        if self.icsc_strict and src.rel not in ICSC_PENDING and not (rule == "I7" and src.rel in I7_PENDING) \
+                and not (rule == "I8" and src.rel in I8_PENDING):
             self.errors.append(e)
         elif e not in self.icsc_findings:
             self.icsc_findings.append(e)
@@ -304,6 +320,17 @@ class Checker:
                 self.icsc(s, m.start(), "I7", "%s array %s: an unpacked array port (Lanes<>, channels.hpp)" %
                           (m.group(1), m.group(2)))
 
+        # I10: every parameter of a function definition named (ICSC throws on an unnamed one)
+        for s in self.modules + self.datapath:
+            for m in PARAMS_DEF_RE.finditer(s.code):
+                if m.group(1) in KEYWORDS:
+                    continue
+                for prm in split_top(m.group(2), ","):
+                    prm = prm.split("=")[0].strip()
+                    if prm and prm != "void" and UNNAMED_PARAM_RE.fullmatch(prm):
+                        self.icsc(s, m.start(1), "I10", "unnamed parameter '%s' of %s() (ICSC: an exception, "
+                                  "\"SystemC-to-Verilog translation, ERROR\", no diagnostic)" % (prm, m.group(1)))
+
     def check_icsc_body(self, s, b0, body, where):
         for m in re.finditer(r"\?[^;?]*?:\s*([\w.]+?)(?:\[[^\]]*\])?\.read\s*\(\s*\)", body):
             if m.group(1) in self.record_ports:
@@ -321,6 +348,9 @@ class Checker:
                 self.icsc(s, b0 + m.start(), "I4", "static record constant %s %s" % (m.group(0), where))
         for m in re.finditer(r"[(,{]\s*&\s*[A-Za-z_][\w.\[\]]*", body):
             self.icsc(s, b0 + m.start(), "I5", "address-of '%s' %s" % (m.group(0)[1:].strip(), where))
+        for m in CHAINED_RE.finditer(body):
+            self.icsc(s, b0 + m.start(1), "I8", "chained assignment '%s = %s = ..' %s (ICSC: `b <= 0; a <= b` in a "
+                      "reset section)" % (m.group(1), m.group(2), where))
 
     def err(self, src, pos, rule, msg):
         self.errors.append("%s:%d: [%s] %s" % (src.rel, line_of(src.code, pos), rule, msg))
@@ -554,6 +584,10 @@ ICSC_PLANTS = [
     ("I7", "modules/vertex_unit.hpp", ("struct VertexUnit : Stage {", "  sc_core::sc_out<StageVertex> out_data;"),
      ("struct Spare {\n  int32_t w[2];\n};\nstruct VertexUnit : Stage {",
       "  sc_core::sc_out<StageVertex> out_data;\n  sc_core::sc_out<Spare> spy;\n  sc_core::sc_in<bool> pins[2];")),
+    ("I8", "modules/channels.hpp", "    in = 0;\n    out = 0;\n", "    in = out = 0;\n"),
+    ("I10", "modules/channels.hpp", "inline void lane_read(P& p, int q, T& x)", "inline void lane_read(P& p, int, T& x)"),
+    ("I10", "datapath/datapath.hpp", "PTP_HOT int64_t abs64(int64_t x)", "PTP_HOT int64_t abs64(int64_t x, const int&)"),
+    ("I8", "modules/fact_unit.hpp", "    culled_degenerate = 0;\n", "    culled_degenerate = off_screen = 0;\n"),
 ]
 
 

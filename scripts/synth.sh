@@ -14,7 +14,7 @@
 #                  hw/modules/fb_bank_ram.hpp), fb_writer (Fig. 3 block 5 on its four banks, K =
 #                  PTP_SYNTH_UNITS inputs, default 1), dispatch (translates), decoder, top (ICSC fails
 #                  yet: docs/hw.md); default $PTP_SYNTH_BLOCKS, else the ones hw/rtl/ keeps
-#                  (ray_index ray_index_pipe4 ray_index_pipe16 fb_bank fb_writer)
+#                  (vertex_unit index_unit tn_unit fact_unit ray_index ray_index_pipe4 ray_index_pipe16 fb_bank fb_writer)
 #
 # Each hw/rtl/<block>.sv starts with a header naming the ICSC version and source revision, the LLVM
 # it was built against, and the hash of the hw/ sources (scripts/synth/hw_hash.sh) it came from;
@@ -35,7 +35,7 @@ while [ $# -gt 0 ]; do
     *) BLOCKS+=("$1"); shift ;;
   esac
 done
-ALL_BLOCKS=(${PTP_SYNTH_BLOCKS:-ray_index ray_index_pipe4 ray_index_pipe16 fb_bank fb_writer})
+ALL_BLOCKS=(${PTP_SYNTH_BLOCKS:-vertex_unit index_unit tn_unit fact_unit ray_index ray_index_pipe4 ray_index_pipe16 fb_bank fb_writer})
 [ ${#BLOCKS[@]} -gt 0 ] || BLOCKS=("${ALL_BLOCKS[@]}")
 for b in "${BLOCKS[@]}"; do
   case " vertex_unit index_unit splitter tn_unit fact_unit ray_index ray_index_pipe4 ray_index_pipe6 ray_index_pipe16 fb_bank fb_writer decoder dispatch top " in *" $b "*) ;; *) echo "synth.sh: unknown block '$b'" >&2; exit 2 ;; esac
@@ -60,7 +60,7 @@ for b in "${BLOCKS[@]}"; do
   rm -f "$BUILD/sv_out/$b.sv"
   echo "synth.sh: $b: translating"
   if ! (cd "$BUILD" && "./${b}_sctool") > "$TMP/$b.log" 2>&1 || [ ! -s "$BUILD/sv_out/$b.sv" ] || grep -q "error:" "$TMP/$b.log"; then
-    grep -E "error|fatal" -A3 "$TMP/$b.log" | head -40 >&2; echo "synth.sh: $b: ICSC failed (log: $TMP/$b.log kept in $BUILD/$b.icsc.log)" >&2
+    { grep -E "error|fatal|ERROR" -A3 "$TMP/$b.log" || tail -5 "$TMP/$b.log"; } | head -40 >&2; echo "synth.sh: $b: ICSC failed (log: $TMP/$b.log kept in $BUILD/$b.icsc.log)" >&2
     cp "$TMP/$b.log" "$BUILD/$b.icsc.log"; fail=1; continue
   fi
   ver=$(grep -o "Intel Compiler for SystemC, version [0-9.]*" "$BUILD/sv_out/$b.sv" | head -1 | sed 's/.*version //')

@@ -165,7 +165,9 @@ set_tests_properties(package.example_platform PROPERTIES TIMEOUT 600)
 # The generated RTL (hw/rtl/, scripts/synth.sh; docs/hw.md "Through a real synthesizer"): the hash
 # of the hw/ sources in every file's header, Verilator lint (scripts/synth/check_rtl.sh), and, with
 # Verilator found (scripts/install-deps.sh installs it), the RTL of dp::ray_index_hw, one-clock
-# (rtl.ray_index) and pipelined (rtl.ray_index_pipe), simulated against the C++ datapath.
+# (rtl.ray_index) and pipelined (rtl.ray_index_pipe), one bank (rtl.fb_bank) and the vertex, index,
+# t/normal and intersection-fact units (rtl.vertex_unit, rtl.index_unit, rtl.tn_unit, rtl.fact_unit),
+# simulated against the C++ datapath.
 add_test(NAME rtl.check COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/synth/check_rtl.sh ${PROJECT_SOURCE_DIR})
 # The pipelined divider pair's SystemC wrapper (hw/modules/ray_index_pipe.hpp) under Debian's
 # SystemC against dp::ray_index_hw, latency and stalls included; its own process (one elaboration).
@@ -184,7 +186,8 @@ add_test(NAME rtl.yosys COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/synth/yosys_c
 set_tests_properties(rtl.yosys PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 1200)
 find_package(verilator HINTS /usr/share/verilator QUIET)
 if(verilator_FOUND)
-  add_executable(ptp_rtl_tests main.cpp rtl_ray_index.cpp rtl_ray_index_pipe.cpp rtl_fb_bank.cpp)
+  add_executable(ptp_rtl_tests main.cpp rtl_ray_index.cpp rtl_ray_index_pipe.cpp rtl_fb_bank.cpp rtl_fact_unit.cpp
+                 rtl_vertex_index.cpp rtl_tn_unit.cpp)
   target_include_directories(ptp_rtl_tests PRIVATE ${PROJECT_SOURCE_DIR})
   target_link_libraries(ptp_rtl_tests PRIVATE Catch2::Catch2)
   verilate(ptp_rtl_tests SOURCES ${PROJECT_SOURCE_DIR}/hw/rtl/ray_index.sv TOP_MODULE RayIndex PREFIX Vray_index)
@@ -196,6 +199,20 @@ if(verilator_FOUND)
   # one frame-buffer bank: the generated port logic with the RAM macro's behavioural model
   verilate(ptp_rtl_tests SOURCES ${PROJECT_SOURCE_DIR}/hw/rtl/fb_bank.sv ${PROJECT_SOURCE_DIR}/scripts/synth/ptp_fb_bank_ram.sv
            TOP_MODULE FbBank PREFIX Vfb_bank)
+  # Fig. 3's intersection-fact block (FactUnit<1>); -Wno-WIDTH: ICSC's narrow constants (check_rtl.sh)
+  verilate(ptp_rtl_tests SOURCES ${PROJECT_SOURCE_DIR}/hw/rtl/fact_unit.sv TOP_MODULE FactUnit PREFIX Vfact_unit
+           VERILATOR_ARGS -Wno-WIDTH)
+  add_test(NAME rtl.fact_unit COMMAND ptp_rtl_tests "rtl: hw/rtl/fact_unit.sv*")
+  # Fig. 3's vertex and index units (VertexUnit, IndexUnit), against dp::stage1 and dp::ray_index_hw
+  verilate(ptp_rtl_tests SOURCES ${PROJECT_SOURCE_DIR}/hw/rtl/vertex_unit.sv TOP_MODULE VertexUnit PREFIX Vvertex_unit
+           VERILATOR_ARGS -Wno-WIDTH)
+  verilate(ptp_rtl_tests SOURCES ${PROJECT_SOURCE_DIR}/hw/rtl/index_unit.sv TOP_MODULE IndexUnit PREFIX Vindex_unit)
+  add_test(NAME rtl.vertex_unit COMMAND ptp_rtl_tests "rtl: hw/rtl/vertex_unit.sv*")
+  add_test(NAME rtl.index_unit COMMAND ptp_rtl_tests "rtl: hw/rtl/index_unit.sv*")
+  # Fig. 3's t/normal unit (TNUnit<1>), against dp::nearest_vertex, dp::t_param and dp::normal_code
+  verilate(ptp_rtl_tests SOURCES ${PROJECT_SOURCE_DIR}/hw/rtl/tn_unit.sv TOP_MODULE TNUnit PREFIX Vtn_unit
+           VERILATOR_ARGS -Wno-WIDTH)
+  add_test(NAME rtl.tn_unit COMMAND ptp_rtl_tests "rtl: hw/rtl/tn_unit.sv*")
   add_test(NAME rtl.ray_index COMMAND ptp_rtl_tests "rtl: hw/rtl/ray_index.sv*")
   add_test(NAME rtl.fb_bank COMMAND ptp_rtl_tests "rtl: hw/rtl/fb_bank.sv*")
   add_test(NAME rtl.ray_index_pipe COMMAND ptp_rtl_tests "rtl: hw/rtl/ray_index_pipe*")

@@ -571,15 +571,23 @@ struct TBundle {
     sat[p] = x.sat;
   }
 };
+// (Flat, not on a TLane base: ICSC 1.7.6 reads a channel's derived record, `x = in_data.read()`,
+// into the generated assignments of every field but keeps the base record's fields at their
+// in-place initialisers in its constant propagation, so the fact unit's transform of an arriving
+// bundle saw three zero indices and was cut after them: no write ever, docs/hw.md finding I9.)
 template <>
-struct TBundle<1> : TLane {
+struct TBundle<1> {
   uint32_t mask = 0;
   bool k0 = false;
   bool zero = false;
   bool eop = false;
   uint32_t code = 0;
+  int32_t n_z0 = 0, n_z1 = 0, n_z2 = 0, n_y0 = 0, n_y1 = 0, n_y2 = 0;
+  int64_t rho_z0 = 0, rho_z1 = 0, rho_z2 = 0, rho_y0 = 0, rho_y1 = 0, rho_y2 = 0, b0 = 0, b1 = 0, b2 = 0;
+  uint32_t t = 0;
+  bool sat = false;
 
-  TLane lane(int) const {
+  TLane lane(int p) const {
     TLane x;  // (field by field: ICSC takes no `*this` as a reference argument)
     x.n_z0 = n_z0;
     x.n_z1 = n_z1;
@@ -600,7 +608,7 @@ struct TBundle<1> : TLane {
     x.sat = sat;
     return x;
   }
-  void set_lane(int, const TLane& x) {
+  void set_lane(int p, const TLane& x) {
     n_z0 = x.n_z0;
     n_z1 = x.n_z1;
     n_z2 = x.n_z2;
@@ -668,9 +676,9 @@ struct WBundle<1> {
   uint32_t addr0 = 0;
   uint64_t key0 = 0;
 
-  uint32_t addr(int) const { return addr0; }
-  uint64_t key(int) const { return key0; }
-  void set_write(int, uint32_t a, uint64_t k) {
+  uint32_t addr(int q) const { return addr0; }
+  uint64_t key(int q) const { return key0; }
+  void set_write(int q, uint32_t a, uint64_t k) {
     addr0 = a;
     key0 = k;
   }
@@ -701,24 +709,27 @@ inline void sc_trace(sc_core::sc_trace_file* tf, const WBundle<LANES>& x, const 
 // functions read, write and bind lane q of either form.
 template <class T, int N>
 using Lanes = std::conditional_t<N == 1, T, T[N]>;
+// (Every parameter named, the unused lane number too: ICSC 1.7.6 throws on an unnamed parameter
+// of a free function it inlines, an empty name in its unique-name table, and stops with
+// "SystemC-to-Verilog translation, ERROR" and no diagnostic: docs/hw.md finding I10.)
 template <class P, class T>
-inline void lane_write(P& p, int, const T& x) { p.write(x); }
+inline void lane_write(P& p, int q, const T& x) { p.write(x); }
 template <class P, std::size_t N, class T>
 inline void lane_write(P (&p)[N], int q, const T& x) { p[q].write(x); }
 template <class P, class T>
-inline void lane_read(P& p, int, T& x) { x = p.read(); }
+inline void lane_read(P& p, int q, T& x) { x = p.read(); }
 template <class P, std::size_t N, class T>
 inline void lane_read(P (&p)[N], int q, T& x) { x = p[q].read(); }
 template <class T>
-inline void lane_set(T& r, int, const T& x) { r = x; }
+inline void lane_set(T& r, int q, const T& x) { r = x; }
 template <class T, std::size_t N>
 inline void lane_set(T (&r)[N], int q, const T& x) { r[q] = x; }
 template <class T>
-inline void lane_get(const T& r, int, T& x) { x = r; }
+inline void lane_get(const T& r, int q, T& x) { x = r; }
 template <class T, std::size_t N>
 inline void lane_get(const T (&r)[N], int q, T& x) { x = r[q]; }
 template <class P>
-inline P& lane_port(P& p, int) { return p; }  // (elaboration: binding)
+inline P& lane_port(P& p, int q) { return p; }  // (elaboration: binding)
 template <class P, std::size_t N>
 inline P& lane_port(P (&p)[N], int q) { return p[q]; }
 
@@ -746,7 +757,14 @@ struct StageActivity {
   uint64_t stall = 0;  // cycles an output was held because the consumer was not ready
   uint64_t idle = 0;   // cycles with nothing to do (no input held or arriving, no work in progress)
   uint64_t starve = 0; // decoder: cycles the output was free but the stream's next bits had not arrived
-  void clear() { in = out = stall = idle = starve = 0; }
+  void clear() {  // (one assignment a statement: ICSC writes `a = b = 0` in a reset section as
+                  // `b <= 0; a <= b`, which gives a the old b; docs/hw.md, checker rule I8)
+    in = 0;
+    out = 0;
+    stall = 0;
+    idle = 0;
+    starve = 0;
+  }
 };
 
 }  // namespace ptp::hw

@@ -27,7 +27,14 @@ struct FactUnit : Stage {
 
   explicit FactUnit(sc_core::sc_module_name n) : Stage(n) {}
 
-  void reset_block() override { culled_degenerate = off_screen = hits = t_saturations = index_saturations = exact_rejected = 0; }
+  void reset_block() override {
+    culled_degenerate = 0;
+    off_screen = 0;
+    hits = 0;
+    t_saturations = 0;
+    index_saturations = 0;
+    exact_rejected = 0;
+  }
   void latch() override { hold_ = in_data.read(); }
   // Returns whether the bundle produced a write (or carries the end of the pass).
   bool accept(bool from_skid) override {

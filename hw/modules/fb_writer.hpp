@@ -145,7 +145,11 @@ struct FbWriter : sc_core::sc_module {
     bool rb_v = false;
     uint32_t rbq_take = 0, rbq_fill = 0, rbq_out = 0, rbq_used = 0, rbq_ready = 0;  // the queue's pointers and counts
     const uint32_t all_units = units_ >= 32 ? ~0u : ((1u << units_) - 1);
-    writes = replaced = dropped_tile = conflict_cycles = combined = 0;
+    writes = 0;
+    replaced = 0;
+    dropped_tile = 0;
+    conflict_cycles = 0;
+    combined = 0;
     for (int b = 0; b < FB_BANKS; ++b) {
       bank_writes[b] = 0;
       b_op_v[b].write(false);
@@ -157,7 +161,11 @@ struct FbWriter : sc_core::sc_module {
       r_word[b] = 0;
       r_data[b] = 0;
     }
-    cycles_clear = cycles_stream = cycles_readback = beats = tiles_skipped = 0;
+    cycles_clear = 0;
+    cycles_stream = 0;
+    cycles_readback = 0;
+    beats = 0;
+    tiles_skipped = 0;
     for (uint32_t t = 0; t < DIRTY_WORDS; ++t) dirty_[t] = 0;  // reset: the RAM is empty
     act.clear();
     for (int u = 0; u < MAX_UNITS; ++u) pend_[u] = 0;
@@ -277,7 +285,9 @@ struct FbWriter : sc_core::sc_module {
         }
         if (eop_seen == all_units && left == 0) {
           phase = READBACK;
-          w = rb_r = rb_c = 0;
+          w = 0;
+          rb_r = 0;
+          rb_c = 0;
           set_ready(false);
         }
       } else if (phase == READBACK) {
@@ -322,7 +332,9 @@ struct FbWriter : sc_core::sc_module {
           }
         } else if (rbq_used == 0 && !rb_v) {
           ++pass;
-          w = rb_r = rb_c = 0;
+          w = 0;
+          rb_r = 0;
+          rb_c = 0;
           for (uint32_t t = 0; t < DIRTY_WORDS; ++t) dirty_[t] = 0;  // all read back: empty
           if (pass < c.passes) {
             base += c.tile_samples;

@@ -48,7 +48,12 @@ struct Splitter : Stage {
 
   // --- the stage wrapper's interface (stage.hpp) ------------------------------------------------
   void reset_block() override {
-    triangles_in = culled_near = culled_degenerate = triangles_split = split_limited = split_children = 0;
+    triangles_in = 0;
+    culled_near = 0;
+    culled_degenerate = 0;
+    triangles_split = 0;
+    split_limited = 0;
+    split_children = 0;
     split_vertices = 0;
     max_depth = 0;
     child_cycles = 0;
@@ -60,8 +65,10 @@ struct Splitter : Stage {
     pos_ = 0;
     k_ = 0;
     n_ = 1;
-    ci_ = cj_ = 0;
-    cdown_ = busy_ = false;
+    ci_ = 0;
+    cj_ = 0;
+    cdown_ = false;
+    busy_ = false;
   }
   void latch() override { hold_ = in_data.read(); }
   bool accept(bool from_skid) override {
@@ -192,7 +199,8 @@ struct Splitter : Stage {
         cross2_ = cross.n[2];
         k_ = k;
         n_ = 1 << k;
-        ci_ = cj_ = 0;
+        ci_ = 0;
+        cj_ = 0;
         cdown_ = false;
         busy_ = true;
         r_k = k;
