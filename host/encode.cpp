@@ -637,11 +637,14 @@ EncodedStream encode(const GridMesh& gm, const EncodeOptions& opt) {
   int orientation = 0;
 
   // Connectivity (consistently oriented manifold edges only).
-  Mesh topo;
-  topo.triangles = gm.tri;
-  topo.positions.resize(gm.v.size());
-  const std::vector<uint32_t> nbr = triangle_neighbours(topo);
-  topo = Mesh{};
+  std::vector<uint32_t> own_nbr;
+  if (!opt.neighbours || opt.neighbours->size() != 3 * gm.tri.size()) {
+    Mesh topo;
+    topo.triangles = gm.tri;
+    topo.positions.resize(gm.v.size());
+    own_nbr = triangle_neighbours(topo);
+  }
+  const std::vector<uint32_t>& nbr = own_nbr.empty() && opt.neighbours ? *opt.neighbours : own_nbr;
   const auto& T = gm.tri;
   const std::size_t nt = T.size();
   Walker wk{T, nbr};

@@ -65,6 +65,9 @@ struct EncodeOptions {
   // whole absolute strip start each).
   uint32_t chunk_min_triangles = 256;
   StripPlan* plan = nullptr;  // when given, encode() records its strip walk there
+  // When given (3 per triangle), triangle_neighbours of gm's triangles, known already (the edge
+  // refinement carries it through: refine_to_edge_length's `neighbours`); else encode() builds it.
+  const std::vector<uint32_t>* neighbours = nullptr;
   // When given, the stream's format (base, n_v) instead of one from gm's bounds: for a part of a
   // surface whose stream is joined to another's (every vertex must lie inside it).
   const dp::StreamFormat* format = nullptr;

@@ -71,6 +71,7 @@ PreparedScene prepare_scene(const SceneOptions& opt, const CameraSpec& cam) {
   if (!(opt.gamma >= 0.0) || !(opt.gamma < M_PI)) throw Error("gamma must lie in (0, pi) radians (got " + std::to_string(opt.gamma) + ")");
   PreparedScene sc;
   Mesh mesh;
+  std::vector<uint32_t> neighbours;  // the edge refinement's adjacency of the UTS, for the encoder
   if (opt.mesh.empty()) {
     sc.name = "default (trefoil-knot tube)";
     // Size and area of the analytic surface from a fine sampling (no refinement needed for that).
@@ -141,6 +142,7 @@ PreparedScene prepare_scene(const SceneOptions& opt, const CameraSpec& cam) {
     bo.refine = opt.refine;
     bo.max_triangles = opt.max_triangles;
     if (opt.record) bo.trace = &opt.record->trace;
+    bo.neighbours = &neighbours;
     build_uts(mesh, sc.uts.l_max, bo, &sc.build);
     if (opt.record) opt.record->refined = sc.build.method == "refine";
     sc.longest_edge = longest_edge(mesh);
@@ -162,6 +164,7 @@ PreparedScene prepare_scene(const SceneOptions& opt, const CameraSpec& cam) {
   eo.chunk_triangles = opt.chunk_triangles;
   eo.cone_deg = opt.chunk_cone_deg;
   if (opt.record) eo.plan = &opt.record->plan;
+  if (!neighbours.empty()) eo.neighbours = &neighbours;
   if (opt.on_stage) opt.on_stage("encode");
   sc.stream = encode(gm, eo);
   sc.prep_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -545,7 +545,7 @@ void build_uts(Mesh& m, double l_max, const UtsBuildOptions& opt, UtsBuildReport
     rep.split_triangles = m.triangles.size() - before;
   } else {
     if (opt.on_stage) opt.on_stage("refine");
-    refine_to_edge_length(m, l_max, opt.max_triangles, opt.refine, opt.trace);
+    refine_to_edge_length(m, l_max, opt.max_triangles, opt.refine, opt.trace, opt.neighbours);
   }
   rep.split_seconds = seconds_since(t2);
   if (report) *report = rep;

@@ -2,6 +2,7 @@
 // UTS (`--uts-method refine`) and the near-equilateral UTS's fallback and local split.
 #include "host/uts_refine.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 #include <unordered_map>
@@ -52,6 +53,10 @@ class EdgeMap {
       if (keys_[i] == key) return &vals_[i];
       if (keys_[i] == kEmpty) return nullptr;
     }
+  }
+  void release() {
+    std::vector<uint64_t>().swap(keys_);
+    std::vector<uint32_t>().swap(vals_);
   }
   uint32_t& find_or_insert(uint64_t key, uint32_t fresh, bool& inserted) {
     std::size_t i = slot(key);
@@ -138,8 +143,61 @@ std::vector<char> crease_vertices(const Mesh& m, double crease_deg) {
   return on;
 }
 
+namespace {
+// ------------------------------------------------------------------------------------------
+// The refined mesh's adjacency, carried through the forest (refine_to_edge_length's
+// `neighbours`), so the encoder needs no rebuild of it over the whole UTS (triangle_neighbours on
+// 10^7 triangles: every vertex's fan, a cache miss per triangle). A reference names a triangle of
+// the forest (its node: the levels numbered one after another) and the slot of the shared edge in
+// it: node << 2 | slot.
+// ------------------------------------------------------------------------------------------
+constexpr uint32_t kNoRef = UINT32_MAX;
+constexpr uint32_t kMaxNodes = 1u << 30;
+
+// The child of a triangle split with mark mk (bits 0-2: its long edges, bits 3-4: the rotation r
+// of the split, as refine_to_edge_length writes them) that holds its edge k (t[k] -> t[k+1]):
+// for a split edge half h (0: the half from t[k], 1: the half to t[k+1]), else the whole edge;
+// off is the child's place among the parent's children, slot the edge's slot in it.
+inline void child_on_edge(uint8_t mk, int k, int h, uint32_t& off, uint32_t& slot) {
+  const int r = mk >> 3;
+  const bool mark_bc = (mk >> ((r + 1) % 3)) & 1, mark_ca = (mk >> ((r + 2) % 3)) & 1;
+  const uint32_t na = mark_ca ? 2 : 1;  // children of the half (a, mab, c)
+  switch ((k - r + 3) % 3) {
+    case 0:  // (a, b): always split
+      if (h == 0) { off = mark_ca ? 1 : 0; slot = mark_ca ? 1 : 0; }
+      else { off = na; slot = mark_bc ? 2 : 0; }
+      return;
+    case 1:  // (b, c)
+      if (!mark_bc) { off = na; slot = 1; }
+      else { off = na + uint32_t(h); slot = 0; }
+      return;
+    default:  // (c, a)
+      if (!mark_ca) { off = 0; slot = 2; }
+      else { off = uint32_t(h); slot = 0; }
+      return;
+  }
+}
+
+// Whether the adjacency can be carried through the refinement and equal triangle_neighbours of
+// the result: no input triangle repeats a vertex, and no two have the same three vertices (two
+// such triangles would both get the same inner edges when split, which triangle_neighbours sees
+// as non-manifold). Everything else (boundaries, non-manifold or inconsistently wound edges)
+// keeps its kind in the halves of a split edge.
+bool adjacency_carries(const std::vector<std::array<uint32_t, 3>>& T) {
+  std::vector<std::array<uint32_t, 3>> s(T.size());
+  for (std::size_t i = 0; i < T.size(); ++i) {
+    std::array<uint32_t, 3> t = T[i];
+    if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2]) return false;
+    std::sort(t.begin(), t.end());
+    s[i] = t;
+  }
+  std::sort(s.begin(), s.end());
+  return std::adjacent_find(s.begin(), s.end()) == s.end();
+}
+}  // namespace
+
 void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles, const RefineOptions& opt,
-                           RefineTrace* trace) {
+                           RefineTrace* trace, std::vector<uint32_t>* neighbours) {
   if (trace) {
     *trace = RefineTrace{};
     trace->input_vertices = m.positions.size();
@@ -149,6 +207,7 @@ void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles, con
   if (!(l_max > 0.0) || !std::isfinite(l_max))
     throw ptp::Error("refine_to_edge_length: l_max must be positive and finite (got " + std::to_string(l_max) + ")");
   check_indices(m, "refine_to_edge_length");
+  if (neighbours) neighbours->clear();
   if (m.triangles.empty()) return;
   if (m.triangles.size() > max_triangles)
     throw ptp::Error("refine_to_edge_length: mesh already has " + std::to_string(m.triangles.size()) +
@@ -188,6 +247,29 @@ void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles, con
   std::vector<std::vector<uint8_t>> level_marks;  // per triangle: bit k = edge (v_k, v_{k+1}) is long
   levels.push_back(m.triangles);
   std::size_t settled = 0;  // final triangles of the levels before the current one
+  // The adjacency through the forest (`neighbours`): level_nbr[q][3i + k] refers to the triangle
+  // across edge k of levels[q][i] (kNoRef: none, as triangle_neighbours says) — for a triangle
+  // not yet split, the current one, since a split writes its children into the references of its
+  // final neighbours. Nodes: level q's triangle i is level_base[q] + i.
+  bool track = neighbours && m.triangles.size() < kMaxNodes && adjacency_carries(m.triangles);
+  std::vector<std::vector<uint32_t>> level_nbr;
+  std::vector<uint32_t> level_base{0};
+  if (track) {
+    const std::vector<uint32_t> n0 = triangle_neighbours(m);
+    const auto& T = m.triangles;
+    level_nbr.emplace_back(n0.size(), kNoRef);
+    std::vector<uint32_t>& L = level_nbr.back();
+    for (std::size_t t = 0; t < T.size(); ++t)
+      for (int k = 0; k < 3; ++k) {
+        const uint32_t u = n0[3 * t + k];
+        if (u == UINT32_MAX) continue;
+        for (uint32_t ku = 0; ku < 3; ++ku)
+          if (T[u][ku] == T[t][(k + 1) % 3] && T[u][(ku + 1) % 3] == T[t][k]) L[3 * t + std::size_t(k)] = u << 2 | ku;
+      }
+  }
+  auto level_of = [&](uint32_t node) {
+    return std::size_t(std::upper_bound(level_base.begin(), level_base.end(), node) - level_base.begin()) - 1;
+  };
 
   while (true) {
     const std::vector<std::array<uint32_t, 3>>& tri = levels.back();
@@ -297,6 +379,7 @@ void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles, con
       unmarked += S.unmarked;
     }
     touched.clear();
+    for (SliceSplit& S : sp) S.map.release();  // the numbering was its last use: memory for the children
     {
       std::size_t o = 0;
       for (unsigned sl = 0; sl < slices; ++sl) {
@@ -353,12 +436,72 @@ void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles, con
       }
     // D: the children, each slice at its place in the level (both cores).
     std::vector<std::array<uint32_t, 3>> next(children - settled - unmarked);
+    const std::size_t p = levels.size() - 1;
+    const uint32_t base_p = level_base.back();
+    if (track && std::size_t(base_p) + tri.size() + next.size() >= kMaxNodes) {
+      track = false;  // too many nodes for a reference: the caller builds the adjacency
+      level_nbr.clear();
+    }
+    const uint32_t base_n = base_p + uint32_t(tri.size());
+    std::vector<uint32_t> child_begin, nbr_next;
+    if (track) {  // where each split triangle's children start in the next level
+      child_begin.resize(tri.size());
+      nbr_next.assign(3 * next.size(), kNoRef);
+      parallel_slices(tri.size(), slices, [&](unsigned sl, std::size_t lo, std::size_t hi) {
+        uint32_t o = uint32_t(sp[sl].out_begin);
+        for (std::size_t i = lo; i < hi; ++i) {
+          child_begin[i] = o;
+          const uint8_t mk = marks[i] & 7;
+          if (mk) o += 1 + uint32_t((mk & 1) + ((mk >> 1) & 1) + ((mk >> 2) & 1));
+        }
+      });
+    }
+    // The references of triangle i's children (at o0 in the next level): among themselves, and
+    // across the parent's edges to the children of a split neighbour or to a final one (whose
+    // reference then names the child). Each reference written is one edge's: no two slices write
+    // the same one, and only references of final triangles are written.
+    auto link = [&](std::size_t i, std::size_t o0) {
+      const uint8_t mk = marks[i];
+      const int r = mk >> 3;
+      const bool mark_bc = (mk >> ((r + 1) % 3)) & 1, mark_ca = (mk >> ((r + 2) % 3)) & 1;
+      const uint32_t na = mark_ca ? 2 : 1;
+      uint32_t* cn = &nbr_next[3 * o0];
+      const uint32_t cnode = base_n + uint32_t(o0);
+      auto pair = [&](uint32_t o1, uint32_t s1, uint32_t o2, uint32_t s2) {
+        cn[3 * o1 + s1] = (cnode + o2) << 2 | s2;
+        cn[3 * o2 + s2] = (cnode + o1) << 2 | s1;
+      };
+      if (mark_ca) pair(0, 1, 1, 2);
+      pair(0, mark_ca ? 2 : 1, mark_bc ? na + 1 : na, mark_bc ? 1 : 2);
+      if (mark_bc) pair(na, 1, na + 1, 2);
+      for (int k = 0; k < 3; ++k) {
+        const bool split = (mk >> k) & 1;
+        const uint32_t R = level_nbr[p][3 * i + std::size_t(k)];
+        for (int h = 0; h <= int(split); ++h) {
+          uint32_t off, slot;
+          child_on_edge(mk, k, h, off, slot);
+          uint32_t& e = cn[3 * off + slot];
+          if (R == kNoRef) continue;  // (e is kNoRef already)
+          const uint32_t u = R >> 2, ku = R & 3;
+          if (u >= base_p && u < base_n && (marks[u - base_p] & 7)) {  // split too: its child
+            uint32_t uoff, uslot;
+            child_on_edge(marks[u - base_p], int(ku), split ? 1 - h : 0, uoff, uslot);
+            e = (base_n + child_begin[u - base_p] + uoff) << 2 | uslot;
+          } else {  // final (its edge is short, so ours is whole)
+            e = R;
+            const std::size_t q = u >= base_p ? p : level_of(u);
+            level_nbr[q][3 * std::size_t(u - level_base[q]) + ku] = (cnode + off) << 2 | slot;
+          }
+        }
+      }
+    };
     parallel_slices(tri.size(), slices, [&](unsigned sl, std::size_t lo, std::size_t hi) {
       const SliceSplit& S = sp[sl];
       std::size_t o = S.out_begin, q = 0;
       for (std::size_t i = lo; i < hi; ++i) {
         const uint8_t mk = marks[i];
         if (!mk) continue;
+        if (track) link(i, o);
         const auto& t = tri[i];
         const int r = mk >> 3;
         const uint32_t a = t[r], b = t[(r + 1) % 3], c = t[(r + 2) % 3];
@@ -384,32 +527,66 @@ void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles, con
     });
     sp.clear();
     settled += unmarked;
+    if (track) {
+      level_nbr.push_back(std::move(nbr_next));
+      level_base.push_back(base_n);
+    }
     levels.push_back(std::move(next));
     if (trace) trace->pass_begin.push_back(trace->parents.size());
   }
+  // The normals and creases served the splits only: their memory goes before the walk's.
+  std::vector<glm::dvec3>().swap(nrm);
+  std::vector<char>().swap(on_crease);
+  sharp = std::unordered_set<uint64_t>();
   // The forest, depth first: a marked triangle of level p is replaced by its children, the next
   // 1 + (marked edges) triangles of level p + 1.
   std::vector<std::array<uint32_t, 3>> out;
   out.reserve(settled + levels.back().size());
   std::vector<std::size_t> cursor(levels.size(), 0);
+  std::vector<std::vector<uint32_t>> out_index;  // per node: its place in out (final ones)
+  if (track)
+    for (const auto& L : levels) out_index.emplace_back(L.size(), kNoRef);
   struct Walk {
     const std::vector<std::vector<std::array<uint32_t, 3>>>& levels;
     const std::vector<std::vector<uint8_t>>& marks;
     std::vector<std::size_t>& cursor;
     std::vector<std::array<uint32_t, 3>>& out;
+    std::vector<std::vector<uint32_t>>& out_index;
     void emit(std::size_t p, std::size_t i) {
       const uint8_t mk = marks[p][i];
       if (!mk) {
+        if (!out_index.empty()) out_index[p][i] = uint32_t(out.size());
         out.push_back(levels[p][i]);
         return;
       }
       const int n = 1 + (mk & 1) + ((mk >> 1) & 1) + ((mk >> 2) & 1);
       for (int c = 0; c < n; ++c) emit(p + 1, cursor[p + 1]++);
     }
-  } walk{levels, level_marks, cursor, out};
+  } walk{levels, level_marks, cursor, out, out_index};
   for (std::size_t i = 0; i < levels[0].size(); ++i) walk.emit(0, i);
   levels.clear();
   level_marks.clear();
+  if (track) {  // the references of the final triangles, as places in out
+    neighbours->assign(3 * out.size(), UINT32_MAX);
+    uint32_t* N = neighbours->data();
+    for (std::size_t q = 0; q < level_nbr.size(); ++q) {
+      const std::vector<uint32_t>& L = level_nbr[q];
+      const std::vector<uint32_t>& idx = out_index[q];
+      parallel_for(idx.size(), 0, [&](std::size_t lo, std::size_t hi) {
+        for (std::size_t i = lo; i < hi; ++i) {
+          const uint32_t o = idx[i];
+          if (o == kNoRef) continue;
+          for (std::size_t k = 0; k < 3; ++k) {
+            const uint32_t R = L[3 * i + k];
+            if (R == kNoRef) continue;
+            const std::size_t qq = level_of(R >> 2);
+            N[3 * std::size_t(o) + k] = out_index[qq][(R >> 2) - level_base[qq]];
+          }
+        }
+      });
+      level_nbr[q] = std::vector<uint32_t>();
+    }
+  }
   m.positions.swap(pos);
   m.triangles.swap(out);
 }

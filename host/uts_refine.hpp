@@ -48,8 +48,13 @@ std::vector<char> crease_vertices(const Mesh& m, double crease_deg);
 // Red-green refinement until every edge is <= l_max. Shared edges are split once for both
 // neighbours, so the mesh stays conforming (no T-junctions). Throws ptp::Error if the result would
 // exceed max_triangles. trace: when given, records how every added vertex was made.
+// neighbours: when given, set to triangle_neighbours(m) of the refined mesh, carried through the
+// refinement (a split triangle's children know their neighbours) instead of rebuilt; left empty
+// when the input does not allow it (a triangle repeating a vertex, two triangles on the same three
+// vertices): the caller then builds it.
 void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles = 200000000,
-                           const RefineOptions& opt = {}, RefineTrace* trace = nullptr);
+                           const RefineOptions& opt = {}, RefineTrace* trace = nullptr,
+                           std::vector<uint32_t>* neighbours = nullptr);
 
 // The split point of edge (a, b) on its PN-triangle cubic curve (Vlachos et al. 2001) from the end
 // points' normals, and the normal there (what normal-based refinement places).

@@ -729,6 +729,45 @@ TEST_CASE("refine: no-op, limits and bad arguments", "[mesh][refine][errors]") {
   CHECK_THROWS_AS(ptp::host::refine_to_edge_length(bad, 0.5), ptp::Error);
 }
 
+TEST_CASE("refine: the adjacency carried through the refinement is triangle_neighbours of the result",
+          "[mesh][refine][adjacency]") {
+  // Independent expectation: triangle_neighbours rebuilt from the refined triangles' vertex fans.
+  auto check = [](Mesh m, double l_max, ptp::host::RefineOptions opt, bool carried) {
+    std::vector<uint32_t> nbr = {7};
+    ptp::host::refine_to_edge_length(m, l_max, 200000000, opt, nullptr, &nbr);
+    INFO("triangles " << m.triangles.size());
+    if (!carried) {
+      CHECK(nbr.empty());
+      return;
+    }
+    REQUIRE(nbr.size() == 3 * m.triangles.size());
+    const std::vector<uint32_t> want = ptp::host::triangle_neighbours(m);
+    std::size_t differ = 0;
+    for (std::size_t i = 0; i < want.size(); ++i) differ += nbr[i] != want[i];
+    CHECK(differ == 0);
+  };
+  const ptp::host::RefineOptions pn{true, 60.0}, flat{false, 60.0};
+  check(octahedron(1.0), 0.05, pn, true);   // closed
+  check(tetrahedron(), 0.07, flat, true);   // closed, creases everywhere
+  check(octahedron(1.0), 10.0, pn, true);   // nothing to split: the input's own
+  Mesh disc;  // boundaries, and a triangle split on one edge only beside long ones
+  disc.positions = {{0, 0, 0}, {3, 0, 0}, {0, 4, 0.5}, {3, 4, 0}, {1.5, -0.2, 0}};
+  disc.triangles = {{0, 1, 2}, {1, 3, 2}, {0, 4, 1}};
+  check(disc, 0.37, pn, true);
+  Mesh fin = disc;  // a non-manifold edge (three triangles on 1-2) and an inconsistently wound one
+  fin.positions.push_back({1.5, 2, 2});
+  fin.positions.push_back({-1, -1, 0.3});
+  fin.triangles.push_back({1, 2, 5});
+  fin.triangles.push_back({0, 4, 6});
+  check(fin, 0.3, pn, true);
+  Mesh twice = disc;  // the same three vertices twice (a double-sided triangle): rebuilt instead
+  twice.triangles.push_back({0, 2, 1});
+  check(twice, 0.5, pn, false);
+  Mesh degenerate = disc;  // a triangle repeating a vertex: rebuilt instead
+  degenerate.triangles.push_back({3, 3, 1});
+  check(degenerate, 0.5, pn, false);
+}
+
 TEST_CASE("refine the Stanford bunny (boundary and orientation preserved)", "[mesh][refine]") {
   REQUIRE(fs::is_directory(shared_meshes()));
   const Mesh bunny = ptp::host::load_mesh((shared_meshes() / "stanford_bunny.obj").string());
