@@ -483,24 +483,24 @@ void append_stream(EncodedStream& a, const EncodedStream& b) {
 }
 
 EncodedStream encode_plan(const GridMesh& gm, const StripPlan& plan, const dp::StreamFormat& fmt,
-                          const std::vector<char>* skip, unsigned threads) {
+                          const std::vector<char>* skip, unsigned threads, const std::vector<glm::dvec3>* face_normals) {
   const std::size_t nc = plan.chunk_end.size();
   const std::size_t half_tris = nc ? plan.chunk_tri_end[nc - 1] / 2 : 0;
   const std::size_t mid = std::size_t(std::lower_bound(plan.chunk_tri_end.begin(), plan.chunk_tri_end.end(), half_tris) -
                                       plan.chunk_tri_end.begin());
-  if (threads <= 1 || mid == 0 || mid >= nc) return encode_planned(gm, plan, fmt, skip);
+  if (threads <= 1 || mid == 0 || mid >= nc) return encode_planned(gm, plan, fmt, skip, 0, 0, face_normals);
   EncodedStream second;
   std::exception_ptr err;
   std::thread worker([&] {
     try {
-      second = encode_planned(gm, plan, fmt, skip, mid, nc);
+      second = encode_planned(gm, plan, fmt, skip, mid, nc, face_normals);
     } catch (...) {
       err = std::current_exception();
     }
   });
   EncodedStream es;
   try {
-    es = encode_planned(gm, plan, fmt, skip, 0, mid);
+    es = encode_planned(gm, plan, fmt, skip, 0, mid, face_normals);
   } catch (...) {
     worker.join();
     throw;
@@ -518,6 +518,8 @@ EncodedStream encode(const GridMesh& gm, int n_off) {
 }
 
 namespace {
+// (Every product and difference here is exact for grid coordinates below 2^24, so the normal of a
+// triangle is the same whichever of its vertices comes first.)
 glm::dvec3 unit_face_normal(const int32_t* a, const int32_t* b, const int32_t* c) {
   const glm::dvec3 u(double(b[0]) - a[0], double(b[1]) - a[1], double(b[2]) - a[2]);
   const glm::dvec3 v(double(c[0]) - a[0], double(c[1]) - a[1], double(c[2]) - a[2]);
@@ -530,29 +532,46 @@ glm::dvec3 unit_face_normal(const int32_t* a, const int32_t* b, const int32_t* c
 // encode_planned has them as it writes them): the grid box, and the cone of the unit face normals.
 struct BoundsAcc {
   ChunkBounds b;
-  bool first = true;
+  bool any = false;
+  int32_t lo[3], hi[3];
   std::vector<glm::dvec3> normals;
   glm::dvec3 sum{0.0};
   void reset() {
     b = ChunkBounds{};
-    first = true;
+    any = false;
+    for (int q = 0; q < 3; ++q) {
+      lo[q] = INT32_MAX;
+      hi[q] = INT32_MIN;
+    }
     normals.clear();
     sum = glm::dvec3(0.0);
   }
-  void add(const int32_t* t0, const int32_t* t1, const int32_t* t2) {
-    for (const int32_t* v : {t0, t1, t2})
-      for (int q = 0; q < 3; ++q) {
-        b.lo[q] = first ? v[q] : std::min(b.lo[q], v[q]);
-        b.hi[q] = first ? v[q] : std::max(b.hi[q], v[q]);
-        if (q == 2) first = false;
-      }
-    const glm::dvec3 n = unit_face_normal(t0, t1, t2);
+  BoundsAcc() { reset(); }
+  void box(const int32_t* v) {
+    for (int q = 0; q < 3; ++q) {
+      lo[q] = std::min(lo[q], v[q]);
+      hi[q] = std::max(hi[q], v[q]);
+    }
+    any = true;
+  }
+  void normal(const glm::dvec3& n) {
     if (glm::dot(n, n) > 0.0) {
       normals.push_back(n);
       sum += n;
     }
   }
+  void add(const int32_t* t0, const int32_t* t1, const int32_t* t2) {
+    box(t0);
+    box(t1);
+    box(t2);
+    normal(unit_face_normal(t0, t1, t2));
+  }
   ChunkBounds finish(uint64_t bits) {
+    if (any)
+      for (int q = 0; q < 3; ++q) {
+        b.lo[q] = lo[q];
+        b.hi[q] = hi[q];
+      }
     b.bits = bits;
     const double l = glm::length(sum);
     if (normals.empty() || !(l > 1e-9)) return b;  // no cone: never culled by facing
@@ -570,13 +589,8 @@ struct BoundsAcc {
 // Connected patches of at most `cap` triangles whose face normals lie within the cone of the
 // seed's; the next seed is taken next to the previous patch so patches tile the surface in order.
 std::vector<std::vector<uint32_t>> grow_patches(const GridMesh& gm, const std::vector<uint32_t>& nbr, uint32_t cap,
-                                                double cone_deg, uint32_t min_tris) {
+                                                double cone_deg, uint32_t min_tris, const std::vector<glm::dvec3>& nf) {
   const std::size_t nt = gm.tri.size();
-  std::vector<glm::dvec3> nf(nt);
-  parallel_for(nt, 0, [&](std::size_t lo, std::size_t hi) {
-    for (std::size_t t = lo; t < hi; ++t)
-      nf[t] = unit_face_normal(gm.v[gm.tri[t][0]].data(), gm.v[gm.tri[t][1]].data(), gm.v[gm.tri[t][2]].data());
-  });
   const double cos_cone = std::cos(cone_deg * M_PI / 180.0);
   std::vector<uint32_t> patch_of(nt, NONE);
   std::vector<std::vector<uint32_t>> patches;
@@ -661,7 +675,14 @@ EncodedStream encode(const GridMesh& gm, const EncodeOptions& opt) {
   }
 
   // Chunks: normal-coherent patches; the strip walk stays inside the current patch.
-  const std::vector<std::vector<uint32_t>> patches = grow_patches(gm, nbr, opt.chunk_triangles, opt.cone_deg, opt.chunk_min_triangles);
+  // (the unit face normals serve the patches and then the chunks' normal cones)
+  std::vector<glm::dvec3> nf(nt);
+  parallel_for(nt, 0, [&](std::size_t lo, std::size_t hi) {
+    for (std::size_t t = lo; t < hi; ++t)
+      nf[t] = unit_face_normal(gm.v[T[t][0]].data(), gm.v[T[t][1]].data(), gm.v[T[t][2]].data());
+  });
+  const std::vector<std::vector<uint32_t>> patches =
+      grow_patches(gm, nbr, opt.chunk_triangles, opt.cone_deg, opt.chunk_min_triangles, nf);
   std::vector<uint32_t> patch_of(nt, NONE);
   for (uint32_t p = 0; p < patches.size(); ++p)
     for (uint32_t t : patches[p]) patch_of[t] = p;
@@ -792,12 +813,14 @@ EncodedStream encode(const GridMesh& gm, const EncodeOptions& opt) {
     f = *opt.format;
     f.n_off = n_off;
   }
-  return encode_plan(gm, plan, f, nullptr, 2);
+  return encode_plan(gm, plan, f, nullptr, 2, &nf);
 }
 
 EncodedStream encode_planned(const GridMesh& gm, const StripPlan& plan, const dp::StreamFormat& fmt,
-                             const std::vector<char>* skip, std::size_t chunk_begin, std::size_t chunk_end) {
+                             const std::vector<char>* skip, std::size_t chunk_begin, std::size_t chunk_end,
+                             const std::vector<glm::dvec3>* face_normals) {
   if (chunk_end == 0) chunk_end = plan.chunk_end.size();
+  if (face_normals && face_normals->size() != gm.tri.size()) face_normals = nullptr;
   if (chunk_begin > chunk_end || chunk_end > plan.chunk_end.size() || plan.chunk_tri_end.size() != plan.chunk_end.size())
     throw Error("strip plan: chunk range out of range");
   if (fmt.n_off < dp::N_OFF_MIN || fmt.n_off > dp::N_OFF_MAX)
@@ -821,6 +844,7 @@ EncodedStream encode_planned(const GridMesh& gm, const StripPlan& plan, const dp
     const std::size_t end = plan.chunk_end[c];
     acc.reset();
     bool in_strip = false;
+    bool boxed = false;  // (x0, x1, x2) are in acc's box already
     uint32_t x0 = 0, x1 = 0, x2 = 0;
     while (i < end) {
       const uint32_t w = plan.ops[i];
@@ -835,8 +859,12 @@ EncodedStream encode_planned(const GridMesh& gm, const StripPlan& plan, const dp
         in_strip = !skipped;
         if (in_strip) {
           em.start(x0, x1, x2);
-          acc.add(P(x0), P(x1), P(x2));
+          acc.box(P(x0));
+          acc.box(P(x1));
+          acc.box(P(x2));
+          acc.normal(face_normals ? (*face_normals)[plan.tri[k]] : unit_face_normal(P(x0), P(x1), P(x2)));
         }
+        boxed = in_strip;
         i += 3;
       } else {
         const uint32_t swap = w >> 30, n = w & ((1u << 30) - 1);
@@ -852,7 +880,15 @@ EncodedStream encode_planned(const GridMesh& gm, const StripPlan& plan, const dp
           em.end_strip();
           em.start(y0, y1, n);
         }
-        if (!skipped) acc.add(P(y0), P(y1), P(n));
+        if (!skipped) {  // y0, y1 are two of (x0, x1, x2)
+          if (!boxed) {
+            acc.box(P(y0));
+            acc.box(P(y1));
+          }
+          acc.box(P(n));
+          acc.normal(face_normals ? (*face_normals)[plan.tri[k]] : unit_face_normal(P(y0), P(y1), P(n)));
+        }
+        boxed = !skipped;
         x0 = y0;
         x1 = y1;
         x2 = n;

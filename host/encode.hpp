@@ -129,14 +129,17 @@ void choose_residual_widths(const uint64_t hist[dp::N_RES_MAX + 2], const uint64
 // strips end there and resume after them). gm.tri is not used. closed and orientation are the
 // plan's (the connectivity is the same). The chunk bounds are computed as the triangles are
 // written (what chunk_bounds would give). Chunks [chunk_begin, chunk_end) of the plan only
-// (chunk_end 0: to the last); their bit offsets start at 0.
+// (chunk_end 0: to the last); their bit offsets start at 0. face_normals: when given, the unit
+// face normal of every triangle of gm (as encode's chunking computed them: the same values the
+// bounds would compute again), else each is computed as it is written.
 EncodedStream encode_planned(const GridMesh& gm, const StripPlan& plan, const dp::StreamFormat& fmt,
                              const std::vector<char>* skip = nullptr, std::size_t chunk_begin = 0,
-                             std::size_t chunk_end = 0);
+                             std::size_t chunk_end = 0, const std::vector<glm::dvec3>* face_normals = nullptr);
 // encode_planned over all the plan's chunks, the two halves (by triangles) on two threads when
 // threads > 1, joined by append_stream: the same stream as one call.
 EncodedStream encode_plan(const GridMesh& gm, const StripPlan& plan, const dp::StreamFormat& fmt,
-                          const std::vector<char>* skip, unsigned threads);
+                          const std::vector<char>* skip, unsigned threads,
+                          const std::vector<glm::dvec3>* face_normals = nullptr);
 // Appends stream b (same format: the same grid vertices) after a's payload: b's chunks move by
 // a's length in bits.
 void append_stream(EncodedStream& a, const EncodedStream& b);
