@@ -9,6 +9,9 @@
 #include <sstream>
 #include <thread>
 #include <unordered_map>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 #include <glm/geometric.hpp>
 
@@ -520,12 +523,35 @@ EncodedStream encode(const GridMesh& gm, int n_off) {
 namespace {
 // (Every product and difference here is exact for grid coordinates below 2^24, so the normal of a
 // triangle is the same whichever of its vertices comes first.)
-glm::dvec3 unit_face_normal(const int32_t* a, const int32_t* b, const int32_t* c) {
+glm::dvec3 face_cross(const int32_t* a, const int32_t* b, const int32_t* c) {
   const glm::dvec3 u(double(b[0]) - a[0], double(b[1]) - a[1], double(b[2]) - a[2]);
   const glm::dvec3 v(double(c[0]) - a[0], double(c[1]) - a[1], double(c[2]) - a[2]);
-  const glm::dvec3 n = glm::cross(u, v);
-  const double l = glm::length(n);
-  return l > 0.0 ? n / l : glm::dvec3(0.0);
+  return glm::cross(u, v);
+}
+glm::dvec3 unit_of(const glm::dvec3& n) {
+  const double l = std::sqrt((n.x * n.x + n.y * n.y) + n.z * n.z);  // glm::length
+  return l > 0.0 ? glm::dvec3(n.x / l, n.y / l, n.z / l) : glm::dvec3(0.0);
+}
+// unit_of for n vectors in place: the same operations (IEEE square root and division are exact
+// roundings), two at a time where SSE2 is there — the chunk cones' normals were the encoder's
+// largest single cost per moving frame.
+void units_of(glm::dvec3* v, std::size_t n) {
+  std::size_t i = 0;
+#if defined(__SSE2__)
+  const __m128d zero = _mm_setzero_pd();
+  for (; i + 2 <= n; i += 2) {
+    const __m128d x = _mm_set_pd(v[i + 1].x, v[i].x), y = _mm_set_pd(v[i + 1].y, v[i].y), z = _mm_set_pd(v[i + 1].z, v[i].z);
+    const __m128d l = _mm_sqrt_pd(_mm_add_pd(_mm_add_pd(_mm_mul_pd(x, x), _mm_mul_pd(y, y)), _mm_mul_pd(z, z)));
+    const __m128d keep = _mm_cmpgt_pd(l, zero);  // l = 0: the zero vector (0 / 0 masked away)
+    double ux[2], uy[2], uz[2];
+    _mm_storeu_pd(ux, _mm_and_pd(_mm_div_pd(x, l), keep));
+    _mm_storeu_pd(uy, _mm_and_pd(_mm_div_pd(y, l), keep));
+    _mm_storeu_pd(uz, _mm_and_pd(_mm_div_pd(z, l), keep));
+    v[i] = glm::dvec3(ux[0], uy[0], uz[0]);
+    v[i + 1] = glm::dvec3(ux[1], uy[1], uz[1]);
+  }
+#endif
+  for (; i < n; ++i) v[i] = unit_of(v[i]);
 }
 
 // The bounds of one chunk from its triangles in stream order (chunk_bounds decodes them,
@@ -534,7 +560,8 @@ struct BoundsAcc {
   ChunkBounds b;
   bool any = false;
   int32_t lo[3], hi[3];
-  std::vector<glm::dvec3> normals;
+  std::vector<glm::dvec3> normals;  // unit normals, or (raw) cross products made unit in finish
+  bool raw = false;
   glm::dvec3 sum{0.0};
   void reset() {
     b = ChunkBounds{};
@@ -544,6 +571,7 @@ struct BoundsAcc {
       hi[q] = INT32_MIN;
     }
     normals.clear();
+    raw = false;
     sum = glm::dvec3(0.0);
   }
   BoundsAcc() { reset(); }
@@ -554,19 +582,26 @@ struct BoundsAcc {
     }
     any = true;
   }
-  void normal(const glm::dvec3& n) {
-    if (glm::dot(n, n) > 0.0) {
-      normals.push_back(n);
-      sum += n;
-    }
+  void normal(const glm::dvec3& n) { normals.push_back(n); }  // a unit face normal (or zero)
+  void cross(const int32_t* t0, const int32_t* t1, const int32_t* t2) {  // the same, made in finish
+    normals.push_back(face_cross(t0, t1, t2));
+    raw = true;
   }
   void add(const int32_t* t0, const int32_t* t1, const int32_t* t2) {
     box(t0);
     box(t1);
     box(t2);
-    normal(unit_face_normal(t0, t1, t2));
+    cross(t0, t1, t2);
   }
   ChunkBounds finish(uint64_t bits) {
+    if (raw) units_of(normals.data(), normals.size());
+    std::size_t kept = 0;  // the non-zero normals, summed in triangle order
+    for (const glm::dvec3& n : normals)
+      if (glm::dot(n, n) > 0.0) {
+        normals[kept++] = n;
+        sum += n;
+      }
+    normals.resize(kept);
     if (any)
       for (int q = 0; q < 3; ++q) {
         b.lo[q] = lo[q];
@@ -678,8 +713,8 @@ EncodedStream encode(const GridMesh& gm, const EncodeOptions& opt) {
   // (the unit face normals serve the patches and then the chunks' normal cones)
   std::vector<glm::dvec3> nf(nt);
   parallel_for(nt, 0, [&](std::size_t lo, std::size_t hi) {
-    for (std::size_t t = lo; t < hi; ++t)
-      nf[t] = unit_face_normal(gm.v[T[t][0]].data(), gm.v[T[t][1]].data(), gm.v[T[t][2]].data());
+    for (std::size_t t = lo; t < hi; ++t) nf[t] = face_cross(gm.v[T[t][0]].data(), gm.v[T[t][1]].data(), gm.v[T[t][2]].data());
+    units_of(nf.data() + lo, hi - lo);
   });
   const std::vector<std::vector<uint32_t>> patches =
       grow_patches(gm, nbr, opt.chunk_triangles, opt.cone_deg, opt.chunk_min_triangles, nf);
@@ -862,7 +897,8 @@ EncodedStream encode_planned(const GridMesh& gm, const StripPlan& plan, const dp
           acc.box(P(x0));
           acc.box(P(x1));
           acc.box(P(x2));
-          acc.normal(face_normals ? (*face_normals)[plan.tri[k]] : unit_face_normal(P(x0), P(x1), P(x2)));
+          if (face_normals) acc.normal((*face_normals)[plan.tri[k]]);
+          else acc.cross(P(x0), P(x1), P(x2));
         }
         boxed = in_strip;
         i += 3;
@@ -886,7 +922,8 @@ EncodedStream encode_planned(const GridMesh& gm, const StripPlan& plan, const dp
             acc.box(P(y1));
           }
           acc.box(P(n));
-          acc.normal(face_normals ? (*face_normals)[plan.tri[k]] : unit_face_normal(P(y0), P(y1), P(n)));
+          if (face_normals) acc.normal((*face_normals)[plan.tri[k]]);
+          else acc.cross(P(y0), P(y1), P(n));
         }
         boxed = !skipped;
         x0 = y0;

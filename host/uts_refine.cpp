@@ -177,6 +177,20 @@ inline void child_on_edge(uint8_t mk, int k, int h, uint32_t& off, uint32_t& slo
       return;
   }
 }
+// child_on_edge for every mark (5 bits) and edge half (2 k + h), as off << 2 | slot: one load in
+// the split's inner loop.
+struct ChildEdgeTable {
+  uint8_t v[32][6] = {};
+  ChildEdgeTable() {
+    for (int mk = 0; mk < 32; ++mk)
+      for (int k = 0; k < 3; ++k)
+        for (int h = 0; h < 2; ++h) {
+          uint32_t off = 0, slot = 0;
+          if ((mk >> 3) < 3) child_on_edge(uint8_t(mk), k, h, off, slot);
+          v[mk][2 * k + h] = uint8_t(off << 2 | slot);
+        }
+  }
+};
 
 // Whether the adjacency can be carried through the refinement and equal triangle_neighbours of
 // the result: no input triangle repeats a vertex, and no two have the same three vertices (two
@@ -267,9 +281,12 @@ void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles, con
           if (T[u][ku] == T[t][(k + 1) % 3] && T[u][(ku + 1) % 3] == T[t][k]) L[3 * t + std::size_t(k)] = u << 2 | ku;
       }
   }
-  auto level_of = [&](uint32_t node) {
-    return std::size_t(std::upper_bound(level_base.begin(), level_base.end(), node) - level_base.begin()) - 1;
+  auto level_of = [&](uint32_t node) {  // (most references name one of the last levels)
+    std::size_t q = level_base.size() - 1;
+    while (node < level_base[q]) --q;
+    return q;
   };
+  static const ChildEdgeTable child_edge;
 
   while (true) {
     const std::vector<std::array<uint32_t, 3>>& tri = levels.back();
@@ -478,15 +495,13 @@ void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles, con
         const bool split = (mk >> k) & 1;
         const uint32_t R = level_nbr[p][3 * i + std::size_t(k)];
         for (int h = 0; h <= int(split); ++h) {
-          uint32_t off, slot;
-          child_on_edge(mk, k, h, off, slot);
+          const uint32_t os = child_edge.v[mk][2 * k + h], off = os >> 2, slot = os & 3;
           uint32_t& e = cn[3 * off + slot];
           if (R == kNoRef) continue;  // (e is kNoRef already)
           const uint32_t u = R >> 2, ku = R & 3;
           if (u >= base_p && u < base_n && (marks[u - base_p] & 7)) {  // split too: its child
-            uint32_t uoff, uslot;
-            child_on_edge(marks[u - base_p], int(ku), split ? 1 - h : 0, uoff, uslot);
-            e = (base_n + child_begin[u - base_p] + uoff) << 2 | uslot;
+            const uint32_t us = child_edge.v[marks[u - base_p]][2 * ku + (split ? 1 - h : 0)];
+            e = (base_n + child_begin[u - base_p] + (us >> 2)) << 2 | (us & 3);
           } else {  // final (its edge is short, so ours is whole)
             e = R;
             const std::size_t q = u >= base_p ? p : level_of(u);
@@ -543,26 +558,26 @@ void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles, con
   std::vector<std::array<uint32_t, 3>> out;
   out.reserve(settled + levels.back().size());
   std::vector<std::size_t> cursor(levels.size(), 0);
-  std::vector<std::vector<uint32_t>> out_index;  // per node: its place in out (final ones)
-  if (track)
-    for (const auto& L : levels) out_index.emplace_back(L.size(), kNoRef);
+  std::vector<uint32_t> out_index;  // per node: its place in out (final ones)
+  if (track) out_index.assign(std::size_t(level_base.back()) + levels.back().size(), kNoRef);
   struct Walk {
     const std::vector<std::vector<std::array<uint32_t, 3>>>& levels;
     const std::vector<std::vector<uint8_t>>& marks;
     std::vector<std::size_t>& cursor;
     std::vector<std::array<uint32_t, 3>>& out;
-    std::vector<std::vector<uint32_t>>& out_index;
+    const std::vector<uint32_t>& level_base;
+    std::vector<uint32_t>& out_index;
     void emit(std::size_t p, std::size_t i) {
       const uint8_t mk = marks[p][i];
       if (!mk) {
-        if (!out_index.empty()) out_index[p][i] = uint32_t(out.size());
+        if (!out_index.empty()) out_index[level_base[p] + i] = uint32_t(out.size());
         out.push_back(levels[p][i]);
         return;
       }
       const int n = 1 + (mk & 1) + ((mk >> 1) & 1) + ((mk >> 2) & 1);
       for (int c = 0; c < n; ++c) emit(p + 1, cursor[p + 1]++);
     }
-  } walk{levels, level_marks, cursor, out, out_index};
+  } walk{levels, level_marks, cursor, out, level_base, out_index};
   for (std::size_t i = 0; i < levels[0].size(); ++i) walk.emit(0, i);
   levels.clear();
   level_marks.clear();
@@ -571,16 +586,15 @@ void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles, con
     uint32_t* N = neighbours->data();
     for (std::size_t q = 0; q < level_nbr.size(); ++q) {
       const std::vector<uint32_t>& L = level_nbr[q];
-      const std::vector<uint32_t>& idx = out_index[q];
-      parallel_for(idx.size(), 0, [&](std::size_t lo, std::size_t hi) {
+      const uint32_t* idx = out_index.data() + level_base[q];
+      parallel_for(L.size() / 3, 0, [&](std::size_t lo, std::size_t hi) {
         for (std::size_t i = lo; i < hi; ++i) {
           const uint32_t o = idx[i];
           if (o == kNoRef) continue;
           for (std::size_t k = 0; k < 3; ++k) {
             const uint32_t R = L[3 * i + k];
             if (R == kNoRef) continue;
-            const std::size_t qq = level_of(R >> 2);
-            N[3 * std::size_t(o) + k] = out_index[qq][(R >> 2) - level_base[qq]];
+            N[3 * std::size_t(o) + k] = out_index[R >> 2];
           }
         }
       });
