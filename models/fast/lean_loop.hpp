@@ -215,6 +215,11 @@ inline void process_encoded_lean(const dp::FrameRegs& g, const dp::StreamFormat&
   LeanStrip& s = scratch.lean;
   scratch.split.hist.clear();  // br is at a chunk's start: attached starts name only this chunk's triangles
   const bool k0 = g.k_max <= 0;
+  // Where most triangles act (N_sub 16: nearly all split) the filter is pure cost: after a strip
+  // in which more than half acted, the next DENSE_RUN strips take dp::process_encoded's records
+  // and loop unfiltered, then the filter is tried again.
+  constexpr int DENSE_RUN = 15;
+  int dense = 0;
   for (uint64_t st = 0; st < strips; ++st) {
     const uint32_t steps = dp::decode_strip(f, br, b, scratch.split.hist);
     const uint32_t nv = 3 + steps, nt = 1 + steps;
@@ -222,8 +227,17 @@ inline void process_encoded_lean(const dp::FrameRegs& g, const dp::StreamFormat&
     n.triangles_in += nt;
     n.vertices_stage1 += nv;
     const uint16_t* tri = b.tri.data();
+    if (dense > 0) {
+      --dense;
+      dp::TripleVertex* v = b.v.data();
+      dp::load_strip_vertices(g, b.x.data(), b.y.data(), b.z.data(), nv, v, simd);
+      for (uint32_t i = 0; i < nt; ++i, tri += 3) dp::process_tri(g, v[tri[0]], v[tri[1]], v[tri[2]], scratch.split, n, sink, simd);
+      continue;
+    }
+    uint32_t acted = 0;
     dp::TripleVertex ta, tb, tc;
     const auto act = [&](uint32_t i) {
+      ++acted;
       const uint16_t* o = tri + 3 * std::size_t(i);
       lean_vertex(g, b, s, o[0], ta);
       lean_vertex(g, b, s, o[1], tb);
@@ -247,6 +261,7 @@ inline void process_encoded_lean(const dp::FrameRegs& g, const dp::StreamFormat&
         for (uint32_t bits = lean_filter_x8(s, o, m, g.l_near, k0); bits; bits &= bits - 1)
           act(i + uint32_t(__builtin_ctz(bits)));
       }
+      if (2 * acted > nt) dense = DENSE_RUN;
       continue;
     }
 #endif
@@ -255,6 +270,7 @@ inline void process_encoded_lean(const dp::FrameRegs& g, const dp::StreamFormat&
       const uint16_t* o = tri + 3 * std::size_t(i);
       if (lean_acts(s, o[0], o[1], o[2], g.l_near, k0)) act(i);
     }
+    if (2 * acted > nt) dense = DENSE_RUN;
   }
 }
 
