@@ -57,10 +57,13 @@ uint64_t key(uint32_t a, uint32_t b) { return a < b ? (uint64_t(a) << 32) | b : 
 // relaxation equalises areas, which leaves the longest edges about 1.3 times the mean; the grid's
 // n is set by the longest). Vertices on constrained edges and between levels stay; the final
 // closest-point query puts the others back on the input.
-template <class ECM, class LevelMap>
-void equalise_edges(SM& sm, const ECM& ecm, const LevelMap& level, int iterations) {
+template <class ECM, class LevelMap, class KeepMap>
+void equalise_edges(SM& sm, const ECM& ecm, const LevelMap& level, const KeepMap& keep, int iterations) {
   const std::size_t nv = sm.number_of_vertices();
   std::vector<char> fixed(nv, 0);
+  for (SM::Face_index f : sm.faces())
+    if (keep[f])
+      for (SM::Vertex_index v : sm.vertices_around_face(sm.halfedge(f))) fixed[v.idx()] = 1;
   std::vector<std::pair<uint32_t, uint32_t>> edges;
   std::vector<int> edge_level;
   int levels = 1;
@@ -181,23 +184,31 @@ bool remesh_isotropic(const Mesh& in, const RemeshOptions& opt, CoarseMesh& out,
   try {
     auto ecm = sm.add_property_map<SM::Edge_index, bool>("e:crease", false).first;
     PMP::detect_sharp_edges(sm, opt.crease_deg, ecm);
+    auto keep = sm.add_property_map<SM::Face_index, bool>("f:keep", false).first;
+    std::vector<SM::Face_index> patch;
+    for (SM::Face_index f : sm.faces()) {
+      keep[f] = f.idx() < opt.keep_faces.size() && opt.keep_faces[f.idx()];
+      if (!keep[f]) patch.push_back(f);
+    }
+    auto kept = [&](SM::Halfedge_index h) { return !sm.is_border(h) && keep[sm.face(h)]; };
     std::vector<SM::Edge_index> constrained;
     for (SM::Edge_index e : sm.edges()) {
       if (sm.is_border(e)) ecm[e] = true;
-      if (ecm[e]) constrained.push_back(e);
+      // the kept faces' own edges stay as they are
+      if (ecm[e] && !(kept(sm.halfedge(e)) && kept(sm.opposite(sm.halfedge(e))))) constrained.push_back(e);
     }
     // Long constrained edges first (CGAL's own advice), then the remeshing proper.
     PMP::split_long_edges(constrained, opt.target * 4.0 / 3.0, sm, CGAL::parameters::edge_is_constrained_map(ecm));
     // Constrained polylines are split but never collapsed: the coarse mesh keeps every vertex of
     // the input's creases and boundaries, as the edge refinement does (collapsing along them cut
     // the corners of the bunny's jagged hole rims, 2.4 L_max from the refined surface).
-    PMP::isotropic_remeshing(sm.faces(), opt.target, sm,
+    PMP::isotropic_remeshing(patch, opt.target, sm,
                              CGAL::parameters::number_of_iterations(opt.iterations)
                                  .edge_is_constrained_map(ecm)
                                  .collapse_constraints(false));
     sm.collect_garbage();
     auto level = sm.add_property_map<SM::Face_index, int>("f:level", 0).first;
-    equalise_edges(sm, ecm, level, opt.relax_iterations);
+    equalise_edges(sm, ecm, level, keep, opt.relax_iterations);
     Tree tree(ref.faces().begin(), ref.faces().end(), ref);
     tree.accelerate_distance_queries();
     out = CoarseMesh{};
@@ -227,7 +238,11 @@ bool remesh_isotropic(const Mesh& in, const RemeshOptions& opt, CoarseMesh& out,
       out.mesh.triangles.clear();
       out.mesh.triangles.reserve(sm.number_of_faces());
       out.face_level.clear();
+      out.kept_faces = 0;
+      out.face_kept.clear();
       for (SM::Face_index f : sm.faces()) {
+        out.kept_faces += keep[f];
+        out.face_kept.push_back(keep[f]);
         auto h = sm.halfedge(f);
         out.mesh.triangles.push_back({uint32_t(sm.source(h).idx()), uint32_t(sm.target(h).idx()),
                                       uint32_t(sm.target(sm.next(h)).idx())});
@@ -260,7 +275,7 @@ bool remesh_isotropic(const Mesh& in, const RemeshOptions& opt, CoarseMesh& out,
         any = true;
         std::vector<SM::Face_index> faces;
         for (SM::Face_index f : sm.faces())
-          if (level[f] == l) faces.push_back(f);
+          if (level[f] == l && !keep[f]) faces.push_back(f);
         PMP::isotropic_remeshing(faces, opt.target / double(1 << l), sm,
                                  CGAL::parameters::number_of_iterations(opt.iterations)
                                      .edge_is_constrained_map(ecm)
@@ -270,7 +285,7 @@ bool remesh_isotropic(const Mesh& in, const RemeshOptions& opt, CoarseMesh& out,
         sm.collect_garbage();
       }
       if (!any) break;
-      equalise_edges(sm, ecm, level, opt.relax_iterations);
+      equalise_edges(sm, ecm, level, keep, opt.relax_iterations);
       extract();
     }
   } catch (const std::exception& e) {

@@ -30,6 +30,9 @@ struct CoarseMesh {
   std::vector<std::array<double, 3>> foot_bary;
   // Per coarse face: its refinement level; the face was remeshed at target / 2^level.
   std::vector<uint8_t> face_level;
+  // Per coarse face: 1 when it is an input triangle kept (RemeshOptions::keep_faces), and how many.
+  std::vector<char> face_kept;
+  std::size_t kept_faces = 0;
 };
 
 struct RemeshOptions {
@@ -43,6 +46,10 @@ struct RemeshOptions {
   // target / 2^level (projected onto the input), at most max_levels times.
   int max_levels = 0;
   std::function<std::vector<char>(const CoarseMesh&)> refine_where;
+  // Per input triangle, 1: not remeshed, kept as it is in the coarse mesh (the thin features the
+  // coarse remeshing would collapse, host/uts_grid.cpp); the border to the remeshed part is kept
+  // as CGAL keeps a patch's border. Empty: every face is remeshed.
+  std::vector<char> keep_faces;
 };
 
 // CGAL::Polygon_mesh_processing::isotropic_remeshing with feature edges and boundaries kept as

@@ -321,14 +321,83 @@ EdgeSegments edge_segments(const CoarseMesh& c, const InputSurface& input, doubl
   return s;
 }
 
-}  // namespace
-
-Mesh grid_split(const CoarseMesh& c, int n, unsigned threads) {
-  if (n < 1 || n > 1024) throw Error("grid_split: n must lie in 1..1024 (got " + std::to_string(n) + ")");
-  return grid_split_edges(c, [n](uint32_t, uint32_t) { return n; }, threads);
+// Squared distance from p to triangle (a, b, c) (Ericson, Real-Time Collision Detection, 5.1.5).
+double dist2_point_triangle(const glm::dvec3& p, const glm::dvec3& a, const glm::dvec3& b, const glm::dvec3& c) {
+  auto d2 = [&p](const glm::dvec3& q) { return glm::dot(p - q, p - q); };
+  const glm::dvec3 ab = b - a, ac = c - a, ap = p - a;
+  const double d1 = glm::dot(ab, ap), d2_ = glm::dot(ac, ap);
+  if (d1 <= 0 && d2_ <= 0) return d2(a);
+  const glm::dvec3 bp = p - b;
+  const double d3 = glm::dot(ab, bp), d4 = glm::dot(ac, bp);
+  if (d3 >= 0 && d4 <= d3) return d2(b);
+  const double vc = d1 * d4 - d3 * d2_;
+  if (vc <= 0 && d1 >= 0 && d3 <= 0) return d2(a + d1 / (d1 - d3) * ab);
+  const glm::dvec3 cp = p - c;
+  const double d5 = glm::dot(ab, cp), d6 = glm::dot(ac, cp);
+  if (d6 >= 0 && d5 <= d6) return d2(c);
+  const double vb = d5 * d2_ - d1 * d6;
+  if (vb <= 0 && d2_ >= 0 && d6 <= 0) return d2(a + d2_ / (d2_ - d6) * ac);
+  const double va = d3 * d6 - d5 * d4;
+  if (va <= 0 && d4 - d3 >= 0 && d5 - d6 >= 0) return d2(b + (d4 - d3) / ((d4 - d3) + (d5 - d6)) * (c - b));
+  const double den = va + vb + vc;
+  if (!(den > 0)) return std::min(d2(a), std::min(d2(b), d2(c)));  // degenerate: its corners
+  return d2(a + ab * (vb / den) + ac * (vc / den));
 }
 
-Mesh grid_split_edges(const CoarseMesh& c, const std::function<int(uint32_t, uint32_t)>& edge_n, unsigned threads) {
+}  // namespace
+
+std::vector<uint32_t> far_input_vertices(const Mesh& input, const CoarseMesh& c, const Mesh& g,
+                                         const std::vector<std::size_t>& face_triangles, double tol, unsigned threads) {
+  const Mesh& cm = c.mesh;
+  if (face_triangles.size() != cm.triangles.size() + 1) throw Error("far_input_vertices: one grid range per coarse face needed");
+  // The coarse faces around each coarse vertex.
+  std::vector<uint32_t> start(cm.positions.size() + 1, 0), around(3 * cm.triangles.size());
+  for (const auto& t : cm.triangles)
+    for (uint32_t v : t) ++start[v + 1];
+  for (std::size_t v = 0; v < cm.positions.size(); ++v) start[v + 1] += start[v];
+  {
+    std::vector<uint32_t> at(start.begin(), start.end() - 1);
+    for (std::size_t f = 0; f < cm.triangles.size(); ++f)
+      for (uint32_t v : cm.triangles[f]) around[at[v]++] = uint32_t(f);
+  }
+  std::vector<char> used(input.positions.size(), 0);
+  for (const auto& t : input.triangles)
+    for (uint32_t v : t) used[v] = 1;
+  const ClosestPoints coarse(cm);
+  const double tol2 = tol * tol;
+  auto near_face = [&](const glm::dvec3& p, std::size_t f) {
+    for (std::size_t t = face_triangles[f]; t < face_triangles[f + 1]; ++t) {
+      const auto& T = g.triangles[t];
+      if (dist2_point_triangle(p, g.positions[T[0]], g.positions[T[1]], g.positions[T[2]]) <= tol2) return true;
+    }
+    return false;
+  };
+  std::vector<char> far(input.positions.size(), 0);
+  parallel_for(input.positions.size(), threads, [&](std::size_t b, std::size_t e) {
+    for (std::size_t v = b; v < e; ++v) {
+      if (!used[v]) continue;
+      const glm::dvec3& p = input.positions[v];
+      const uint32_t f = coarse.closest(p).first;
+      if (near_face(p, f)) continue;
+      bool near = false;
+      for (uint32_t cv : cm.triangles[f])
+        for (uint32_t k = start[cv]; k < start[cv + 1] && !near; ++k) near = around[k] != f && near_face(p, around[k]);
+      far[v] = !near;
+    }
+  });
+  std::vector<uint32_t> out;
+  for (std::size_t v = 0; v < far.size(); ++v)
+    if (far[v]) out.push_back(uint32_t(v));
+  return out;
+}
+
+Mesh grid_split(const CoarseMesh& c, int n, unsigned threads, std::vector<std::size_t>* face_triangles) {
+  if (n < 1 || n > 1024) throw Error("grid_split: n must lie in 1..1024 (got " + std::to_string(n) + ")");
+  return grid_split_edges(c, [n](uint32_t, uint32_t) { return n; }, threads, face_triangles);
+}
+
+Mesh grid_split_edges(const CoarseMesh& c, const std::function<int(uint32_t, uint32_t)>& edge_n, unsigned threads,
+                      std::vector<std::size_t>* face_triangles) {
   const Mesh& cm = c.mesh;
   const std::size_t V = cm.positions.size(), F = cm.triangles.size();
   // Edges: one id per undirected edge, in key order.
@@ -427,6 +496,7 @@ Mesh grid_split_edges(const CoarseMesh& c, const std::function<int(uint32_t, uin
     }
   });
   for (std::size_t f = 0; f < F; ++f) tri_off[f + 1] += tri_off[f];
+  if (face_triangles) *face_triangles = tri_off;
   if (tri_off[F] >= UINT32_MAX) throw Error("grid_split: the grid needs more than 32-bit indices");
   out.triangles.resize(tri_off[F]);
   parallel_for(F, threads, [&](std::size_t fb, std::size_t fe) {
@@ -450,7 +520,6 @@ void build_uts(Mesh& m, double l_max, const UtsBuildOptions& opt, UtsBuildReport
   if (!(l_max > 0.0) || !std::isfinite(l_max))
     throw Error("build_uts: L_max must be positive and finite (got " + std::to_string(l_max) + ")");
   if (opt.near_equilateral && !m.triangles.empty()) {
-    const auto t0 = std::chrono::steady_clock::now();
     int n = opt.grid_n;
     if (n <= 0) n = std::max(1, int(std::floor(median_edge(m) / (opt.alpha * l_max))));
     // CGAL's time and memory grow with the coarse mesh: keep it within max(4 x input, 200k)
@@ -494,42 +563,146 @@ void build_uts(Mesh& m, double l_max, const UtsBuildOptions& opt, UtsBuildReport
       return flag;
     };
     std::string why;
-    if (opt.on_stage) opt.on_stage("remesh");
-    const bool ok = remesh_isotropic(m, ro, cm, why);
-    if (ok)
+    EdgeSegments seg;
+    // The coarse mesh (the input triangles flagged in ro.keep_faces kept as they are), its
+    // vertices lifted onto the input's smooth surface, and its segments per edge.
+    auto coarse = [&] {
+      const auto tc = std::chrono::steady_clock::now();
+      if (opt.on_stage) opt.on_stage("remesh");
+      cm = CoarseMesh{};
+      if (!remesh_isotropic(input, ro, cm, why)) return false;
       for (uint8_t l : cm.face_level) {
         rep.refined_coarse_triangles += l > 0;
         rep.levels = std::max(rep.levels, int(l));
       }
-    if (ok && !surface) surface.reset(new InputSurface(input, crease_vertices(input, opt.refine.crease_deg), opt.refine.normal_based));
-    if (ok && opt.refine.normal_based) lift_to_input_pn(cm, *surface);
-    rep.remesh_seconds = seconds_since(t0);
-    if (ok && !opt.refine.normal_based) std::fill(cm.normals.begin(), cm.normals.end(), glm::dvec3(0.0));
-    EdgeSegments seg;
-    if (ok && opt.grid_n <= 0) {
+      if (!surface) surface.reset(new InputSurface(input, crease_vertices(input, opt.refine.crease_deg), opt.refine.normal_based));
+      if (opt.refine.normal_based) lift_to_input_pn(cm, *surface);
+      if (!opt.refine.normal_based) std::fill(cm.normals.begin(), cm.normals.end(), glm::dvec3(0.0));
+      rep.remesh_seconds += seconds_since(tc);
+      // (also for the uniform grid: the kept input triangles take their own n per edge there)
       seg = edge_segments(cm, *surface, l_max, opt);
-      rep.grid_n = seg.max_n;
-      rep.grid_n_mean = seg.mean_n;
-    }
-    const double grid_estimate = opt.grid_n > 0 ? double(cm.mesh.triangles.size()) * n * n : seg.triangles;
-    if (ok && grid_estimate <= double(opt.max_triangles)) {
-      rep.coarse_triangles = cm.mesh.triangles.size();
-      const auto t1 = std::chrono::steady_clock::now();
-      if (opt.on_stage) opt.on_stage("grid");
-      if (opt.grid_n > 0) {
-        m = grid_split(cm, n, opt.threads);
-      } else {
-        m = grid_split_edges(cm, [&seg](uint32_t a, uint32_t b) {
-          return seg.n[std::size_t(std::lower_bound(seg.edges.begin(), seg.edges.end(), key(a, b)) - seg.edges.begin())];
-        }, opt.threads);
+      if (opt.grid_n <= 0) {
+        rep.grid_n = seg.max_n;
+        rep.grid_n_mean = seg.mean_n;
       }
+      return true;
+    };
+    auto seg_n = [&seg](uint32_t a, uint32_t b) {
+      return seg.n[std::size_t(std::lower_bound(seg.edges.begin(), seg.edges.end(), key(a, b)) - seg.edges.begin())];
+    };
+    // The uniform grid: n on every edge but those of kept input triangles (their own n_e; a kept
+    // triangle is far smaller than a coarse one), and its grid's size before any splitting.
+    std::vector<uint64_t> kept_edges;
+    auto uniform_setup = [&] {
+      kept_edges.clear();
+      double count = 0;
+      for (std::size_t f = 0; f < cm.mesh.triangles.size(); ++f) {
+        const auto& t = cm.mesh.triangles[f];
+        if (f < cm.face_kept.size() && cm.face_kept[f]) {
+          int nf = 0;
+          for (int k = 0; k < 3; ++k) {
+            kept_edges.push_back(key(t[k], t[(k + 1) % 3]));
+            nf = std::max(nf, seg_n(t[k], t[(k + 1) % 3]));
+          }
+          count += double(nf) * nf;
+        } else {
+          count += double(n) * n;
+        }
+      }
+      std::sort(kept_edges.begin(), kept_edges.end());
+      return count;
+    };
+    auto uniform_n = [&](uint32_t a, uint32_t b) {
+      return std::binary_search(kept_edges.begin(), kept_edges.end(), key(a, b)) ? seg_n(a, b) : n;
+    };
+    // The grid, moved onto the input's smooth surface; `far` (when asked) the input vertices it
+    // misses; then eq. (1) for every edge (flips, then the local splitting). The grid stage's and
+    // the split stage's seconds are added to the report.
+    auto make_grid = [&](bool uniform, std::size_t& flipped, std::size_t& split, std::vector<uint32_t>* far) {
+      if (opt.on_stage) opt.on_stage("grid");
+      const auto t1 = std::chrono::steady_clock::now();
+      std::vector<std::size_t> face_tris;
+      Mesh g = uniform ? grid_split_edges(cm, uniform_n, opt.threads, &face_tris)
+                       : grid_split_edges(cm, seg_n, opt.threads, &face_tris);
       // The grid's points onto the input's smooth surface (the coarse vertices are there already).
       const std::size_t v0 = cm.mesh.positions.size();
-      parallel_for(m.positions.size() - v0, opt.threads, [&](std::size_t b, std::size_t e) {
-        for (std::size_t v = v0 + b; v < v0 + e; ++v) m.positions[v] = surface->onto(m.positions[v]);
+      parallel_for(g.positions.size() - v0, opt.threads, [&](std::size_t b, std::size_t e) {
+        for (std::size_t v = v0 + b; v < v0 + e; ++v) g.positions[v] = surface->onto(g.positions[v]);
       });
-      rep.grid_triangles = m.triangles.size();
-      rep.grid_seconds = seconds_since(t1);
+      if (far) *far = far_input_vertices(input, cm, g, face_tris, opt.far_tol * l_max, opt.threads);
+      rep.grid_seconds += seconds_since(t1);
+      const auto t2 = std::chrono::steady_clock::now();
+      if (opt.on_stage) opt.on_stage("split");
+      const std::size_t before = g.triangles.size();
+      flipped = flip_long_edges(g, l_max);
+      split_long_edges_locally(g, l_max, opt);
+      split = g.triangles.size() - before;
+      rep.split_seconds += seconds_since(t2);
+      return g;
+    };
+    // The per-edge grid, or the uniform one (--grid-n); per-edge n rounds every edge up to whole
+    // segments (ceil(length / L_max)), which costs most where n is small (the xyzrgb dragon,
+    // happy buddha: n_e mean about 4), so the uniform n of the coarse target is built too
+    // whenever its grid alone has fewer triangles than the per-edge result, and the smaller
+    // kept. False when the grid would exceed the triangle limit.
+    auto grids = [&](std::vector<uint32_t>* far) {
+      const double uniform_grid = uniform_setup();
+      if ((opt.grid_n > 0 ? uniform_grid : seg.triangles) > double(opt.max_triangles)) return false;
+      rep.coarse_triangles = cm.mesh.triangles.size();
+      rep.kept_input_triangles = cm.kept_faces;
+      m = make_grid(opt.grid_n > 0, rep.flipped_edges, rep.split_triangles, far);
+      rep.grid_triangles = m.triangles.size() - rep.split_triangles;
+      rep.grid_choice = opt.grid_n > 0 ? "uniform" : "per-edge";
+      if (opt.grid_n <= 0 && opt.choose_uniform && uniform_grid < double(m.triangles.size())) {
+        rep.uniform_n = n;
+        std::size_t fl = 0, sp = 0;
+        std::vector<uint32_t> far_u;
+        Mesh u = make_grid(true, fl, sp, far ? &far_u : nullptr);
+        rep.uniform_triangles = u.triangles.size();
+        // the smaller, unless it misses more of the input
+        if (u.triangles.size() < m.triangles.size() && (!far || far_u.size() <= far->size())) {
+          m = std::move(u);
+          if (far) *far = std::move(far_u);
+          rep.flipped_edges = fl, rep.split_triangles = sp;
+          rep.grid_triangles = m.triangles.size() - sp;
+          rep.grid_choice = "uniform";
+          rep.grid_n = n, rep.grid_n_mean = 0;
+        }
+      }
+      return true;
+    };
+    bool ok = coarse();
+    std::vector<uint32_t> far;
+    const bool check = opt.keep_rings > 0 && opt.far_tol > 0;
+    bool built = ok && grids(check ? &far : nullptr);
+    rep.far_input_vertices = rep.far_input_vertices_after = far.size();
+    if (built && !far.empty()) {
+      // Thin features the coarse remeshing lost: the input triangles at the far vertices, and
+      // keep_rings rings of triangles around them, stay unremeshed, and all is made again.
+      std::vector<char> mark(input.positions.size(), 0), keep(input.triangles.size(), 0);
+      for (uint32_t v : far) mark[v] = 1;
+      for (int r = 0; r < opt.keep_rings; ++r) {
+        for (std::size_t t = 0; t < input.triangles.size(); ++t)
+          for (uint32_t v : input.triangles[t]) keep[t] = keep[t] || mark[v];
+        for (std::size_t t = 0; t < input.triangles.size(); ++t)
+          if (keep[t])
+            for (uint32_t v : input.triangles[t]) mark[v] = 1;
+      }
+      ro.keep_faces = std::move(keep);
+      rep.refined_coarse_triangles = 0;
+      Mesh first = std::move(m);
+      const UtsBuildReport first_rep = rep;
+      ok = coarse();
+      std::vector<uint32_t> far2;
+      if (ok) built = grids(&far2);
+      rep.far_input_vertices_after = far2.size();
+      if (!ok || !built) {  // CGAL refused the patch: the first grid stays
+        m = std::move(first);
+        rep = first_rep;
+        ok = built = true;
+      }
+    }
+    if (built) {
       rep.method = "remesh+grid";
     } else {
       rep.fallback_reason = ok ? "the grid would exceed the triangle limit" : why;
@@ -537,17 +710,11 @@ void build_uts(Mesh& m, double l_max, const UtsBuildOptions& opt, UtsBuildReport
     }
   }
   const auto t2 = std::chrono::steady_clock::now();
-  if (rep.method == "remesh+grid") {
-    const std::size_t before = m.triangles.size();
-    if (opt.on_stage) opt.on_stage("split");
-    rep.flipped_edges = flip_long_edges(m, l_max);
-    split_long_edges_locally(m, l_max, opt);
-    rep.split_triangles = m.triangles.size() - before;
-  } else {
+  if (rep.method != "remesh+grid") {
     if (opt.on_stage) opt.on_stage("refine");
     refine_to_edge_length(m, l_max, opt.max_triangles, opt.refine, opt.trace, opt.neighbours);
+    rep.split_seconds = seconds_since(t2);
   }
-  rep.split_seconds = seconds_since(t2);
   if (report) *report = rep;
 }
 

@@ -17,6 +17,7 @@ namespace ptp::host {
 struct UtsBuildOptions {
   bool near_equilateral = false; // true: remesh + regular grids (opt-in: docs/stream.md says why)
   int grid_n = 0;                // segments per coarse edge, the same on all; 0: per edge, from its length
+  bool choose_uniform = true;    // per-edge n: also build the uniform n and keep the smaller (--grid-n 0)
   double edge_stretch = 1.0;     // per-edge n: n_e = ceil(edge_stretch * curve length / L_max)
   double alpha = 0.85;           // coarse target edge L_c = alpha * n * L_max
   int iterations = 3;            // of CGAL's remeshing
@@ -26,6 +27,11 @@ struct UtsBuildOptions {
   // that length, at most max_levels times (the input's dense parts: a teapot's rim and spout).
   double size_factor = 1.25;
   int max_levels = 0;  // opt-in (--grid-levels): no measured gain on the teapot, more triangles
+  // Thin features: input vertices farther than far_tol x L_max from the grid make their input
+  // triangles (and keep_rings rings around them) stay unremeshed, and the coarse mesh is made
+  // again with them (host/remesh.hpp keep_faces); 0 rings: not checked.
+  double far_tol = 0.25;
+  int keep_rings = 2;
   RefineOptions refine{true, 60.0};
   std::size_t max_triangles = 100000000;
   unsigned threads = 0;          // grid split workers; 0: one per core
@@ -41,6 +47,12 @@ struct UtsBuildReport {
   std::string fallback_reason;     // why "refine" when near_equilateral was asked for
   int grid_n = 0;                  // n of the uniform grid; per-edge n: the largest n_e
   double grid_n_mean = 0;          // per-edge n: the mean n_e (0 for the uniform grid)
+  std::size_t far_input_vertices = 0;        // input vertices > L_max / 4 from the first grid
+  std::size_t far_input_vertices_after = 0;  // the same after keeping their input triangles
+  std::size_t kept_input_triangles = 0;      // input triangles kept unremeshed around them
+  std::string grid_choice;         // "per-edge" or "uniform": which grid was kept
+  int uniform_n = 0;               // the uniform n also tried (0: not tried, its grid alone was larger)
+  std::size_t uniform_triangles = 0;  // what the uniform grid gave when tried
   double coarse_target = 0.0;      // L_c given to CGAL, world units
   std::size_t coarse_triangles = 0;
   std::size_t refined_coarse_triangles = 0;  // of them, remeshed finer than L_c (level > 0)
@@ -55,13 +67,24 @@ struct UtsBuildReport {
 // (flat across crease edges and at crease vertices, as refine_to_edge_length). Points on a coarse
 // edge depend on that edge alone, so the result is conforming. Triangles keep the coarse winding;
 // the grid of coarse triangle f is triangles [f n², (f+1) n²), row by row.
-Mesh grid_split(const CoarseMesh& c, int n, unsigned threads = 0);
+Mesh grid_split(const CoarseMesh& c, int n, unsigned threads = 0, std::vector<std::size_t>* face_triangles = nullptr);
 
 // The same with n_e segments per coarse edge (edge_n(a, b) for the edge of coarse vertices a < b):
 // a face's grid has n_f = the most of its three edges, and on an edge with fewer the boundary
 // points merge onto the edge's own (t / n_f onto the nearest of its n_e points; the collapsed
 // triangles are dropped). Still conforming: both faces of an edge use exactly its points.
-Mesh grid_split_edges(const CoarseMesh& c, const std::function<int(uint32_t, uint32_t)>& edge_n, unsigned threads = 0);
+// face_triangles, when given, gets F + 1 offsets: the grid of coarse face f is triangles
+// [face_triangles[f], face_triangles[f + 1]).
+Mesh grid_split_edges(const CoarseMesh& c, const std::function<int(uint32_t, uint32_t)>& edge_n, unsigned threads = 0,
+                      std::vector<std::size_t>* face_triangles = nullptr);
+
+// The vertices of `input` (those of its triangles) farther than tol from the grid `g` of the
+// coarse mesh c (face_triangles as grid_split_edges gives them, before any splitting): each is
+// measured against the grid triangles of the coarse face nearest to it and, if that is not
+// enough, of every coarse face around that face's corners. These are where the coarse remeshing
+// lost a thin feature (the teapot's rim bead): the grid there lies on the input's other side.
+std::vector<uint32_t> far_input_vertices(const Mesh& input, const CoarseMesh& c, const Mesh& g,
+                                         const std::vector<std::size_t>& face_triangles, double tol, unsigned threads = 0);
 
 // Eq. (1) for every edge, locally: the triangles with an edge longer than l_max, and only they, are
 // refined (refine_to_edge_length on them as a submesh, opt.refine); the others keep their order at

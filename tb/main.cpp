@@ -145,6 +145,9 @@ int main(int argc, char** argv) {
   prep->add_option("--grid-n", po.scene.build.grid_n, "grid method: N segments on every coarse edge (0: per edge, from its length)");
   prep->add_option("--grid-levels", po.scene.build.max_levels,
                    "grid method: coarse faces over dense input remeshed up to this many times finer")->capture_default_str();
+  prep->add_option("--grid-keep-rings", po.scene.build.keep_rings,
+                   "grid method: input vertices > L_max/4 from the grid keep their input triangles and this many rings (0: no check)")
+      ->capture_default_str();
   prep->add_option("--grid-alpha", po.scene.build.alpha, "coarse edge target L_c = alpha * n * L_max")->capture_default_str();
   prep->add_option("--remesh-iterations", po.scene.build.iterations, "iterations of the isotropic remeshing")
       ->capture_default_str();

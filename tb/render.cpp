@@ -738,7 +738,10 @@ nlohmann::json uts_summary(const host::PreparedScene& sc) {
   if (sc.from_file) {
     const host::UtsBuildReport& b = sc.build;
     u["build"] = {{"method", b.method},
-                  {"grid_n", b.grid_n}, {"grid_n_mean", b.grid_n_mean},
+                  {"grid_n", b.grid_n}, {"grid_n_mean", b.grid_n_mean}, {"grid_choice", b.grid_choice},
+                  {"uniform_n_tried", b.uniform_n}, {"uniform_triangles", b.uniform_triangles},
+                  {"far_input_vertices", b.far_input_vertices}, {"far_input_vertices_after", b.far_input_vertices_after},
+                  {"kept_input_triangles", b.kept_input_triangles},
                   {"coarse_edge_target", b.coarse_target},
                   {"coarse_triangles", b.coarse_triangles},
                   {"coarse_refined_triangles", b.refined_coarse_triangles},

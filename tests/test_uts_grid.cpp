@@ -35,6 +35,17 @@ bool closed_and_oriented(const host::Mesh& m) {
   return true;
 }
 
+// A unit sphere and, as a second component, a sphere of radius 0.06 with input edges of about
+// 0.015 at x = 1.2.
+host::Mesh two_spheres() {
+  host::Mesh m = icosphere(8);
+  const host::Mesh s = icosphere(8);
+  const uint32_t base = uint32_t(m.positions.size());
+  for (const auto& p : s.positions) m.positions.push_back(glm::dvec3(1.2, 0, 0) + 0.06 * p);
+  for (const auto& t : s.triangles) m.triangles.push_back({base + t[0], base + t[1], base + t[2]});
+  return m;
+}
+
 }  // namespace
 
 TEST_CASE("grid split of one flat triangle: n^2 congruent triangles, same winding", "[uts_grid]") {
@@ -221,14 +232,6 @@ TEST_CASE("build_uts: local levels remesh the faces over dense input finer, conf
   // A unit sphere and, as a second component, a sphere of radius 0.06 with input edges of about
   // 0.015: at L_max 0.02 and n = 8 the coarse length L_c = 0.136 is larger than the small sphere,
   // so its coarse faces are over input edges far shorter than their target and go finer.
-  auto two_spheres = [] {
-    host::Mesh m = icosphere(8);
-    const host::Mesh s = icosphere(8);
-    const uint32_t base = uint32_t(m.positions.size());
-    for (const auto& p : s.positions) m.positions.push_back(glm::dvec3(1.2, 0, 0) + 0.06 * p);
-    for (const auto& t : s.triangles) m.triangles.push_back({base + t[0], base + t[1], base + t[2]});
-    return m;
-  };
   const double l_max = 0.02;
   host::Mesh ref = two_spheres();
   host::build_uts(ref, l_max, host::UtsBuildOptions{}, nullptr);
@@ -238,6 +241,7 @@ TEST_CASE("build_uts: local levels remesh the faces over dense input finer, conf
     opt.near_equilateral = true;
     opt.grid_n = 8;  // L_c = 0.85 * 8 * L_max = 0.136
     opt.max_levels = levels;
+    opt.keep_rings = 0;  // the levels alone (the kept input triangles: the next test)
     host::build_uts(m, l_max, opt, &rep);
     CHECK(rep.method == "remesh+grid");
     CHECK(host::longest_edge(m) <= l_max);
@@ -258,4 +262,69 @@ TEST_CASE("build_uts: local levels remesh the faces over dense input finer, conf
   CHECK(lev_rep.levels <= 3);
   // Only the small sphere's neighbourhood went finer: far fewer than half of the coarse faces.
   CHECK(lev_rep.refined_coarse_triangles * 4 < lev_rep.coarse_triangles);
+}
+
+TEST_CASE("build_uts: input vertices the coarse mesh misses keep their triangles, and the small sphere comes back",
+          "[uts_grid]") {
+  // The small sphere of two_spheres() is smaller than the coarse length L_c = 0.136: the coarse
+  // remeshing collapses it and the grid there lies 3.4 L_max from the input (the levels test).
+  const double l_max = 0.02;
+  host::Mesh ref = two_spheres();
+  host::build_uts(ref, l_max, host::UtsBuildOptions{}, nullptr);
+  const host::Mesh input = two_spheres();
+  auto grid = [&](int rings, host::UtsBuildReport& rep) {
+    host::Mesh m = input;
+    host::UtsBuildOptions opt;
+    opt.near_equilateral = true;
+    opt.grid_n = 8;
+    opt.keep_rings = rings;
+    host::build_uts(m, l_max, opt, &rep);
+    CHECK(rep.method == "remesh+grid");
+    CHECK(host::longest_edge(m) <= l_max);
+    CHECK(closed_and_oriented(m));  // the border between kept and remeshed faces conforms
+    return std::make_pair(m, host::sampled_distance(m, ref, 4000));
+  };
+  host::UtsBuildReport off, on;
+  const auto [m_off, d_off] = grid(0, off);
+  const auto [m_on, d_on] = grid(2, on);
+  std::printf("small sphere: %zu far input vertices, %zu input triangles kept, %zu far after; distance to the "
+              "refinement %.3f L_max (%.3f without), %zu triangles (%zu without)\n",
+              on.far_input_vertices, on.kept_input_triangles, on.far_input_vertices_after, d_on.max() / l_max,
+              d_off.max() / l_max, m_on.triangles.size(), m_off.triangles.size());
+  CHECK(off.far_input_vertices == 0);  // not checked with 0 rings
+  CHECK(off.kept_input_triangles == 0);
+  CHECK(d_off.max() > l_max);  // the collapse this is about
+  // Every vertex of the small sphere is far from the collapsed grid; the big sphere's are not.
+  const std::size_t small_vertices = input.positions.size() / 2;
+  CHECK(on.far_input_vertices > small_vertices / 2);
+  CHECK(on.far_input_vertices <= small_vertices + small_vertices / 10);
+  CHECK(on.kept_input_triangles > input.triangles.size() / 4);  // most of the small sphere's triangles
+  CHECK(on.kept_input_triangles < input.triangles.size() / 2 + input.triangles.size() / 10);
+  CHECK(on.far_input_vertices_after == 0);
+  CHECK(d_on.max() < 0.25 * l_max);
+  // A kept input triangle (edges about 0.015 < L_max) is one triangle of the UTS, not an 8 x 8
+  // grid: the small sphere costs about its own triangle count, not 64 times that.
+  CHECK(m_on.triangles.size() < m_off.triangles.size() + 2 * on.kept_input_triangles);
+}
+
+TEST_CASE("far_input_vertices: the input vertices farther than tol from the grid, by exact distance", "[uts_grid]") {
+  host::CoarseMesh c;  // the unit square in z = 0, flat (no normals)
+  c.mesh.positions = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}};
+  c.mesh.triangles = {{0, 1, 2}, {2, 3, 0}};
+  c.normals.assign(4, glm::dvec3(0.0));
+  std::vector<std::size_t> ft;
+  const host::Mesh g = host::grid_split(c, 4, 1, &ft);
+  REQUIRE(ft == std::vector<std::size_t>{0, 16, 32});
+  host::Mesh in;  // on the square, 0.04 above it, 0.15 above it, beside it (0.3 out), unused
+  in.positions = {{0.2, 0.3, 0}, {0.9, 0.1, 0.04}, {0.5, 0.8, 0.15}, {1.3, 0.5, 0}, {0.5, 0.5, 9}};
+  in.triangles = {{0, 1, 2}, {0, 2, 3}};
+  CHECK(host::far_input_vertices(in, c, g, ft, 0.1) == std::vector<uint32_t>{2, 3});
+  CHECK(host::far_input_vertices(in, c, g, ft, 0.2) == std::vector<uint32_t>{3});
+  CHECK(host::far_input_vertices(in, c, g, ft, 0.31).empty());
+  // Only grid triangles count: with the second face's grid taken away, (0.2, 0.3) (in face 1)
+  // is 0.1/sqrt(2) from face 0's grid and (0.5, 0.8) farther.
+  host::Mesh half = g;
+  half.triangles.resize(16);
+  const std::vector<std::size_t> ft_half = {0, 16, 16};
+  CHECK(host::far_input_vertices(in, c, half, ft_half, 0.05) == std::vector<uint32_t>{0, 2, 3});
 }
