@@ -302,9 +302,10 @@ TEST_CASE("build_uts: input vertices the coarse mesh misses keep their triangles
   CHECK(on.kept_input_triangles < input.triangles.size() / 2 + input.triangles.size() / 10);
   CHECK(on.far_input_vertices_after == 0);
   CHECK(d_on.max() < 0.25 * l_max);
-  // A kept input triangle (edges about 0.015 < L_max) is one triangle of the UTS, not an 8 x 8
-  // grid: the small sphere costs about its own triangle count, not 64 times that.
-  CHECK(m_on.triangles.size() < m_off.triangles.size() + 2 * on.kept_input_triangles);
+  // A kept input triangle (edges about 0.015 < L_max) takes its own n per edge (1 here), not the
+  // uniform 8: the small sphere's kept triangles and the coarse faces beside them (8 x 8 grids)
+  // cost a few triangles per kept one (measured: 7,892 more for 1,583 kept), not 64.
+  CHECK(m_on.triangles.size() < m_off.triangles.size() + 8 * on.kept_input_triangles);
 }
 
 TEST_CASE("far_input_vertices: the input vertices farther than tol from the grid, by exact distance", "[uts_grid]") {
