@@ -144,7 +144,8 @@ void put_vcode(BitWriter& bw, const dp::StreamFormat& f, int k, const int64_t d[
   const int code = dp::code_word_bits(word);
   uint64_t v = (uint64_t(1) << (word < 4 ? word : 4)) - 1;
   if (k == dp::VCODE_REUSE) {
-    v |= uint64_t(h) << code | uint64_t(j) << (code + dp::HIST_BITS);
+    (void)j;  // always dp::REUSE_SLOT
+    v |= uint64_t(h) << code;
   } else {
     const int rw = f.res_w[k];
     for (int q = 0; q < 3; ++q) v |= twos(d[q], rw) << (code + q * rw);
@@ -170,8 +171,9 @@ struct Emit {
   uint32_t hist[dp::HIST_TRIS][3] = {};
   uint32_t hist_head = 0;
   uint64_t hist_count = 0;  // triangles of this chunk so far
-  // Where each vertex was last pushed: (serial + 1) << 2 | slot, 0 = never; serial counts every
-  // push of this writer, chunk_serial is the first of the current chunk.
+  // Where each vertex was last pushed as a triangle's third vertex (the one a reuse can name):
+  // serial << 2 | slot, 0 = never; serial counts every push of this writer, chunk_serial is the
+  // last before the current chunk.
   std::vector<uint32_t> seen = std::vector<uint32_t>(gm.v.size(), 0);
   uint32_t serial = 0, chunk_serial = 0;
   const int32_t* P(uint32_t v) const { return gm.v[v].data(); }
@@ -185,9 +187,9 @@ struct Emit {
     hist_head = (hist_head + 1) & uint32_t(dp::HIST_TRIS - 1);
     ++hist_count;
     ++serial;
-    seen[a] = serial << 2 | 0;
-    seen[b] = serial << 2 | 1;
-    seen[c] = serial << 2 | 2;
+    (void)a;
+    (void)b;
+    seen[c] = serial << 2 | dp::REUSE_SLOT;  // a reuse names a triangle's third vertex only
   }
   // The newest history triangle and slot holding vertex v, if it is in this chunk's history.
   bool reusable(uint32_t v, uint32_t& k, uint32_t& j) const {
@@ -407,9 +409,9 @@ dp::StreamFormat plan_format(const GridMesh& gm, const StripPlan& plan, int n_of
     std::fill(rhist, rhist + dp::N_RES_MAX + 2, 0);
     std::vector<uint32_t> seen(nv, 0);  // the serial of the last triangle pushed holding the vertex
     uint32_t serial = 0, chunk_serial = 0;
-    auto push = [&](uint32_t a, uint32_t b, uint32_t c) {
+    auto push = [&](uint32_t, uint32_t, uint32_t c) {
       ++serial;
-      seen[a] = seen[b] = seen[c] = serial;
+      seen[c] = serial;  // a reuse names the third vertex (dp::REUSE_SLOT) of a history triangle
     };
     auto ce = std::upper_bound(plan.chunk_end.begin(), plan.chunk_end.end(), cut[s]);
     uint32_t x0 = 0, x1 = 0, x2 = 0;
@@ -985,7 +987,7 @@ void for_each_triangle(const dp::StreamView& s, uint64_t c, Fn&& fn) {
     dp::StartFields sf;
     const uint32_t steps = dp::read_strip_start(br, s.fmt, hist, x, &sf);
     if (sf.mode == dp::START_ATTACHED &&
-        (sf.hist >= hist.count || (sf.vcode == dp::VCODE_REUSE && (sf.reuse_hist >= hist.count || sf.reuse_j > 2))))
+        (sf.hist >= hist.count || (sf.vcode == dp::VCODE_REUSE && sf.reuse_hist >= hist.count)))
       throw Error("a strip start names a triangle before its chunk (corrupt stream)");
     if (br.pos > s.bits) throw Error("stream ends inside a strip start");
     std::array<std::array<int32_t, 3>, 3> t;
@@ -1000,7 +1002,7 @@ void for_each_triangle(const dp::StreamView& s, uint64_t c, Fn&& fn) {
       const auto& b = t[dp::step_keep1(stp.swap)];
       const auto& c = t[dp::step_leaves(stp.swap)];
       std::array<int32_t, 3> n;
-      if (stp.c.k == dp::VCODE_REUSE && (stp.c.hist >= hist.count || stp.c.j > 2))
+      if (stp.c.k == dp::VCODE_REUSE && stp.c.hist >= hist.count)
         throw Error("a step reuses a vertex before its chunk (corrupt stream)");
       for (int q = 0; q < 3; ++q) n[q] = dp::code_vertex(stp.c, hist, a[q], b[q], c[q], q);
       t = {a, b, n};
@@ -1101,8 +1103,8 @@ void validate_stream(const dp::StreamView& s, uint64_t strips, uint64_t triangle
       if (sf.mode == dp::START_ATTACHED) {
         if (sf.edge > 2 || sf.rot > 2) throw Error("an attached strip start names an edge or rotation past 2 (corrupt stream)");
         if (sf.hist >= hist.count) throw Error("a strip start names a triangle before its chunk (corrupt stream)");
-        if (sf.vcode == dp::VCODE_REUSE && (sf.reuse_hist >= hist.count || sf.reuse_j > 2))
-          throw Error("a strip start reuses a vertex before its chunk or past a triangle's third (corrupt stream)");
+        if (sf.vcode == dp::VCODE_REUSE && sf.reuse_hist >= hist.count)
+          throw Error("a strip start reuses a vertex before its chunk (corrupt stream)");
       }
       if (br.pos + uint64_t(steps) * uint64_t(dp::step_bits_min(f)) > s.bits) throw Error("stream ends inside a strip");
       int64_t t[3][3];
@@ -1120,7 +1122,6 @@ void validate_stream(const dp::StreamView& s, uint64_t strips, uint64_t triangle
         const int a = dp::step_keep0(stp.swap), b = dp::step_keep1(stp.swap), c = dp::step_leaves(stp.swap);
         const bool reuse = stp.c.k == dp::VCODE_REUSE;
         if (reuse && stp.c.hist >= hist.count) throw Error("a step reuses a vertex before its chunk (corrupt stream)");
-        if (reuse && stp.c.j > 2) throw Error("a step reuses vertex 3 of a triangle (corrupt stream)");
         int64_t n[3];
         for (int q = 0; q < 3; ++q) {
           // dp::code_vertex, the parallelogram in 64 bits

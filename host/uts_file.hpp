@@ -8,9 +8,10 @@
 
 namespace ptp::host {
 
-constexpr uint32_t UTS_VERSION = 5;  // 2: chunk bounds and normal cones, closed flag; 3: parallelogram residual steps;
+constexpr uint32_t UTS_VERSION = 6;  // 2: chunk bounds and normal cones, closed flag; 3: parallelogram residual steps;
                                      // 4: short strip lengths and starts attached to a recent triangle;
-                                     // 5: the reuse's code word per stream, residual widths in any order
+                                     // 5: the reuse's code word per stream, residual widths in any order;
+                                     // 6: a reuse names a history triangle's third vertex (6 bits, no j)
 
 void write_uts(const PreparedScene& sc, const std::string& path);  // atomic
 // Reads and fully validates a .uts file (size, checksum, version, ranges, and a decode of the

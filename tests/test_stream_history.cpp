@@ -209,7 +209,7 @@ TEST_CASE("stream history: corrupt history fields are refused by name", "[stream
   }
   // A reuse step naming history triangle 63 in the first strip (which has pushed one triangle):
   // the step after the start triangle, swap bit, then the reuse's code word (the format's
-  // reuse_code: i ones and a zero, or 1111) and the index.
+  // reuse_code: i ones and a zero, or 1111) and the triangle's index (its third vertex).
   {
     host::EncodedStream es = good;
     dp::BitReader br{es.words.data(), 0};
@@ -221,10 +221,8 @@ TEST_CASE("stream history: corrupt history fields are refused by name", "[stream
     const int word = es.fmt.reuse_code, wb = dp::code_word_bits(word);
     set_bits(es, at, wb, (uint64_t(1) << (word < 4 ? word : 4)) - 1);
     set_bits(es, at + uint64_t(wb), dp::HIST_BITS, dp::HIST_TRIS - 1);
-    set_bits(es, at + uint64_t(wb) + dp::HIST_BITS, 2, 0);
     expect_invalid(es, "a reuse before the chunk");
-    set_bits(es, at + uint64_t(wb), dp::HIST_BITS, 0);
-    set_bits(es, at + uint64_t(wb) + dp::HIST_BITS, 2, 3);
-    expect_invalid(es, "a reuse of vertex 3");
+    set_bits(es, at + uint64_t(wb), dp::HIST_BITS, 1);  // the first strip has pushed one triangle: 0 only
+    expect_invalid(es, "a reuse of the second triangle back");
   }
 }

@@ -42,8 +42,8 @@ constexpr int N_V_MAX = 24;                              // = VERTEX_BITS
 constexpr int N_OFF_MIN = 2, N_OFF_MAX = 12;
 
 // A new vertex (of a step, or the third of an attached start) is coded as a residual in one of the
-// four classes or as a reuse of a vertex of the triangle history (HIST_BITS + 2 bits: which
-// triangle, which of its vertices). The code word i, read first to last: 0 -> 0, 10 -> 1,
+// four classes or as a reuse of a vertex of the triangle history (HIST_BITS bits: which
+// triangle; the vertex is its third, slot 2: the one its step or start brought last). The code word i, read first to last: 0 -> 0, 10 -> 1,
 // 110 -> 2, 1110 -> 3, 1111 -> 4; word f.reuse_code is the reuse, the others are classes 0..3 in
 // order (with reuse_code = 4: 0 -> class 0, ..., 1110 -> class 3, 1111 -> reuse). The encoder
 // picks reuse_code and the widths per stream, so the most frequent kind of step gets the shortest
@@ -52,7 +52,8 @@ constexpr int VCODE_REUSE = RES_CLASSES;
 constexpr int CODE_WORDS = RES_CLASSES + 1;
 constexpr int HIST_BITS = 6;  // the triangle history (TriHistory): its last HIST_TRIS triangles
 constexpr int HIST_TRIS = 1 << HIST_BITS;
-constexpr int REUSE_BITS = HIST_BITS + 2;
+constexpr int REUSE_BITS = HIST_BITS;
+constexpr uint32_t REUSE_SLOT = 2;  // the history triangle's vertex a reuse names
 // Bits of code word i (1, 2, 3, 4, 4); the word of class k (or of the reuse, k = VCODE_REUSE) and
 // the class a word stands for.
 constexpr int code_word_bits(int i) { return i < 3 ? i + 1 : 4; }
@@ -153,7 +154,7 @@ PTP_HOT int code_word(uint64_t v) {
 }
 
 // A vertex code as read (after a step's swap bit, or in an attached start): a residual in class
-// k, or (k == VCODE_REUSE) vertex j of the history's triangle `hist`.
+// k, or (k == VCODE_REUSE) vertex j = REUSE_SLOT of the history's triangle `hist`.
 struct VCode {
   int k;
   uint32_t hist, j;
@@ -166,8 +167,8 @@ PTP_HOT int read_vcode(uint64_t v, const StreamFormat& f, VCode& c) {
   c.k = k;
   const int code = code_word_bits(i);
   if (k == VCODE_REUSE) {
-    c.hist = uint32_t((v >> code) & ((1u << (REUSE_BITS - 2)) - 1));
-    c.j = uint32_t((v >> (code + REUSE_BITS - 2)) & 3u);
+    c.hist = uint32_t((v >> code) & ((1u << HIST_BITS) - 1));
+    c.j = REUSE_SLOT;
     c.d[0] = c.d[1] = c.d[2] = 0;
     return code + REUSE_BITS;
   }
@@ -200,7 +201,7 @@ PTP_HOT int step_leaves(uint32_t swap) { return swap ? 0 : 1; }
 // One component of the new vertex: a + b - c + d.
 PTP_HOT int32_t step_predict(int32_t a, int32_t b, int32_t c, int32_t d) { return a + b - c + d; }
 
-// | swap:1 | code word:1..4 | d.x d.y d.z: res_w[class] bits each, or hist:HIST_BITS j:2 (reuse) |
+// | swap:1 | code word:1..4 | d.x d.y d.z: res_w[class] bits each, or hist:HIST_BITS (reuse) |
 // The step's fields into c; returns its swap bit. (The form the hardware decoder calls: ICSC
 // takes no record inside a local record, issue 14 finding I3.)
 PTP_HOT uint32_t read_step_code(BitReader& br, const StreamFormat& f, VCode& c) {
