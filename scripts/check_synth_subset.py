@@ -3,7 +3,7 @@
 
 Usage:
   check_synth_subset.py [--icsc] [HW_DIR]  check HW_DIR (default: hw/ beside this script); exit 1 on a violation
-                                        (the ICSC rules I1-I8 and I10 included; --icsc is accepted and changes nothing)
+                                        (the ICSC rules I1-I8, I10 and I11 included; --icsc is accepted and changes nothing)
   check_synth_subset.py --self-test     plant each kind of violation in a copy of hw/ and check it is caught
 
 The rules and their source (Accellera SystemC Synthesizable Subset, version 1.4 draft, 2016) are
@@ -41,6 +41,10 @@ every Fig. 3 block translates, docs/hw.md; in the files ICSC has not been run on
                                   one it inlines: "SystemC-to-Verilog translation, ERROR", no message)
                                I8 no chained assignment `a = b = 0` (ICSC writes it in a reset section
                                   as `b <= 0; a <= b`: a gets the old b)
+                               I11 no const local computed by a call (directly or through const locals)
+                                  read in an expression of another call's argument (ICSC's internal
+                                  fatal error "Function call or constructor in another call
+                                  parameter"; a bare argument or a non-const local is fine)
 Notes (reported, not failures): __int128 in reached datapath code (a wide integer: sc_bigint in an HLS
 flow), __builtin_* calls (priority encoders).
 """
@@ -55,6 +59,9 @@ KEYWORDS = {
     "if", "for", "while", "switch", "return", "sizeof", "catch", "alignof", "decltype", "static_assert",
     "wait", "defined", "operator", "new", "delete", "case", "do", "else", "typeid", "noexcept",
 }
+# functional casts look like calls: int32_t(x) is no call to ICSC (rule I11)
+CAST_NAMES = {"int", "unsigned", "bool", "char", "long", "short", "size_t", "int8_t", "int16_t", "int32_t", "int64_t",
+              "uint8_t", "uint16_t", "uint32_t", "uint64_t", "static_cast", "sc_uint", "sc_int", "sc_biguint", "sc_bigint"}
 CONTAINERS = r"\bstd::(vector|map|multimap|unordered_map|unordered_set|set|multiset|list|deque|string|function|" \
              r"unique_ptr|shared_ptr|make_unique|make_shared|array|queue|stack)\b"
 FLOAT_RE = re.compile(r"\b(float|double)\b|\bsc_(u?fixed|u?fix)\b")
@@ -201,6 +208,39 @@ def split_top(s, sep):
     return parts
 
 
+def under_branch(body, pos):
+    """Whether pos is under an if/else or a for loop (braced or not) inside body; a while loop (a
+    thread's main loop) does not count."""
+    st = max(body.rfind(";", 0, pos), body.rfind("{", 0, pos), body.rfind("}", 0, pos)) + 1
+    if re.match(r"\s*(if|for|else)\b", body[st:pos]):
+        return True
+    depth = 0
+    for j in range(pos - 1, -1, -1):
+        ch = body[j]
+        if ch == "}":
+            depth += 1
+        elif ch == "{":
+            if depth > 0:
+                depth -= 1
+                continue
+            before = body[:j].rstrip()
+            if before.endswith("else"):
+                return True
+            if before.endswith(")"):
+                d, k = 0, len(before) - 1
+                while k >= 0:
+                    if before[k] == ")":
+                        d += 1
+                    elif before[k] == "(":
+                        d -= 1
+                        if d == 0:
+                            break
+                    k -= 1
+                if re.search(r"\b(if|for)\s*$", before[:k]):
+                    return True
+    return False
+
+
 def top_level(body):
     """A class body with every brace group inside it emptied ('{}'): the field declarations stay,
     the member functions' bodies (their locals) go."""
@@ -234,9 +274,9 @@ ICSC_PENDING = {"modules/decoder.hpp", "modules/top.hpp"}
 # Translated by ICSC, but the RTL not yet read by Yosys: I7 (an array field in a channel's record,
 # ReadbackBeat::word[]) is reported there, not failed, until the writer's RTL goes to hw/rtl/.
 I7_PENDING = {"modules/fb_writer.hpp"}
-# I8 in the stream decoder's datapath (reached only from the decoder module, itself ICSC_PENDING; its
-# bit format is being changed under issue 12): reported until the decoder translates.
-I8_PENDING = {"datapath/decoder.hpp"}
+# I8 reported, not failed, in these files (none since the stream decoder's datapath lost its chained
+# assignments, issue 14 I11).
+I8_PENDING = set()
 
 
 class Checker:
@@ -351,6 +391,41 @@ class Checker:
         for m in CHAINED_RE.finditer(body):
             self.icsc(s, b0 + m.start(1), "I8", "chained assignment '%s = %s = ..' %s (ICSC: `b <= 0; a <= b` in a "
                       "reset section)" % (m.group(1), m.group(2), where))
+        self.check_i11(s, b0, body, where)
+
+    def check_i11(self, s, b0, body, where):
+        # I11: a const local whose value comes from a call (directly, or through other const locals),
+        # read inside an expression of another call's argument. ICSC evaluates such a local from its
+        # initializer there (under a branch or loop) and stops with the internal fatal error "Function
+        # call or constructor in another call parameter". A bare argument (`f(a)`) or a non-const
+        # local is fine; so the checker flags the expression form wherever it is.
+        tainted = set()
+        for m in re.finditer(r"\bconst\s+(?:std::)?(int|unsigned|bool|size_t|u?int(?:8|16|32|64)_t)\s+(\w+)\s*=\s*([^;]*);",
+                             body):
+            init = m.group(3)
+            calls = [c for c in FUNC_DEF_RE.findall(init) if c not in KEYWORDS and c not in CAST_NAMES and c != "read"]
+            if calls or any(re.search(r"\b%s\b" % t, init) for t in tainted):
+                tainted.add(m.group(2))
+        if not tainted:
+            return
+        for m in FUNC_DEF_RE.finditer(body):
+            if m.group(1) in KEYWORDS or m.group(1) in CAST_NAMES or not under_branch(body, m.start()):
+                continue
+            args = body[m.end():match_brace(body, m.end() - 1, "(", ")") - 1]
+            for a in split_top(args, ","):
+                a = a.strip()
+                if re.fullmatch(r"[\w.]*", a):
+                    continue
+                while True:  # a nested call's arguments are that call's own (checked where it is met)
+                    b = re.sub(r"\b\w+\s*(<[^<>()]*>)?\s*\([^()]*\)", "C", a)
+                    if b == a:
+                        break
+                    a = b
+                hit = [t for t in tainted if re.search(r"(?<![\w.])%s\b" % t, a)]
+                if hit:
+                    self.icsc(s, b0 + m.start(), "I11", "%s(.. %s ..): const local '%s' from a call, read in an argument "
+                              "expression (ICSC: \"Function call or constructor in another call parameter\"; pass a "
+                              "local, or make it non-const) %s" % (m.group(1), a, hit[0], where))
 
     def err(self, src, pos, rule, msg):
         self.errors.append("%s:%d: [%s] %s" % (src.rel, line_of(src.code, pos), rule, msg))
@@ -581,6 +656,8 @@ ICSC_PLANTS = [
     ("I6", "modules/vertex_unit.hpp", ("struct VertexUnit : Stage {", "  sc_core::sc_out<StageVertex> out_data;"),
      ("struct Spare {\n  dp::VertexIndex n;\n};\nstruct VertexUnit : Stage {",
       "  sc_core::sc_out<StageVertex> out_data;\n  sc_core::sc_out<Spare> spy;")),
+    ("I11", "modules/vertex_unit.hpp", "    o.first = x.first;", "    o.first = x.first;\n    const int pz = dp::step_keep0(1u);\n"
+     "    if (x.first) o.first = dp::step_leaves(pz + 1u) != 0;"),
     ("I7", "modules/vertex_unit.hpp", ("struct VertexUnit : Stage {", "  sc_core::sc_out<StageVertex> out_data;"),
      ("struct Spare {\n  int32_t w[2];\n};\nstruct VertexUnit : Stage {",
       "  sc_core::sc_out<StageVertex> out_data;\n  sc_core::sc_out<Spare> spy;\n  sc_core::sc_in<bool> pins[2];")),

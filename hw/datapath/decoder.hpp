@@ -122,21 +122,25 @@ struct StreamView {
 
 // LSB-first bit reader over 64-bit words. The payload carries one padding word, so a read of up
 // to 64 bits at any position below `bits` never touches memory past the buffer.
+// peek_bits is the reader itself, on the words and a bit position (the hardware decoder's window:
+// ICSC takes no pointer inside a record, issue 14); BitReader is the software callers' form.
+PTP_HOT uint64_t peek_bits(const uint64_t* w, uint64_t pos, int n) {  // 1 <= n <= 57, without moving
+  const uint64_t i = pos >> 6;
+  const int s = int(pos & 63);
+  uint64_t v = w[i] >> s;
+  if (s + n > 64) v |= w[i + 1] << (64 - s);
+  return v & ((uint64_t(1) << n) - 1);
+}
+PTP_HOT uint64_t read_bits(const uint64_t* w, uint64_t& pos, int n) {  // 1 <= n <= 57
+  const uint64_t v = peek_bits(w, pos, n);
+  pos += uint64_t(n);
+  return v;
+}
 struct BitReader {
   const uint64_t* w;
   uint64_t pos;
-  PTP_HOT uint64_t peek(int n) const {  // 1 <= n <= 57, without moving
-    const uint64_t i = pos >> 6;
-    const int s = int(pos & 63);
-    uint64_t v = w[i] >> s;
-    if (s + n > 64) v |= w[i + 1] << (64 - s);
-    return v & ((uint64_t(1) << n) - 1);
-  }
-  PTP_HOT uint64_t read(int n) {  // 1 <= n <= 57
-    const uint64_t v = peek(n);
-    pos += uint64_t(n);
-    return v;
-  }
+  PTP_HOT uint64_t peek(int n) const { return peek_bits(w, pos, n); }
+  PTP_HOT uint64_t read(int n) { return read_bits(w, pos, n); }
 };
 
 PTP_HOT int32_t sign_extend(uint64_t v, int n) {
@@ -166,17 +170,23 @@ PTP_HOT int read_vcode(uint64_t v, const StreamFormat& f, VCode& c) {
   const int k = code_word_symbol(f, i);
   c.k = k;
   const int code = code_word_bits(i);
+  int bits = code + REUSE_BITS;  // one return at the end (ICSC: "Code after function return")
   if (k == VCODE_REUSE) {
     c.hist = uint32_t((v >> code) & ((1u << HIST_BITS) - 1));
     c.j = REUSE_SLOT;
-    c.d[0] = c.d[1] = c.d[2] = 0;
-    return code + REUSE_BITS;
+    for (int q = 0; q < 3; ++q) c.d[q] = 0;
+  } else {
+    c.hist = 0;
+    c.j = 0;
+    const int w = f.res_w[k];
+    const uint64_t mask = (uint64_t(1) << w) - 1;
+    for (int q = 0; q < 3; ++q) {  // the field in a local first: ICSC, finding I11 (docs/hw.md)
+      const uint64_t dq = (v >> (code + q * w)) & mask;
+      c.d[q] = sign_extend(dq, w);
+    }
+    bits = code + 3 * w;
   }
-  c.hist = c.j = 0;
-  const int w = f.res_w[k];
-  const uint64_t mask = (uint64_t(1) << w) - 1;
-  for (int q = 0; q < 3; ++q) c.d[q] = sign_extend((v >> (code + q * w)) & mask, w);
-  return code + 3 * w;
+  return bits;
 }
 
 // The decoder keeps the current triangle as a winding-ordered triple x0, x1, x2 (x2 the newest
@@ -204,14 +214,19 @@ PTP_HOT int32_t step_predict(int32_t a, int32_t b, int32_t c, int32_t d) { retur
 // | swap:1 | code word:1..4 | d.x d.y d.z: res_w[class] bits each, or hist:HIST_BITS (reuse) |
 // The step's fields into c; returns its swap bit. (The form the hardware decoder calls: ICSC
 // takes no record inside a local record, issue 14 finding I3.)
-PTP_HOT uint32_t read_step_code(BitReader& br, const StreamFormat& f, VCode& c) {
-  const uint64_t v = br.peek(step_bits(f));
-  br.pos += uint64_t(1 + read_vcode(v >> 1, f, c));
+// On the words w from bit pos (moved past the step): the form the hardware decoder calls on its
+// window (ICSC takes no record inside a local record, issue 14 finding I3, nor a pointer in a record).
+PTP_HOT uint32_t read_step_code(const uint64_t* w, uint64_t& pos, const StreamFormat& f, VCode& c) {
+  const int need = step_bits(f);
+  const uint64_t v = peek_bits(w, pos, need);
+  const int n = read_vcode(v >> 1, f, c);
+  pos += uint64_t(1 + n);
   return uint32_t(v & 1);
 }
+PTP_HOT uint32_t read_step_code(BitReader& br, const StreamFormat& f, VCode& c) { return read_step_code(br.w, br.pos, f, c); }
 PTP_HOT Step read_step(BitReader& br, const StreamFormat& f) {
   Step s;
-  s.swap = read_step_code(br, f, s.c);
+  s.swap = read_step_code(br.w, br.pos, f, s.c);
   return s;
 }
 
@@ -240,8 +255,14 @@ struct TriHistory {
 };
 
 // Component q of the vertex a code gives: the parallelogram over (a, b) with c leaving, or the reuse.
+// (No call in a subscript or in another call's arguments, and one return: ICSC, issue 14.)
 PTP_HOT int32_t code_vertex(const VCode& c, const TriHistory& h, int32_t a, int32_t b, int32_t cc, int q) {
-  return c.k == VCODE_REUSE ? h.vertex(c.hist, c.j)[q] : step_predict(a, b, cc, c.d[q]);
+  const uint32_t hs = h.slot(c.hist);
+  const uint32_t j = c.j > 2 ? 2 : c.j;
+  const int32_t d = c.d[q];
+  int32_t v = h.t[hs][j][q];
+  if (c.k != VCODE_REUSE) v = step_predict(a, b, cc, d);
+  return v;
 }
 
 // The fields of a strip start (for the validator and the bit counts).
@@ -263,53 +284,73 @@ struct StartFields {
 //     the start triple is that triangle rotated by rot: x[j] = (q, p, n)[(j + rot) mod 3].
 //   (mode 3, edge 3 or rot 3: invalid; validate_stream refuses them, the decoders read them as
 //   mode 1 / edge 2 / rot 2, never outside their registers.)
-PTP_HOT uint32_t read_strip_start(BitReader& br, const StreamFormat& f, const TriHistory& hist, int32_t x[3][3],
-                                  StartFields* info = nullptr) {
-  const uint64_t p0 = br.pos;
-  const bool long_len = br.read(1) != 0;
-  const uint32_t steps = uint32_t(br.read(long_len ? STRIP_LEN_BITS : STRIP_LEN_SHORT_BITS));
-  const uint32_t mode = uint32_t(br.read(START_MODE_BITS));
-  const int header = int(br.pos - p0);
+// On the words w from bit pos (moved past the start); info gets the start's fields. The form the
+// hardware decoder calls on its window (no pointer in a record, no call in another call's
+// arguments: ICSC, issue 14).
+PTP_HOT uint32_t read_strip_start(const uint64_t* w, uint64_t& pos, const StreamFormat& f, const TriHistory& hist,
+                                  int32_t x[3][3], StartFields& info) {
+  const uint64_t p0 = pos;
+  // long_len and mode are not const: ICSC evaluates a const local from its initializer where an
+  // argument expression reads it under a branch, and stops at the call there (finding I11)
+  bool long_len = read_bits(w, pos, 1) != 0;
+  const uint32_t steps = uint32_t(read_bits(w, pos, long_len ? STRIP_LEN_BITS : STRIP_LEN_SHORT_BITS));
+  uint32_t mode = uint32_t(read_bits(w, pos, START_MODE_BITS));
+  const int header = int(pos - p0);
   uint32_t k = 0, e = 0, r = 0;
+  int vk = 0;
+  uint32_t vj = 0, vh = 0;
   if (mode == START_ATTACHED) {
-    k = uint32_t(br.read(HIST_BITS));
-    e = uint32_t(br.read(START_EDGE_BITS));
-    r = uint32_t(br.read(START_ROT_BITS));
+    k = uint32_t(read_bits(w, pos, HIST_BITS));
+    e = uint32_t(read_bits(w, pos, START_EDGE_BITS));
+    r = uint32_t(read_bits(w, pos, START_ROT_BITS));
     VCode c;
-    br.pos += uint64_t(read_vcode(br.peek(vcode_max_bits(f)), f, c));
+    const int vneed = vcode_max_bits(f);
+    const uint64_t cv = peek_bits(w, pos, vneed);
+    const int vbits = read_vcode(cv, f, c);
+    pos += uint64_t(vbits);
     const uint32_t hs = hist.slot(k);  // triangle k of the history, hist.t[hs] (no reference: ICSC, I5)
     const int ec = e > 2 ? 2 : int(e), rc = r > 2 ? 2 : int(r);
     const int ip = ec, iq = ec == 2 ? 0 : ec + 1, io = ec == 0 ? 2 : ec - 1;
     int32_t tri[3][3];
     for (int q = 0; q < 3; ++q) {
-      tri[0][q] = hist.t[hs][iq][q];
-      tri[1][q] = hist.t[hs][ip][q];
-      tri[2][q] = code_vertex(c, hist, hist.t[hs][iq][q], hist.t[hs][ip][q], hist.t[hs][io][q], q);
+      const int32_t vq = hist.t[hs][iq][q], vp = hist.t[hs][ip][q], vo = hist.t[hs][io][q];
+      tri[0][q] = vq;
+      tri[1][q] = vp;
+      tri[2][q] = code_vertex(c, hist, vq, vp, vo, q);
     }
-    if (info) {
-      info->vcode = c.k;
-      info->reuse_j = c.j;
-      info->reuse_hist = c.hist;
-    }
+    vk = c.k;
+    vj = c.j;
+    vh = c.hist;
     for (int j = 0; j < 3; ++j) {
       const int src = (j + rc) % 3;
       for (int q = 0; q < 3; ++q) x[j][q] = tri[src][q];
     }
   } else {
     const bool long_start = mode != START_COMPACT;
-    for (int q = 0; q < 3; ++q) x[0][q] = f.base[q] + int32_t(br.read(f.n_v));
+    for (int q = 0; q < 3; ++q) x[0][q] = f.base[q] + int32_t(read_bits(w, pos, f.n_v));
     for (int j = 1; j < 3; ++j)
-      for (int q = 0; q < 3; ++q)
-        x[j][q] = long_start ? f.base[q] + int32_t(br.read(f.n_v)) : x[0][q] + sign_extend(br.read(f.n_off), f.n_off);
+      for (int q = 0; q < 3; ++q) {
+        const uint64_t a = read_bits(w, pos, long_start ? f.n_v : f.n_off);
+        const int32_t off = sign_extend(a, f.n_off);
+        x[j][q] = long_start ? f.base[q] + int32_t(a) : x[0][q] + off;
+      }
   }
-  if (info) {
-    info->mode = mode;
-    info->hist = k;
-    info->edge = e;
-    info->rot = r;
-    info->header_bits = header;
-    info->bits = int(br.pos - p0);
-  }
+  info.vcode = vk;
+  info.reuse_j = vj;
+  info.reuse_hist = vh;
+  info.mode = mode;
+  info.hist = k;
+  info.edge = e;
+  info.rot = r;
+  info.header_bits = header;
+  info.bits = int(pos - p0);
+  return steps;
+}
+PTP_HOT uint32_t read_strip_start(BitReader& br, const StreamFormat& f, const TriHistory& hist, int32_t x[3][3],
+                                  StartFields* info = nullptr) {
+  StartFields sf;
+  const uint32_t steps = read_strip_start(br.w, br.pos, f, hist, x, sf);
+  if (info) *info = sf;
   return steps;
 }
 
@@ -318,7 +359,17 @@ PTP_HOT uint32_t read_strip_start(BitReader& br, const StreamFormat& f, const Tr
 // into the register of the vertex that leaves (x1, or x0). Updates slot[] and returns the register
 // for n. (Read the prediction's three vertices before the call, first: c's register is the one
 // n overwrites.)
-PTP_HOT int step_slots(uint32_t swap, int slot[3]) {
+// The three slots by reference (the hardware decoder's form: ICSC, issue 14), and on an array.
+PTP_HOT int step_slots(uint32_t swap, int& s0, int& s1, int& s2) {
+  const int fresh = swap ? s0 : s1;
+  const int n0 = swap ? s2 : s0;
+  const int n1 = swap ? s1 : s2;
+  s0 = n0;
+  s1 = n1;
+  s2 = fresh;
+  return fresh;
+}
+PTP_HOT int step_slots(uint32_t swap, int slot[3]) {  // (its own body: the splitter's form, translated as it was)
   const int fresh = swap ? slot[0] : slot[1];
   const int n0 = swap ? slot[2] : slot[0];
   const int n1 = swap ? slot[1] : slot[2];

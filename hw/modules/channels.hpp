@@ -173,6 +173,20 @@ inline void load_regs(const FrameCfg& c, CfgRegs& g) {
   g.k_max = c.k_max;
   g.coverage_exact = c.coverage_exact;
 }
+// The stream's constants of a configuration, field by field (the decoder's reset section; ICSC
+// finds no record object for a member call on a channel's value, cfg.read().get_fmt(f)).
+inline void load_fmt(const FrameCfg& c, dp::StreamFormat& f) {
+  f.n_v = c.n_v;
+  f.n_off = c.n_off;
+  f.base[0] = c.base0;
+  f.base[1] = c.base1;
+  f.base[2] = c.base2;
+  f.res_w[0] = c.res_w0;
+  f.res_w[1] = c.res_w1;
+  f.res_w[2] = c.res_w2;
+  f.res_w[3] = c.res_w3;
+  f.reuse_code = c.reuse_code;
+}
 inline bool operator==(const FrameCfg& a, const FrameCfg& b) {
   return a.h0 == b.h0 && a.h1 == b.h1 && a.h2 == b.h2 && a.n_z0 == b.n_z0 && a.n_z1 == b.n_z1 && a.n_z2 == b.n_z2 &&
          a.n_y0 == b.n_y0 && a.n_y1 == b.n_y1 && a.n_y2 == b.n_y2 && a.f0 == b.f0 && a.f1 == b.f1 && a.f2 == b.f2 &&

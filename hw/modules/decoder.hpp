@@ -70,6 +70,18 @@ struct StreamDecoder : sc_core::sc_module {
   dp::TriHistory hist_;  // the packet's last HIST_TRIS triangles
   dp::StreamFormat fmt_;
 
+  // the triple x0, x1, x2 (slot_ names their registers) into the history, one row copied at a time
+  void push_hist() {
+    int32_t a[3], b[3], c[3];
+    const int s0 = slot_[0], s1 = slot_[1], s2 = slot_[2];
+    for (int q = 0; q < 3; ++q) {
+      a[q] = x_[s0][q];
+      b[q] = x_[s1][q];
+      c[q] = x_[s2][q];
+    }
+    hist_.push(a, b, c);
+  }
+
  public:
   void run() {
     uint32_t head = 0, tail = 0, count = 0, beats_left = 0, steps_left = 0;
@@ -77,10 +89,12 @@ struct StreamDecoder : sc_core::sc_module {
     int nwin = 0, pos = 0, phase = DESC;
     bool out_v = false, rdy = true, done_t = false;
     act.clear();
-    chunks = strips = vertices = 0;
+    chunks = 0;
+    strips = 0;
+    vertices = 0;
     max_level = 0;
     for (int q = 0; q < DEC_WINDOW_WORDS; ++q) win_[q] = 0;
-    cfg.read().get_fmt(fmt_);  // the stream registers are stable from reset to frame_done
+    load_fmt(cfg.read(), fmt_);  // the stream registers are stable from reset to frame_done
     const int start_need = dp::start_bits_max(fmt_), step_need = dp::step_bits(fmt_);
     hist_.clear();
     in_ready.write(true);
@@ -123,34 +137,43 @@ struct StreamDecoder : sc_core::sc_module {
         } else if (phase == START || phase == STEP) {
           const int avail = nwin * 64 - pos;
           if (avail >= (phase == START ? start_need : step_need) || beats_left == 0) {
-            dp::BitReader br{win_, uint64_t(pos)};
+            uint64_t bp = uint64_t(pos);  // the bit reader on the window (dp::read_bits)
             if (phase == START) {
-              steps_left = dp::read_strip_start(br, fmt_, hist_, x_);
+              dp::StartFields sf;
+              steps_left = dp::read_strip_start(win_, bp, fmt_, hist_, x_, sf);
               slot_[0] = 0;
               slot_[1] = 1;
               slot_[2] = 2;
-              hist_.push(x_[0], x_[1], x_[2]);
+              push_hist();
               o.set_v(x_[0]);
               o.first = true;
               phase = SV1;
               ++strips;
             } else {
               dp::VCode sc;
-              const uint32_t swap = dp::read_step_code(br, fmt_, sc);
-              const int ra = slot_[dp::step_keep0(swap)], rb = slot_[dp::step_keep1(swap)];
-              const int rc = slot_[dp::step_leaves(swap)];
+              uint32_t swap = dp::read_step_code(win_, bp, fmt_, sc);
+              // the step rule's registers in locals, no call in a subscript or argument (ICSC, I11)
+              int ka = dp::step_keep0(swap), kb = dp::step_keep1(swap), kc = dp::step_leaves(swap);
+              int ra = slot_[ka], rb = slot_[kb], rc = slot_[kc];
               int32_t nv[3];
-              for (int q = 0; q < 3; ++q) nv[q] = dp::code_vertex(sc, hist_, x_[ra][q], x_[rb][q], x_[rc][q], q);
-              const int fresh = dp::step_slots(swap, slot_);  // the swap rule
+              for (int q = 0; q < 3; ++q) {
+                int32_t a = x_[ra][q], b = x_[rb][q], c = x_[rc][q];
+                nv[q] = dp::code_vertex(sc, hist_, a, b, c, q);
+              }
+              int s0 = slot_[0], s1 = slot_[1], s2 = slot_[2];
+              int fresh = dp::step_slots(swap, s0, s1, s2);  // the swap rule
+              slot_[0] = s0;
+              slot_[1] = s1;
+              slot_[2] = s2;
               for (int q = 0; q < 3; ++q) x_[fresh][q] = nv[q];
               o.set_v(nv);
-              hist_.push(x_[slot_[0]], x_[slot_[1]], x_[slot_[2]]);
+              push_hist();
               o.swap = swap != 0;
               --steps_left;
               if (steps_left == 0) strip_end = true;
             }
             emit = true;
-            pos = int(br.pos);
+            pos = int(bp);
             for (int q = 0; q < DEC_WINDOW_WORDS - 1; ++q) {  // drop the words read to the end
               if (pos >= 64) {
                 for (int r = 0; r < DEC_WINDOW_WORDS - 1; ++r) win_[r] = win_[r + 1];
