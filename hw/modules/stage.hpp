@@ -9,7 +9,8 @@
 //   2. an input arrived if in_ready && in_valid;
 //   3. if the output register is free: a block still working on an earlier item (the splitter
 //      issuing children) continues it; else the skid buffer's item, else the arriving item, goes
-//      through the block's transform (which may or may not fill the output register);
+//      through the block's transform (one call site, on the item chosen; it may or may not fill
+//      the output register);
 //      an arrival not used in this clock goes to the one-entry skid buffer;
 //   4. in_ready for the next edge = the skid buffer is empty (a registered ready: nothing
 //      combinational crosses a block boundary, and back-pressure stalls instead of dropping).
@@ -89,12 +90,17 @@ struct Stage : sc_core::sc_module {
       if (!out_v) {
         if (busy()) {
           out_v = resume();
-        } else if (hold_v) {
-          out_v = accept(true);
-          hold_v = false;
-        } else if (arrived) {
-          out_v = accept(false);
-          used = true;
+        } else if (hold_v || arrived) {
+          // One call of the transform on the item chosen (the skid's first): ICSC inlines each
+          // call site and joins the thread state at every branch, so two calls cost two copies
+          // of the datapath in the RTL (docs/hw.md, the splitter's diagnosis).
+          const bool from_skid = hold_v;
+          out_v = accept(from_skid);
+          if (from_skid) {
+            hold_v = false;
+          } else {
+            used = true;
+          }
         } else {
           ++act.idle;
         }
