@@ -80,16 +80,36 @@ PTP_AVX512 inline __m512i avx512_ceil_index(__m512i d, __m512i l, __m512d inv_b,
   return _mm512_max_epi64(q, _mm512_set1_epi64(-INDEX_SAT));
 }
 
+// Stage 1 and the indices' estimate for vertices [0, 8) of x, y, z (eight readable entries each):
+// r, d_z, d_y, l, and N_z, N_y where fix is clear (a set bit: near an integer, the scalar
+// ray_index decides; l < l_near is not looked at here).
+struct Avx512Vertices {
+  __m512i r0, r1, r2, d_z, d_y, l, n_z, n_y;
+  __mmask8 fix;
+};
+PTP_AVX512 inline Avx512Vertices avx512_vertices(const FrameRegs& g, const int32_t* x, const int32_t* y,
+                                                 const int32_t* z) {
+  Avx512Vertices v;
+  v.r0 = avx512_r(x, g.h[0]);
+  v.r1 = avx512_r(y, g.h[1]);
+  v.r2 = avx512_r(z, g.h[2]);
+  v.d_z = avx512_dot(v.r0, v.r1, v.r2, g.n_z);
+  v.d_y = avx512_dot(v.r0, v.r1, v.r2, g.n_y);
+  v.l = _mm512_srai_epi64(avx512_dot(v.r0, v.r1, v.r2, g.f), L_SHIFT);
+  // ray_index: one reciprocal of b = 2l shared by both axes
+  const __m512d inv_b = _mm512_div_pd(_mm512_set1_pd(1.0), _mm512_cvtepi64_pd(_mm512_add_epi64(v.l, v.l)));
+  v.fix = 0;
+  v.n_z = avx512_ceil_index(v.d_z, v.l, inv_b, &v.fix);
+  v.n_y = avx512_ceil_index(v.d_y, v.l, inv_b, &v.fix);
+  return v;
+}
+
 // The vector form for vertices [0, 8) of x, y, z (eight readable entries each); fills out[k], k < n.
 PTP_AVX512 inline void load_vertices_x8(const FrameRegs& g, const int32_t* x, const int32_t* y, const int32_t* z,
                                         int n, TripleVertex* out) {
-  const __m512i r0 = avx512_r(x, g.h[0]), r1 = avx512_r(y, g.h[1]), r2 = avx512_r(z, g.h[2]);
-  const __m512i d_z = avx512_dot(r0, r1, r2, g.n_z), d_y = avx512_dot(r0, r1, r2, g.n_y);
-  const __m512i l = _mm512_srai_epi64(avx512_dot(r0, r1, r2, g.f), L_SHIFT);
-  // ray_index: one reciprocal of b = 2l shared by both axes
-  const __m512d inv_b = _mm512_div_pd(_mm512_set1_pd(1.0), _mm512_cvtepi64_pd(_mm512_add_epi64(l, l)));
-  __mmask8 fix = 0;
-  const __m512i n_z = avx512_ceil_index(d_z, l, inv_b, &fix), n_y = avx512_ceil_index(d_y, l, inv_b, &fix);
+  const Avx512Vertices v = avx512_vertices(g, x, y, z);
+  const __m512i r0 = v.r0, r1 = v.r1, r2 = v.r2, d_z = v.d_z, d_y = v.d_y, l = v.l, n_z = v.n_z, n_y = v.n_y;
+  const __mmask8 fix = v.fix;
   alignas(64) int64_t R0[8], R1[8], R2[8], L[8], DZ[8], DY[8], NZ[8], NY[8];
   _mm512_store_si512(R0, r0);
   _mm512_store_si512(R1, r1);

@@ -92,12 +92,10 @@ PTP_AVX512 inline void lean_vertices_x8(const dp::FrameRegs& g, const int32_t* x
                                         int n, int64_t* l_, int64_t* lf_, int64_t* dz_, int64_t* dy_, int64_t* nz_,
                                         int64_t* ny_) {
   using namespace dp;
-  const __m512i r0 = avx512_r(x, g.h[0]), r1 = avx512_r(y, g.h[1]), r2 = avx512_r(z, g.h[2]);
-  const __m512i d_z = avx512_dot(r0, r1, r2, g.n_z), d_y = avx512_dot(r0, r1, r2, g.n_y);
-  const __m512i l = _mm512_srai_epi64(avx512_dot(r0, r1, r2, g.f), L_SHIFT);
-  const __m512d inv_b = _mm512_div_pd(_mm512_set1_pd(1.0), _mm512_cvtepi64_pd(_mm512_add_epi64(l, l)));
-  __mmask8 fix = 0;
-  __m512i n_z = avx512_ceil_index(d_z, l, inv_b, &fix), n_y = avx512_ceil_index(d_y, l, inv_b, &fix);
+  const Avx512Vertices v = avx512_vertices(g, x, y, z);
+  const __m512i l = v.l, d_z = v.d_z, d_y = v.d_y;
+  __m512i n_z = v.n_z, n_y = v.n_y;
+  __mmask8 fix = v.fix;
   const __mmask8 near = _mm512_cmplt_epi64_mask(l, _mm512_set1_epi64(g.l_near));
   fix = __mmask8(fix & ~near & ((1u << n) - 1u));
   if (__builtin_expect(fix != 0, 0)) {  // near an integer: the scalar form decides
