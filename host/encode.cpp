@@ -784,10 +784,27 @@ EncodedStream encode(const GridMesh& gm, const EncodeOptions& opt) {
         for (std::size_t i = members.size(); i-- > 0;)
           if (degree[members[i]] == d) bucket[std::size_t(d)].push_back(members[i]);
       std::size_t done = 0;
+      const std::size_t patch_tri0 = tri.size();
       while (done < members.size()) {
-        // Start: an unvisited triangle with the fewest unvisited neighbours.
+        // Start: beside one of the chunk's last HIST_TRIS triangles if one is free (the decoder's
+        // history still holds that triangle, so the start can be attached to it: 20-30 bits
+        // instead of an absolute start's 80-90), the one with the fewest free neighbours, the
+        // newest of those; else any unvisited triangle with the fewest unvisited neighbours.
         uint32_t start = NONE;
+        {
+          const std::size_t lo = std::max(patch_tri0, tri.size() - std::min<std::size_t>(tri.size(), dp::HIST_TRIS));
+          uint32_t best_deg = 4;
+          for (std::size_t i = tri.size(); i-- > lo && best_deg > 0;)
+            for (int k = 0; k < 3; ++k) {
+              const uint32_t u = nbr[3 * tri[i] + k];
+              if (free_nbr(u) && degree[u] < best_deg) {
+                best_deg = degree[u];
+                start = u;
+              }
+            }
+        }
         for (auto& bk : bucket) {
+          if (start != NONE) break;
           while (!bk.empty()) {
             const uint32_t t = bk.back();
             if (visited[t] || &bk != &bucket[degree[t]]) { bk.pop_back(); continue; }

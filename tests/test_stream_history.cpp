@@ -101,6 +101,32 @@ TEST_CASE("stream history: a lattice decodes through attached starts and reused 
   CHECK(n.reuse_steps == es.stats.reuse_steps);
 }
 
+TEST_CASE("stream history: a strip starts beside a recent triangle when one is free", "[stream][history]") {
+  // One chunk of a connected lattice: whenever a strip ends, a free triangle borders the chunk's
+  // last 64 triangles (the decoder's history) unless the walk has boxed itself in, so nearly
+  // every start after the first is attached; the first strip of a chunk is always absolute.
+  // Each quad is cut along a random diagonal, so the greedy strips end all over the lattice.
+  std::mt19937 rng(5);
+  host::GridMesh gm = lattice(40, 40, 16, [&](int, int) {
+    return std::array<int32_t, 3>{int32_t(rng() % 7) - 3, int32_t(rng() % 7) - 3, int32_t(rng() % 5) - 2};
+  });
+  for (std::size_t q = 0; q < gm.tri.size(); q += 2)
+    if (rng() & 1) {  // (a, b, c), (b, d, c) -> (a, d, c), (a, b, d)
+      const uint32_t a = gm.tri[q][0], b = gm.tri[q][1], c = gm.tri[q][2], d = gm.tri[q + 1][1];
+      gm.tri[q] = {a, d, c};
+      gm.tri[q + 1] = {a, b, d};
+    }
+  host::EncodeOptions o;
+  o.cone_deg = 180.0;
+  const host::EncodedStream es = host::encode(gm, o);
+  REQUIRE(es.chunks.size() == 1);
+  require_round_trip(gm, es);
+  const uint64_t absolute = es.stats.strips - es.stats.attached_starts;
+  INFO("strips " << es.stats.strips << ", attached " << es.stats.attached_starts);
+  CHECK(es.stats.strips > 20);
+  CHECK(absolute * 20 <= es.stats.strips);
+}
+
 TEST_CASE("stream history: a reuse or attached start never reaches into the previous chunk", "[stream][history]") {
   // Small chunks: every chunk must decode alone (the fast model's threads and the host's culling
   // take chunks one by one), so each is decoded here from a fresh history, one at a time.
