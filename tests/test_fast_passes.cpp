@@ -16,6 +16,7 @@
 #include "host/uts.hpp"
 #include "hw/datapath/strip_vertex.hpp"
 #include "models/fast/lean_loop.hpp"
+#include "fast_decoder_check.hpp"
 #include "onepass_decoder.hpp"
 
 using namespace ptp;
@@ -74,6 +75,7 @@ TEST_CASE("strip passes: process_encoded equals the one-pass decoder", "[strip_p
   whole.cone_deg = 180.0;
   const host::EncodedStream streams[] = {host::encode(gm, chunked), host::encode(gm, whole)};
   REQUIRE(streams[1].stats.mean_strip_triangles() > 100.0);
+  for (const host::EncodedStream& es : streams) CHECK(test::check_fast_decoder(es.view()) == es.stats.triangles);
   int checked = 0;
   for (const host::EncodedStream& es : streams)
     for (const double near : {uts.d_min / 8, uts.d_min + 0.3 * ext.z})  // nothing culled; the front culled

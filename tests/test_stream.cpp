@@ -18,6 +18,7 @@
 #include "models/util/error.hpp"
 #include "test_util.hpp"
 #include "icosahedron.hpp"
+#include "fast_decoder_check.hpp"
 
 using namespace ptp;
 using Tri = std::array<std::array<int32_t, 3>, 3>;
@@ -57,6 +58,7 @@ void check_round_trip(const host::GridMesh& gm, const host::EncodedStream& es) {
     CHECK(diff == 0);
   }
   REQUIRE_NOTHROW(host::validate_stream(es.view(), es.stats.strips, es.stats.triangles));
+  CHECK(test::check_fast_decoder(es.view()) == es.stats.triangles);  // the fast model's decoder too
 }
 
 // Prepares a mesh as a UTS for a small camera (so the suite stays fast) and checks everything.

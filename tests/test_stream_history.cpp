@@ -12,6 +12,7 @@
 #include "host/encode.hpp"
 #include "hw/datapath/decoder.hpp"
 #include "models/util/error.hpp"
+#include "fast_decoder_check.hpp"
 
 using namespace ptp;
 
@@ -30,6 +31,7 @@ Tri canonical(Tri t) {
 // Decoded triangles (in winding order, any rotation) equal the mesh's, and the stream validates.
 void require_round_trip(const host::GridMesh& gm, const host::EncodedStream& es) {
   REQUIRE_NOTHROW(host::validate_stream(es.view(), es.stats.strips, es.stats.triangles));
+  CHECK(test::check_fast_decoder(es.view()) == es.stats.triangles);  // the fast model's decoder too
   std::vector<Tri> want, got;
   for (const auto& t : gm.tri) want.push_back(canonical({gm.v[t[0]], gm.v[t[1]], gm.v[t[2]]}));
   for (const Tri& t : host::decode_triangles(es.view())) got.push_back(canonical(t));

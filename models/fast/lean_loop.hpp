@@ -15,14 +15,18 @@
 //   all N_z equal or all N_y equal (not eq. 7)            (no write, no unsplit_fact_passes)
 // The vertex pass and the filter run eight at a time in AVX-512 lanes where the CPU has them
 // (run-time dispatch, dp::vertex_simd_enabled; PTP_SIMD=0 takes the scalar forms).
+// Since round 5 the unit is the chunk: the fast model's decoder (chunk_decoder.hpp, checked against
+// hw/datapath's decoder on every stream of the stream tests) decodes it whole, and the vertex pass
+// and the filter run over all its vertices and triangles.
 #include <cstdint>
 #include <vector>
 
 #include "hw/datapath/processor.hpp"
+#include "models/fast/chunk_decoder.hpp"
 
 namespace ptp::fast {
 
-// A decoded strip's vertices as arrays, one entry per vertex: what the filter reads, and what
+// A decoded chunk's vertices as arrays, one entry per vertex: what the filter reads, and what
 // a triangle taking the full path is rebuilt from (dp::TripleVertex, r recomputed as stage 1 does).
 struct LeanStrip {
   std::vector<int64_t> l, lf, dz, dy, nz, ny;  // lf: l, or -1 when l < l_near or an index saturated
@@ -37,10 +41,13 @@ struct LeanStrip {
 struct LeanScratch {
   dp::SplitScratch split;
   LeanStrip lean;
+  ChunkBuffer chunk;                  // the decoded chunk (models/fast/chunk_decoder.hpp)
+  std::vector<dp::TripleVertex> v;    // a dense chunk's vertex records
+  int dense = 0;                      // chunks left to take unfiltered
 };
 
 // Strip vertex p as dp::load_triple_vertex makes it.
-PTP_HOT void lean_vertex(const dp::FrameRegs& g, const dp::StripBuffer& b, const LeanStrip& s, uint32_t p,
+PTP_HOT void lean_vertex(const dp::FrameRegs& g, const ChunkBuffer& b, const LeanStrip& s, uint32_t p,
                          dp::TripleVertex& o) {
   constexpr int64_t ONE = int64_t(1) << dp::R_FRAC;
   o.v[0] = b.x[p];
@@ -56,7 +63,7 @@ PTP_HOT void lean_vertex(const dp::FrameRegs& g, const dp::StripBuffer& b, const
 }
 
 // The scalar vertex pass: dp::load_triple_vertex per vertex, into the arrays.
-inline void lean_vertices_scalar(const dp::FrameRegs& g, const dp::StripBuffer& b, uint32_t n, LeanStrip& s) {
+inline void lean_vertices_scalar(const dp::FrameRegs& g, const ChunkBuffer& b, uint32_t n, LeanStrip& s) {
   for (uint32_t i = 0; i < n; ++i) {
     dp::TripleVertex t;
     t.v[0] = b.x[i];
@@ -137,11 +144,11 @@ PTP_AVX512 inline void lean_vertices_x8(const dp::FrameRegs& g, const int32_t* x
 PTP_AVX512 inline __m512i lean_min3(__m512i a, __m512i b, __m512i c) { return _mm512_min_epi64(a, _mm512_min_epi64(b, c)); }
 PTP_AVX512 inline __m512i lean_max3(__m512i a, __m512i b, __m512i c) { return _mm512_max_epi64(a, _mm512_max_epi64(b, c)); }
 // tri: 24 readable corners (a tail group is padded by its caller with a live triangle's corners).
-PTP_AVX512 inline uint32_t lean_filter_x8(const LeanStrip& s, const uint16_t* tri, int n, int64_t l_near, bool k0) {
+PTP_AVX512 inline uint32_t lean_filter_x8(const LeanStrip& s, const uint32_t* tri, int n, int64_t l_near, bool k0) {
   // corners e = 0..23 from two 16-corner loads, [0, 16) and [8, 24): e < 16 is lane e of the
   // first, e >= 16 lane e - 8 of the second (selector e + 8)
-  const __m512i lo16 = _mm512_cvtepu16_epi32(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(tri)));
-  const __m512i hi16 = _mm512_cvtepu16_epi32(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(tri + 8)));
+  const __m512i lo16 = _mm512_loadu_si512(tri);
+  const __m512i hi16 = _mm512_loadu_si512(tri + 8);
   const __m512i sel_ab = _mm512_set_epi32(30, 27, 24, 13, 10, 7, 4, 1, 29, 26, 15, 12, 9, 6, 3, 0);
   const __m512i sel_c = _mm512_set_epi32(0, 0, 0, 0, 0, 0, 0, 0, 31, 28, 25, 14, 11, 8, 5, 2);
   const __m512i ab = _mm512_permutex2var_epi32(lo16, sel_ab, hi16);
@@ -204,72 +211,71 @@ PTP_AVX512 inline uint32_t lean_filter_x8(const LeanStrip& s, const uint16_t* tr
 #endif
 
 // dp::process_encoded with the filter: the same calls of dp::process_tri in the same order for
-// every triangle that acts, nothing for the others.
+// every triangle that acts, nothing for the others. Since round 5 the chunk is decoded whole
+// by the fast model's decoder (models/fast/chunk_decoder.hpp) and its vertices and triangles are
+// one batch for the vertex pass and the filter (no per-strip tails).
 template <class Sink>
 inline void process_encoded_lean(const dp::FrameRegs& g, const dp::StreamFormat& f, dp::BitReader& br, uint64_t strips,
                                  LeanScratch& scratch, dp::Counters& n, Sink& sink,
                                  bool simd = dp::vertex_simd_enabled()) {
-  dp::StripBuffer& b = scratch.split.strip;
+  ChunkBuffer& c = scratch.chunk;
   LeanStrip& s = scratch.lean;
-  scratch.split.hist.clear();  // br is at a chunk's start: attached starts name only this chunk's triangles
+  decode_chunk(f, StepTable(f), br, strips, c, scratch.split.hist);
+  const uint32_t nv = c.nv, nt = c.nt;
+  s.fit(nv);
+  n.triangles_in += nt;
+  n.vertices_stage1 += nv;
+  const uint32_t* tri = c.tri.data();
   const bool k0 = g.k_max <= 0;
-  // Where most triangles act (N_sub 16: nearly all split) the filter is pure cost: after a strip
-  // in which more than half acted, the next DENSE_RUN strips take dp::process_encoded's records
+  // Where most triangles act (N_sub 16: nearly all split) the filter is pure cost: after a chunk
+  // in which more than half acted, the next DENSE_RUN chunks take dp::process_encoded's records
   // and loop unfiltered, then the filter is tried again.
-  constexpr int DENSE_RUN = 15;
-  int dense = 0;
-  for (uint64_t st = 0; st < strips; ++st) {
-    const uint32_t steps = dp::decode_strip(f, br, b, scratch.split.hist);
-    const uint32_t nv = 3 + steps, nt = 1 + steps;
-    s.fit(nv);
-    n.triangles_in += nt;
-    n.vertices_stage1 += nv;
-    const uint16_t* tri = b.tri.data();
-    if (dense > 0) {
-      --dense;
-      dp::TripleVertex* v = b.v.data();
-      dp::load_strip_vertices(g, b.x.data(), b.y.data(), b.z.data(), nv, v, simd);
-      for (uint32_t i = 0; i < nt; ++i, tri += 3) dp::process_tri(g, v[tri[0]], v[tri[1]], v[tri[2]], scratch.split, n, sink, simd);
-      continue;
-    }
-    uint32_t acted = 0;
-    dp::TripleVertex ta, tb, tc;
-    const auto act = [&](uint32_t i) {
-      ++acted;
-      const uint16_t* o = tri + 3 * std::size_t(i);
-      lean_vertex(g, b, s, o[0], ta);
-      lean_vertex(g, b, s, o[1], tb);
-      lean_vertex(g, b, s, o[2], tc);
-      dp::process_tri(g, ta, tb, tc, scratch.split, n, sink, simd);
-    };
-#ifdef PTP_VERTEX_AVX512
-    if (simd) {
-      for (uint32_t i = 0; i < nv; i += 8)
-        lean_vertices_x8(g, b.x.data() + i, b.y.data() + i, b.z.data() + i, int(nv - i < 8 ? nv - i : 8),
-                         s.l.data() + i, s.lf.data() + i, s.dz.data() + i, s.dy.data() + i, s.nz.data() + i,
-                         s.ny.data() + i);
-      for (uint32_t i = 0; i < nt; i += 8) {
-        const int m = int(nt - i < 8 ? nt - i : 8);
-        const uint16_t* o = tri + 3 * std::size_t(i);
-        uint16_t pad[24];
-        if (m < 8) {  // a tail: the dead lanes repeat the group's first triangle
-          for (int e = 0; e < 24; ++e) pad[e] = e < 3 * m ? o[e] : o[e % 3];
-          o = pad;
-        }
-        for (uint32_t bits = lean_filter_x8(s, o, m, g.l_near, k0); bits; bits &= bits - 1)
-          act(i + uint32_t(__builtin_ctz(bits)));
-      }
-      if (2 * acted > nt) dense = DENSE_RUN;
-      continue;
-    }
-#endif
-    lean_vertices_scalar(g, b, nv, s);
-    for (uint32_t i = 0; i < nt; ++i) {
-      const uint16_t* o = tri + 3 * std::size_t(i);
-      if (lean_acts(s, o[0], o[1], o[2], g.l_near, k0)) act(i);
-    }
-    if (2 * acted > nt) dense = DENSE_RUN;
+  constexpr int DENSE_RUN = 3;
+  if (scratch.dense > 0) {
+    --scratch.dense;
+    if (scratch.v.size() < nv) scratch.v.resize(2 * std::size_t(nv));
+    dp::TripleVertex* v = scratch.v.data();
+    dp::load_strip_vertices(g, c.x.data(), c.y.data(), c.z.data(), nv, v, simd);
+    for (uint32_t i = 0; i < nt; ++i, tri += 3) dp::process_tri(g, v[tri[0]], v[tri[1]], v[tri[2]], scratch.split, n, sink, simd);
+    return;
   }
+  uint32_t acted = 0;
+  dp::TripleVertex ta, tb, tc;
+  const auto act = [&](uint32_t i) {
+    ++acted;
+    const uint32_t* o = tri + 3 * std::size_t(i);
+    lean_vertex(g, c, s, o[0], ta);
+    lean_vertex(g, c, s, o[1], tb);
+    lean_vertex(g, c, s, o[2], tc);
+    dp::process_tri(g, ta, tb, tc, scratch.split, n, sink, simd);
+  };
+#ifdef PTP_VERTEX_AVX512
+  if (simd) {
+    for (uint32_t i = 0; i < nv; i += 8)
+      lean_vertices_x8(g, c.x.data() + i, c.y.data() + i, c.z.data() + i, int(nv - i < 8 ? nv - i : 8),
+                       s.l.data() + i, s.lf.data() + i, s.dz.data() + i, s.dy.data() + i, s.nz.data() + i,
+                       s.ny.data() + i);
+    for (uint32_t i = 0; i < nt; i += 8) {
+      const int m = int(nt - i < 8 ? nt - i : 8);
+      const uint32_t* o = tri + 3 * std::size_t(i);
+      uint32_t pad[24];
+      if (m < 8) {  // a tail: the dead lanes repeat the group's first triangle
+        for (int e = 0; e < 24; ++e) pad[e] = e < 3 * m ? o[e] : o[e % 3];
+        o = pad;
+      }
+      for (uint32_t bits = lean_filter_x8(s, o, m, g.l_near, k0); bits; bits &= bits - 1)
+        act(i + uint32_t(__builtin_ctz(bits)));
+    }
+    if (2 * acted > nt) scratch.dense = DENSE_RUN;
+    return;
+  }
+#endif
+  lean_vertices_scalar(g, c, nv, s);
+  for (uint32_t i = 0; i < nt; ++i) {
+    const uint32_t* o = tri + 3 * std::size_t(i);
+    if (lean_acts(s, o[0], o[1], o[2], g.l_near, k0)) act(i);
+  }
+  if (2 * acted > nt) scratch.dense = DENSE_RUN;
 }
 
 }  // namespace ptp::fast
