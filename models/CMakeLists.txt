@@ -8,10 +8,13 @@ add_library(ptp_models STATIC
 target_include_directories(ptp_models PUBLIC ${PTP_INCLUDE_INTERFACE})
 target_link_libraries(ptp_models PUBLIC ptp_util ptp_datapath glm::glm Threads::Threads OpenSSL::Crypto)
 
+# models/rtl: the Verilated hw/rtl/ blocks of --model rtl (its own CMakeLists.txt)
+add_subdirectory(rtl)
+
 # models/ip: the processor as a TLM-2.0 target with its register map (docs/hw.md "The register map")
 add_library(ptp_ip STATIC ip/processor_ip.cpp)
 target_include_directories(ptp_ip PUBLIC ${PTP_INCLUDE_INTERFACE})
-target_link_libraries(ptp_ip PUBLIC ptp_models ptp_hw_modules)
+target_link_libraries(ptp_ip PUBLIC ptp_models ptp_hw_modules ptp_rtl)
 target_compile_definitions(ptp_ip PRIVATE PTP_VERSION_MAJOR=${PROJECT_VERSION_MAJOR}
                            PTP_VERSION_MINOR=${PROJECT_VERSION_MINOR} PTP_VERSION_PATCH=${PROJECT_VERSION_PATCH})
 

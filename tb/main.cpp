@@ -61,7 +61,7 @@ int main(int argc, char** argv) {
   render->add_option("--dmin", ro.scene.d_min, "D_min in world units (default: eq. 15)");
   render->add_option("--gamma", ro.scene.gamma, "angular error gamma, radians (default: one pixel)");
   render->add_option("--m", ro.scene.m, "vertex positioning coefficient M (eq. 17)")->capture_default_str();
-  render->add_option("--model", ro.model, "fast | tlm | cycle")->capture_default_str();
+  render->add_option("--model", ro.model, "fast | tlm | cycle | rtl (cycle with the blocks of hw/rtl/ as Verilated RTL, one lane)")->capture_default_str();
   render->add_option("--png", ro.png, "shaded picture (empty string: none)")->capture_default_str();
   render->add_option("--fb", ro.fb, "raw frame buffer file (docs/formats.md)");
   render->add_option("--json", ro.json, "summary as JSON");

@@ -77,8 +77,10 @@ void check_output_dir(const std::string& path) {
 
 RenderResult render(const RenderOptions& opt, const host::MultiScene* pre, host::DepthPyramid* carry) {
   const auto t0 = std::chrono::steady_clock::now();
-  if (opt.model != "fast" && opt.model != "tlm" && opt.model != "cycle")
-    throw Error("unknown --model '" + opt.model + "' (choose fast, tlm or cycle)");
+  if (opt.model != "fast" && opt.model != "tlm" && opt.model != "cycle" && opt.model != "rtl")
+    throw Error("unknown --model '" + opt.model + "' (choose fast, tlm, cycle or rtl)");
+  // cycle, and rtl (the cycle model with the blocks of hw/rtl/ as Verilated RTL): clock by clock
+  const bool clocked = opt.model == "cycle" || opt.model == "rtl";
   const bool timed = opt.model != "fast";
   bus::BusSpec bus_spec;
   bus::TimingOptions to;
@@ -94,7 +96,7 @@ RenderResult render(const RenderOptions& opt, const host::MultiScene* pre, host:
     to.clock_mhz = opt.clock_mhz;
     to.units = opt.units;
   }
-  if (!opt.vcd.empty() && opt.model != "cycle") throw Error("--vcd needs --model cycle");
+  if (!opt.vcd.empty() && !clocked) throw Error("--vcd needs --model cycle (or rtl)");
   if (opt.threads < 0) throw Error("--threads must be >= 0 (0 = one per core)");
   validate_exact_options(opt);
   if (!(opt.occlusion_readback_factor >= 0.0) || !std::isfinite(opt.occlusion_readback_factor))
@@ -193,10 +195,11 @@ RenderResult render(const RenderOptions& opt, const host::MultiScene* pre, host:
   std::vector<bus::FrameTiming> cosim_runs;  // cycle: one co-simulated transfer per run
   uint64_t cycle_runs = 0;
   cycle::Options co;
-  if (opt.model == "cycle") {
+  if (clocked) {
     bus::elaborate();  // both SystemC tops are built before the first sc_start
     co.units = opt.units;
-    co.lanes = opt.lanes;
+    co.lanes = opt.model == "rtl" ? 1 : opt.lanes;  // (the RTL has one splitter lane)
+    co.rtl = opt.model == "rtl";
     co.clock_mhz = opt.clock_mhz;
     co.vcd = opt.vcd;
     co.vcd_from = opt.vcd_from;
@@ -223,7 +226,7 @@ RenderResult render(const RenderOptions& opt, const host::MultiScene* pre, host:
       for (uint64_t k = 0; k < v.n_chunks; ++k) strips += v.chunks[k].strips;
       chunks += v.n_chunks;
       if (v.n_chunks == 0) continue;
-      if (opt.model == "cycle") {
+      if (clocked) {
         // Each draw of each pass is one hardware frame with its own registers and stream; the
         // host merges its read-back into the frame by the frame buffer's min-key rule.
         if (cycle_runs > 0) co.vcd.clear();  // the VCD holds the first run
@@ -240,6 +243,7 @@ RenderResult render(const RenderOptions& opt, const host::MultiScene* pre, host:
           cyc.port_empty_cycles += r.port_empty_cycles;
           cyc.port_stall_cycles += r.port_stall_cycles;
           cyc.wall_seconds += r.wall_seconds;
+          cyc.cpu_seconds += r.cpu_seconds;
           for (std::size_t s = 0; s < cyc.stages.size() && s < r.stages.size(); ++s) cyc.stages[s] += r.stages[s];
         }
         pc.add(r.counters);
@@ -258,7 +262,7 @@ RenderResult render(const RenderOptions& opt, const host::MultiScene* pre, host:
       }
     }
     res.counters.add(pc);
-    if (opt.model != "cycle") {
+    if (!clocked) {
       // The pipeline's cycle cost (tlm): one strip vertex per clock per processor (so a strip
       // start costs two clocks more than a step), a split's children issued `lanes` per clock,
       // plus the pipeline's fill. It leaves out the frame-buffer write conflicts of splits (see
@@ -273,14 +277,14 @@ RenderResult render(const RenderOptions& opt, const host::MultiScene* pre, host:
     }
     pipeline_cycles += pass_cycles[pass - 1];
   }
-  if (opt.model == "cycle" && cycle_runs == 0) {  // nothing to draw: one empty hardware frame
+  if (clocked && cycle_runs == 0) {  // nothing to draw: one empty hardware frame
     cyc = cycle::run(fr.regs, plan.view(0, 1), rr.fb, co);
     if (cyc.cosim) cosim_runs.push_back(cyc.bus);
     passes = cyc.passes;
     pipeline_cycles = cyc.cosim ? cyc.bus.pipeline_cycles : cyc.cycles_stream;
     cycle_runs = 1;
   }
-  if (opt.model == "cycle") {
+  if (clocked) {
     cyc.counters = res.counters;
     cyc.cosim = !cosim_runs.empty();
   }
@@ -293,7 +297,7 @@ RenderResult render(const RenderOptions& opt, const host::MultiScene* pre, host:
   const dp::Counters& c = res.counters;
   bus::FrameTiming ft;
   const uint64_t fb_bytes = uint64_t(rr.fb.key.size()) * 8;
-  const double host_model_s = host::modelled_host_seconds(os, rr.fb.key.size(), opt.model == "cycle" ? cycle_runs : 0);
+  const double host_model_s = host::modelled_host_seconds(os, rr.fb.key.size(), clocked ? cycle_runs : 0);
   if (timed) {
     // The bus carries the encoded stream down and the frame buffer up; the processor consumes
     // at its measured (cycle) or modelled (tlm) rate. Each occlusion pass is one such transfer
@@ -458,7 +462,7 @@ RenderResult render(const RenderOptions& opt, const host::MultiScene* pre, host:
     j["clock_mhz"] = opt.clock_mhz;
     j["units"] = opt.units;
   }
-  if (opt.model == "cycle") {
+  if (clocked) {
     nlohmann::json stages = nlohmann::json::array();
     for (const auto& st : cyc.stages)
       stages.push_back({{"name", st.name}, {"in", st.in}, {"out", st.out}, {"stall", st.stall}, {"idle", st.idle},
@@ -478,8 +482,14 @@ RenderResult render(const RenderOptions& opt, const host::MultiScene* pre, host:
                   {"port_bytes", cyc.port_bytes},
                   {"port_empty_cycles", cyc.port_empty_cycles},
                   {"port_stall_cycles", cyc.port_stall_cycles},
-                  {"wall_seconds", cyc.wall_seconds}};
+                  {"wall_seconds", cyc.wall_seconds},
+                  {"cpu_seconds", cyc.cpu_seconds}};  // (the simulation's, this thread)
     if (!opt.vcd.empty()) j["vcd"] = opt.vcd;
+    if (!cyc.rtl_blocks.empty()) {  // --model rtl: which blocks ran as RTL (the rest as SystemC)
+      std::string names;
+      for (const std::string& b : cyc.rtl_blocks) names += (names.empty() ? "" : " ") + b;
+      j["rtl_blocks"] = names;
+    }
   }
 
   // --reference / --compare / --peer-speed: Embree (tb/compare.hpp); a reference replaces rr.fb

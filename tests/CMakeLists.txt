@@ -216,6 +216,23 @@ if(verilator_FOUND)
   add_test(NAME rtl.ray_index COMMAND ptp_rtl_tests "rtl: hw/rtl/ray_index.sv*")
   add_test(NAME rtl.fb_bank COMMAND ptp_rtl_tests "rtl: hw/rtl/fb_bank.sv*")
   add_test(NAME rtl.ray_index_pipe COMMAND ptp_rtl_tests "rtl: hw/rtl/ray_index_pipe*")
+  # --model rtl (models/rtl: the blocks of hw/rtl/ Verilated into the cycle model's pipeline): fast's
+  # frame buffer and counters, and the one-lane cycle model's clocks and every stage's activity
+  # (expect_same_fb.cmake with CLOCKED), on the default scene and two shared meshes at N_sub 1 and 4
+  function(ptp_same_rtl name)
+    string(JOIN "|" joined --lanes 1 --width 160 --height 120 ${ARGN})
+    add_test(NAME same_fb.${name}
+             COMMAND ${CMAKE_COMMAND} -DBIN=${PTP_BIN} "-DMODEL=cycle|rtl" -DCLOCKED=1 -DNAME=${name} -DARGS=${joined}
+                     -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_same_fb.cmake
+             WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  endfunction()
+  set(meshes ${PROJECT_SOURCE_DIR}/../shared/meshes)
+  foreach(n 1 4)
+    ptp_same_rtl(rtl_default_nsub${n} --supersample ${n})
+    ptp_same_rtl(rtl_bunny_nsub${n} --mesh ${meshes}/stanford_bunny.obj --supersample ${n})
+    ptp_same_rtl(rtl_teapot_nsub${n} --mesh ${meshes}/utah_teapot.obj --supersample ${n})
+  endforeach()
+  ptp_same_rtl(rtl_exact_nsub4 --supersample 4 --coverage exact)  # (the remainders the fact unit's exact test reads)
 else()
   message(STATUS "Verilator not found: the RTL simulation test (rtl.ray_index) is not built")
 endif()

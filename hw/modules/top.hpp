@@ -23,7 +23,18 @@
 
 namespace ptp::hw {
 
+// The blocks a unit is built of: these SystemC modules, or another set with the same ports and
+// status registers (models/rtl/rtl_blocks.hpp: the Verilated hw/rtl/*.sv, `--model rtl`).
 template <int LANES>
+struct ScBlocks {
+  using Vertex = VertexUnit;
+  using Index = IndexUnit;
+  using Split = Splitter<LANES>;
+  using TN = TNUnit<LANES>;
+  using Fact = FactUnit<LANES>;
+};
+
+template <int LANES, class B = ScBlocks<LANES>>
 struct Unit : sc_core::sc_module {
   sc_core::sc_in<bool> clk;
   sc_core::sc_in<bool> rst;
@@ -40,11 +51,11 @@ struct Unit : sc_core::sc_module {
   sc_core::sc_in<bool> out_ready;
 
   StreamDecoder decoder;
-  VertexUnit vertex;
-  IndexUnit index;
-  Splitter<LANES> splitter;
-  TNUnit<LANES> tn;
-  FactUnit<LANES> fact;
+  typename B::Vertex vertex;
+  typename B::Index index;
+  typename B::Split splitter;
+  typename B::TN tn;
+  typename B::Fact fact;
 
   // the links between the blocks
   link<bool> d_valid, d_ready;
@@ -134,7 +145,7 @@ struct Unit : sc_core::sc_module {
   }
 };
 
-template <int LANES>
+template <int LANES, class B = ScBlocks<LANES>>
 struct Top : sc_core::sc_module {
   sc_core::sc_in<bool> clk;
   sc_core::sc_in<bool> rst;
@@ -151,7 +162,7 @@ struct Top : sc_core::sc_module {
   sc_core::sc_out<bool> frame_done;
 
   StreamDispatch dispatch;
-  sc_core::sc_vector<Unit<LANES>> units;
+  sc_core::sc_vector<Unit<LANES, B>> units;
   FbWriter<LANES> fb;
 
   link<bool> count_en;
@@ -171,7 +182,7 @@ struct Top : sc_core::sc_module {
     dispatch.in_data(in_data);
     dispatch.in_ready(in_ready);
     for (int u = 0; u < k; ++u) {
-      Unit<LANES>& x = units[u];
+      Unit<LANES, B>& x = units[u];
       x.clk(clk);
       x.rst(rst);
       x.cfg(cfg);

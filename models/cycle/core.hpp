@@ -74,7 +74,8 @@ struct CoreBase {
   virtual void sleep_when_idle(bool on) = 0;
 };
 
-template <int L>
+// B: the blocks of a unit (hw::ScBlocks, or models/rtl's Verilated RTL).
+template <int L, class B = hw::ScBlocks<L>>
 struct Core : CoreBase {
   GatedClock clk;
   hw::link<bool> rst;
@@ -83,7 +84,7 @@ struct Core : CoreBase {
   hw::link<hw::StreamBeat> in_data;
   hw::link<bool> rb_valid, rb_ready, pass_done, done;
   hw::link<hw::ReadbackBeat> rb_data;
-  hw::Top<L> top;
+  hw::Top<L, B> top;
   InputPort port;
   ReadbackSink sink;
   int k = 1;
@@ -128,7 +129,7 @@ struct Core : CoreBase {
   uint64_t progress() const override {
     uint64_t p = port.beats_sent + top.dispatch.act.out + top.fb.act.in + top.fb.writes + top.fb.beats + top.fb.cycles_clear;
     for (int u = 0; u < k; ++u) {
-      const hw::Unit<L>& x = top.units[u];
+      const hw::Unit<L, B>& x = top.units[u];
       p += x.decoder.act.in + x.decoder.act.out + x.vertex.act.out + x.index.act.out + x.splitter.act.out + x.tn.act.out + x.fact.act.in;
     }
     return p;
@@ -143,7 +144,7 @@ struct Core : CoreBase {
   uint64_t idle_sum() const {
     uint64_t s = top.dispatch.act.idle + top.fb.act.idle;
     for (int u = 0; u < k; ++u) {
-      const hw::Unit<L>& x = top.units[u];
+      const hw::Unit<L, B>& x = top.units[u];
       s += x.decoder.act.idle + x.decoder.act.starve + x.vertex.act.idle + x.index.act.idle + x.splitter.act.idle +
            x.tn.act.idle + x.fact.act.idle;
     }
@@ -167,7 +168,7 @@ struct Core : CoreBase {
     top.fb.act.idle += n;
     top.fb.cycles_stream += n;  // (the writer counts idle clocks only in the stream phase)
     for (int u = 0; u < k; ++u) {
-      hw::Unit<L>& x = top.units[u];
+      hw::Unit<L, B>& x = top.units[u];
       if (x.decoder.r_phase == hw::StreamDecoder::DESC) x.decoder.act.idle += n;
       else x.decoder.act.starve += n;
       x.vertex.act.idle += n;

@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cstring>
 #include <functional>
+#include <type_traits>
 #include <cstdlib>
 #include <ctime>
 #include <memory>
@@ -16,6 +17,7 @@
 #include "models/cycle/core.hpp"
 #include "models/cycle/vcd_tracer.hpp"
 #include "models/ip/processor_ip.hpp"
+#include "models/rtl/rtl_blocks.hpp"
 #include "models/util/error.hpp"
 #include "models/util/sc_run.hpp"
 
@@ -38,6 +40,7 @@ using sc_core::sc_vector;
 struct BenchBase {
   int units = 1, lanes = 4;
   double clock_mhz = 200.0;
+  bool rtl = false;
   virtual ~BenchBase() = default;
   virtual Result frame(const dp::FrameRegs& regs, FrameBuffer& fb, const Options& opt, const dp::StreamView& enc) = 0;
 };
@@ -128,29 +131,30 @@ struct CosimSink : bus::StreamSink {
   }
 };
 
-template <int L>
+template <int L, class B = hw::ScBlocks<L>>
 struct Bench : BenchBase {
   ip::Processor ip;
-  Core<L>& core;
+  Core<L, B>& core;
   MapPort map;
   link<bool> irq;
   VcdTracer tracer;
   sc_time period;
   std::vector<hw::StreamBeat> packets_;
   // (the VCD probes name the core's parts as before)
-  hw::Top<L>& top;
+  hw::Top<L, B>& top;
   link<bool>&in_valid, &in_ready, &rb_valid, &rb_ready, &pass_done, &frame_done;
   link<hw::StreamBeat>& in_data;
   link<hw::ReadbackBeat>& rb_data;
 
   Bench(int k, double mhz)
-      : ip("ip", ip::Config{k, L, mhz}), core(static_cast<Core<L>&>(ip.core())), map("host"), irq("irq"),
+      : ip("ip", ip::Config{k, L, mhz, std::is_same_v<B, rtl::Blocks>}), core(static_cast<Core<L, B>&>(ip.core())), map("host"), irq("irq"),
         tracer("tracer"), top(core.top), in_valid(core.in_valid), in_ready(core.in_ready), rb_valid(core.rb_valid),
         rb_ready(core.rb_ready), pass_done(core.pass_done), frame_done(core.done), in_data(core.in_data),
         rb_data(core.rb_data) {
     units = k;
     lanes = L;
     clock_mhz = mhz;
+    rtl = std::is_same_v<B, rtl::Blocks>;
     period = core.clk.period();
     map.isock.bind(ip.tsock);
     ip.irq(irq);
@@ -183,7 +187,7 @@ struct Bench : BenchBase {
     }
     for (int u = 0; u < k; ++u) {
       const std::string us = "top.u_" + std::to_string(u);
-      hw::Unit<L>& x = top.units[u];
+      hw::Unit<L, B>& x = top.units[u];
       {  // the stream decoder
         const std::string s = us + ".decoder";
         hw::StreamDecoder* dec = &x.decoder;
@@ -395,6 +399,7 @@ struct Bench : BenchBase {
     if (!sink.done) throw Error("cycle model: the simulation stopped before frame_done (internal error)");
     r.units = units;
     r.lanes = L;
+    if (rtl) r.rtl_blocks = rtl::block_names();
     r.clock_mhz = clock_mhz;
     r.cycles = uint64_t((sink.t_done - sink.t_release) / period + 0.5);
     r.sim_seconds = double(r.cycles) / (clock_mhz * 1e6);
@@ -428,7 +433,7 @@ struct Bench : BenchBase {
       to.cycles += r.cycles;
     };
     for (int u = 0; u < units; ++u) {
-      const hw::Unit<L>& x = top.units[u];
+      const hw::Unit<L, B>& x = top.units[u];
       n.triangles_in += x.splitter.triangles_in;
       n.culled_near += x.splitter.culled_near;
       n.culled_degenerate += x.splitter.culled_degenerate + x.fact.culled_degenerate;
@@ -464,6 +469,11 @@ struct Bench : BenchBase {
 BenchBase* g_bench = nullptr;  // never destroyed: SystemC objects outlive main's statics otherwise
 
 BenchBase* make_bench(const Options& opt) {
+  if (opt.rtl) {
+    if (!rtl::available()) throw Error(rtl::unavailable_reason());
+    if (opt.lanes != 1) throw Error("--model rtl: the RTL has one splitter lane (got --lanes " + std::to_string(opt.lanes) + ")");
+    return new Bench<1, rtl::Blocks>(opt.units, opt.clock_mhz);
+  }
   switch (opt.lanes) {
     case 1: return new Bench<1>(opt.units, opt.clock_mhz);
     case 2: return new Bench<2>(opt.units, opt.clock_mhz);
@@ -486,10 +496,10 @@ BenchBase& bench(const Options& opt) {
     bus::elaborate();  // the bus model's top too, so any frame may be co-simulated
   }
   BenchBase& b = *g_bench;
-  if (b.units != opt.units || b.lanes != opt.lanes || b.clock_mhz != opt.clock_mhz)
+  if (b.units != opt.units || b.lanes != opt.lanes || b.clock_mhz != opt.clock_mhz || b.rtl != opt.rtl)
     throw Error("cycle model: this process elaborated the hardware with " + std::to_string(b.units) + " units, " +
-                std::to_string(b.lanes) + " lanes at " + std::to_string(b.clock_mhz) +
-                " MHz; SystemC elaborates once per process, so run other settings in a new process");
+                std::to_string(b.lanes) + " lanes at " + std::to_string(b.clock_mhz) + " MHz" +
+                (b.rtl ? " as RTL" : "") + "; SystemC elaborates once per process, so run other settings in a new process");
   return b;
 }
 }  // namespace
@@ -498,8 +508,9 @@ Result run(const dp::FrameRegs& regs, const dp::StreamView& stream, FrameBuffer&
   return bench(opt).frame(regs, fb, opt, stream);
 }
 
-bool elaborated(int* units, int* lanes, double* clock_mhz) {
+bool elaborated(int* units, int* lanes, double* clock_mhz, bool* rtl) {
   if (!g_bench) return false;
+  if (rtl) *rtl = g_bench->rtl;
   if (units) *units = g_bench->units;
   if (lanes) *lanes = g_bench->lanes;
   if (clock_mhz) *clock_mhz = g_bench->clock_mhz;

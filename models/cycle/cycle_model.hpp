@@ -28,6 +28,8 @@ struct Options {
                                  // whole rows; 0: as many rows as the RAM (2^20 samples) holds
   bool clear_first = false;      // sweep the RAM before the first pass
   bool fb_read_all = false;      // read back untouched tiles too (the saving of the dirty tiles, measured)
+  bool rtl = false;              // --model rtl: the blocks with RTL in hw/rtl/ as Verilated RTL (lanes 1;
+                                 // models/rtl/rtl_blocks.hpp), the others as SystemC
   bool keep_clock = false;       // co-simulation: clock the idle processor anyway (while the bus reads
                                  // back after frame_done, and while it is empty waiting for the bus)
   // VCD (off when vcd is empty)
@@ -84,6 +86,7 @@ struct Result {
   std::vector<std::vector<StageStats>> per_unit;
   int units = 1, lanes = 4;
   double clock_mhz = 200.0;
+  std::vector<std::string> rtl_blocks;  // the blocks that ran as Verilated RTL (empty: all SystemC)
   double sim_seconds = 0.0;      // cycles / clock
   double wall_seconds = 0.0;     // wall time of the simulation (without elaboration)
   double cpu_seconds = 0.0;      // CPU time of the simulation (this thread; the kernel is single-threaded)
@@ -100,8 +103,9 @@ struct Result {
 // From memory, or over opt.bus (co-simulation).
 Result run(const dp::FrameRegs& regs, const dp::StreamView& stream, FrameBuffer& fb, const Options& opt);
 
-// Whether this process has already elaborated the hardware (and with which units, lanes, clock).
-bool elaborated(int* units = nullptr, int* lanes = nullptr, double* clock_mhz = nullptr);
+// Whether this process has already elaborated the hardware (and with which units, lanes, clock,
+// and whether as --model rtl).
+bool elaborated(int* units = nullptr, int* lanes = nullptr, double* clock_mhz = nullptr, bool* rtl = nullptr);
 
 // Bytes of one pass of the stream at the processor's input port: the chunk packets (a descriptor
 // beat and the chunk's words, 16-byte beats) and the end packet (docs/hw.md).

@@ -4,6 +4,7 @@
 #include <cstring>
 
 #include "models/cycle/core.hpp"
+#include "models/rtl/rtl_blocks.hpp"
 
 namespace ptp::ip {
 
@@ -20,6 +21,11 @@ std::unique_ptr<cycle::CoreBase> make_core(const Config& c) {
     throw Error("ptp::ip::Processor: units must be 1.." + std::to_string(hw::MAX_UNITS) + " (got " +
                 std::to_string(c.units) + ")");
   if (!(c.clock_mhz > 0.0) || c.clock_mhz > 1e5) throw Error("ptp::ip::Processor: clock_mhz must be in (0, 100000]");
+  if (c.rtl) {
+    if (!rtl::available()) throw Error(rtl::unavailable_reason());
+    if (c.lanes != 1) throw Error("--model rtl: the RTL has one splitter lane (got " + std::to_string(c.lanes) + ")");
+    return std::make_unique<cycle::Core<1, rtl::Blocks>>(c.units, c.clock_mhz);
+  }
   switch (c.lanes) {
     case 1: return std::make_unique<cycle::Core<1>>(c.units, c.clock_mhz);
     case 2: return std::make_unique<cycle::Core<2>>(c.units, c.clock_mhz);

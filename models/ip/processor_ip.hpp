@@ -96,6 +96,7 @@ struct Config {
   int units = 1;             // K special processors sharing the stream (1..16)
   int lanes = 4;             // splitter lanes (1, 2, 4, 8, 16)
   double clock_mhz = 200.0;  // the processor's clock
+  bool rtl = false;          // the blocks that have RTL in hw/rtl/ run as Verilated RTL (1 lane; models/rtl)
 };
 
 // The host's side of the map: the register writes that load a frame (offset, value) ...

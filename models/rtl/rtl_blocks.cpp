@@ -1,0 +1,200 @@
+// The Verilated models first: their runtime (verilated.cpp) is built without SystemC, and
+// verilated.h takes the SystemC kernel's time if SystemC's headers came before it.
+#ifdef PTP_HAVE_VERILATOR
+#include "Vindex_unit.h"
+#include "Vtn_unit.h"
+#include "Vvertex_unit.h"
+#endif
+
+#include "models/rtl/rtl_blocks.hpp"
+
+#include "models/util/error.hpp"
+
+namespace ptp::rtl {
+
+std::vector<std::string> block_names() { return {"vertex", "index", "tn"}; }
+
+std::string unavailable_reason() {
+  return "--model rtl: this build has no Verilator (it was not found when the build was configured; "
+         "scripts/install-deps.sh installs it, then configure the build again)";
+}
+
+StagePorts::StagePorts(sc_core::sc_module_name n) : sc_core::sc_module(n) {
+  if (!available()) throw Error(unavailable_reason());
+  SC_METHOD(tick);
+  sensitive << clk.pos();
+  dont_initialize();
+}
+
+#ifndef PTP_HAVE_VERILATOR
+
+bool available() { return false; }
+// (never reached: StagePorts refuses first)
+struct VertexUnit::Model {};
+struct IndexUnit::Model {};
+struct TNUnit::Model {};
+VertexUnit::VertexUnit(sc_core::sc_module_name n) : StagePorts(n) {}
+VertexUnit::~VertexUnit() = default;
+void VertexUnit::tick() {}
+IndexUnit::IndexUnit(sc_core::sc_module_name n) : StagePorts(n) {}
+IndexUnit::~IndexUnit() = default;
+void IndexUnit::tick() {}
+TNUnit::TNUnit(sc_core::sc_module_name n) : StagePorts(n) {}
+TNUnit::~TNUnit() = default;
+void TNUnit::tick() {}
+
+#else
+
+bool available() { return true; }
+
+namespace {
+
+// The flat records' fields, as ICSC names the ports (<port>_<field>, hw/rtl/*.sv).
+#define PTP_CFG_FIELDS(X)                                                                                           \
+  X(h0) X(h1) X(h2) X(n_z0) X(n_z1) X(n_z2) X(n_y0) X(n_y1) X(n_y2) X(f0) X(f1) X(f2) X(l_near) X(half_w) X(half_h) \
+  X(t_shift) X(k_max) X(coverage_exact) X(n_v) X(n_off) X(base0) X(base1) X(base2) X(res_w0) X(res_w1) X(res_w2)   \
+  X(res_w3) X(reuse_code) X(total_samples) X(ws) X(hs) X(ws_magic) X(ws2_magic) X(tile_rows) X(tile_samples)        \
+  X(passes) X(clear_first) X(read_all)
+#define PTP_SRC_FIELDS(X) X(v0) X(v1) X(v2) X(first) X(swap) X(eop)
+#define PTP_SV_FIELDS(X) \
+  X(v0) X(v1) X(v2) X(r0) X(r1) X(r2) X(l) X(d_z) X(d_y) X(n_z) X(n_y) X(first) X(swap) X(eop)
+#define PTP_HDR_FIELDS(X) X(mask) X(k0) X(eop) X(cross0) X(cross1) X(cross2)
+#define PTP_LANE_INDEX_FIELDS(X)                                                                                  \
+  X(n_z0) X(n_z1) X(n_z2) X(n_y0) X(n_y1) X(n_y2) X(rho_z0) X(rho_z1) X(rho_z2) X(rho_y0) X(rho_y1) X(rho_y2) X(b0) \
+  X(b1) X(b2)
+#define PTP_TRI_LANE_FIELDS(X)                                                                                       \
+  PTP_LANE_INDEX_FIELDS(X)                                                                                           \
+  X(r0_0) X(r0_1) X(r0_2) X(r1_0) X(r1_1) X(r1_2) X(r2_0) X(r2_1) X(r2_2) X(l0) X(l1) X(l2) X(d_z0) X(d_z1) X(d_z2) \
+  X(d_y0) X(d_y1) X(d_y2)
+#define PTP_TBUNDLE1_FIELDS(X) X(mask) X(k0) X(zero) X(eop) X(code) PTP_LANE_INDEX_FIELDS(X) X(t) X(sat)
+
+// A field to a port and back (Verilator's ports are unsigned words of the port's width: the
+// two's-complement bits of a signed field).
+template <class P, class V>
+inline void put(P& p, const V& v) {
+  p = static_cast<P>(v);
+}
+template <class V, class P>
+inline void get(V& v, const P& p) {
+  v = static_cast<V>(p);
+}
+
+template <class M>
+void set_cfg(M& m, const hw::FrameCfg& c) {
+#define X(f) put(m.cfg_##f, c.f);
+  PTP_CFG_FIELDS(X)
+#undef X
+}
+
+// One rising edge of a Verilated stage block: the handshake inputs and (set_in) the data inputs
+// from the signals, the activity registers from the block's registered outputs before the edge,
+// the clock, then the new outputs to the signals (a signal written only when it changes).
+// Returns whether an input transfer happened at this edge (and the block was out of reset).
+template <class M, class SetIn>
+bool clock_block(StagePorts& p, M& m, bool (&q)[2], SetIn set_in) {
+  const bool rst = p.rst.read(), iv = p.in_valid.read(), ordy = p.out_ready.read();
+  m.rst = rst;
+  if (rst) set_cfg(m, p.cfg.read());
+  m.count_en = p.count_en.read();
+  m.in_valid = iv;
+  m.out_ready = ordy;
+  if (iv) set_in(m);
+  bool in_xfer = false;
+  if (rst) {
+    p.act.clear();
+  } else {
+    const bool ir = m.in_ready, ov = m.out_valid;  // the block's registers before this edge
+    in_xfer = ir && iv;
+    if (in_xfer) ++p.act.in;
+    if (ov && ordy) ++p.act.out;
+    if (ov && !ordy) ++p.act.stall;
+    else if (ir && !iv) ++p.act.idle;  // output free, skid empty, nothing arriving (stage.hpp)
+  }
+  m.clk = 0;
+  m.eval();
+  m.clk = 1;
+  m.eval();
+  const bool ir = m.in_ready, ov = m.out_valid;
+  if (ir != q[0]) p.in_ready.write(q[0] = ir);
+  if (ov != q[1]) p.out_valid.write(q[1] = ov);
+  return in_xfer;
+}
+
+}  // namespace
+
+// ---- the vertex unit ----------------------------------------------------------------------------
+struct VertexUnit::Model {
+  Vvertex_unit v;
+  bool q[2] = {false, false};
+};
+VertexUnit::VertexUnit(sc_core::sc_module_name n) : StagePorts(n), m_(std::make_unique<Model>()) {}
+VertexUnit::~VertexUnit() = default;
+void VertexUnit::tick() {
+  Vvertex_unit& v = m_->v;
+  hw::SrcVertex x;
+  const bool in = clock_block(*this, v, m_->q, [&](Vvertex_unit& m) {
+    x = in_data.read();
+#define X(f) put(m.in_data_##f, x.f);
+    PTP_SRC_FIELDS(X)
+#undef X
+  });
+  if (rst.read()) vertices = 0;
+  else if (in && !x.eop && count_en.read()) ++vertices;
+  hw::StageVertex o;
+#define X(f) get(o.f, v.out_data_##f);
+  PTP_SV_FIELDS(X)
+#undef X
+  out_data.write(o);  // (sc_signal requests an update only when the value changes)
+}
+
+// ---- the index unit -----------------------------------------------------------------------------
+struct IndexUnit::Model {
+  Vindex_unit v;
+  bool q[2] = {false, false};
+};
+IndexUnit::IndexUnit(sc_core::sc_module_name n) : StagePorts(n), m_(std::make_unique<Model>()) {}
+IndexUnit::~IndexUnit() = default;
+void IndexUnit::tick() {
+  Vindex_unit& v = m_->v;
+  clock_block(*this, v, m_->q, [&](Vindex_unit& m) {
+    const hw::StageVertex x = in_data.read();
+#define X(f) put(m.in_data_##f, x.f);
+    PTP_SV_FIELDS(X)
+#undef X
+  });
+  hw::StageVertex o;
+#define X(f) get(o.f, v.out_data_##f);
+  PTP_SV_FIELDS(X)
+#undef X
+  out_data.write(o);
+}
+
+// ---- the t/normal unit --------------------------------------------------------------------------
+struct TNUnit::Model {
+  Vtn_unit v;
+  bool q[2] = {false, false};
+};
+TNUnit::TNUnit(sc_core::sc_module_name n) : StagePorts(n), m_(std::make_unique<Model>()) {}
+TNUnit::~TNUnit() = default;
+void TNUnit::tick() {
+  Vtn_unit& v = m_->v;
+  clock_block(*this, v, m_->q, [&](Vtn_unit& m) {
+    const hw::SplitHeader h = in_hdr.read();
+    const hw::TriLane l = in_lane.read();
+#define X(f) put(m.in_hdr_##f, h.f);
+    PTP_HDR_FIELDS(X)
+#undef X
+#define X(f) put(m.in_lane_##f, l.f);
+    PTP_TRI_LANE_FIELDS(X)
+#undef X
+  });
+  hw::TBundle<1> o;
+#define X(f) get(o.f, v.out_data_##f);
+  PTP_TBUNDLE1_FIELDS(X)
+#undef X
+  out_data.write(o);
+}
+
+#endif
+
+}  // namespace ptp::rtl

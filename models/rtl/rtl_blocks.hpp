@@ -1,0 +1,112 @@
+#pragma once
+// `--model rtl` (docs/hw.md "--model rtl"): the cycle model's pipeline with the Fig. 3 blocks that
+// have RTL in hw/rtl/ (ICSC's SystemVerilog of these very modules) replaced by that RTL, compiled
+// by Verilator (--cc) and clocked from the SystemC clock. Each class here has the ports and the
+// status registers of the SystemC block it replaces (hw/modules/stage.hpp's handshake, the
+// block's data ports), so hw::Unit<1, Blocks> wires it in their place; the stream decoder and the
+// splitter (no RTL in hw/rtl/ yet), the dispatcher and the frame-buffer writer stay SystemC.
+//
+// A block's clock: an SC_METHOD on the rising edge reads its input signals (their values before
+// the edge, as a clocked thread does), gives them to the Verilated model, clocks it once and
+// writes the model's outputs to the output signals. Every output of these blocks is a register
+// (stage.hpp: nothing combinational crosses a block boundary), so this is exact, clock for clock.
+// The frame registers go in through the reset, as the blocks load them in their reset section.
+//
+// The status registers: ICSC drops a counter no port reads, so the RTL has none. The wrapper
+// counts what the block's ports show, by the definitions of stage.hpp: act.in and act.out are the
+// transfers, act.stall the clocks a valid output was not taken, act.idle the clocks the block
+// was empty (its skid buffer free, in_ready high) with nothing arriving and its output free;
+// VertexUnit::vertices the strip vertices (not end-of-pass marks) taken while count_en is high.
+//
+// Without Verilator (at configure time) the classes exist but available() is false and
+// constructing one throws ptp::Error: the model refuses before elaborating anything.
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <systemc>
+
+#include "hw/modules/channels.hpp"
+#include "hw/modules/fact_unit.hpp"
+#include "hw/modules/splitter.hpp"
+
+namespace ptp::rtl {
+
+// Whether this build has the Verilated RTL (Verilator found when it was configured).
+bool available();
+// The blocks that run as RTL, in pipeline order (the cycle model's stage names).
+std::vector<std::string> block_names();
+// Why --model rtl cannot run (available() false), as the error says it.
+std::string unavailable_reason();
+
+// The handshake ports of a stage block (hw::Stage's) and its activity registers.
+struct StagePorts : sc_core::sc_module {
+  sc_core::sc_in<bool> clk;
+  sc_core::sc_in<bool> rst;
+  sc_core::sc_in<hw::FrameCfg> cfg;
+  sc_core::sc_in<bool> count_en;
+  sc_core::sc_in<bool> in_valid;
+  sc_core::sc_out<bool> in_ready;
+  sc_core::sc_out<bool> out_valid;
+  sc_core::sc_in<bool> out_ready;
+  hw::StageActivity act;
+
+  SC_HAS_PROCESS(StagePorts);
+  explicit StagePorts(sc_core::sc_module_name n);
+
+ protected:
+  virtual void tick() = 0;  // one rising edge
+};
+
+// Fig. 3 block 1 (hw/rtl/vertex_unit.sv, hw::VertexUnit).
+struct VertexUnit : StagePorts {
+  sc_core::sc_in<hw::SrcVertex> in_data;
+  sc_core::sc_out<hw::StageVertex> out_data;
+  uint64_t vertices = 0;
+  explicit VertexUnit(sc_core::sc_module_name n);
+  ~VertexUnit() override;
+  struct Model;
+
+ private:
+  std::unique_ptr<Model> m_;
+  void tick() override;
+};
+
+// The index unit (hw/rtl/index_unit.sv, hw::IndexUnit).
+struct IndexUnit : StagePorts {
+  sc_core::sc_in<hw::StageVertex> in_data;
+  sc_core::sc_out<hw::StageVertex> out_data;
+  explicit IndexUnit(sc_core::sc_module_name n);
+  ~IndexUnit() override;
+  struct Model;
+
+ private:
+  std::unique_ptr<Model> m_;
+  void tick() override;
+};
+
+// Fig. 3 block 3, one lane (hw/rtl/tn_unit.sv, hw::TNUnit<1>).
+struct TNUnit : StagePorts {
+  sc_core::sc_in<hw::SplitHeader> in_hdr;
+  sc_core::sc_in<hw::TriLane> in_lane;
+  sc_core::sc_out<hw::TBundle<1>> out_data;
+  explicit TNUnit(sc_core::sc_module_name n);
+  ~TNUnit() override;
+  struct Model;
+
+ private:
+  std::unique_ptr<Model> m_;
+  void tick() override;
+};
+
+// The blocks of a unit in --model rtl (hw/modules/top.hpp's ScBlocks for the SystemC ones).
+struct Blocks {
+  using Vertex = VertexUnit;
+  using Index = IndexUnit;
+  using Split = hw::Splitter<1>;  // no splitter in hw/rtl/ yet
+  using TN = TNUnit;
+  using Fact = hw::FactUnit<1>;   // its RTL has no status registers yet (the frame's counters)
+};
+
+}  // namespace ptp::rtl
