@@ -666,6 +666,33 @@ std::vector<std::vector<uint32_t>> grow_patches(const GridMesh& gm, const std::v
         }
       }
     }
+    // A patch that stopped short of min_tris had no free neighbour left: a pocket between earlier
+    // patches. It joins the neighbouring patch with room (cap) whose seed normal lies nearest its
+    // mean normal (the chunk's cone widens least), since a chunk of its own would start with an
+    // absolute strip start (80-90 bits).
+    if (p.size() < min_tris) {
+      glm::dvec3 mean(0.0);
+      for (uint32_t t : p) mean += nf[t];
+      uint32_t into = NONE;
+      double best_cos = -2.0;
+      for (uint32_t t : p)
+        for (int k = 0; k < 3; ++k) {
+          const uint32_t u = nbr[3 * t + k];
+          if (u == NONE || patch_of[u] == NONE || patch_of[u] == id) continue;
+          const uint32_t q = patch_of[u];
+          if (q == into || patches[q].size() + p.size() > cap) continue;
+          const double c = glm::dot(nf[patches[q][0]], mean);
+          if (c > best_cos || (c == best_cos && q < into)) {
+            best_cos = c;
+            into = q;
+          }
+        }
+      if (into != NONE) {
+        for (uint32_t t : p) patch_of[t] = into;
+        patches[into].insert(patches[into].end(), p.begin(), p.end());
+        patches.pop_back();
+      }
+    }
   }
   return patches;
 }

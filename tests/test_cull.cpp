@@ -106,6 +106,13 @@ TEST_CASE("chunks: bounds hold their triangles, cones hold their normals, closed
     em.chunk_min_triangles = 256;
     const host::EncodedStream ms = host::encode(gm, em);
     CHECK(ms.chunks.size() < es.chunks.size());
+    // and a patch left smaller (a pocket between earlier patches, with no free neighbour to grow
+    // into) joins a neighbouring patch with room: few chunks stay below the minimum (without the
+    // joining, 204 of 271 here).
+    std::size_t small = 0;
+    for (const dp::ChunkEntry& c : ms.chunks) small += c.triangles < 256;
+    INFO(ms.chunks.size() << " chunks, " << small << " below 256 triangles");
+    CHECK(small * 20 <= ms.chunks.size());
     for (std::size_t c = 0; c < ms.chunks.size(); ++c) {
       dp::StreamView v = ms.view();
       v.chunks = &ms.chunks[c];

@@ -3,6 +3,7 @@
 // bit for bit, whatever pass 1 was given.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cstdio>
 #include <fstream>
 #include <random>
@@ -101,7 +102,8 @@ TEST_CASE("chunk footprint: every sample a chunk writes lies in its rectangle, a
     }
     const host::EncodedStream& es = v.sc.stream;
     uint64_t writes = 0, checked = 0;
-    for (std::size_t c = 0; c < es.chunks.size(); c += 3) {
+    const std::size_t every = std::max<std::size_t>(1, es.chunks.size() / 60);  // about 60 chunks
+    for (std::size_t c = 0; c < es.chunks.size(); c += every) {
       const host::ChunkFootprint fp = host::chunk_footprint(es.bounds[c], v.fr.regs);
       const uint32_t tlo = host::chunk_t_lower(fp, v.fr.regs.t_shift);
       FrameBuffer fb;
