@@ -247,7 +247,11 @@ std::vector<char> split_long_edges_locally(Mesh& m, double l_max, const UtsBuild
     if (local[v] != UINT32_MAX) global[local[v]] = uint32_t(v);
   local = {};
   refine_to_edge_length(sub, l_max, opt.max_triangles, opt.refine);
-  // refine_to_edge_length keeps the submesh's vertices first and appends the new ones.
+  // refine_to_edge_length keeps the submesh's vertices first and appends the new ones. Grown to
+  // the exact size once (push_back's doubling would leave up to a whole mesh of slack alive
+  // through the encoding: peak memory, docs/stream.md).
+  m.positions.reserve(m.positions.size() + (sub.positions.size() - global.size()));
+  m.triangles.reserve(m.triangles.size() + sub.triangles.size());
   for (std::size_t v = global.size(); v < sub.positions.size(); ++v) {
     global.push_back(uint32_t(m.positions.size()));
     m.positions.push_back(sub.positions[v]);
@@ -644,8 +648,11 @@ void build_uts(Mesh& m, double l_max, const UtsBuildOptions& opt, UtsBuildReport
     // segments (ceil(length / L_max)), which costs most where n is small (the xyzrgb dragon,
     // happy buddha: n_e mean about 4), so the uniform n of the coarse target is built too
     // whenever its grid alone has fewer triangles than the per-edge result, and the smaller
-    // kept. False when the grid would exceed the triangle limit.
-    auto grids = [&](std::vector<uint32_t>* far) {
+    // kept. Only one grid is alive at a time (peak memory): the per-edge result is counted and
+    // freed before the uniform one is built, and built again if the uniform one is not smaller.
+    // `probe` true: no candidate when the grid misses input vertices (a rebuild follows, and the
+    // choice is made there). False when the grid would exceed the triangle limit.
+    auto grids = [&](std::vector<uint32_t>* far, bool probe) {
       const double uniform_grid = uniform_setup();
       if ((opt.grid_n > 0 ? uniform_grid : seg.triangles) > double(opt.max_triangles)) return false;
       rep.coarse_triangles = cm.mesh.triangles.size();
@@ -653,20 +660,27 @@ void build_uts(Mesh& m, double l_max, const UtsBuildOptions& opt, UtsBuildReport
       m = make_grid(opt.grid_n > 0, rep.flipped_edges, rep.split_triangles, far);
       rep.grid_triangles = m.triangles.size() - rep.split_triangles;
       rep.grid_choice = opt.grid_n > 0 ? "uniform" : "per-edge";
-      if (opt.grid_n <= 0 && opt.choose_uniform && uniform_grid < double(m.triangles.size())) {
+      const bool try_uniform = !probe || !far || far->empty();
+      if (try_uniform && opt.grid_n <= 0 && opt.choose_uniform && uniform_grid < double(m.triangles.size())) {
         rep.uniform_n = n;
+        const std::size_t per_edge = m.triangles.size(), per_edge_far = far ? far->size() : 0;
+        m = Mesh{};
         std::size_t fl = 0, sp = 0;
         std::vector<uint32_t> far_u;
         Mesh u = make_grid(true, fl, sp, far ? &far_u : nullptr);
         rep.uniform_triangles = u.triangles.size();
         // the smaller, unless it misses more of the input
-        if (u.triangles.size() < m.triangles.size() && (!far || far_u.size() <= far->size())) {
+        if (u.triangles.size() < per_edge && (!far || far_u.size() <= per_edge_far)) {
           m = std::move(u);
           if (far) *far = std::move(far_u);
           rep.flipped_edges = fl, rep.split_triangles = sp;
           rep.grid_triangles = m.triangles.size() - sp;
           rep.grid_choice = "uniform";
           rep.grid_n = n, rep.grid_n_mean = 0;
+        } else {  // the per-edge grid again (deterministic: the same mesh)
+          u = Mesh{};
+          far_u = {};
+          m = make_grid(false, rep.flipped_edges, rep.split_triangles, far);
         }
       }
       return true;
@@ -674,7 +688,9 @@ void build_uts(Mesh& m, double l_max, const UtsBuildOptions& opt, UtsBuildReport
     bool ok = coarse();
     std::vector<uint32_t> far;
     const bool check = opt.keep_rings > 0 && opt.far_tol > 0;
-    bool built = ok && grids(check ? &far : nullptr);
+    // With the check, the first grid is only a probe when it misses input vertices: its uniform
+    // candidate is left for the rebuild, and the grid is freed before the rebuild.
+    bool built = ok && grids(check ? &far : nullptr, true);
     rep.far_input_vertices = rep.far_input_vertices_after = far.size();
     if (built && !far.empty()) {
       // Thin features the coarse remeshing lost: the input triangles at the far vertices, and
@@ -690,16 +706,18 @@ void build_uts(Mesh& m, double l_max, const UtsBuildOptions& opt, UtsBuildReport
       }
       ro.keep_faces = std::move(keep);
       rep.refined_coarse_triangles = 0;
-      Mesh first = std::move(m);
+      m = Mesh{};
       const UtsBuildReport first_rep = rep;
       ok = coarse();
       std::vector<uint32_t> far2;
-      if (ok) built = grids(&far2);
+      if (ok) built = grids(&far2, false);
       rep.far_input_vertices_after = far2.size();
-      if (!ok || !built) {  // CGAL refused the patch: the first grid stays
-        m = std::move(first);
+      if (!ok || !built) {  // CGAL refused the patch: the first coarse mesh again, and its grids
         rep = first_rep;
-        ok = built = true;
+        ro.keep_faces.clear();
+        ok = coarse();
+        built = ok && grids(&far2, false);
+        rep.far_input_vertices_after = far2.size();
       }
     }
     if (built) {

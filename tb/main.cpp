@@ -5,6 +5,9 @@
 #include <sstream>
 
 #include <CLI/CLI.hpp>
+#ifdef __GLIBC__
+#include <malloc.h>
+#endif
 
 #include "host/uts_refine.hpp"
 #include "models/util/error.hpp"
@@ -29,6 +32,12 @@ glm::dvec3 parse_vec3(const std::string& flag, const std::string& s) {
 }  // namespace
 
 int main(int argc, char** argv) {
+#ifdef __GLIBC__
+  // Buffers of 1 MiB and more always mapped, so freeing one returns it: glibc's dynamic threshold
+  // rises to every freed block's size and then serves the next grid from the heap, whose holes
+  // stay resident (airplane grid UTS: peak RSS 160 MB without, 114 MB with; docs/stream.md).
+  mallopt(M_MMAP_THRESHOLD, 1 << 20);
+#endif
   CLI::App app{"ptp: a SystemC/TLM model of the UTS special processor (simplified backward ray casting)"};
   app.require_subcommand(1);
 
