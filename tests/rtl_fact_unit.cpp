@@ -3,7 +3,8 @@
 // its valid/ready ports with random gaps and stalls, in both coverage modes; every write it passes
 // on (address and key, and the end-of-pass marks) is compared, in order, with what the C++ datapath
 // says the bundles give: dp::intersects (eq. 7), the degenerate cull, dp::ray_of (eq. 8),
-// dp::fb_address, dp::claims (the exact edge test on the remainders) and dp::fb_key. The bundles
+// dp::fb_address, dp::claims (the exact edge test on the remainders) and dp::fb_key; and its
+// status registers (the `counts` outputs: hits, off screen, rejected, degenerate, saturations). The bundles
 // are random triangles near and across the screen's edges (on and off screen), boxes of one ray
 // (the exact test's case) with remainders at 0 and b - 1, saturated indices and ties.
 #include <catch2/catch.hpp>
@@ -148,7 +149,7 @@ TEST_CASE("rtl: hw/rtl/fact_unit.sv computes the intersection-fact block (Verila
       const FrameRegs g = frame(exact);
       std::vector<Lane> items;
       std::vector<Write> want;
-      int on_screen = 0, off_screen = 0, rejected = 0, degenerate = 0;
+      int on_screen = 0, off_screen = 0, rejected = 0, degenerate = 0, t_sat = 0, index_sat = 0;
       for (int i = 0; i < 60000; ++i) {
         items.push_back(random_lane(rng, g));
         const Lane& x = items.back();
@@ -160,8 +161,12 @@ TEST_CASE("rtl: hw/rtl/fact_unit.sv computes the intersection-fact block (Verila
           if (x.k0 && x.zero) ++degenerate;
           else if (!fb_address(g, ray, a)) ++off_screen;
           else if (!claims(g, x.n[0], x.n[1], x.n[2], x.f[0], x.f[1], x.f[2], ray)) ++rejected;
-          else ++on_screen;
+          else {
+            ++on_screen;
+            if (x.sat) ++t_sat;
+          }
         }
+        if ((x.mask & 1u) && index_saturated(x.n[0], x.n[1], x.n[2])) ++index_sat;
       }
       set_cfg(m, g);
       m.count_en = 1;
@@ -179,6 +184,15 @@ TEST_CASE("rtl: hw/rtl/fact_unit.sv computes the intersection-fact block (Verila
       CHECK(bad == 0);
       CHECK(st.protocol_errors == 0);
       CHECK(st.full_rate_misses == 0);  // one bundle a clock when nothing stalls
+      // the status registers (the `counts` port) count every path, as fact_unit.hpp does
+      CHECK(m.counts_hits == uint64_t(on_screen));
+      CHECK(m.counts_off_screen == uint64_t(off_screen));
+      CHECK(m.counts_exact_rejected == uint64_t(rejected));
+      CHECK(m.counts_culled_degenerate == uint64_t(degenerate));
+      CHECK(m.counts_t_saturations == uint64_t(t_sat));
+      CHECK(m.counts_index_saturations == uint64_t(index_sat));
+      CHECK(t_sat > 100);
+      CHECK(index_sat > 100);
       // every path of the block is exercised
       CHECK(on_screen > 1000);
       CHECK(off_screen > 1000);

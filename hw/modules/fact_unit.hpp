@@ -8,6 +8,11 @@
 //     edge test dp::covers_exact on the remainders: rejected rays are counted as exact_rejected),
 //     and a claimed ray is a hit and becomes a write of dp::fb_key(t, code).
 // Bundles without a write are not passed on. The handshake is the shared stage wrapper (stage.hpp).
+// The status registers are also an output port (`counts`, written when they change): a synthesizer
+// keeps a register only when a port reads it, and the host reads them (the RTL in --model rtl).
+#include <ostream>
+#include <string>
+
 #include <systemc>
 
 #include "hw/datapath/datapath.hpp"
@@ -16,10 +21,26 @@
 
 namespace ptp::hw {
 
+// The fact unit's status registers as one flat record (the `counts` port).
+struct FactCounts {
+  uint64_t culled_degenerate = 0, off_screen = 0, hits = 0, t_saturations = 0, exact_rejected = 0;
+  uint64_t index_saturations = 0;
+};
+inline bool operator==(const FactCounts& a, const FactCounts& b) {
+  return a.culled_degenerate == b.culled_degenerate && a.off_screen == b.off_screen && a.hits == b.hits &&
+         a.t_saturations == b.t_saturations && a.exact_rejected == b.exact_rejected &&
+         a.index_saturations == b.index_saturations;
+}
+inline std::ostream& operator<<(std::ostream& o, const FactCounts& x) { return o << "FactCounts{" << x.hits << "}"; }
+inline void sc_trace(sc_core::sc_trace_file* tf, const FactCounts& x, const std::string& n) {
+  sc_core::sc_trace(tf, x.hits, n + ".hits");
+}
+
 template <int LANES>
 struct FactUnit : Stage {
   sc_core::sc_in<TBundle<LANES>> in_data;
   sc_core::sc_out<WBundle<LANES>> out_data;
+  sc_core::sc_out<FactCounts> counts;  // the status registers below, as the host reads them
 
   // status registers
   uint64_t culled_degenerate = 0, off_screen = 0, hits = 0, t_saturations = 0, exact_rejected = 0;
@@ -34,6 +55,8 @@ struct FactUnit : Stage {
     t_saturations = 0;
     index_saturations = 0;
     exact_rejected = 0;
+    FactCounts k;  // (all zero)
+    counts.write(k);
   }
   void latch() override { hold_ = in_data.read(); }
   // Returns whether the bundle produced a write (or carries the end of the pass).
@@ -76,6 +99,16 @@ struct FactUnit : Stage {
           }
         }
       }
+    }
+    if (cnt) {  // (the counters move only while count_en is high)
+      FactCounts k;
+      k.culled_degenerate = culled_degenerate;
+      k.off_screen = off_screen;
+      k.hits = hits;
+      k.t_saturations = t_saturations;
+      k.exact_rejected = exact_rejected;
+      k.index_saturations = index_saturations;
+      counts.write(k);
     }
     const bool filled = o.mask != 0 || o.eop;  // (one return at the end, for the synthesizer)
     if (filled) out_data.write(o);

@@ -69,12 +69,13 @@ struct Unit : sc_core::sc_module {
   sc_core::sc_vector<link<TriLane>> s_lane;
   link<bool> t_valid, t_ready;
   link<TBundle<LANES>> t_data;
+  link<FactCounts> f_counts;  // the fact unit's status registers
 
   explicit Unit(sc_core::sc_module_name n)
       : sc_core::sc_module(n), decoder("decoder"), vertex("vertex"), index("index"), splitter("splitter"), tn("tn"), fact("fact"),
         d_valid("d_valid"), d_ready("d_ready"), d_data("d_data"), v_valid("v_valid"), v_ready("v_ready"), v_data("v_data"), i_valid("i_valid"), i_ready("i_ready"),
         i_data("i_data"), s_valid("s_valid"), s_ready("s_ready"), s_hdr("s_hdr"), s_lane("s_lane", LANES),
-        t_valid("t_valid"), t_ready("t_ready"), t_data("t_data") {
+        t_valid("t_valid"), t_ready("t_ready"), t_data("t_data"), f_counts("f_counts") {
     decoder.clk(clk);
     decoder.rst(rst);
     decoder.cfg(cfg);
@@ -142,6 +143,7 @@ struct Unit : sc_core::sc_module {
     fact.out_valid(out_valid);
     fact.out_data(out_data);
     fact.out_ready(out_ready);
+    fact.counts(f_counts);
   }
 };
 

@@ -16,6 +16,8 @@ if(verilator_FOUND)
            PREFIX Vindex_unit)
   verilate(ptp_rtl_obj SOURCES ${PROJECT_SOURCE_DIR}/hw/rtl/tn_unit.sv TOP_MODULE TNUnit PREFIX Vtn_unit
            VERILATOR_ARGS -Wno-WIDTH)
+  verilate(ptp_rtl_obj SOURCES ${PROJECT_SOURCE_DIR}/hw/rtl/fact_unit.sv TOP_MODULE FactUnit PREFIX Vfact_unit
+           VERILATOR_ARGS -Wno-WIDTH)
 else()
   message(STATUS "Verilator not found: --model rtl is built without the RTL and refuses to run")
 endif()

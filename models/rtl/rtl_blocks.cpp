@@ -1,6 +1,7 @@
 // The Verilated models first: their runtime (verilated.cpp) is built without SystemC, and
 // verilated.h takes the SystemC kernel's time if SystemC's headers came before it.
 #ifdef PTP_HAVE_VERILATOR
+#include "Vfact_unit.h"
 #include "Vindex_unit.h"
 #include "Vtn_unit.h"
 #include "Vvertex_unit.h"
@@ -12,7 +13,7 @@
 
 namespace ptp::rtl {
 
-std::vector<std::string> block_names() { return {"vertex", "index", "tn"}; }
+std::vector<std::string> block_names() { return {"vertex", "index", "tn", "fact"}; }
 
 std::string unavailable_reason() {
   return "--model rtl: this build has no Verilator (it was not found when the build was configured; "
@@ -33,6 +34,7 @@ bool available() { return false; }
 struct VertexUnit::Model {};
 struct IndexUnit::Model {};
 struct TNUnit::Model {};
+struct FactUnit::Model {};
 VertexUnit::VertexUnit(sc_core::sc_module_name n) : StagePorts(n) {}
 VertexUnit::~VertexUnit() = default;
 void VertexUnit::tick() {}
@@ -42,6 +44,9 @@ void IndexUnit::tick() {}
 TNUnit::TNUnit(sc_core::sc_module_name n) : StagePorts(n) {}
 TNUnit::~TNUnit() = default;
 void TNUnit::tick() {}
+FactUnit::FactUnit(sc_core::sc_module_name n) : StagePorts(n) {}
+FactUnit::~FactUnit() = default;
+void FactUnit::tick() {}
 
 #else
 
@@ -67,6 +72,9 @@ namespace {
   X(r0_0) X(r0_1) X(r0_2) X(r1_0) X(r1_1) X(r1_2) X(r2_0) X(r2_1) X(r2_2) X(l0) X(l1) X(l2) X(d_z0) X(d_z1) X(d_z2) \
   X(d_y0) X(d_y1) X(d_y2)
 #define PTP_TBUNDLE1_FIELDS(X) X(mask) X(k0) X(zero) X(eop) X(code) PTP_LANE_INDEX_FIELDS(X) X(t) X(sat)
+#define PTP_WBUNDLE1_FIELDS(X) X(mask) X(eop) X(addr0) X(key0)
+#define PTP_FACT_COUNTS(X) \
+  X(culled_degenerate) X(off_screen) X(hits) X(t_saturations) X(exact_rejected) X(index_saturations)
 
 // A field to a port and back (Verilator's ports are unsigned words of the port's width: the
 // two's-complement bits of a signed field).
@@ -193,6 +201,36 @@ void TNUnit::tick() {
   PTP_TBUNDLE1_FIELDS(X)
 #undef X
   out_data.write(o);
+}
+
+// ---- the intersection-fact unit ----------------------------------------------------------------
+struct FactUnit::Model {
+  Vfact_unit v;
+  bool q[2] = {false, false};
+};
+FactUnit::FactUnit(sc_core::sc_module_name n) : StagePorts(n), m_(std::make_unique<Model>()) {}
+FactUnit::~FactUnit() = default;
+void FactUnit::tick() {
+  Vfact_unit& v = m_->v;
+  clock_block(*this, v, m_->q, [&](Vfact_unit& m) {
+    const hw::TBundle<1> x = in_data.read();
+#define X(f) put(m.in_data_##f, x.f);
+    PTP_TBUNDLE1_FIELDS(X)
+#undef X
+  });
+  hw::WBundle<1> o;
+#define X(f) get(o.f, v.out_data_##f);
+  PTP_WBUNDLE1_FIELDS(X)
+#undef X
+  out_data.write(o);
+  hw::FactCounts k;  // the RTL's status registers
+#define X(f) get(k.f, v.counts_##f);
+  PTP_FACT_COUNTS(X)
+#undef X
+#define X(f) f = k.f;
+  PTP_FACT_COUNTS(X)
+#undef X
+  counts.write(k);
 }
 
 #endif

@@ -17,6 +17,7 @@
 // transfers, act.stall the clocks a valid output was not taken, act.idle the clocks the block
 // was empty (its skid buffer free, in_ready high) with nothing arriving and its output free;
 // VertexUnit::vertices the strip vertices (not end-of-pass marks) taken while count_en is high.
+// The fact unit's counters are ports of the block (hw::FactCounts): the RTL's own registers.
 //
 // Without Verilator (at configure time) the classes exist but available() is false and
 // constructing one throws ptp::Error: the model refuses before elaborating anything.
@@ -100,13 +101,30 @@ struct TNUnit : StagePorts {
   void tick() override;
 };
 
+// Fig. 3 block 4, one lane (hw/rtl/fact_unit.sv, hw::FactUnit<1>); its status registers are the
+// RTL's `counts` outputs.
+struct FactUnit : StagePorts {
+  sc_core::sc_in<hw::TBundle<1>> in_data;
+  sc_core::sc_out<hw::WBundle<1>> out_data;
+  sc_core::sc_out<hw::FactCounts> counts;
+  uint64_t culled_degenerate = 0, off_screen = 0, hits = 0, t_saturations = 0, exact_rejected = 0;
+  uint64_t index_saturations = 0;
+  explicit FactUnit(sc_core::sc_module_name n);
+  ~FactUnit() override;
+  struct Model;
+
+ private:
+  std::unique_ptr<Model> m_;
+  void tick() override;
+};
+
 // The blocks of a unit in --model rtl (hw/modules/top.hpp's ScBlocks for the SystemC ones).
 struct Blocks {
   using Vertex = VertexUnit;
   using Index = IndexUnit;
   using Split = hw::Splitter<1>;  // no splitter in hw/rtl/ yet
   using TN = TNUnit;
-  using Fact = hw::FactUnit<1>;   // its RTL has no status registers yet (the frame's counters)
+  using Fact = FactUnit;
 };
 
 }  // namespace ptp::rtl

@@ -8,8 +8,9 @@ B=${1:-$HERE/../../build-rtl-speed}
 N=${2:-1000000}
 # Verilator's CMake package finds Debian's SystemC through these
 export SYSTEMC_INCLUDE=${SYSTEMC_INCLUDE:-/usr/include} SYSTEMC_LIBDIR=${SYSTEMC_LIBDIR:-/usr/lib/x86_64-linux-gnu}
-cmake -S "$HERE" -B "$B" -DCMAKE_BUILD_TYPE=Release > "$B.log" 2>&1 || { cat "$B.log"; exit 1; }
-cmake --build "$B" -j2 >> "$B.log" 2>&1 || { tail -30 "$B.log"; exit 1; }
+mkdir -p "$B"
+cmake -S "$HERE" -B "$B" -DCMAKE_BUILD_TYPE=Release > "$B/run.log" 2>&1 || { cat "$B/run.log"; exit 1; }
+cmake --build "$B" -j2 >> "$B/run.log" 2>&1 || { tail -30 "$B/run.log"; exit 1; }
 export SYSTEMC_DISABLE_COPYRIGHT_MESSAGE=1
 "$B/rtl_speed" systemc "$N"
 "$B/rtl_speed" cc "$N"

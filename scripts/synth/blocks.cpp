@@ -107,6 +107,7 @@ struct Tb : sc_module {
   FactUnit<LANES> dut{"dut"};
   sc_signal<TBundle<LANES>> in_data{"in_data"};
   sc_signal<WBundle<LANES>> out_data{"out_data"};
+  sc_signal<FactCounts> counts{"counts"};
 #elif PTP_SYNTH_BLOCK == 6
   RayIndex dut{"dut"};
   sc_signal<int64_t> l{"l"}, d_z{"d_z"}, d_y{"d_y"};
@@ -226,6 +227,9 @@ struct Tb : sc_module {
 #if PTP_SYNTH_BLOCK == 1 || PTP_SYNTH_BLOCK == 2 || PTP_SYNTH_BLOCK == 5
     dut.in_data(in_data);
     dut.out_data(out_data);
+#if PTP_SYNTH_BLOCK == 5
+    dut.counts(counts);
+#endif
 #elif PTP_SYNTH_BLOCK == 3
     dut.in_data(in_data);
     dut.out_hdr(out_hdr);

@@ -683,6 +683,7 @@ json tb_fact(uint64_t seed, uint64_t items) {
   auto& b = *new ChannelBench<hw::FactUnit<L>, hw::TBundle<L>, hw::WBundle<L>>("fact_tb", "fact", seed);
   Clocked& c = b.c;
   hw::FactUnit<L>& dut = b.dut;
+  dut.counts(*new sc_signal<hw::FactCounts>("fact_counts"));
   Driver<hw::TBundle<L>>& drv = b.drv;
   Monitor<hw::WBundle<L>>& mon = b.mon;
   hw::FrameCfg cfg;
