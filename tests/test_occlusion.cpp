@@ -5,8 +5,11 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <random>
+
+#include <unistd.h>
 
 #include "host/occlusion.hpp"
 #include "host/scene_json.hpp"
@@ -233,16 +236,27 @@ TEST_CASE("two passes: a second pass is declined when its chunks weigh less than
 TEST_CASE("tlm: a two-pass frame pays its stream, both read-backs and the host's work, in sequence", "[occlusion][tlm]") {
   // A bus-bound frame on a 100 MB/s bus: the frame takes the bytes over the wires in turn (pass 1's
   // stream, the mid-frame read-back, the host, pass 2's stream, the final read-back).
-  const std::string bus = "occlusion_slow_bus.json";
+  // Its files live in a private temporary folder, not in the working directory (a run from the
+  // repository root once left them there to be committed).
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / ("ptp_test_occlusion_tlm_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  struct Cleanup {
+    fs::path d;
+    ~Cleanup() {
+      std::error_code ec;
+      fs::remove_all(d, ec);
+    }
+  } cleanup{dir};
+  const std::string bus = (dir / "slow_bus.json").string();
   {
     std::ofstream f(bus);
     f << R"({"name": "slow", "width_bits": 8, "transfer_rate_mts": 100})";
   }
   auto run = [&](const std::string& extra, const std::string& tag) {
-    const std::string out = "occlusion_tlm_" + tag + ".json";
-    std::remove(out.c_str());
-    const test::Run r = test::run(std::string("'") + PTP_BIN + "' render --width 160 --height 120 --model tlm --bus " +
-                                  bus + " --png '' " + extra + " --json " + out);
+    const std::string out = (dir / ("tlm_" + tag + ".json")).string();
+    const test::Run r = test::run(std::string("'") + PTP_BIN + "' render --width 160 --height 120 --model tlm --bus '" +
+                                  bus + "' --png '' " + extra + " --json '" + out + "'");
     INFO(r.out.substr(0, 2000));
     REQUIRE(r.rc == 0);
     std::ifstream in(out);
@@ -274,5 +288,4 @@ TEST_CASE("tlm: a two-pass frame pays its stream, both read-backs and the host's
   // the down bytes may grow by a descriptor and a padding beat per run broken (+0.5 % here)
   CHECK(two["cull"]["triangles_sent"].get<uint64_t>() <= one["cull"]["triangles_sent"].get<uint64_t>());
   CHECK(double(d2["down_sent_bytes"].get<uint64_t>()) <= 1.02 * double(d1["down_sent_bytes"].get<uint64_t>()));
-  std::remove(bus.c_str());
 }
