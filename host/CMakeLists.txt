@@ -9,6 +9,7 @@ add_library(ptp_host STATIC
   uts_grid.cpp        #    ... and the regular grids on PN patches
   uts_reeval.cpp      #    ... re-evaluated for a moving surface
   encode.cpp          # 3.-4. quantisation to the object grid, strips, chunks, offset encoding
+  encode_history.cpp  #    ... the decoder's history as the encoder indexes it (attached starts)
   uts_file.cpp        #    ... the .uts file
   cull.cpp            # 5. culling: frustum and facing
   occlusion.cpp       #    ... occlusion in two passes

@@ -1,5 +1,6 @@
 #include "host/encode.hpp"
 
+#include "host/encode_history.hpp"
 #include "host/parallel.hpp"
 #include "host/uts.hpp"
 
@@ -176,10 +177,9 @@ struct Emit {
   // last before the current chunk.
   std::vector<uint32_t> seen = std::vector<uint32_t>(gm.v.size(), 0);
   uint32_t serial = 0, chunk_serial = 0;
+  HistoryIndex index{gm.v};  // hist by edge, for the attached starts
+  std::vector<HistoryIndex::Candidate> cand = std::vector<HistoryIndex::Candidate>(HistoryIndex::MAX_CANDIDATES);
   const int32_t* P(uint32_t v) const { return gm.v[v].data(); }
-  bool same(uint32_t u, uint32_t v) const {
-    return u == v || (P(u)[0] == P(v)[0] && P(u)[1] == P(v)[1] && P(u)[2] == P(v)[2]);
-  }
   void push(uint32_t a, uint32_t b, uint32_t c) {
     hist[hist_head][0] = a;
     hist[hist_head][1] = b;
@@ -202,38 +202,34 @@ struct Emit {
 
   void start(uint32_t a, uint32_t b, uint32_t c) {
     steps = 0;
-    // Attached: the newest history triangle with an edge (p, q) that the start runs the other way
-    // (q -> p), with the narrowest residual of the vertex across.
+    // Attached: the newest history triangle with an edge the start runs the other way, with the
+    // narrowest residual of the vertex across (the index gives every such triangle, edge and
+    // rotation in the order of a scan of the history, newest first; a scan stopped after the first
+    // triangle giving class 0).
     const uint32_t x[3] = {a, b, c};
-    int best_k = -1, best_cls = dp::RES_CLASSES, best_bits = 1 << 20;
-    uint32_t best_e = 0, best_r = 0;
+    index.sync(hist, hist_head, hist_count);
+    const int nc = index.find(x, hist, hist_head, cand.data());
+    int best = -1, best_cls = dp::RES_CLASSES, best_bits = 1 << 20;
     int64_t best_d[3] = {0, 0, 0};
-    const uint64_t avail = std::min<uint64_t>(hist_count, dp::HIST_TRIS);
-    for (uint32_t k = 0; k < avail && best_cls > 0; ++k) {
-      const uint32_t* h = hist[(hist_head - 1u - k) & uint32_t(dp::HIST_TRIS - 1)];
-      for (uint32_t e = 0; e < 3; ++e) {
-        const uint32_t p = h[e], q = h[(e + 1) % 3], o = h[(e + 2) % 3];
-        for (uint32_t j = 0; j < 3; ++j) {  // the start's edge x[j] -> x[j+1] = (q -> p)
-          if (!same(x[j], q) || !same(x[(j + 1) % 3], p)) continue;
-          int64_t d[3];
-          const int k_cls = class_of(f, residual(P(q), P(p), P(o), P(x[(j + 2) % 3]), d));
-          const int bits = residual_code_bits(f, k_cls);
-          if (bits >= best_bits) continue;
-          best_bits = bits;
-          best_cls = k_cls;
-          best_k = int(k);
-          best_e = e;
-          best_r = (3 - j) % 3;  // (q, p, n) = (x[j], x[j+1], x[j+2]): x[i] = tri[(i + rot) mod 3]
-          for (int i = 0; i < 3; ++i) best_d[i] = d[i];
-        }
-      }
+    for (int i = 0; i < nc; ++i) {
+      const HistoryIndex::Candidate& h = cand[std::size_t(i)];
+      if (best_cls == 0 && h.k != cand[std::size_t(best)].k) break;
+      int64_t d[3];
+      const int k_cls = class_of(f, residual(P(h.a), P(h.b), P(h.o), P(x[(h.j + 2) % 3]), d));
+      const int bits = residual_code_bits(f, k_cls);
+      if (bits >= best_bits) continue;
+      best_bits = bits;
+      best_cls = k_cls;
+      best = i;
+      for (int q = 0; q < 3; ++q) best_d[q] = d[q];
     }
+    const int best_k = best >= 0 ? int(cand[std::size_t(best)].k) : -1;
     bool compact = true;
     for (int q = 0; q < 3; ++q)
       compact = compact && fits(int64_t(P(b)[q]) - P(a)[q], f.n_off) && fits(int64_t(P(c)[q]) - P(a)[q], f.n_off);
     const int plain_bits = compact ? dp::start_bits_compact(f) : dp::start_bits_long(f);
     uint32_t rk = 0, rj = 0;
-    if (best_k >= 0 && reusable(x[((3 - best_r) % 3 + 2) % 3], rk, rj) &&
+    if (best_k >= 0 && reusable(x[(cand[std::size_t(best)].j + 2) % 3], rk, rj) &&
         dp::vcode_bits(f, dp::VCODE_REUSE) < best_bits) {
       best_cls = dp::VCODE_REUSE;
       best_bits = dp::vcode_bits(f, dp::VCODE_REUSE);
@@ -241,8 +237,8 @@ struct Emit {
     if (best_k >= 0 && best_bits < (1 << 20) && dp::start_bits_attached(f, best_cls) < plain_bits) {
       mode = dp::START_ATTACHED;
       body.put(uint64_t(best_k), dp::HIST_BITS);
-      body.put(best_e, dp::START_EDGE_BITS);
-      body.put(best_r, dp::START_ROT_BITS);
+      body.put(cand[std::size_t(best)].e, dp::START_EDGE_BITS);
+      body.put(cand[std::size_t(best)].r, dp::START_ROT_BITS);
       put_vcode(body, f, best_cls, best_d, rk, rj);
       ++es.stats.attached_starts;
     } else {
@@ -302,6 +298,7 @@ struct Emit {
     chunk_tris = 0;
     hist_count = 0;
     hist_head = 0;
+    index.clear();
     chunk_serial = serial;
   }
 };

@@ -11,7 +11,7 @@ catch_discover_tests(ptp_tests WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 # stage of scripts/test.sh (scripts/test-sanitize.sh --core; docs/robustness.md). Not built by
 # default: the full suite above holds the same tests.
 add_executable(ptp_tests_core EXCLUDE_FROM_ALL main.cpp test_datapath.cpp test_formats.cpp test_stress.cpp
-               test_fixed_vs_double.cpp test_mesh.cpp test_stream.cpp test_bus_spec.cpp
+               test_fixed_vs_double.cpp test_mesh.cpp test_stream.cpp test_encode_history.cpp test_bus_spec.cpp
                ${PROJECT_SOURCE_DIR}/models/bus/bus_spec.cpp)
 target_link_libraries(ptp_tests_core PRIVATE ptp_host ptp_models nlohmann_json::nlohmann_json Catch2::Catch2)
 target_compile_definitions(ptp_tests_core PRIVATE PTP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
