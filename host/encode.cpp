@@ -485,24 +485,25 @@ void append_stream(EncodedStream& a, const EncodedStream& b) {
 }
 
 EncodedStream encode_plan(const GridMesh& gm, const StripPlan& plan, const dp::StreamFormat& fmt,
-                          const std::vector<char>* skip, unsigned threads, const std::vector<glm::dvec3>* face_normals) {
+                          const std::vector<char>* skip, unsigned threads, const std::vector<glm::dvec3>* face_normals,
+                          const SplitChildren* children) {
   const std::size_t nc = plan.chunk_end.size();
   const std::size_t half_tris = nc ? plan.chunk_tri_end[nc - 1] / 2 : 0;
   const std::size_t mid = std::size_t(std::lower_bound(plan.chunk_tri_end.begin(), plan.chunk_tri_end.end(), half_tris) -
                                       plan.chunk_tri_end.begin());
-  if (threads <= 1 || mid == 0 || mid >= nc) return encode_planned(gm, plan, fmt, skip, 0, 0, face_normals);
+  if (threads <= 1 || mid == 0 || mid >= nc) return encode_planned(gm, plan, fmt, skip, 0, 0, face_normals, children);
   EncodedStream second;
   std::exception_ptr err;
   std::thread worker([&] {
     try {
-      second = encode_planned(gm, plan, fmt, skip, mid, nc, face_normals);
+      second = encode_planned(gm, plan, fmt, skip, mid, nc, face_normals, children);
     } catch (...) {
       err = std::current_exception();
     }
   });
   EncodedStream es;
   try {
-    es = encode_planned(gm, plan, fmt, skip, 0, mid, face_normals);
+    es = encode_planned(gm, plan, fmt, skip, 0, mid, face_normals, children);
   } catch (...) {
     worker.join();
     throw;
@@ -894,9 +895,92 @@ EncodedStream encode(const GridMesh& gm, const EncodeOptions& opt) {
   return encode_plan(gm, plan, f, nullptr, 2, &nf);
 }
 
+namespace {
+// Writes a skipped triangle's children in its place (encode_planned with SplitChildren): the strip
+// steps into a child across an edge of the triangle written last where one lies there, walks on
+// through the children so, and starts anew (attached where the history allows) where none does.
+struct ChildWriter {
+  const SplitChildren& ch;
+  const GridMesh& gm;
+  Emit& em;
+  BoundsAcc& acc;
+  bool unit_normals;  // the chunk's normals go in unit (face_normals given), else as cross products
+  std::vector<char> used;
+  const int32_t* P(uint32_t v) const { return gm.v[v].data(); }
+  // Unused children of [b, e) other than `self` with the directed edge (u -> v).
+  int across(uint32_t b, uint32_t e, uint32_t self, uint32_t u, uint32_t v) const {
+    int n = 0;
+    for (uint32_t q = b; q < e; ++q)
+      if (q != self && !used[q - b])
+        for (int s = 0; s < 3; ++s) n += ch.tri[q][std::size_t(s)] == u && ch.tri[q][std::size_t((s + 1) % 3)] == v;
+    return n;
+  }
+  // The children of root; (e0, e1, e2) the triple written last (when in_strip), then after them.
+  void write(uint32_t root, bool& in_strip, uint32_t& e0, uint32_t& e1, uint32_t& e2) {
+    const auto it = std::lower_bound(ch.roots.begin(), ch.roots.end(), root);
+    if (it == ch.roots.end() || *it != root || ch.end.size() != ch.roots.size())
+      throw Error("split children: a skipped triangle has none");
+    const std::size_t r = std::size_t(it - ch.roots.begin());
+    const uint32_t b = r ? ch.end[r - 1] : 0, e = ch.end[r];
+    if (b > e || e > ch.tri.size()) throw Error("split children: out of range");
+    used.assign(e - b, 0);
+    for (uint32_t left = e - b; left > 0; --left) {
+      // swap 0 crosses (e2 -> e0): a child wound (e0 -> e2); swap 1 crosses (e1 -> e2): (e2 -> e1)
+      uint32_t pick = e, swap = 0, n = 0;
+      for (uint32_t q = b; in_strip && q < e && pick == e; ++q) {
+        if (used[q - b]) continue;
+        const auto& t = ch.tri[q];
+        for (std::size_t s = 0; s < 3 && pick == e; ++s) {
+          const uint32_t u = t[s], v = t[(s + 1) % 3];
+          if ((u == e0 && v == e2) || (u == e2 && v == e1)) {
+            pick = q;
+            swap = u == e0 ? 0 : 1;
+            n = t[(s + 2) % 3];
+          }
+        }
+      }
+      if (pick < e) {
+        const uint32_t y0 = swap == 0 ? e0 : e2, y1 = swap == 0 ? e2 : e1, leaves = swap == 0 ? e1 : e0;
+        if (!em.step(swap, y0, y1, leaves, n)) {
+          em.end_strip();
+          em.start(y0, y1, n);
+        }
+        e0 = y0;
+        e1 = y1;
+        e2 = n;
+      } else {  // a new strip on the first child left, turned to leave by an edge with children across
+        for (pick = b; used[pick - b];) ++pick;
+        const auto& t = ch.tri[pick];
+        int rot = 0, best = -1;
+        for (int q = 0; q < 3; ++q) {  // (x0 -> x1) = (t[q] -> t[q+1]) cannot be left by
+          const uint32_t a0 = t[std::size_t(q)], a1 = t[std::size_t((q + 1) % 3)], a2 = t[std::size_t((q + 2) % 3)];
+          const int score = across(b, e, pick, a0, a2) + across(b, e, pick, a2, a1);
+          if (score > best) {
+            best = score;
+            rot = q;
+          }
+        }
+        if (in_strip) em.end_strip();
+        e0 = t[std::size_t(rot)];
+        e1 = t[std::size_t((rot + 1) % 3)];
+        e2 = t[std::size_t((rot + 2) % 3)];
+        em.start(e0, e1, e2);
+        in_strip = true;
+      }
+      used[pick - b] = 1;
+      acc.box(P(e0));
+      acc.box(P(e1));
+      acc.box(P(e2));
+      if (unit_normals) acc.normal(unit_of(face_cross(P(e0), P(e1), P(e2))));
+      else acc.cross(P(e0), P(e1), P(e2));
+    }
+  }
+};
+}  // namespace
+
 EncodedStream encode_planned(const GridMesh& gm, const StripPlan& plan, const dp::StreamFormat& fmt,
                              const std::vector<char>* skip, std::size_t chunk_begin, std::size_t chunk_end,
-                             const std::vector<glm::dvec3>* face_normals) {
+                             const std::vector<glm::dvec3>* face_normals, const SplitChildren* children) {
   if (chunk_end == 0) chunk_end = plan.chunk_end.size();
   if (face_normals && face_normals->size() != gm.tri.size()) face_normals = nullptr;
   if (chunk_begin > chunk_end || chunk_end > plan.chunk_end.size() || plan.chunk_tri_end.size() != plan.chunk_end.size())
@@ -917,6 +1001,8 @@ EncodedStream encode_planned(const GridMesh& gm, const StripPlan& plan, const dp
   Emit em{gm, es.fmt, BitWriter{es.words}, es};
   const uint32_t nv = uint32_t(gm.v.size());
   BoundsAcc acc;
+  static const SplitChildren no_children;
+  ChildWriter cw{children ? *children : no_children, gm, em, acc, face_normals != nullptr, {}};
   auto P = [&](uint32_t v) { return gm.v[v].data(); };
   for (std::size_t c = chunk_begin; c < chunk_end; ++c) {
     const std::size_t end = plan.chunk_end[c];
@@ -924,6 +1010,8 @@ EncodedStream encode_planned(const GridMesh& gm, const StripPlan& plan, const dp
     bool in_strip = false;
     bool boxed = false;  // (x0, x1, x2) are in acc's box already
     uint32_t x0 = 0, x1 = 0, x2 = 0;
+    bool detached = false;  // children were written: the strip's triple is (e0, e1, e2), not the plan's
+    uint32_t e0 = 0, e1 = 0, e2 = 0;
     while (i < end) {
       const uint32_t w = plan.ops[i];
       const bool skipped = skip && (*skip)[plan.tri[k]];
@@ -935,7 +1023,9 @@ EncodedStream encode_planned(const GridMesh& gm, const StripPlan& plan, const dp
         if (x0 >= nv || x1 >= nv || x2 >= nv) throw Error("strip plan: vertex out of range");
         if (in_strip) em.end_strip();
         in_strip = !skipped;
-        if (in_strip) {
+        detached = skipped && children;
+        if (detached) cw.write(plan.tri[k], in_strip, e0, e1, e2);
+        if (!skipped) {
           em.start(x0, x1, x2);
           acc.box(P(x0));
           acc.box(P(x1));
@@ -943,15 +1033,26 @@ EncodedStream encode_planned(const GridMesh& gm, const StripPlan& plan, const dp
           if (face_normals) acc.normal((*face_normals)[plan.tri[k]]);
           else acc.cross(P(x0), P(x1), P(x2));
         }
-        boxed = in_strip;
+        boxed = !skipped;
         i += 3;
       } else {
         const uint32_t swap = w >> 30, n = w & ((1u << 30) - 1);
         if (n >= nv || swap > 1) throw Error("strip plan: bad step");
         const uint32_t y0 = swap == 0 ? x0 : x2, y1 = swap == 0 ? x2 : x1, leaves = swap == 0 ? x1 : x0;
-        if (skipped) {
+        if (skipped && children) {
+          if (!detached) e0 = x0, e1 = x1, e2 = x2;
+          cw.write(plan.tri[k], in_strip, e0, e1, e2);
+          detached = true;
+        } else if (skipped) {
           if (in_strip) em.end_strip();
           in_strip = false;
+        } else if (in_strip && detached) {  // on from the children when a step gives the plan's triple
+          detached = false;
+          const bool s0 = e0 == y0 && e2 == y1, s1 = e2 == y0 && e1 == y1;
+          if (!(s0 || s1) || !em.step(s0 ? 0 : 1, y0, y1, s0 ? e1 : e0, n)) {
+            em.end_strip();
+            em.start(y0, y1, n);
+          }
         } else if (!in_strip) {
           em.start(y0, y1, n);
           in_strip = true;
@@ -967,6 +1068,7 @@ EncodedStream encode_planned(const GridMesh& gm, const StripPlan& plan, const dp
           acc.box(P(n));
           if (face_normals) acc.normal((*face_normals)[plan.tri[k]]);
           else acc.cross(P(y0), P(y1), P(n));
+          detached = false;
         }
         boxed = !skipped;
         x0 = y0;

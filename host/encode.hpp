@@ -124,6 +124,14 @@ void choose_residual_widths(const uint64_t hist[dp::N_RES_MAX + 2], dp::StreamFo
 void choose_residual_widths(const uint64_t hist[dp::N_RES_MAX + 2], const uint64_t reusable[dp::N_RES_MAX + 2],
                             dp::StreamFormat& f);
 
+// The triangles that take the place of skipped ones (a moving frame's local split,
+// host/uts_reeval.hpp): the children of roots[i] are tri[i ? end[i - 1] : 0 .. end[i]) (gm's
+// vertex numbers); roots in increasing order.
+struct SplitChildren {
+  std::vector<uint32_t> roots, end;
+  std::vector<std::array<uint32_t, 3>> tri;
+};
+
 // The same walk as `plan` over gm's (moved) vertices, in format fmt: strips restart where a
 // residual no longer fits fmt's widest class; triangles with skip[t] set are left out (their
 // strips end there and resume after them). gm.tri is not used. closed and orientation are the
@@ -131,15 +139,19 @@ void choose_residual_widths(const uint64_t hist[dp::N_RES_MAX + 2], const uint64
 // written (what chunk_bounds would give). Chunks [chunk_begin, chunk_end) of the plan only
 // (chunk_end 0: to the last); their bit offsets start at 0. face_normals: when given, the unit
 // face normal of every triangle of gm (as encode's chunking computed them: the same values the
-// bounds would compute again), else each is computed as it is written.
+// bounds would compute again), else each is computed as it is written. children: when given, a
+// skipped triangle's children are written where it was, in its chunk: the strip goes on into them
+// across the edge it would have crossed, walks them, and goes on to the plan's next triangle when
+// that is the triple a step gives (else new strips start, attached to the history where they can).
 EncodedStream encode_planned(const GridMesh& gm, const StripPlan& plan, const dp::StreamFormat& fmt,
                              const std::vector<char>* skip = nullptr, std::size_t chunk_begin = 0,
-                             std::size_t chunk_end = 0, const std::vector<glm::dvec3>* face_normals = nullptr);
+                             std::size_t chunk_end = 0, const std::vector<glm::dvec3>* face_normals = nullptr,
+                             const SplitChildren* children = nullptr);
 // encode_planned over all the plan's chunks, the two halves (by triangles) on two threads when
 // threads > 1, joined by append_stream: the same stream as one call.
 EncodedStream encode_plan(const GridMesh& gm, const StripPlan& plan, const dp::StreamFormat& fmt,
                           const std::vector<char>* skip, unsigned threads,
-                          const std::vector<glm::dvec3>* face_normals = nullptr);
+                          const std::vector<glm::dvec3>* face_normals = nullptr, const SplitChildren* children = nullptr);
 // Appends stream b (same format: the same grid vertices) after a's payload: b's chunks move by
 // a's length in bits.
 void append_stream(EncodedStream& a, const EncodedStream& b);

@@ -209,7 +209,8 @@ std::size_t flip_long_edges(Mesh& m, double l_max) {
   return flipped;
 }
 
-std::vector<char> split_long_edges_locally(Mesh& m, double l_max, const UtsBuildOptions& opt) {
+std::vector<char> split_long_edges_locally(Mesh& m, double l_max, const UtsBuildOptions& opt,
+                                           std::vector<uint32_t>* root_end) {
   const double l2 = l_max * l_max;
   std::vector<char> bad(m.triangles.size(), 0);
   parallel_for(m.triangles.size(), opt.threads, [&](std::size_t b, std::size_t e) {
@@ -240,13 +241,14 @@ std::vector<char> split_long_edges_locally(Mesh& m, double l_max, const UtsBuild
     }
     sub.triangles.push_back(t);
   }
+  if (root_end) root_end->clear();
   if (sub.triangles.empty()) return bad;
   m.triangles.resize(kept);
   std::vector<uint32_t> global(sub.positions.size());
   for (std::size_t v = 0; v < local.size(); ++v)
     if (local[v] != UINT32_MAX) global[local[v]] = uint32_t(v);
   local = {};
-  refine_to_edge_length(sub, l_max, opt.max_triangles, opt.refine);
+  refine_to_edge_length(sub, l_max, opt.max_triangles, opt.refine, nullptr, nullptr, root_end);
   // refine_to_edge_length keeps the submesh's vertices first and appends the new ones. Grown to
   // the exact size once (push_back's doubling would leave up to a whole mesh of slack alive
   // through the encoding: peak memory, docs/stream.md).

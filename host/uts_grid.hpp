@@ -90,8 +90,10 @@ std::vector<uint32_t> far_input_vertices(const Mesh& input, const CoarseMesh& c,
 // refined (refine_to_edge_length on them as a submesh, opt.refine); the others keep their order at
 // the front of m.triangles and the children follow them. Returns which of the triangles given were
 // split (one flag each). The submesh's border edges are edges of untouched triangles, hence short,
-// and are never split: the whole stays conforming.
-std::vector<char> split_long_edges_locally(Mesh& m, double l_max, const UtsBuildOptions& opt);
+// and are never split: the whole stays conforming. root_end: when given, one per split triangle (in
+// their order): one past its last child, counted from the first child.
+std::vector<char> split_long_edges_locally(Mesh& m, double l_max, const UtsBuildOptions& opt,
+                                           std::vector<uint32_t>* root_end = nullptr);
 
 // Before the splitting: every edge longer than l_max whose two triangles (consistently wound)
 // form a quad with the other diagonal <= l_max, not an edge yet, and both new triangles facing

@@ -143,17 +143,23 @@ PreparedScene DynamicScene::evaluate(std::vector<glm::dvec3> moved, const Deform
     rep.longest_edge = std::max(rep.longest_edge, lw);
   });
   rep.check_seconds = since(t);
-  // 4. only what stretched: split locally (the children go into chunks of their own)
-  std::vector<std::array<uint32_t, 3>> children;
+  // 4. only what stretched: split locally (the children are written in their parents' places)
+  SplitChildren split;
+  std::vector<std::array<uint32_t, 3>>& children = split.tri;
   if (rep.stretched_triangles) {
     for (std::size_t i = 0; i < T.size(); ++i)
-      if (bad[i]) m.triangles.push_back(T[i]);
+      if (bad[i]) {
+        m.triangles.push_back(T[i]);
+        split.roots.push_back(uint32_t(i));
+      }
     UtsBuildOptions bo;
     bo.refine = opt_.refine;
     bo.max_triangles = opt_.max_triangles;
     bo.threads = threads;
-    split_long_edges_locally(m, l_max, bo);
+    split_long_edges_locally(m, l_max, bo, &split.end);
     children = std::move(m.triangles);
+    if (split.end.size() != split.roots.size() || (!split.end.empty() && split.end.back() != children.size()))
+      throw Error(base_.name + ": re-evaluation: the local split did not split every stretched triangle");
     rep.split_triangles = children.size();
     for (const auto& c : children)
       for (int k = 0; k < 3; ++k) {
@@ -189,31 +195,8 @@ PreparedScene DynamicScene::evaluate(std::vector<glm::dvec3> moved, const Deform
   const int n_off = base_.stream.fmt.n_off;
   {  // the residual widths for this frame's steps, then two halves of the chunks, one per core
     const std::vector<char>* skip = rep.stretched_triangles ? &bad : nullptr;
-    sc.stream = encode_plan(gm, rec_.plan, plan_format(gm, rec_.plan, n_off), skip, threads);
-  }
-  if (!children.empty()) {  // their own chunks, in the same stream format, appended
-    GridMesh part;
-    part.xf = gm.xf;
-    std::vector<uint32_t> local(gm.v.size(), UINT32_MAX);
-    part.tri.reserve(children.size());
-    for (const auto& c : children) {
-      std::array<uint32_t, 3> t;
-      for (int k = 0; k < 3; ++k) {
-        uint32_t& l = local[c[k]];
-        if (l == UINT32_MAX) {
-          l = uint32_t(part.v.size());
-          part.v.push_back(gm.v[c[k]]);
-        }
-        t[k] = l;
-      }
-      part.tri.push_back(t);
-    }
-    EncodeOptions eo;
-    eo.n_off = n_off;
-    eo.chunk_triangles = opt_.chunk_triangles;
-    eo.cone_deg = opt_.chunk_cone_deg;
-    eo.format = &sc.stream.fmt;
-    append_stream(sc.stream, encode(part, eo));
+    sc.stream = encode_plan(gm, rec_.plan, plan_format(gm, rec_.plan, n_off), skip, threads, nullptr,
+                            children.empty() ? nullptr : &split);
   }
   rep.encode_seconds = since(t);
   sc.uts_triangles = T.size() - rep.stretched_triangles + rep.split_triangles;

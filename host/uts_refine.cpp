@@ -211,7 +211,7 @@ bool adjacency_carries(const std::vector<std::array<uint32_t, 3>>& T) {
 }  // namespace
 
 void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles, const RefineOptions& opt,
-                           RefineTrace* trace, std::vector<uint32_t>* neighbours) {
+                           RefineTrace* trace, std::vector<uint32_t>* neighbours, std::vector<uint32_t>* root_end) {
   if (trace) {
     *trace = RefineTrace{};
     trace->input_vertices = m.positions.size();
@@ -222,6 +222,7 @@ void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles, con
     throw ptp::Error("refine_to_edge_length: l_max must be positive and finite (got " + std::to_string(l_max) + ")");
   check_indices(m, "refine_to_edge_length");
   if (neighbours) neighbours->clear();
+  if (root_end) root_end->assign(m.triangles.size(), 0);
   if (m.triangles.empty()) return;
   if (m.triangles.size() > max_triangles)
     throw ptp::Error("refine_to_edge_length: mesh already has " + std::to_string(m.triangles.size()) +
@@ -578,7 +579,10 @@ void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles, con
       for (int c = 0; c < n; ++c) emit(p + 1, cursor[p + 1]++);
     }
   } walk{levels, level_marks, cursor, out, level_base, out_index};
-  for (std::size_t i = 0; i < levels[0].size(); ++i) walk.emit(0, i);
+  for (std::size_t i = 0; i < levels[0].size(); ++i) {
+    walk.emit(0, i);
+    if (root_end) (*root_end)[i] = uint32_t(out.size());
+  }
   levels.clear();
   level_marks.clear();
   if (track) {  // the references of the final triangles, as places in out

@@ -51,10 +51,11 @@ std::vector<char> crease_vertices(const Mesh& m, double crease_deg);
 // neighbours: when given, set to triangle_neighbours(m) of the refined mesh, carried through the
 // refinement (a split triangle's children know their neighbours) instead of rebuilt; left empty
 // when the input does not allow it (a triangle repeating a vertex, two triangles on the same three
-// vertices): the caller then builds it.
+// vertices): the caller then builds it. root_end: when given, one per input triangle: one past the
+// last of the refined triangles it became (they follow each other in input order).
 void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles = 200000000,
                            const RefineOptions& opt = {}, RefineTrace* trace = nullptr,
-                           std::vector<uint32_t>* neighbours = nullptr);
+                           std::vector<uint32_t>* neighbours = nullptr, std::vector<uint32_t>* root_end = nullptr);
 
 // The split point of edge (a, b) on its PN-triangle cubic curve (Vlachos et al. 2001) from the end
 // points' normals, and the normal there (what normal-based refinement places).

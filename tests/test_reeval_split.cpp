@@ -1,0 +1,125 @@
+// A moving frame's local split written in place (host/encode.hpp SplitChildren): the children of
+// the skipped triangles go into their parents' chunks, the strips running on into them, instead of
+// ending at every skipped triangle and sending the children in chunks of their own.
+#include <catch2/catch.hpp>
+
+#include <algorithm>
+#include <array>
+#include <vector>
+
+#include "host/encode.hpp"
+
+using namespace ptp;
+
+namespace {
+using Tri = std::array<std::array<int32_t, 3>, 3>;
+
+Tri rotated_least(Tri t) {  // the rotation of least order: one name per wound triangle
+  Tri best = t;
+  for (int m = 1; m < 3; ++m) best = std::min(best, Tri{t[m], t[(m + 1) % 3], t[(m + 2) % 3]});
+  return best;
+}
+
+std::vector<Tri> sorted_triangles(const std::vector<Tri>& in) {
+  std::vector<Tri> out;
+  for (const Tri& t : in) out.push_back(rotated_least(t));
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+// n x n quads of side 8 on a gently curved sheet, two triangles each: quad (i, j) gives triangles
+// 2q = (p00, p10, p01) and 2q + 1 = (p10, p11, p01), q = j n + i, sharing the diagonal p10-p01.
+host::GridMesh sheet(int n) {
+  host::GridMesh gm;
+  for (int j = 0; j <= n; ++j)
+    for (int i = 0; i <= n; ++i) gm.v.push_back({8 * i, 8 * j, ((i - n / 2) * (i - n / 2) + (j - n / 2) * (j - n / 2)) / 4});
+  const auto id = [n](int i, int j) { return uint32_t(j * (n + 1) + i); };
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) {
+      gm.tri.push_back({id(i, j), id(i + 1, j), id(i, j + 1)});
+      gm.tri.push_back({id(i + 1, j), id(i + 1, j + 1), id(i, j + 1)});
+    }
+  return gm;
+}
+}  // namespace
+
+TEST_CASE("a moving frame's split children are written in their parents' places", "[reeval][stream]") {
+  const int n = 24;
+  host::GridMesh gm = sheet(n);
+  host::StripPlan plan;
+  host::EncodeOptions eo;
+  eo.plan = &plan;
+  eo.chunk_triangles = 256;
+  eo.chunk_min_triangles = 64;
+  const host::EncodedStream before = host::encode(gm, eo);
+  REQUIRE(plan.chunk_end.size() > 2);
+  // Split the diagonal of every 7th quad at its midpoint (as a stretched pair would be): the two
+  // triangles are skipped and four children take their place.
+  const std::size_t nt = gm.tri.size();
+  std::vector<char> skip(nt, 0);
+  host::SplitChildren ch;
+  std::vector<Tri> want;
+  auto P = [&](uint32_t v) { return gm.v[v]; };
+  for (std::size_t q = 0; q < nt / 2; q += 7) {
+    const auto a = gm.tri[2 * q], b = gm.tri[2 * q + 1];  // (p00, p10, p01), (p10, p11, p01)
+    const uint32_t m = uint32_t(gm.v.size());
+    gm.v.push_back({(P(a[1])[0] + P(a[2])[0]) / 2, (P(a[1])[1] + P(a[2])[1]) / 2, (P(a[1])[2] + P(a[2])[2]) / 2});
+    skip[2 * q] = skip[2 * q + 1] = 1;
+    ch.roots.push_back(uint32_t(2 * q));
+    ch.tri.push_back({a[0], a[1], m});
+    ch.tri.push_back({a[0], m, a[2]});
+    ch.end.push_back(uint32_t(ch.tri.size()));
+    ch.roots.push_back(uint32_t(2 * q + 1));
+    ch.tri.push_back({b[0], b[1], m});
+    ch.tri.push_back({m, b[1], b[2]});
+    ch.end.push_back(uint32_t(ch.tri.size()));
+  }
+  for (std::size_t t = 0; t < nt; ++t)
+    if (!skip[t]) want.push_back({P(gm.tri[t][0]), P(gm.tri[t][1]), P(gm.tri[t][2])});
+  for (const auto& t : ch.tri) want.push_back({P(t[0]), P(t[1]), P(t[2])});
+  const dp::StreamFormat fmt = host::plan_format(gm, plan, eo.n_off);
+
+  for (unsigned threads : {1u, 2u}) {
+    INFO("threads " << threads);
+    const host::EncodedStream in_place = host::encode_plan(gm, plan, fmt, &skip, threads, nullptr, &ch);
+    REQUIRE_NOTHROW(host::validate_stream(in_place.view(), in_place.stats.strips, in_place.stats.triangles));
+    // the same triangles, wound the same way
+    CHECK(sorted_triangles(host::decode_triangles(in_place.view())) == sorted_triangles(want));
+    CHECK(in_place.stats.triangles == want.size());
+    // in the plan's chunks, with the bounds a decode gives
+    CHECK(in_place.chunks.size() == plan.chunk_end.size());
+    CHECK(host::chunk_bounds(in_place.view()) == in_place.bounds);
+
+    // Against the skipped strips plus the children in chunks of their own: fewer strip starts and
+    // fewer bits.
+    const host::EncodedStream skipped = host::encode_plan(gm, plan, fmt, &skip, threads);
+    host::GridMesh part;
+    part.xf = gm.xf;
+    std::vector<uint32_t> local(gm.v.size(), UINT32_MAX);
+    for (const auto& t : ch.tri) {
+      std::array<uint32_t, 3> lt;
+      for (int k = 0; k < 3; ++k) {
+        if (local[t[k]] == UINT32_MAX) {
+          local[t[k]] = uint32_t(part.v.size());
+          part.v.push_back(gm.v[t[k]]);
+        }
+        lt[k] = local[t[k]];
+      }
+      part.tri.push_back(lt);
+    }
+    host::EncodeOptions po;
+    po.format = &fmt;
+    const host::EncodedStream own = host::encode(part, po);
+    const uint64_t strips_old = skipped.stats.strips + own.stats.strips;
+    INFO("strips: in place " << in_place.stats.strips << ", skipped + own chunks " << strips_old << "; bits "
+                             << in_place.stats.bits << " vs " << skipped.stats.bits + own.stats.bits);
+    CHECK(in_place.stats.strips < strips_old);
+    CHECK(in_place.stats.bits < skipped.stats.bits + own.stats.bits);
+    CHECK(skipped.stats.triangles + own.stats.triangles == in_place.stats.triangles);
+  }
+  // Nothing skipped: the plan's stream as before, bit for bit.
+  std::vector<char> none(nt, 0);
+  const host::EncodedStream same = host::encode_plan(gm, plan, fmt, &none, 2, nullptr, &ch);
+  const host::EncodedStream plain = host::encode_plan(gm, plan, fmt, nullptr, 2);
+  CHECK(same.words == plain.words);
+}
