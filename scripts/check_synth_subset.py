@@ -45,6 +45,14 @@ every Fig. 3 block translates, docs/hw.md; in the files ICSC has not been run on
                                   read in an expression of another call's argument (ICSC's internal
                                   fatal error "Function call or constructor in another call
                                   parameter"; a bare argument or a non-const local is fine)
+                               I12 a CTHREAD's reset section reads no member variable it wrote there
+                                  (ICSC: "Register variable cannot be read in reset section"; the RTL
+                                  assigns the register with <=, so the read gets its old value: the
+                                  decoder's bit counts from its stream registers were wrong so)
+                               I13 no member array of a module of more than MEMBER_ARRAY_MAX elements
+                                  (a RAM as flip-flops: ICSC's generation of the decoder with its
+                                  4,096 x 2-word FIFO did not finish in 35 min; a memory macro, an
+                                  ICSC black box, instead: fb_bank_ram.hpp, dec_fifo_ram.hpp)
 Notes (reported, not failures): __int128 in reached datapath code (a wide integer: sc_bigint in an HLS
 flow), __builtin_* calls (priority encoders).
 """
@@ -270,7 +278,10 @@ CHAINED_RE = re.compile(r"(?:^|[;{}])\s*([A-Za-z_][\w.]*(?:\[[^\]=]*\])?)\s*=(?!
 # parameter that is a type alone (`int`, `const T&`, `uint64_t*`).
 PARAMS_DEF_RE = re.compile(r"\b[\w:>&*]+\s+[&*]*(\w+)\s*\(([^()]*)\)\s*(?:const\s*)?(?:override\s*)?\{")
 UNNAMED_PARAM_RE = re.compile(r"(?:const\s+)?(?:unsigned\s+)?[\w:]+(?:<[^<>]*>)?(?:\s*const)?\s*[&*]*")
-ICSC_PENDING = {"modules/decoder.hpp", "modules/top.hpp"}
+ICSC_PENDING = {"modules/top.hpp"}
+# I13: most elements of a module's member array (the decoder's 64-triangle history, 576 words, is
+# under it: flip-flops by design, read at two variable indices a clock)
+MEMBER_ARRAY_MAX = 1024
 # Translated by ICSC, but the RTL not yet read by Yosys: I7 (an array field in a channel's record,
 # ReadbackBeat::word[]) is reported there, not failed, until the writer's RTL goes to hw/rtl/.
 I7_PENDING = {"modules/fb_writer.hpp"}
@@ -514,6 +525,105 @@ class Checker:
                 if w.group(1).strip() and not re.fullmatch(r"\d+", w.group(1).strip()):
                     self.err(s, b0 + w.start(), "C3", "SC_CTHREAD %s: wait(%s) on something other than the clock"
                              % (name, w.group(1).strip()))
+            self.check_reset_reads(s, b0 + 1, body[1: m.start()], name)
+
+    def member_vars(self, s, pos):
+        """The data members (not channels, not modules) of the innermost class of s around pos, with
+        their array dimensions (the text inside each [...])."""
+        inside = [c for c in class_spans(s.code) if c[3] < pos < c[4]]
+        if not inside:
+            return {}
+        c = min(inside, key=lambda c: c[4] - c[3])
+        out = {}
+        for st in top_level(s.code[c[3] + 1:c[4] - 1]).split(";"):
+            st = re.sub(r"^\s*(public|private|protected)\s*:", "", st.strip())
+            if not st or "(" in st or re.match(r"(using|typedef|enum|friend|template|static|struct|class)\b", st) \
+                    or re.search(r"\b(sc_in|sc_out|sc_signal|sc_vector|link|sc_clock)\b", st):
+                continue
+            st = re.sub(r"\{[^{}]*\}", "", st).strip()
+            if not st or "}" in st:
+                continue
+            for k, part in enumerate(split_top(st, ",")):
+                part = part.split("=")[0]
+                dims = re.findall(r"\[([^\]]*)\]", part)
+                words = re.findall(r"[A-Za-z_]\w*", re.sub(r"\[[^\]]*\]", "", part))
+                if words and (k > 0 or len(words) > 1):
+                    out[words[-1]] = dims
+        return out
+
+    def check_reset_reads(self, s, b0, reset, name):
+        # I12: a member written in the reset section and read after it there (the RTL's <= gives the old value)
+        members = self.member_vars(s, b0)
+        stmts = split_top(reset, ";")
+        offs, o = [], 0
+        for st in stmts:
+            offs.append(o)
+            o += len(st) + 1
+        for mv in members:
+            written = None
+            for i, st in enumerate(stmts):
+                occ = list(re.finditer(r"(?<![\w.])%s\b" % re.escape(mv), st))
+                if not occ:
+                    continue
+                if written is None:
+                    for m in occ:
+                        after = st[m.end():]
+                        if re.match(r"(\s*\[[^\]]*\])*\s*(=(?!=)|\+=|-=|\+\+|--|\.\s*\w+\s*\()", after) or \
+                                re.search(r"(\+\+|--)\s*$", st[:m.start()]) or re.search(r"[(,]\s*$", st[:m.start()]):
+                            written = i
+                            break
+                    continue
+                for m in occ:
+                    after = st[m.end():]
+                    if re.match(r"(\s*\[[^\]]*\])*\s*=(?!=)", after):
+                        continue  # written again
+                    self.icsc(s, b0 + offs[i] + m.start(), "I12", "%s: member '%s' written in the reset section and "
+                              "read there after (ICSC: \"Register variable cannot be read in reset section\"; the "
+                              "RTL's <= gives the old value): read a local" % (name, mv))
+                    break
+
+    def check_member_arrays(self):
+        # I13: a module's member array of more than MEMBER_ARRAY_MAX elements (flip-flops for a RAM)
+        consts = {}
+        for src in self.datapath + self.modules:
+            for cm in re.finditer(r"\bconstexpr\s+(?:int|unsigned|uint32_t|int32_t|uint64_t|size_t)\s+([A-Z][A-Z0-9_]*)"
+                                  r"\s*=\s*([^;]*);", src.code):
+                consts[cm.group(1)] = cm.group(2)
+
+        def value(expr, depth=0):
+            e = re.sub(r"\b(?:(?:dp|hw|ptp)::)+", "", expr)
+            e = re.sub(r"\b(u?int(?:32|64)_t|size_t|int|unsigned)\s*\(", "(", e)
+            e = re.sub(r"(\d+)[uUlL]+\b", r"\1", e)
+            for cn in re.findall(r"\b[A-Z][A-Z0-9_]*\b", e):
+                if cn not in consts or depth > 8:
+                    return None
+                v = value(consts[cn], depth + 1)
+                if v is None:
+                    return None
+                e = re.sub(r"\b%s\b" % cn, "(%d)" % v, e)
+            if not re.fullmatch(r"[\d\s()+\-*/<>]*", e):
+                return None
+            try:
+                return int(eval(e.replace("/", "//")))
+            except Exception:
+                return None
+
+        for s in self.modules:
+            for c in class_spans(s.code):
+                if c[0] not in self.module_classes:
+                    continue
+                for mv, dims in self.member_vars(s, c[3] + 1).items():
+                    vals = [value(d) for d in dims]
+                    if not dims or any(v is None for v in vals):
+                        continue
+                    n = 1
+                    for v in vals:
+                        n *= v
+                    if n > MEMBER_ARRAY_MAX:
+                        pos = s.code.find(mv, c[3])
+                        self.icsc(s, pos, "I13", "%s::%s: a member array of %d elements (flip-flops; ICSC's "
+                                  "generation takes hours): a memory macro, an ICSC black box (fb_bank_ram.hpp)"
+                                  % (c[0], mv, n))
 
     def check_process_code(self):
         todo = []
@@ -598,6 +708,7 @@ class Checker:
             self.errors.append("%s: no hw/modules sources found" % self.hw_dir)
         self.check_files()
         self.check_icsc_files()
+        self.check_member_arrays()
         self.check_process_code()
         return not self.errors
 
@@ -665,6 +776,10 @@ ICSC_PLANTS = [
     ("I10", "modules/channels.hpp", "inline void lane_read(P& p, int q, T& x)", "inline void lane_read(P& p, int, T& x)"),
     ("I10", "datapath/datapath.hpp", "PTP_HOT int64_t abs64(int64_t x)", "PTP_HOT int64_t abs64(int64_t x, const int&)"),
     ("I8", "modules/fact_unit.hpp", "    culled_degenerate = 0;\n", "    culled_degenerate = off_screen = 0;\n"),
+    ("I12", "modules/decoder.hpp", "dp::start_bits_max(f0), step_need = dp::step_bits(f0);",
+     "dp::start_bits_max(fmt_), step_need = dp::step_bits(fmt_);"),
+    ("I13", "modules/decoder.hpp", "  uint64_t win_[DEC_WINDOW_WORDS];",
+     "  uint64_t win_[DEC_WINDOW_WORDS];\n  uint64_t spare_[DEC_FIFO_BEATS][BEAT_WORDS];"),
 ]
 
 

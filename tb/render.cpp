@@ -873,7 +873,7 @@ nlohmann::json prepare(const PrepareOptions& opt) {
     const std::vector<hw::StreamBeat> pk = cycle::make_packets(sc.stream.view());
     const uint64_t port_bits = 8 * uint64_t(cycle::BEAT_BYTES) * pk.size();
     uint64_t packets = 1;  // the end packet, and a descriptor beat per packet
-    for (std::size_t i = 0; i < pk.size() && (pk[i].w[0] & 3u) != hw::PKT_END; i += 1 + std::size_t(pk[i].w[1])) ++packets;
+    for (std::size_t i = 0; i < pk.size() && (pk[i].w0 & 3u) != hw::PKT_END; i += 1 + std::size_t(pk[i].w1)) ++packets;
     const uint64_t descriptor_bits = 8 * uint64_t(cycle::BEAT_BYTES) * packets;
     nlohmann::json b = {{"strip_header", double(n.strip_header) / tris},
                         {"first_vertex", double(n.first_vertex) / tris},

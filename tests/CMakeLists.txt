@@ -233,6 +233,15 @@ if(verilator_FOUND)
     ptp_same_rtl(rtl_teapot_nsub${n} --mesh ${meshes}/utah_teapot.obj --supersample ${n})
   endforeach()
   ptp_same_rtl(rtl_exact_nsub4 --supersample 4 --coverage exact)  # (the remainders the fact unit's exact test reads)
+  # the stream decoder (StreamDecoder on its FIFO macro's behavioural model) on real encoded streams,
+  # against the software decoder and, clock for clock, the SystemC module: its own process (one
+  # SystemC elaboration), so ptp_rtl_tests stays SystemC-free
+  add_executable(ptp_rtl_decoder main.cpp rtl_decoder.cpp)
+  target_include_directories(ptp_rtl_decoder PRIVATE ${PROJECT_SOURCE_DIR})
+  target_link_libraries(ptp_rtl_decoder PRIVATE ptp_host ptp_hw_modules Catch2::Catch2)
+  verilate(ptp_rtl_decoder SOURCES ${PROJECT_SOURCE_DIR}/hw/rtl/decoder.sv ${PROJECT_SOURCE_DIR}/scripts/synth/ptp_dec_fifo_ram.sv
+           TOP_MODULE StreamDecoder PREFIX Vdecoder VERILATOR_ARGS -Wno-WIDTH)
+  add_test(NAME rtl.decoder COMMAND ptp_rtl_decoder "rtl: hw/rtl/decoder.sv*")
 else()
   message(STATUS "Verilator not found: the RTL simulation test (rtl.ray_index) is not built")
   # --model rtl refuses, naming what is missing (models/rtl built without the RTL)

@@ -24,10 +24,10 @@ TEST_CASE("input packets merge runs of consecutive chunks, never across a culled
     uint64_t n = 0;
     *strips = 0;
     for (std::size_t i = 0; i < p.size();) {
-      if ((p[i].w[0] & 3u) == hw::PKT_END) break;
+      if ((p[i].w0 & 3u) == hw::PKT_END) break;
       ++n;
-      *strips += p[i].w[0] >> 8;
-      i += 1 + std::size_t(p[i].w[1]);
+      *strips += p[i].w0 >> 8;
+      i += 1 + std::size_t(p[i].w1);
     }
     return n;
   };

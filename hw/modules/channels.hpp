@@ -218,21 +218,30 @@ inline void sc_trace(sc_core::sc_trace_file* tf, const FrameCfg& c, const std::s
 // The dispatcher (decoder.hpp) gives each chunk to one unit's decoder and the end to all of them.
 constexpr int BEAT_WORDS = 2;
 constexpr uint64_t PKT_CHUNK = 1, PKT_END = 2;
-struct StreamBeat {
-  uint64_t w[BEAT_WORDS] = {0, 0};
+struct StreamBeat {  // two scalar words, no array (I7: ICSC made w[2] an unpacked array port)
+  uint64_t w0 = 0, w1 = 0;
+  static_assert(BEAT_WORDS == 2, "a beat is two words, w0 and w1");
+  uint64_t word(int q) const { return q == 0 ? w0 : w1; }  // (the software side's word loops)
+  void set_word(int q, uint64_t v) {
+    if (q == 0) {
+      w0 = v;
+    } else {
+      w1 = v;
+    }
+  }
 };
-inline bool operator==(const StreamBeat& a, const StreamBeat& b) { return a.w[0] == b.w[0] && a.w[1] == b.w[1]; }
+inline bool operator==(const StreamBeat& a, const StreamBeat& b) { return a.w0 == b.w0 && a.w1 == b.w1; }
 inline std::ostream& operator<<(std::ostream& o, const StreamBeat& x) {
-  return o << "StreamBeat{" << x.w[0] << "," << x.w[1] << "}";
+  return o << "StreamBeat{" << x.w0 << "," << x.w1 << "}";
 }
 inline void sc_trace(sc_core::sc_trace_file* tf, const StreamBeat& x, const std::string& n) {
-  sc_core::sc_trace(tf, x.w[0], n + ".w0");
-  sc_core::sc_trace(tf, x.w[1], n + ".w1");
+  sc_core::sc_trace(tf, x.w0, n + ".w0");
+  sc_core::sc_trace(tf, x.w1, n + ".w1");
 }
 inline StreamBeat chunk_descriptor(uint64_t first_bit, uint64_t strips, uint64_t beats) {
   StreamBeat b;
-  b.w[0] = PKT_CHUNK | ((first_bit & 63) << 2) | (strips << 8);
-  b.w[1] = beats;
+  b.w0 = PKT_CHUNK | ((first_bit & 63) << 2) | (strips << 8);
+  b.w1 = beats;
   return b;
 }
 

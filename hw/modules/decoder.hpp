@@ -9,8 +9,9 @@
 // nothing more until the frame buffer's pass_done: the next pass's stream waits at the port (on
 // the bus, that back-pressures the host), so every unit's blocks see one pass at a time.
 //
-// StreamDecoder is the offset decoder of eq. (2) in hardware: a FIFO of DEC_FIFO_BEATS beats, a
-// window of DEC_WINDOW_WORDS words in front of the bit reader, and the strip state (three vertex
+// StreamDecoder is the offset decoder of eq. (2) in hardware: a FIFO of DEC_FIFO_BEATS beats (a
+// memory macro, dec_fifo_ram.hpp, with a two-entry bypass: a beat can leave the FIFO in the clock
+// it arrives, as from a register file), a window of DEC_WINDOW_WORDS words in front of the bit reader, and the strip state (three vertex
 // registers and which holds x0, x1, x2). Per clock it moves one beat from the FIFO into the
 // window and hands one strip vertex {v, first, swap, eop} to the vertex unit: a strip start
 // (dp::read_strip_start) gives three vertices in three clocks, a step (dp::read_step, the
@@ -24,10 +25,12 @@
 
 #include "hw/datapath/decoder.hpp"
 #include "hw/modules/channels.hpp"
+#include "hw/modules/dec_fifo_ram.hpp"
 
 namespace ptp::hw {
 
-constexpr int DEC_FIFO_BEATS = 4096;  // per decoder: 64 KiB, about 1.5 chunks of 2^14 triangles
+constexpr int DEC_FIFO_ADDR_BITS = 12;
+constexpr int DEC_FIFO_BEATS = 1 << DEC_FIFO_ADDR_BITS;  // per decoder: 64 KiB, about 1.5 chunks of 2^14 triangles
 constexpr int DEC_WINDOW_WORDS = 6;   // a long strip start (15 + 9 x 24 bits) from any bit of word 0
 static_assert((DEC_FIFO_BEATS & (DEC_FIFO_BEATS - 1)) == 0, "the FIFO depth is a power of two");
 
@@ -56,14 +59,29 @@ struct StreamDecoder : sc_core::sc_module {
   int r_phase = DESC;
   uint32_t r_level = 0;
 
+  DecFifoRam<DEC_FIFO_ADDR_BITS> fifo{"fifo"};  // the FIFO's beats (a memory macro)
+
   SC_HAS_PROCESS(StreamDecoder);
   explicit StreamDecoder(sc_core::sc_module_name n) : sc_core::sc_module(n) {
+    fifo.clk(clk);
+    fifo.we(f_we_);
+    fifo.waddr(f_waddr_);
+    fifo.wdata0(f_wdata0_);
+    fifo.wdata1(f_wdata1_);
+    fifo.raddr(f_raddr_);
+    fifo.rdata0(f_rdata0_);
+    fifo.rdata1(f_rdata1_);
     SC_CTHREAD(run, clk.pos());
     reset_signal_is(rst, true);
   }
 
  private:
-  uint64_t fifo_[DEC_FIFO_BEATS][BEAT_WORDS];
+  // the macro's ports: its write (registered here, taken at the next edge) and its read address (the
+  // FIFO's head, registered here: its data comes back in the next clock)
+  sc_core::sc_signal<bool> f_we_{"f_we_"};
+  sc_core::sc_signal<uint32_t> f_waddr_{"f_waddr_"}, f_raddr_{"f_raddr_"};
+  sc_core::sc_signal<uint64_t> f_wdata0_{"f_wdata0_"}, f_wdata1_{"f_wdata1_"};
+  sc_core::sc_signal<uint64_t> f_rdata0_{"f_rdata0_"}, f_rdata1_{"f_rdata1_"};
   uint64_t win_[DEC_WINDOW_WORDS];
   int32_t x_[3][3];  // the strip's three vertex registers
   int slot_[3] = {0, 1, 2};
@@ -88,6 +106,10 @@ struct StreamDecoder : sc_core::sc_module {
     uint64_t strips_left = 0;
     int nwin = 0, pos = 0, phase = DESC;
     bool out_v = false, rdy = true, done_t = false;
+    // the bypass: the beat written in the last clock (the macro takes it at the next edge)
+    bool lw_v = false, we_q = false;
+    uint32_t lw_a = 0, ra_q = 0;
+    uint64_t lw0 = 0, lw1 = 0;
     act.clear();
     chunks = 0;
     strips = 0;
@@ -95,11 +117,20 @@ struct StreamDecoder : sc_core::sc_module {
     max_level = 0;
     for (int q = 0; q < DEC_WINDOW_WORDS; ++q) win_[q] = 0;
     load_fmt(cfg.read(), fmt_);  // the stream registers are stable from reset to frame_done
-    const int start_need = dp::start_bits_max(fmt_), step_need = dp::step_bits(fmt_);
+    // the bit counts from a local copy: a register read in the reset section is its old value there
+    // (ICSC: "Register variable cannot be read in reset section"; the RTL assigns fmt_ with <=)
+    dp::StreamFormat f0;
+    load_fmt(cfg.read(), f0);
+    const int start_need = dp::start_bits_max(f0), step_need = dp::step_bits(f0);
     hist_.clear();
     in_ready.write(true);
     out_valid.write(false);
     chunk_done.write(false);
+    f_we_.write(false);
+    f_waddr_.write(0);
+    f_wdata0_.write(0);
+    f_wdata1_.write(0);
+    f_raddr_.write(0);
     bool ov_q = false, rdy_q = true;  // what the output signals hold (written only on a change)
     r_phase = DESC;
     r_level = 0;
@@ -110,12 +141,17 @@ struct StreamDecoder : sc_core::sc_module {
         ++act.out;
       }
       if (out_v) ++act.stall;
-      // the FIFO's write port: one beat per clock
+      // the FIFO's write port: one beat per clock, into the macro at the next edge
+      const bool was_empty = count == 0;  // then a beat written now is the head (head == tail)
+      bool wv = false;
+      uint32_t wa = tail;
+      uint64_t in0 = 0, in1 = 0;
       if (rdy && in_valid.read()) {
-        const StreamBeat& b = in_data.read();
-        fifo_[tail][0] = b.w[0];
-        fifo_[tail][1] = b.w[1];
-        tail = (tail + 1) & uint32_t(DEC_FIFO_BEATS - 1);
+        const StreamBeat b = in_data.read();
+        in0 = b.w0;
+        in1 = b.w1;
+        wv = true;
+        tail = (tail + 1u) & uint32_t(DEC_FIFO_BEATS - 1);
         ++count;
         ++act.in;
         if (count > max_level) max_level = count;
@@ -130,7 +166,9 @@ struct StreamDecoder : sc_core::sc_module {
           phase = DESC;
         } else if (phase == SV1 || phase == SV2) {
           const int r = slot_[phase == SV1 ? 1 : 2];
-          o.set_v(x_[r]);
+          int32_t xr[3];  // the register's components in a local (ICSC: a reference to x_[r] at a variable index)
+          for (int q = 0; q < 3; ++q) xr[q] = x_[r][q];
+          o.set_v(xr);
           emit = true;
           phase = phase == SV1 ? SV2 : STEP;
           if (phase == STEP && steps_left == 0) strip_end = true;
@@ -208,33 +246,54 @@ struct StreamDecoder : sc_core::sc_module {
           out_v = true;
         }
       }
-      // the FIFO's read port: a descriptor, or a beat into the window
+      // the FIFO's read port: a descriptor, or a beat into the window. The head beat: the macro's
+      // read of the head register (it holds the beats written up to two clocks ago), else the bypass
+      uint64_t h0 = f_rdata0_.read(), h1 = f_rdata1_.read();
+      if (wv && was_empty) {  // written in this clock
+        h0 = in0;
+        h1 = in1;
+      } else if (lw_v && lw_a == head) {  // written in the last clock
+        h0 = lw0;
+        h1 = lw1;
+      }
       if (count > 0) {
         if (phase == DESC) {
-          const uint64_t w0 = fifo_[head][0];
+          const uint64_t w0 = h0;
           if ((w0 & 3u) == PKT_END) {
             phase = EOPV;
           } else {
             pos = int((w0 >> 2) & 63u);
             strips_left = w0 >> 8;
-            beats_left = uint32_t(fifo_[head][1]);
+            beats_left = uint32_t(h1);
             nwin = 0;
             phase = strips_left ? START : DESC;
           }
-          head = (head + 1) & uint32_t(DEC_FIFO_BEATS - 1);
+          head = (head + 1u) & uint32_t(DEC_FIFO_BEATS - 1);
           --count;
         } else if (phase != EOPV && beats_left > 0 && nwin <= DEC_WINDOW_WORDS - BEAT_WORDS) {
-          win_[nwin] = fifo_[head][0];
-          win_[nwin + 1] = fifo_[head][1];
+          win_[nwin] = h0;
+          win_[nwin + 1] = h1;
           nwin += BEAT_WORDS;
           --beats_left;
-          head = (head + 1) & uint32_t(DEC_FIFO_BEATS - 1);
+          head = (head + 1u) & uint32_t(DEC_FIFO_BEATS - 1);
           --count;
         }
       }
       r_phase = phase;
       r_level = count;
       rdy = count < uint32_t(DEC_FIFO_BEATS);  // registered: at most one beat arrives per clock
+      // the macro's ports for the next clock: this clock's write, the head's read
+      write_on_change(f_we_, wv, we_q);
+      if (wv) {
+        f_waddr_.write(wa);
+        f_wdata0_.write(in0);
+        f_wdata1_.write(in1);
+      }
+      write_on_change(f_raddr_, head, ra_q);
+      lw_v = wv;
+      lw_a = wa;
+      lw0 = in0;
+      lw1 = in1;
       write_on_change(out_valid, out_v, ov_q);
       write_on_change(in_ready, rdy, rdy_q);
       wait();
@@ -285,7 +344,8 @@ struct StreamDispatch : sc_core::sc_module {
     int target = 0, bcast = 0, rr = 0, out_u = 0;
     bool out_v = false, rdy = true, rdy_q = true, waiting = false;
     act.clear();
-    chunks = wait_pass = 0;
+    chunks = 0;
+    wait_pass = 0;
     for (int u = 0; u < MAX_UNITS; ++u) {
       load_[u] = 0;
       done_q_[u] = false;
@@ -323,7 +383,7 @@ struct StreamDispatch : sc_core::sc_module {
         if (left > 0) {  // a word beat of the current chunk
           out_u = target;
           --left;
-        } else if ((b.w[0] & 3u) == PKT_END) {  // the end of the pass, to every unit in turn
+        } else if ((b.w0 & 3u) == PKT_END) {  // the end of the pass, to every unit in turn
           out_u = bcast;
           ++bcast;
           pop = bcast >= units_;
@@ -344,7 +404,7 @@ struct StreamDispatch : sc_core::sc_module {
           ++load_[best];
           ++chunks;
           ++chunks_to[best];
-          left = uint32_t(b.w[1]);
+          left = uint32_t(b.w1);
           out_u = best;
         }
         out_data[out_u].write(b);

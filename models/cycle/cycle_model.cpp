@@ -180,8 +180,8 @@ struct Bench : BenchBase {
     {  // the input port and the dispatcher
       probe_bool("top.port", "valid", in_valid);
       probe_bool("top.port", "ready", in_ready);
-      probe("top.port", "w0", 64, in_data, [](const hw::StreamBeat& a) { return a.w[0]; });
-      probe("top.port", "w1", 64, in_data, [](const hw::StreamBeat& a) { return a.w[1]; });
+      probe("top.port", "w0", 64, in_data, [](const hw::StreamBeat& a) { return a.w0; });
+      probe("top.port", "w1", 64, in_data, [](const hw::StreamBeat& a) { return a.w1; });
       hw::StreamDispatch* d = &top.dispatch;
       probe_reg("top.dispatch", "r_target", 4, [d]() { return d->r_target; });
     }

@@ -62,13 +62,13 @@ inline std::vector<hw::StreamBeat> make_packets(const dp::StreamView& s, uint64_
       hw::StreamBeat b;
       for (int q = 0; q < hw::BEAT_WORDS; ++q) {
         const uint64_t w = w0 + i * hw::BEAT_WORDS + uint64_t(q);
-        b.w[q] = w <= w1 ? s.words[w] : 0;
+        b.set_word(q, w <= w1 ? s.words[w] : 0);
       }
       out.push_back(b);
     }
   }
   hw::StreamBeat end;
-  end.w[0] = hw::PKT_END;
+  end.w0 = hw::PKT_END;
   out.push_back(end);
   return out;
 }
@@ -81,7 +81,7 @@ inline std::vector<uint8_t> packet_bytes(const std::vector<hw::StreamBeat>& p, u
     for (std::size_t i = 0; i < p.size(); ++i)
       for (int q = 0; q < hw::BEAT_WORDS; ++q)
         for (int b = 0; b < 8; ++b)
-          out[(k * p.size() + i) * BEAT_BYTES + std::size_t(q) * 8 + std::size_t(b)] = uint8_t(p[i].w[q] >> (8 * b));
+          out[(k * p.size() + i) * BEAT_BYTES + std::size_t(q) * 8 + std::size_t(b)] = uint8_t(p[i].word(q) >> (8 * b));
   return out;
 }
 
@@ -115,7 +115,7 @@ class InputPort : public sc_core::sc_module {
         for (int q = 0; q < hw::BEAT_WORDS; ++q) {
           uint64_t w = 0;
           for (int k = 7; k >= 0; --k) w = (w << 8) | part_[std::size_t(q) * 8 + std::size_t(k)];
-          b.w[q] = w;
+          b.set_word(q, w);
         }
         queue_.push_back(b);
         part_n_ = 0;

@@ -29,14 +29,14 @@ echo "check_rtl.sh: ${#files[@]} files match the hw/ sources ($want)"
 # operand they are assigned to or compared with (`phase == 1'h0` for a 32-bit phase, `ONE = 2'sh1 <<<
 # R_FRAC` for a 64-bit ONE), which SystemVerilog extends by its rules (same value); every other
 # warning stays fatal (docs/hw.md).
-NO_WIDTH=" fb_writer vertex_unit splitter tn_unit fact_unit "  # (splitter, tn_unit: when their RTL is in hw/rtl/)
+NO_WIDTH=" fb_writer vertex_unit splitter tn_unit fact_unit decoder "  # (splitter, tn_unit: when their RTL is in hw/rtl/)
 if command -v verilator >/dev/null; then
   for f in "${files[@]}"; do
     b=$(basename "$f" .sv)
     w=()
     case "$NO_WIDTH" in *" $b "*) w=(-Wno-WIDTH) ;; esac
     # the memory macros a design instantiates (ICSC black boxes) come from their behavioural models, as library files
-    verilator --lint-only ${w[@]+"${w[@]}"} "$f" -v "$HERE/ptp_fb_bank_ram.sv" || { echo "check_rtl.sh: Verilator rejects ${f#$ROOT/}" >&2; exit 1; }
+    verilator --lint-only ${w[@]+"${w[@]}"} "$f" -v "$HERE/ptp_fb_bank_ram.sv" -v "$HERE/ptp_dec_fifo_ram.sv" || { echo "check_rtl.sh: Verilator rejects ${f#$ROOT/}" >&2; exit 1; }
   done
   echo "check_rtl.sh: Verilator lint passes on ${#files[@]} files"
 else

@@ -3,7 +3,7 @@
 # scripts/synth/yosys.mjs): per file of hw/rtl/ (or the files given) the generic gate-level
 # synthesis (`synth`) and one table row: coarse multipliers (incl. by constants) and dividers (before techmap), gate
 # cells, flip-flop bits, `stat -tech cmos` transistor estimate, `ltp -noff` logic depth. A memory macro
-# a design instantiates (ptp_fb_bank_ram, an ICSC black box) is read as a black box (-lib): its bits
+# a design instantiates (ptp_fb_bank_ram, ptp_dec_fifo_ram: ICSC black boxes) is read as a black box (-lib): its bits
 # are the macro's, not counted as cells or flip-flops.
 #   scripts/synth/cost.sh [FILE.sv...]      (YOSYS_NPM_DIR: where npm installed @yowasp/yosys)
 # COST_COARSE_ONLY="DESIGN..." stops those designs after the coarse pass (`synth -run :fine`: read,
@@ -27,6 +27,7 @@ for f in "${FILES[@]}"; do
   case " ${COST_COARSE_ONLY:-} " in *" $b "*) coarse_only=1 ;; esac
   {
     echo "read_verilog -sv -lib ptp_fb_bank_ram.sv"
+    echo "read_verilog -sv -lib ptp_dec_fifo_ram.sv"
     echo "read_verilog -sv $(basename "$f")"
     echo "hierarchy -check -auto-top"
     echo "synth -run :fine"
@@ -38,7 +39,7 @@ for f in "${FILES[@]}"; do
       echo "tee -q -o ltp.txt ltp -noff"
     fi
   } > "$d/cost.ys"
-  if ! (cd "$d" && node "$HERE/yosys.mjs" cost.ys "$f" "$HERE/ptp_fb_bank_ram.sv" > yosys.log 2>&1); then
+  if ! (cd "$d" && node "$HERE/yosys.mjs" cost.ys "$f" "$HERE/ptp_fb_bank_ram.sv" "$HERE/ptp_dec_fifo_ram.sv" > yosys.log 2>&1); then
     echo "cost.sh: Yosys failed on $f:" >&2; grep -iE "error|syntax" -A2 "$d/yosys.log" | head -20 >&2; exit 1
   fi
   mul=$(awk '$1 ~ /^\$(mul|macc|macc_v2)$/{s+=$2} END{print s+0}' "$d/coarse.txt")

@@ -29,6 +29,7 @@
 #include "models/util/error.hpp"
 #include "models/util/sc_run.hpp"
 #include "tb/cycle/cycle_tb.hpp"
+#include "tb/cycle/decoder_golden.hpp"
 
 namespace ptp::cycle_tb {
 
@@ -892,62 +893,17 @@ json dispatch(const std::string& m, uint64_t seed, uint64_t items) {
 json tb_decoder(uint64_t seed, uint64_t items) {
   constexpr int K = 3;
   std::mt19937_64 rng(seed);
-  host::GridMesh gm;
   const uint64_t target = std::max<uint64_t>(items, 200);
-  while (gm.tri.size() < target) {
-    const int len = 2 + int(rng() % 60);
-    const bool wide = rng() % 4 == 0;  // edges the offsets cannot hold: long starts and restarts
-    const int32_t x = int32_t(rng() % 4000) - 2000, y = int32_t(rng() % 4000) - 2000, dy = wide ? 500 : 3;
-    const uint32_t base = uint32_t(gm.v.size());
-    for (int i = 0; i <= len; ++i)
-      for (int e = 0; e < 2; ++e)
-        gm.v.push_back({x + 3 * i + int32_t(rng() % 3), y + dy * e + int32_t(rng() % 2), int32_t(rng() % 5)});
-    for (uint32_t t = 0; t + 2 < uint32_t(2 * (len + 1)); ++t)
-      gm.tri.push_back((t & 1) ? std::array<uint32_t, 3>{base + t + 1, base + t, base + t + 2}
-                               : std::array<uint32_t, 3>{base + t, base + t + 1, base + t + 2});
-  }
+  const host::GridMesh gm = cycle::rows_mesh(rng, target);
   host::EncodeOptions eo;
   eo.chunk_triangles = 97;
   const host::EncodedStream es = host::encode(gm, eo);
   const dp::StreamView sv = es.view();
   // golden: each chunk's strip vertices, decoded in software from memory
   std::vector<std::vector<hw::SrcVertex>> want(sv.n_chunks);
-  uint64_t long_starts = 0, attached_starts = 0;
-  for (uint64_t c = 0; c < sv.n_chunks; ++c) {
-    dp::BitReader br{sv.words, sv.chunks[c].bit};
-    dp::TriHistory hist;
-    for (uint64_t st = 0; st < sv.chunks[c].strips; ++st) {
-      int32_t x[3][3];
-      dp::StartFields sf;
-      const uint32_t steps = dp::read_strip_start(br, sv.fmt, hist, x, &sf);
-      long_starts += sf.mode == dp::START_LONG;
-      attached_starts += sf.mode == dp::START_ATTACHED;
-      hist.push(x[0], x[1], x[2]);
-      for (int k = 0; k < 3; ++k) {
-        hw::SrcVertex v;
-        v.set_v(x[k]);
-        v.first = k == 0;
-        want[c].push_back(v);
-      }
-      for (uint32_t i = 0; i < steps; ++i) {
-        const dp::Step s = dp::read_step(br, sv.fmt);
-        int32_t n[3];
-        for (int q = 0; q < 3; ++q)
-          n[q] = dp::code_vertex(s.c, hist, x[dp::step_keep0(s.swap)][q], x[dp::step_keep1(s.swap)][q],
-                                 x[dp::step_leaves(s.swap)][q], q);
-        for (int q = 0; q < 3; ++q) {  // the triple as processor.hpp keeps it
-          if (s.swap) x[0][q] = x[2][q];
-          else x[1][q] = x[2][q];
-          x[2][q] = n[q];
-        }
-        hist.push(x[0], x[1], x[2]);
-        hw::SrcVertex v;
-        v.set_v(n);
-        v.swap = s.swap != 0;
-        want[c].push_back(v);
-      }
-    }
-  }
+  cycle::DecodeCounts dc;
+  for (uint64_t c = 0; c < sv.n_chunks; ++c) cycle::chunk_vertices(sv, c, want[c], dc);
+  const uint64_t long_starts = dc.long_starts, attached_starts = dc.attached_starts;
   const std::vector<hw::StreamBeat> pk = cycle::make_packets(sv, 1);  // a packet per chunk: the dispatcher balances them
   Clocked& c = *new Clocked;  // SystemC objects live until the process ends
   hw::StreamDispatch& disp = *new hw::StreamDispatch("dispatch", K);
