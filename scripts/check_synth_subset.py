@@ -776,10 +776,9 @@ ICSC_PLANTS = [
     ("I10", "modules/channels.hpp", "inline void lane_read(P& p, int q, T& x)", "inline void lane_read(P& p, int, T& x)"),
     ("I10", "datapath/datapath.hpp", "PTP_HOT int64_t abs64(int64_t x)", "PTP_HOT int64_t abs64(int64_t x, const int&)"),
     ("I8", "modules/fact_unit.hpp", "    culled_degenerate = 0;\n", "    culled_degenerate = off_screen = 0;\n"),
-    ("I12", "modules/decoder.hpp", "dp::start_bits_max(f0), step_need = dp::step_bits(f0);",
-     "dp::start_bits_max(fmt_), step_need = dp::step_bits(fmt_);"),
-    ("I13", "modules/decoder.hpp", "  uint64_t win_[DEC_WINDOW_WORDS];",
-     "  uint64_t win_[DEC_WINDOW_WORDS];\n  uint64_t spare_[DEC_FIFO_BEATS][BEAT_WORDS];"),
+    ("I12", "modules/decoder.hpp", "    max_level = 0;\n", "    max_level = 0;\n    r_level = max_level + 1u;\n"),
+    ("I13", "modules/decoder.hpp", "  dp::TriHistory hist_;",
+     "  dp::TriHistory hist_;\n  uint64_t spare_[DEC_FIFO_BEATS][BEAT_WORDS];"),
 ]
 
 
