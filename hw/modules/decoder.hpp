@@ -31,8 +31,10 @@ namespace ptp::hw {
 
 constexpr int DEC_FIFO_ADDR_BITS = 12;
 constexpr int DEC_FIFO_BEATS = 1 << DEC_FIFO_ADDR_BITS;  // per decoder: 64 KiB, about 1.5 chunks of 2^14 triangles
+constexpr uint32_t DEC_FIFO_MASK = uint32_t(DEC_FIFO_BEATS) - 1u;
 constexpr int DEC_WINDOW_WORDS = 6;   // a long strip start (15 + 9 x 24 bits) from any bit of word 0
 static_assert((DEC_FIFO_BEATS & (DEC_FIFO_BEATS - 1)) == 0, "the FIFO depth is a power of two");
+static_assert(DEC_WINDOW_WORDS == 6, "the window is six scalar registers, win0_ .. win5_");
 
 struct StreamDecoder : sc_core::sc_module {
   sc_core::sc_in<bool> clk;
@@ -82,21 +84,95 @@ struct StreamDecoder : sc_core::sc_module {
   sc_core::sc_signal<uint32_t> f_waddr_{"f_waddr_"}, f_raddr_{"f_raddr_"};
   sc_core::sc_signal<uint64_t> f_wdata0_{"f_wdata0_"}, f_wdata1_{"f_wdata1_"};
   sc_core::sc_signal<uint64_t> f_rdata0_{"f_rdata0_"}, f_rdata1_{"f_rdata1_"};
-  uint64_t win_[DEC_WINDOW_WORDS];
-  int32_t x_[3][3];  // the strip's three vertex registers
-  int slot_[3] = {0, 1, 2};
+  // The window, the strip's three vertex registers (x<r><q>_: register r, component q) and which of
+  // them hold x0, x1, x2 (s0_, s1_, s2_) are scalars, no arrays: ICSC writes a register array's next
+  // state as one whole-array copy (`x__next = x_;`), which Yosys 0.55 rejects (finding I7). The
+  // datapath reads the window as an array (get_win: a local copy, wires) and the registers by number.
+  uint64_t win0_ = 0, win1_ = 0, win2_ = 0, win3_ = 0, win4_ = 0, win5_ = 0;
+  int32_t x00_ = 0, x01_ = 0, x02_ = 0, x10_ = 0, x11_ = 0, x12_ = 0, x20_ = 0, x21_ = 0, x22_ = 0;
+  int s0_ = 0, s1_ = 1, s2_ = 2;
   dp::TriHistory hist_;  // the packet's last HIST_TRIS triangles
-  dp::StreamFormat fmt_;
 
-  // the triple x0, x1, x2 (slot_ names their registers) into the history, one row copied at a time
+  void get_win(uint64_t w[DEC_WINDOW_WORDS]) const {
+    w[0] = win0_;
+    w[1] = win1_;
+    w[2] = win2_;
+    w[3] = win3_;
+    w[4] = win4_;
+    w[5] = win5_;
+  }
+  void clear_win() {
+    win0_ = 0;
+    win1_ = 0;
+    win2_ = 0;
+    win3_ = 0;
+    win4_ = 0;
+    win5_ = 0;
+  }
+  void shift_win() {  // drop word 0
+    win0_ = win1_;
+    win1_ = win2_;
+    win2_ = win3_;
+    win3_ = win4_;
+    win4_ = win5_;
+    win5_ = 0;
+  }
+  void load_win(int at, uint64_t a, uint64_t b) {  // a beat into words at, at + 1 (at <= 4)
+    if (at == 0) {
+      win0_ = a;
+      win1_ = b;
+    } else if (at == 1) {
+      win1_ = a;
+      win2_ = b;
+    } else if (at == 2) {
+      win2_ = a;
+      win3_ = b;
+    } else if (at == 3) {
+      win3_ = a;
+      win4_ = b;
+    } else {
+      win4_ = a;
+      win5_ = b;
+    }
+  }
+  void get_x(int r, int32_t v[3]) const {  // vertex register r
+    if (r == 0) {
+      v[0] = x00_;
+      v[1] = x01_;
+      v[2] = x02_;
+    } else if (r == 1) {
+      v[0] = x10_;
+      v[1] = x11_;
+      v[2] = x12_;
+    } else {
+      v[0] = x20_;
+      v[1] = x21_;
+      v[2] = x22_;
+    }
+  }
+  void set_x(int r, const int32_t v[3]) {
+    if (r == 0) {
+      x00_ = v[0];
+      x01_ = v[1];
+      x02_ = v[2];
+    } else if (r == 1) {
+      x10_ = v[0];
+      x11_ = v[1];
+      x12_ = v[2];
+    } else {
+      x20_ = v[0];
+      x21_ = v[1];
+      x22_ = v[2];
+    }
+  }
+  int slot(int k) const { return k == 0 ? s0_ : (k == 1 ? s1_ : s2_); }  // the register holding x_k
+
+  // the triple x0, x1, x2 into the history
   void push_hist() {
     int32_t a[3], b[3], c[3];
-    const int s0 = slot_[0], s1 = slot_[1], s2 = slot_[2];
-    for (int q = 0; q < 3; ++q) {
-      a[q] = x_[s0][q];
-      b[q] = x_[s1][q];
-      c[q] = x_[s2][q];
-    }
+    get_x(s0_, a);
+    get_x(s1_, b);
+    get_x(s2_, c);
     hist_.push(a, b, c);
   }
 
@@ -115,10 +191,14 @@ struct StreamDecoder : sc_core::sc_module {
     strips = 0;
     vertices = 0;
     max_level = 0;
-    for (int q = 0; q < DEC_WINDOW_WORDS; ++q) win_[q] = 0;
-    load_fmt(cfg.read(), fmt_);  // the stream registers are stable from reset to frame_done
-    // the bit counts from a local copy: a register read in the reset section is its old value there
-    // (ICSC: "Register variable cannot be read in reset section"; the RTL assigns fmt_ with <=)
+    clear_win();
+    s0_ = 0;
+    s1_ = 1;
+    s2_ = 2;
+    // The stream registers are stable from reset to frame_done: the bit counts are registers loaded
+    // at reset, from a local (a register read in the reset section is its old value there: ICSC,
+    // "Register variable cannot be read in reset section", I12), and the format itself is read from
+    // cfg every clock (wires; as a register it would be arrays, base[3] and res_w[4]: I7).
     dp::StreamFormat f0;
     load_fmt(cfg.read(), f0);
     const int start_need = dp::start_bits_max(f0), step_need = dp::step_bits(f0);
@@ -136,6 +216,8 @@ struct StreamDecoder : sc_core::sc_module {
     r_level = 0;
     wait();
     while (true) {
+      dp::StreamFormat fmt;
+      load_fmt(cfg.read(), fmt);
       if (out_v && out_ready.read()) {
         out_v = false;
         ++act.out;
@@ -151,7 +233,7 @@ struct StreamDecoder : sc_core::sc_module {
         in0 = b.w0;
         in1 = b.w1;
         wv = true;
-        tail = (tail + 1u) & uint32_t(DEC_FIFO_BEATS - 1);
+        tail = (tail + 1u) & DEC_FIFO_MASK;
         ++count;
         ++act.in;
         if (count > max_level) max_level = count;
@@ -165,9 +247,8 @@ struct StreamDecoder : sc_core::sc_module {
           emit = true;
           phase = DESC;
         } else if (phase == SV1 || phase == SV2) {
-          const int r = slot_[phase == SV1 ? 1 : 2];
-          int32_t xr[3];  // the register's components in a local (ICSC: a reference to x_[r] at a variable index)
-          for (int q = 0; q < 3; ++q) xr[q] = x_[r][q];
+          int32_t xr[3];
+          get_x(phase == SV1 ? s1_ : s2_, xr);
           o.set_v(xr);
           emit = true;
           phase = phase == SV1 ? SV2 : STEP;
@@ -176,34 +257,43 @@ struct StreamDecoder : sc_core::sc_module {
           const int avail = nwin * 64 - pos;
           if (avail >= (phase == START ? start_need : step_need) || beats_left == 0) {
             uint64_t bp = uint64_t(pos);  // the bit reader on the window (dp::read_bits)
+            uint64_t w[DEC_WINDOW_WORDS];
+            get_win(w);
             if (phase == START) {
               dp::StartFields sf;
-              steps_left = dp::read_strip_start(win_, bp, fmt_, hist_, x_, sf);
-              slot_[0] = 0;
-              slot_[1] = 1;
-              slot_[2] = 2;
+              int32_t xs[3][3];
+              steps_left = dp::read_strip_start(w, bp, fmt, hist_, xs, sf);
+              set_x(0, xs[0]);
+              set_x(1, xs[1]);
+              set_x(2, xs[2]);
+              s0_ = 0;
+              s1_ = 1;
+              s2_ = 2;
               push_hist();
-              o.set_v(x_[0]);
+              o.set_v(xs[0]);
               o.first = true;
               phase = SV1;
               ++strips;
             } else {
               dp::VCode sc;
-              uint32_t swap = dp::read_step_code(win_, bp, fmt_, sc);
+              uint32_t swap = dp::read_step_code(w, bp, fmt, sc);
               // the step rule's registers in locals, no call in a subscript or argument (ICSC, I11)
               int ka = dp::step_keep0(swap), kb = dp::step_keep1(swap), kc = dp::step_leaves(swap);
-              int ra = slot_[ka], rb = slot_[kb], rc = slot_[kc];
-              int32_t nv[3];
+              int ra = slot(ka), rb = slot(kb), rc = slot(kc);
+              int32_t xa[3], xb[3], xc[3], nv[3];
+              get_x(ra, xa);
+              get_x(rb, xb);
+              get_x(rc, xc);
               for (int q = 0; q < 3; ++q) {
-                int32_t a = x_[ra][q], b = x_[rb][q], c = x_[rc][q];
+                int32_t a = xa[q], b = xb[q], c = xc[q];
                 nv[q] = dp::code_vertex(sc, hist_, a, b, c, q);
               }
-              int s0 = slot_[0], s1 = slot_[1], s2 = slot_[2];
+              int s0 = s0_, s1 = s1_, s2 = s2_;
               int fresh = dp::step_slots(swap, s0, s1, s2);  // the swap rule
-              slot_[0] = s0;
-              slot_[1] = s1;
-              slot_[2] = s2;
-              for (int q = 0; q < 3; ++q) x_[fresh][q] = nv[q];
+              s0_ = s0;
+              s1_ = s1;
+              s2_ = s2;
+              set_x(fresh, nv);
               o.set_v(nv);
               push_hist();
               o.swap = swap != 0;
@@ -214,8 +304,7 @@ struct StreamDecoder : sc_core::sc_module {
             pos = int(bp);
             for (int q = 0; q < DEC_WINDOW_WORDS - 1; ++q) {  // drop the words read to the end
               if (pos >= 64) {
-                for (int r = 0; r < DEC_WINDOW_WORDS - 1; ++r) win_[r] = win_[r + 1];
-                win_[DEC_WINDOW_WORDS - 1] = 0;
+                shift_win();
                 pos -= 64;
                 --nwin;
               }
@@ -234,7 +323,7 @@ struct StreamDecoder : sc_core::sc_module {
             phase = DESC;
             nwin = 0;
             pos = 0;
-            for (int q = 0; q < DEC_WINDOW_WORDS; ++q) win_[q] = 0;
+            clear_win();
             ++chunks;
             done_t = !done_t;
             chunk_done.write(done_t);
@@ -268,14 +357,13 @@ struct StreamDecoder : sc_core::sc_module {
             nwin = 0;
             phase = strips_left ? START : DESC;
           }
-          head = (head + 1u) & uint32_t(DEC_FIFO_BEATS - 1);
+          head = (head + 1u) & DEC_FIFO_MASK;
           --count;
         } else if (phase != EOPV && beats_left > 0 && nwin <= DEC_WINDOW_WORDS - BEAT_WORDS) {
-          win_[nwin] = h0;
-          win_[nwin + 1] = h1;
+          load_win(nwin, h0, h1);
           nwin += BEAT_WORDS;
           --beats_left;
-          head = (head + 1u) & uint32_t(DEC_FIFO_BEATS - 1);
+          head = (head + 1u) & DEC_FIFO_MASK;
           --count;
         }
       }
