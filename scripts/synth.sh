@@ -15,7 +15,7 @@
 #                  PTP_SYNTH_UNITS inputs, default 1), decoder (one unit's stream decoder on its FIFO
 #                  macro, hw/modules/dec_fifo_ram.hpp), dispatch (translates), top (ICSC fails
 #                  yet: docs/hw.md); default $PTP_SYNTH_BLOCKS, else the ones hw/rtl/ keeps
-#                  (vertex_unit index_unit tn_unit fact_unit ray_index ray_index_pipe4 ray_index_pipe16 fb_bank fb_writer decoder)
+#                  (vertex_unit index_unit splitter tn_unit fact_unit ray_index ray_index_pipe4 ray_index_pipe16 fb_bank fb_writer decoder)
 #
 # Each hw/rtl/<block>.sv starts with a header naming the ICSC version and source revision, the LLVM
 # it was built against, and the hash of the hw/ sources (scripts/synth/hw_hash.sh) it came from;
@@ -36,7 +36,7 @@ while [ $# -gt 0 ]; do
     *) BLOCKS+=("$1"); shift ;;
   esac
 done
-ALL_BLOCKS=(${PTP_SYNTH_BLOCKS:-vertex_unit index_unit tn_unit fact_unit ray_index ray_index_pipe4 ray_index_pipe16 fb_bank fb_writer decoder})
+ALL_BLOCKS=(${PTP_SYNTH_BLOCKS:-vertex_unit index_unit splitter tn_unit fact_unit ray_index ray_index_pipe4 ray_index_pipe16 fb_bank fb_writer decoder})
 [ ${#BLOCKS[@]} -gt 0 ] || BLOCKS=("${ALL_BLOCKS[@]}")
 for b in "${BLOCKS[@]}"; do
   case " vertex_unit index_unit splitter tn_unit fact_unit ray_index ray_index_pipe4 ray_index_pipe6 ray_index_pipe16 fb_bank fb_writer decoder dispatch top " in *" $b "*) ;; *) echo "synth.sh: unknown block '$b'" >&2; exit 2 ;; esac

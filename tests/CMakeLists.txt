@@ -166,7 +166,8 @@ set_tests_properties(package.example_platform PROPERTIES TIMEOUT 600)
 # of the hw/ sources in every file's header, Verilator lint (scripts/synth/check_rtl.sh), and, with
 # Verilator found (scripts/install-deps.sh installs it), the RTL of dp::ray_index_hw, one-clock
 # (rtl.ray_index) and pipelined (rtl.ray_index_pipe), one bank (rtl.fb_bank) and the vertex, index,
-# t/normal and intersection-fact units (rtl.vertex_unit, rtl.index_unit, rtl.tn_unit, rtl.fact_unit),
+# t/normal and intersection-fact units and the splitter (rtl.vertex_unit, rtl.index_unit, rtl.tn_unit,
+# rtl.fact_unit, rtl.splitter),
 # simulated against the C++ datapath.
 add_test(NAME rtl.check COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/synth/check_rtl.sh ${PROJECT_SOURCE_DIR})
 # The pipelined divider pair's SystemC wrapper (hw/modules/ray_index_pipe.hpp) under Debian's
@@ -183,13 +184,14 @@ add_test(NAME sc.fb_bank COMMAND ptp_sc_fb_bank)
 # Yosys 0.55 (npm, scripts/install-deps.sh) synthesises every hw/rtl/*.sv and its cost must match
 # docs/hw.md's table (scripts/synth/yosys_check.sh); skipped only when Yosys is not installed.
 add_test(NAME rtl.yosys COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/synth/yosys_check.sh ${PROJECT_SOURCE_DIR})
-set_tests_properties(rtl.yosys PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 1200)
+set_tests_properties(rtl.yosys PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 2400)
 find_package(verilator HINTS /usr/share/verilator QUIET)
 if(verilator_FOUND)
   add_executable(ptp_rtl_tests main.cpp rtl_ray_index.cpp rtl_ray_index_pipe.cpp rtl_fb_bank.cpp rtl_fact_unit.cpp
-                 rtl_vertex_index.cpp rtl_tn_unit.cpp)
+                 rtl_vertex_index.cpp rtl_tn_unit.cpp rtl_splitter.cpp)
   target_include_directories(ptp_rtl_tests PRIVATE ${PROJECT_SOURCE_DIR})
-  target_link_libraries(ptp_rtl_tests PRIVATE Catch2::Catch2)
+  target_compile_definitions(ptp_rtl_tests PRIVATE PTP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  target_link_libraries(ptp_rtl_tests PRIVATE ptp_host nlohmann_json::nlohmann_json Catch2::Catch2)
   verilate(ptp_rtl_tests SOURCES ${PROJECT_SOURCE_DIR}/hw/rtl/ray_index.sv TOP_MODULE RayIndex PREFIX Vray_index)
   # the pipelined pair at 4 and 16 register stages (hw/modules/ray_index_pipe.hpp)
   foreach(p 4 16)
@@ -213,6 +215,11 @@ if(verilator_FOUND)
   verilate(ptp_rtl_tests SOURCES ${PROJECT_SOURCE_DIR}/hw/rtl/tn_unit.sv TOP_MODULE TNUnit PREFIX Vtn_unit
            VERILATOR_ARGS -Wno-WIDTH)
   add_test(NAME rtl.tn_unit COMMAND ptp_rtl_tests "rtl: hw/rtl/tn_unit.sv*")
+  # Fig. 3's splitter with the triangle assembly (Splitter<1>), against the software split
+  # (dp::split_grid_scalar, split_triangle's child order) on the default scene's frames at N_sub 4, 16
+  verilate(ptp_rtl_tests SOURCES ${PROJECT_SOURCE_DIR}/hw/rtl/splitter.sv TOP_MODULE Splitter PREFIX Vsplitter
+           VERILATOR_ARGS -Wno-WIDTH)
+  add_test(NAME rtl.splitter COMMAND ptp_rtl_tests "rtl: hw/rtl/splitter.sv*")
   add_test(NAME rtl.ray_index COMMAND ptp_rtl_tests "rtl: hw/rtl/ray_index.sv*")
   add_test(NAME rtl.fb_bank COMMAND ptp_rtl_tests "rtl: hw/rtl/fb_bank.sv*")
   add_test(NAME rtl.ray_index_pipe COMMAND ptp_rtl_tests "rtl: hw/rtl/ray_index_pipe*")

@@ -20,10 +20,11 @@ struct StageRunStats {
 };
 
 // set_in(m, item) puts an item on the in_data ports; get_out(m) reads the out_data ports as an Out
-// (with operator==).
+// (with operator==). max_clocks bounds the run (default 30 a item: a block that gives several outputs
+// an item, the splitter, sets its own).
 template <class Out, class M, class In, class SetIn, class GetOut>
 std::vector<Out> run_stage(M& m, const std::vector<In>& items, std::mt19937_64& rng, bool stalls, SetIn set_in,
-                           GetOut get_out, StageRunStats& st) {
+                           GetOut get_out, StageRunStats& st, uint64_t max_clocks = 0) {
   m.in_valid = 0;
   m.out_ready = 0;
   m.rst = 1;  // the frame registers are taken in the reset section
@@ -36,7 +37,7 @@ std::vector<Out> run_stage(M& m, const std::vector<In>& items, std::mt19937_64& 
   std::size_t next = 0;
   bool held = false;
   Out last{};
-  const uint64_t limit = 30 * items.size() + 100;
+  const uint64_t limit = max_clocks ? max_clocks : 30 * items.size() + 100;
   for (uint64_t cyc = 0; cyc < limit && (next < items.size() || m.out_valid); ++cyc) {
     if (!m.in_valid && next < items.size() && (!stalls || rng() % 4 != 0)) {
       set_in(m, items[next]);

@@ -80,8 +80,9 @@ struct Splitter : Stage {
     return vertex(x, this->count_en.read());
   }
   bool busy() const override { return busy_; }
-  bool resume() override {
-    ++child_cycles;
+  bool resume(bool first) override {
+    if (!first) ++child_cycles;  // (the clocks after the split's first: its first child leaves
+                                 // in the clock that takes the triangle's last vertex)
     emit_children();
     return true;
   }
@@ -204,8 +205,8 @@ struct Splitter : Stage {
         cdown_ = false;
         busy_ = true;
         r_k = k;
-        emit_children();
-        filled = true;
+        // the children leave through resume(), called by the stage in this clock (one call site
+        // of emit_children: ICSC inlines every call, docs/hw.md)
       }
     }
     return filled;

@@ -10,7 +10,8 @@
 //   3. if the output register is free: a block still working on an earlier item (the splitter
 //      issuing children) continues it; else the skid buffer's item, else the arriving item, goes
 //      through the block's transform (one call site, on the item chosen; it may or may not fill
-//      the output register);
+//      the output register), and if that left the block busy (a split started) the continuation
+//      gives its first output in the same clock (again one call site);
 //      an arrival not used in this clock goes to the one-entry skid buffer;
 //   4. in_ready for the next edge = the skid buffer is empty (a registered ready: nothing
 //      combinational crosses a block boundary, and back-pressure stalls instead of dropping).
@@ -22,8 +23,9 @@
 //   bool accept(bool from_skid)  the transform of the skid's item or the input signals' item:
 //                                writes the output signals and returns true if it filled the
 //                                output register
-//   bool busy()                  (optional) an earlier item still needs clocks; then
-//   bool resume()                continues it (returns true if it filled the output register)
+//   bool busy()                  (optional) an item still needs outputs; then
+//   bool resume(bool first)      gives the next (returns true if it filled the output register;
+//                                first: in the clock accept() started the item)
 // and has its own data ports (a block's payload may be one signal or a header and lane signals).
 //
 // The hooks are virtual functions of the module class. (They were a CRTP base,
@@ -60,7 +62,7 @@ struct Stage : sc_core::sc_module {
   virtual bool accept(bool from_skid) = 0;
   // Defaults for blocks that finish every item in the clock that accepts it.
   virtual bool busy() const { return false; }
-  virtual bool resume() { return false; }
+  virtual bool resume(bool first) { return first && false; }  // (first read: ICSC takes no unnamed parameter, I10)
 
  protected:
   CfgRegs regs_;  // the frame registers, stable from reset to frame_done (flat: a register
@@ -88,22 +90,27 @@ struct Stage : sc_core::sc_module {
       if (out_v) ++act.stall;
       bool used = false;
       if (!out_v) {
-        if (busy()) {
-          out_v = resume();
-        } else if (hold_v || arrived) {
-          // One call of the transform on the item chosen (the skid's first): ICSC inlines each
-          // call site and joins the thread state at every branch, so two calls cost two copies
-          // of the datapath in the RTL (docs/hw.md, the splitter's diagnosis).
-          const bool from_skid = hold_v;
-          out_v = accept(from_skid);
-          if (from_skid) {
-            hold_v = false;
+        bool first = false;  // (not a const local from a call: ICSC's finding I11, docs/hw.md)
+        if (!busy()) {
+          first = true;
+          if (hold_v || arrived) {
+            // One call of the transform on the item chosen (the skid's first): ICSC inlines each
+            // call site and joins the thread state at every branch, so two calls cost two copies
+            // of the datapath in the RTL (docs/hw.md, the splitter's diagnosis).
+            const bool from_skid = hold_v;
+            out_v = accept(from_skid);
+            if (from_skid) {
+              hold_v = false;
+            } else {
+              used = true;
+            }
           } else {
-            used = true;
+            ++act.idle;
           }
-        } else {
-          ++act.idle;
         }
+        // The continuation, one call site too: an item the transform left busy (a split it
+        // started) gives its first output in the same clock, then one a clock.
+        if (busy()) out_v = resume(first);
       }
       if (arrived && !used) {
         latch();

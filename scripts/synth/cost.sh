@@ -9,6 +9,9 @@
 # COST_COARSE_ONLY="DESIGN..." stops those designs after the coarse pass (`synth -run :fine`: read,
 # elaborated, multipliers and dividers counted), their gate columns "-" (CTest rtl.yosys does so for
 # the Fig. 3 blocks, whose gate-level synthesis takes minutes of CPU each: docs/hw.md).
+# COST_NOSHARE="DESIGN..." runs those designs' coarse pass without Yosys' SAT-based resource sharing
+# (`synth -noshare`: CTest rtl.yosys does so for the splitter, where `share` alone takes minutes of
+# CPU; its multiplier count is then the unshared one, docs/hw.md).
 # Output: a markdown table on stdout; the full Yosys reports in $COST_DIR (default a temp dir).
 set -euo pipefail
 HERE=$(cd "$(dirname "$0")" && pwd)
@@ -23,17 +26,18 @@ for f in "${FILES[@]}"; do
   f=$(realpath "$f")
   b=$(basename "$f" .sv)
   d="$OUT/$b"; mkdir -p "$d"
-  coarse_only=0
+  coarse_only=0; noshare=""
   case " ${COST_COARSE_ONLY:-} " in *" $b "*) coarse_only=1 ;; esac
+  case " ${COST_NOSHARE:-} " in *" $b "*) noshare=" -noshare" ;; esac
   {
     echo "read_verilog -sv -lib ptp_fb_bank_ram.sv"
     echo "read_verilog -sv -lib ptp_dec_fifo_ram.sv"
     echo "read_verilog -sv $(basename "$f")"
     echo "hierarchy -check -auto-top"
-    echo "synth -run :fine"
+    echo "synth -run :fine$noshare"
     echo "tee -q -o coarse.txt stat"
     if [ $coarse_only -eq 0 ]; then
-      echo "synth -run fine:"
+      echo "synth -run fine:$noshare"
       echo "tee -q -o gates.txt stat"
       echo "tee -q -o cmos.txt stat -tech cmos"
       echo "tee -q -o ltp.txt ltp -noff"

@@ -43,6 +43,9 @@ t0=$(date +%s)
 # their gate-level rows in docs/hw.md are scripts/synth/cost.sh's (minutes of CPU a block, which
 # would take the suite past its 15 minutes), not re-measured here.
 export COST_COARSE_ONLY=${COST_COARSE_ONLY-vertex_unit index_unit splitter tn_unit fact_unit}
+# The splitter's coarse pass without the SAT-based resource sharing (`share` took minutes of CPU on
+# it: docs/hw.md), so its multipliers and dividers are counted unshared.
+export COST_NOSHARE=${COST_NOSHARE-splitter}
 COST_DIR="$out" "$HERE/cost.sh" "${files[@]}" | tee "$out/table.md"
 echo "rtl.yosys: Yosys synthesised ${#files[@]} files in $(( $(date +%s) - t0 )) s"
 python3 - "$out/table.md" "$ROOT/docs/hw.md" "$TOL" <<'PY'
