@@ -21,18 +21,14 @@
 #include "hw/datapath/hw_forms.hpp"
 #include "hw/datapath/split_grid.hpp"
 #include "rtl_stage.hpp"
+#include "rtl_stage_vertex.hpp"
 #include "test_util.hpp"
 
 using namespace ptp::dp;
 
 namespace {
 
-struct In {  // a StageVertex (the index unit's output)
-  int32_t v[3] = {0, 0, 0};
-  VertexState s{};
-  VertexIndex n{0, 0};
-  bool first = false, swap = false, eop = false;
-};
+using In = ptp::test::StageVertexPorts;  // a StageVertex (the index unit's output)
 struct Out {  // a SplitHeader and the one TriLane
   uint32_t mask = 0;
   bool k0 = false, eop = false;
@@ -236,22 +232,7 @@ void set_cfg(Vsplitter& m, const FrameRegs& g) {
   m.cfg_coverage_exact = uint32_t(g.coverage_exact);
 }
 
-void set_in(Vsplitter& m, const In& x) {
-  m.in_data_v0 = uint32_t(x.v[0]);
-  m.in_data_v1 = uint32_t(x.v[1]);
-  m.in_data_v2 = uint32_t(x.v[2]);
-  m.in_data_r0 = uint64_t(x.s.r[0]);
-  m.in_data_r1 = uint64_t(x.s.r[1]);
-  m.in_data_r2 = uint64_t(x.s.r[2]);
-  m.in_data_l = uint64_t(x.s.l);
-  m.in_data_d_z = uint64_t(x.s.d_z);
-  m.in_data_d_y = uint64_t(x.s.d_y);
-  m.in_data_n_z = uint32_t(x.n.n_z);
-  m.in_data_n_y = uint32_t(x.n.n_y);
-  m.in_data_first = x.first;
-  m.in_data_swap = x.swap;
-  m.in_data_eop = x.eop;
-}
+void set_in(Vsplitter& m, const In& x) { ptp::test::write_stage_vertex_in(m, x); }
 
 Out get_out(const Vsplitter& m) {
   Out o;

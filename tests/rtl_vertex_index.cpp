@@ -14,43 +14,18 @@
 #include "Vvertex_unit.h"
 #include "hw/datapath/hw_forms.hpp"
 #include "rtl_stage.hpp"
+#include "rtl_stage_vertex.hpp"
 #include "rtl_vertex_gen.hpp"
 
 using namespace ptp::dp;
 
 namespace {
 
-// What travels on a StageVertex channel (hw::StageVertex's fields; the tests stay SystemC-free).
-struct SV {
-  int32_t v[3] = {0, 0, 0};
-  VertexState s{};
-  VertexIndex n{0, 0};
-  bool first = false, swap = false, eop = false;
-  bool operator==(const SV& o) const {
-    return v[0] == o.v[0] && v[1] == o.v[1] && v[2] == o.v[2] && s.r[0] == o.s.r[0] && s.r[1] == o.s.r[1] &&
-           s.r[2] == o.s.r[2] && s.l == o.s.l && s.d_z == o.s.d_z && s.d_y == o.s.d_y && n.n_z == o.n.n_z &&
-           n.n_y == o.n.n_y && first == o.first && swap == o.swap && eop == o.eop;
-  }
-};
+using SV = ptp::test::StageVertexPorts;
 
 template <class M>
 SV get_sv(const M& m) {
-  SV x;
-  x.v[0] = int32_t(m.out_data_v0);
-  x.v[1] = int32_t(m.out_data_v1);
-  x.v[2] = int32_t(m.out_data_v2);
-  x.s.r[0] = int64_t(m.out_data_r0);
-  x.s.r[1] = int64_t(m.out_data_r1);
-  x.s.r[2] = int64_t(m.out_data_r2);
-  x.s.l = int64_t(m.out_data_l);
-  x.s.d_z = int64_t(m.out_data_d_z);
-  x.s.d_y = int64_t(m.out_data_d_y);
-  x.n.n_z = int32_t(m.out_data_n_z);
-  x.n.n_y = int32_t(m.out_data_n_y);
-  x.first = m.out_data_first;
-  x.swap = m.out_data_swap;
-  x.eop = m.out_data_eop;
-  return x;
+  return ptp::test::read_stage_vertex_out(m);
 }
 
 int64_t pick(std::mt19937_64& rng, int bits) {  // uniform magnitude of up to `bits` bits, either sign
@@ -197,22 +172,7 @@ TEST_CASE("rtl: hw/rtl/index_unit.sv computes dp::ray_index_hw (Verilator)", "[r
       }
       want.push_back(w);
     }
-    auto set_in = [](Vindex_unit& mm, const SV& x) {
-      mm.in_data_v0 = uint32_t(x.v[0]);
-      mm.in_data_v1 = uint32_t(x.v[1]);
-      mm.in_data_v2 = uint32_t(x.v[2]);
-      mm.in_data_r0 = uint64_t(x.s.r[0]);
-      mm.in_data_r1 = uint64_t(x.s.r[1]);
-      mm.in_data_r2 = uint64_t(x.s.r[2]);
-      mm.in_data_l = uint64_t(x.s.l);
-      mm.in_data_d_z = uint64_t(x.s.d_z);
-      mm.in_data_d_y = uint64_t(x.s.d_y);
-      mm.in_data_n_z = uint32_t(x.n.n_z);
-      mm.in_data_n_y = uint32_t(x.n.n_y);
-      mm.in_data_first = x.first;
-      mm.in_data_swap = x.swap;
-      mm.in_data_eop = x.eop;
-    };
+    auto set_in = [](Vindex_unit& mm, const SV& x) { ptp::test::write_stage_vertex_in(mm, x); };
     ptp::test::StageRunStats st;
     const std::vector<SV> got = ptp::test::run_stage<SV>(m, items, rng, stalls, set_in, get_sv<Vindex_unit>, st);
     check_same(got, want, st, stalls);
