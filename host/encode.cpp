@@ -1170,39 +1170,64 @@ std::vector<ChunkBounds> chunk_bounds(const dp::StreamView& s) {
   return out;
 }
 
+StreamBitCounts& StreamBitCounts::operator+=(const StreamBitCounts& o) {
+  strip_header += o.strip_header;
+  first_vertex += o.first_vertex;
+  start_rest += o.start_rest;
+  attached += o.attached;
+  attached_starts += o.attached_starts;
+  swap += o.swap;
+  class_code += o.class_code;
+  for (int k = 0; k < dp::RES_CLASSES; ++k) {
+    residual[k] += o.residual[k];
+    steps[k] += o.steps[k];
+  }
+  reuse += o.reuse;
+  reuse_steps += o.reuse_steps;
+  return *this;
+}
+
 StreamBitCounts stream_bit_counts(const dp::StreamView& s) {
-  StreamBitCounts n;
   const dp::StreamFormat& f = s.fmt;
-  for (uint64_t c = 0; c < s.n_chunks; ++c) {
-    dp::BitReader br{s.words, s.chunks[c].bit};
-    const dp::TriHistory hist;  // the positions do not matter here, only the fields' sizes
-    for (uint64_t st = 0; st < s.chunks[c].strips; ++st) {
-      int32_t x[3][3];
-      dp::StartFields sf;
-      const uint32_t steps = dp::read_strip_start(br, f, hist, x, &sf);
-      n.strip_header += uint64_t(sf.header_bits);
-      if (sf.mode == dp::START_ATTACHED) {
-        ++n.attached_starts;
-        n.attached += uint64_t(sf.bits - sf.header_bits);
-      } else {
-        n.first_vertex += uint64_t(3 * f.n_v);
-        n.start_rest += uint64_t(sf.bits - sf.header_bits - 3 * f.n_v);
-      }
-      for (uint32_t i = 0; i < steps; ++i) {
-        const dp::Step stp = dp::read_step(br, f);
-        const int k = stp.c.k;
-        ++n.swap;
-        n.class_code += uint64_t(dp::class_code_bits(f, k));
-        if (k == dp::VCODE_REUSE) {
-          n.reuse += uint64_t(dp::REUSE_BITS);
-          ++n.reuse_steps;
+  // Chunks are independent (each starts with a strip header), so the two halves of the chunk
+  // table are walked on two cores and their (integer) counts added.
+  const unsigned slices = slice_count(std::size_t(s.n_chunks), 0, 64);
+  std::vector<StreamBitCounts> part(slices);
+  parallel_slices(std::size_t(s.n_chunks), slices, [&](unsigned sl, std::size_t lo, std::size_t hi) {
+    StreamBitCounts& n = part[sl];
+    for (uint64_t c = lo; c < hi; ++c) {
+      dp::BitReader br{s.words, s.chunks[c].bit};
+      const dp::TriHistory hist;  // the positions do not matter here, only the fields' sizes
+      for (uint64_t st = 0; st < s.chunks[c].strips; ++st) {
+        int32_t x[3][3];
+        dp::StartFields sf;
+        const uint32_t steps = dp::read_strip_start(br, f, hist, x, &sf);
+        n.strip_header += uint64_t(sf.header_bits);
+        if (sf.mode == dp::START_ATTACHED) {
+          ++n.attached_starts;
+          n.attached += uint64_t(sf.bits - sf.header_bits);
         } else {
-          n.residual[k] += uint64_t(3 * f.res_w[k]);
-          ++n.steps[k];
+          n.first_vertex += uint64_t(3 * f.n_v);
+          n.start_rest += uint64_t(sf.bits - sf.header_bits - 3 * f.n_v);
+        }
+        for (uint32_t i = 0; i < steps; ++i) {
+          const dp::Step stp = dp::read_step(br, f);
+          const int k = stp.c.k;
+          ++n.swap;
+          n.class_code += uint64_t(dp::class_code_bits(f, k));
+          if (k == dp::VCODE_REUSE) {
+            n.reuse += uint64_t(dp::REUSE_BITS);
+            ++n.reuse_steps;
+          } else {
+            n.residual[k] += uint64_t(3 * f.res_w[k]);
+            ++n.steps[k];
+          }
         }
       }
     }
-  }
+  });
+  StreamBitCounts n;
+  for (const StreamBitCounts& p : part) n += p;
   return n;
 }
 

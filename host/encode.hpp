@@ -172,8 +172,9 @@ struct StreamBitCounts {
   uint64_t residual[dp::RES_CLASSES] = {};  // residual bits per class
   uint64_t steps[dp::RES_CLASSES] = {};     // steps per class
   uint64_t reuse = 0, reuse_steps = 0;      // the reuse steps' history fields, and their number
+  StreamBitCounts& operator+=(const StreamBitCounts& o);
 };
-StreamBitCounts stream_bit_counts(const dp::StreamView& s);
+StreamBitCounts stream_bit_counts(const dp::StreamView& s);  // (the chunks on both cores)
 
 // Every triangle of the stream in order, as grid vertices in winding order (for round trips,
 // --dump-uts and the reference renderer). Throws ptp::Error on a malformed stream.

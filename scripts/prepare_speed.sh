@@ -2,7 +2,9 @@
 # Speed and peak memory of `ptp prepare` (docs/stream.md "Its speed"): each mesh at 1024x768, 45 deg,
 # default D_min (eq. 15), the default edge refinement; per mesh the UTS triangles, the wall and
 # CPU seconds (all threads) of the whole run and of each stage (prepare.seconds /
-# prepare.cpu_seconds), UTS triangles per wall and per CPU second, the peak RSS and the .uts sha256
+# prepare.cpu_seconds), the main thread's CPU seconds of each stage (prepare.main_thread_cpu_seconds:
+# near the stage's CPU seconds, the stage ran on one core), UTS triangles per wall and per CPU
+# second, the peak RSS and the .uts sha256
 # (to check a speed change kept the output byte for byte). On a shared machine the wall times are
 # upper bounds; the CPU seconds are the steadier figure.
 # Usage: scripts/prepare_speed.sh [build/ptp] [../shared/meshes] [outdir]
@@ -27,8 +29,9 @@ done
 python3 - "$out" $list <<'PY'
 import json, sys, os
 out = sys.argv[1]
-print("| mesh | UTS tris | wall s | CPU s | CPU s: load / refine / quantise / encode / write | 10^6 tris / wall s | 10^6 tris / CPU s | peak RSS MB (B/tri) | .uts sha256 |")
-print("|---|---:|---:|---:|---|---:|---:|---:|---|")
+stage_names = ("load", "refine", "quantise", "encode", "write", "summary")
+print("| mesh | UTS tris | wall s | CPU s | CPU s: %s | main thread | 10^6 tris / wall s | 10^6 tris / CPU s | peak RSS MB (B/tri) | .uts sha256 |" % " / ".join(stage_names))
+print("|---|---:|---:|---:|---|---|---:|---:|---:|---|")
 for f in sys.argv[2:]:
     name = f.split(".")[0]
     j = json.load(open(os.path.join(out, name + ".json")))
@@ -36,9 +39,11 @@ for f in sys.argv[2:]:
     cpu = float(user) + float(sys_)
     n = j["uts"]["triangles"]
     c = j["prepare"]["cpu_seconds"]
-    stages = " / ".join("%.2f" % c.get(k, 0.0) for k in ("load", "refine", "quantise", "encode", "write"))
+    stages = " / ".join("%.2f" % c.get(k, 0.0) for k in stage_names)
+    m = j["prepare"].get("main_thread_cpu_seconds", {})
+    main = " / ".join("%.2f" % m.get(k, 0.0) for k in stage_names)
     rss = int(rss_kb) * 1024
     sha = open(os.path.join(out, name + ".sha")).read().strip()
-    print("| %s | %d | %.1f | %.1f | %s | %.2f | %.2f | %d (%.0f) | %s |" % (
-        name, n, float(wall), cpu, stages, n / float(wall) / 1e6, n / cpu / 1e6, rss / 2**20, rss / n, sha))
+    print("| %s | %d | %.1f | %.1f | %s | %s | %.2f | %.2f | %d (%.0f) | %s |" % (
+        name, n, float(wall), cpu, stages, main, n / float(wall) / 1e6, n / cpu / 1e6, rss / 2**20, rss / n, sha))
 PY

@@ -792,11 +792,12 @@ class StageProgress {
     cur_ = stage;
     t_ = std::chrono::steady_clock::now();
     cpu_t_ = cpu_now();
+    main_t_ = thread_cpu_seconds();
     if (quiet_ || !tty_) return;
-    static const char* order[] = {"load", "remesh", "grid", "split", "refine", "quantise", "encode", "write"};
+    static const char* order[] = {"load", "remesh", "grid", "split", "refine", "quantise", "encode", "write", "summary"};
     int k = 0;
-    while (k < 8 && cur_ != order[k]) ++k;
-    const int w = 24, fill = w * k / 8;
+    while (k < 9 && cur_ != order[k]) ++k;
+    const int w = 24, fill = w * k / 9;
     std::fprintf(stderr, "\rprepare [%s%s] %-8s %6.1f s elapsed   ", std::string(std::size_t(fill), '#').c_str(),
                  std::string(std::size_t(w - fill), '.').c_str(), stage, since(t0_));
     std::fflush(stderr);
@@ -813,6 +814,9 @@ class StageProgress {
   // Wall and CPU seconds of each stage that has ended (prepare.seconds, prepare.cpu_seconds).
   const nlohmann::json& seconds() const { return seconds_; }
   const nlohmann::json& cpu_seconds() const { return cpu_seconds_; }
+  // CPU seconds of the calling thread alone: a stage whose main_thread_cpu_seconds is near its
+  // cpu_seconds ran on one core (on two cores the serial part is about main - (cpu - main)).
+  const nlohmann::json& main_thread_cpu_seconds() const { return main_cpu_seconds_; }
 
  private:
   // CPU seconds of the whole process (all threads): on a shared machine the work a stage did,
@@ -823,13 +827,15 @@ class StageProgress {
     const double s = since(t_);
     seconds_[cur_] = seconds_.value(cur_, 0.0) + s;
     cpu_seconds_[cur_] = cpu_seconds_.value(cur_, 0.0) + (cpu_now() - cpu_t_);
+    main_cpu_seconds_[cur_] = main_cpu_seconds_.value(cur_, 0.0) + (thread_cpu_seconds() - main_t_);
     if (quiet_ || tty_) return;
     if (s >= 2.0) std::fprintf(stderr, "prepare: %s %.1f s\n", cur_.c_str(), s);
   }
   bool quiet_, tty_;
   std::string cur_;
-  nlohmann::json seconds_ = nlohmann::json::object(), cpu_seconds_ = nlohmann::json::object();
-  double cpu_t_ = 0.0;
+  nlohmann::json seconds_ = nlohmann::json::object(), cpu_seconds_ = nlohmann::json::object(),
+                 main_cpu_seconds_ = nlohmann::json::object();
+  double cpu_t_ = 0.0, main_t_ = 0.0;
   std::chrono::steady_clock::time_point t0_ = std::chrono::steady_clock::now(), t_ = t0_;
 };
 }  // namespace
@@ -845,10 +851,10 @@ nlohmann::json prepare(const PrepareOptions& opt) {
   host::PreparedScene sc = host::prepare_scene(so, opt.cam);
   progress.begin("write");
   host::write_uts(sc, opt.out);
-  progress.done();
   so.on_stage = nullptr;
   nlohmann::json j;
   if (opt.distance_samples > 0) {  // against today's edge refinement of the same input
+    progress.begin("distance");
     so.build.near_equilateral = false;
     const host::PreparedScene ref = host::prepare_scene(so, opt.cam);
     const host::SurfaceDistance d = host::sampled_distance(sc.uts_mesh, ref.uts_mesh, opt.distance_samples);
@@ -864,13 +870,18 @@ nlohmann::json prepare(const PrepareOptions& opt) {
                                 {"two_sided_max_l_max", d.max() / l}};
     sc.uts_mesh = host::Mesh{};
   }
+  progress.begin("summary");
   j["scene"] = sc.name;
   j["out"] = opt.out;
   j["uts"] = uts_summary(sc);
   {  // where the bits go, per triangle: the payload's fields, then what the input packets add
     const host::StreamBitCounts n = host::stream_bit_counts(sc.stream.view());
     const double tris = double(std::max<uint64_t>(1, sc.stream.stats.triangles));
-    const std::vector<hw::StreamBeat> pk = cycle::make_packets(sc.stream.view());
+    std::vector<uint64_t> ends;  // each chunk's end bit, from the encoder's chunk lengths (no second walk)
+    if (sc.stream.bounds.size() == sc.stream.chunks.size())
+      for (std::size_t c = 0; c < sc.stream.chunks.size(); ++c) ends.push_back(sc.stream.chunks[c].bit + sc.stream.bounds[c].bits);
+    const std::vector<hw::StreamBeat> pk =
+        cycle::make_packets(sc.stream.view(), cycle::PACKET_TRIANGLES, ends.empty() ? nullptr : ends.data());
     const uint64_t port_bits = 8 * uint64_t(cycle::BEAT_BYTES) * pk.size();
     uint64_t packets = 1;  // the end packet, and a descriptor beat per packet
     for (std::size_t i = 0; i < pk.size() && (pk[i].w0 & 3u) != hw::PKT_END; i += 1 + std::size_t(pk[i].w1)) ++packets;
@@ -896,13 +907,16 @@ nlohmann::json prepare(const PrepareOptions& opt) {
     j["uts"]["stream"]["reuse_steps"] = n.reuse_steps;
     j["uts"]["stream"]["chunks"] = sc.stream.chunks.size();
   }
+  progress.done();
   if (sc.from_file)
     j["mesh_load"] = mesh_load_json(sc.load);
   if (!opt.dump_uts.empty()) {
     host::dump_uts_ply(sc.stream.view(), sc.stream.xf, opt.dump_uts);
     j["dump_uts"] = opt.dump_uts;
   }
-  j["prepare"] = {{"seconds", progress.seconds()}, {"cpu_seconds", progress.cpu_seconds()}};
+  j["prepare"] = {{"seconds", progress.seconds()},
+                  {"cpu_seconds", progress.cpu_seconds()},
+                  {"main_thread_cpu_seconds", progress.main_thread_cpu_seconds()}};
   j["wall_seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (!opt.json.empty()) write_file_atomic(opt.json, [&](std::ostream& out) { out << j.dump(2) << "\n"; });
   return j;

@@ -53,3 +53,34 @@ TEST_CASE("input packets merge runs of consecutive chunks, never across a culled
   uint64_t strips_part = 0;
   CHECK(descriptors(cycle::make_packets(part), &strips_part) == odd.size());
 }
+
+TEST_CASE("input packets from the encoder's chunk lengths equal those found by walking the chunks", "[stream][packets]") {
+  // ptp prepare's summary passes each chunk's end bit (ChunkBounds::bits) instead of decoding the
+  // stream a second time; the packets must be the same beats.
+  host::SceneOptions so;
+  host::CameraSpec cam;
+  cam.width = 64;
+  cam.height = 48;
+  const host::PreparedScene sc = host::prepare_scene(so, cam);
+  const dp::StreamView v = sc.stream.view();
+  REQUIRE(v.n_chunks > 128);  // stream_bit_counts below walks two halves of the table
+  REQUIRE(sc.stream.bounds.size() == v.n_chunks);
+  std::vector<uint64_t> ends;
+  for (uint64_t c = 0; c < v.n_chunks; ++c) {
+    ends.push_back(v.chunks[c].bit + sc.stream.bounds[c].bits);
+    REQUIRE(ends.back() == cycle::chunk_end_bit(v, c));
+  }
+  for (uint64_t max_tris : {uint64_t(1), uint64_t(300), cycle::PACKET_TRIANGLES})
+    CHECK(cycle::make_packets(v, max_tris, ends.data()) == cycle::make_packets(v, max_tris));
+  // the bit counts (the chunks on two cores) add up to the stream's own totals
+  const host::StreamBitCounts n = host::stream_bit_counts(v);
+  uint64_t bits = n.strip_header + n.first_vertex + n.start_rest + n.attached + n.swap + n.class_code + n.reuse, steps = n.reuse_steps;
+  for (int k = 0; k < dp::RES_CLASSES; ++k) {
+    bits += n.residual[k];
+    steps += n.steps[k];
+  }
+  CHECK(bits == sc.stream.stats.bits);
+  CHECK(n.swap == steps);
+  CHECK(steps + sc.stream.stats.strips == sc.stream.stats.triangles);
+  CHECK(n.attached_starts == sc.stream.stats.attached_starts);
+}

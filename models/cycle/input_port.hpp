@@ -44,14 +44,18 @@ inline uint64_t chunk_end_bit(const dp::StreamView& s, uint64_t c) {
 constexpr uint64_t PACKET_TRIANGLES = 4096;
 
 // The packets of one pass of the stream (the chunks the view lists), in stream order; runs of
-// consecutive chunks merged up to max_triangles per packet (1: one packet per chunk).
-inline std::vector<hw::StreamBeat> make_packets(const dp::StreamView& s, uint64_t max_triangles = PACKET_TRIANGLES) {
+// consecutive chunks merged up to max_triangles per packet (1: one packet per chunk). chunk_end,
+// when given (n_chunks entries), is each listed chunk's end bit as the caller knows it (the
+// encoder's chunk lengths, ChunkBounds::bits), so the chunks need not be walked to find it.
+inline std::vector<hw::StreamBeat> make_packets(const dp::StreamView& s, uint64_t max_triangles = PACKET_TRIANGLES,
+                                                const uint64_t* chunk_end = nullptr) {
   std::vector<hw::StreamBeat> out;
+  const auto end_bit = [&](uint64_t c) { return chunk_end ? chunk_end[c] : chunk_end_bit(s, c); };
   for (uint64_t c = 0; c < s.n_chunks;) {
     const uint64_t b0 = s.chunks[c].bit;
-    uint64_t b1 = chunk_end_bit(s, c), strips = s.chunks[c].strips, tris = s.chunks[c].triangles;
+    uint64_t b1 = end_bit(c), strips = s.chunks[c].strips, tris = s.chunks[c].triangles;
     for (++c; c < s.n_chunks && s.chunks[c].bit == b1 && tris + s.chunks[c].triangles <= max_triangles; ++c) {
-      b1 = chunk_end_bit(s, c);
+      b1 = end_bit(c);
       strips += s.chunks[c].strips;
       tris += s.chunks[c].triangles;
     }
