@@ -1189,13 +1189,21 @@ StreamBitCounts& StreamBitCounts::operator+=(const StreamBitCounts& o) {
 
 StreamBitCounts stream_bit_counts(const dp::StreamView& s) {
   const dp::StreamFormat& f = s.fmt;
-  // Chunks are independent (each starts with a strip header), so the two halves of the chunk
-  // table are walked on two cores and their (integer) counts added.
-  const unsigned slices = slice_count(std::size_t(s.n_chunks), 0, 64);
+  // Chunks are independent (each starts with a strip header), so the chunk table is cut into runs
+  // of about equal triangles, walked on both cores, and their (integer) counts added.
+  const unsigned slices = slice_count(std::size_t(s.n_chunks), 0, 16);
+  uint64_t tris = 0;
+  for (uint64_t c = 0; c < s.n_chunks; ++c) tris += s.chunks[c].triangles;
+  std::vector<uint64_t> cut(slices + 1, s.n_chunks);
+  cut[0] = 0;
+  for (uint64_t c = 0, acc = 0, sl = 1; c < s.n_chunks && sl < slices; ++c) {
+    acc += s.chunks[c].triangles;
+    if (acc * slices >= tris * sl) cut[sl++] = c + 1;
+  }
   std::vector<StreamBitCounts> part(slices);
-  parallel_slices(std::size_t(s.n_chunks), slices, [&](unsigned sl, std::size_t lo, std::size_t hi) {
+  parallel_slices(slices, slices, [&](unsigned sl, std::size_t, std::size_t) {
     StreamBitCounts& n = part[sl];
-    for (uint64_t c = lo; c < hi; ++c) {
+    for (uint64_t c = cut[sl]; c < cut[sl + 1]; ++c) {
       dp::BitReader br{s.words, s.chunks[c].bit};
       const dp::TriHistory hist;  // the positions do not matter here, only the fields' sizes
       for (uint64_t st = 0; st < s.chunks[c].strips; ++st) {

@@ -63,7 +63,7 @@ TEST_CASE("input packets from the encoder's chunk lengths equal those found by w
   cam.height = 48;
   const host::PreparedScene sc = host::prepare_scene(so, cam);
   const dp::StreamView v = sc.stream.view();
-  REQUIRE(v.n_chunks > 128);  // stream_bit_counts below walks two halves of the table
+  REQUIRE(v.n_chunks >= 32);  // stream_bit_counts below walks the table in two runs
   REQUIRE(sc.stream.bounds.size() == v.n_chunks);
   std::vector<uint64_t> ends;
   for (uint64_t c = 0; c < v.n_chunks; ++c) {
