@@ -12,12 +12,19 @@
 
 using namespace ptp;
 
-TEST_CASE("input packets merge runs of consecutive chunks, never across a culled gap", "[stream][packets]") {
+namespace {
+// The generated default scene at 64 x 48: a few dozen chunks, one stream walk in milliseconds.
+host::PreparedScene small_default_scene() {
   host::SceneOptions so;
   host::CameraSpec cam;
   cam.width = 64;
   cam.height = 48;
-  const host::PreparedScene sc = host::prepare_scene(so, cam);
+  return host::prepare_scene(so, cam);
+}
+}  // namespace
+
+TEST_CASE("input packets merge runs of consecutive chunks, never across a culled gap", "[stream][packets]") {
+  const host::PreparedScene sc = small_default_scene();
   const dp::StreamView v = sc.stream.view();
   REQUIRE(v.n_chunks > 20);
   auto descriptors = [](const std::vector<hw::StreamBeat>& p, uint64_t* strips) {
@@ -57,11 +64,7 @@ TEST_CASE("input packets merge runs of consecutive chunks, never across a culled
 TEST_CASE("input packets from the encoder's chunk lengths equal those found by walking the chunks", "[stream][packets]") {
   // ptp prepare's summary passes each chunk's end bit (ChunkBounds::bits) instead of decoding the
   // stream a second time; the packets must be the same beats.
-  host::SceneOptions so;
-  host::CameraSpec cam;
-  cam.width = 64;
-  cam.height = 48;
-  const host::PreparedScene sc = host::prepare_scene(so, cam);
+  const host::PreparedScene sc = small_default_scene();
   const dp::StreamView v = sc.stream.view();
   REQUIRE(v.n_chunks >= 32);  // stream_bit_counts below walks the table in two runs
   REQUIRE(sc.stream.bounds.size() == v.n_chunks);
