@@ -13,8 +13,9 @@
 #                  fb_bank (one frame-buffer bank: the RAM macro, a black box, and its port,
 #                  hw/modules/fb_bank_ram.hpp), fb_writer (Fig. 3 block 5 on its four banks, K =
 #                  PTP_SYNTH_UNITS inputs, default 1), decoder (one unit's stream decoder on its FIFO
-#                  macro, hw/modules/dec_fifo_ram.hpp), dispatch (translates), top (ICSC fails
-#                  yet: docs/hw.md); default $PTP_SYNTH_BLOCKS, else the ones hw/rtl/ keeps
+#                  macro, hw/modules/dec_fifo_ram.hpp), dispatch (the input port's dispatcher, K =
+#                  PTP_SYNTH_UNITS outputs), top (the whole processor: dispatcher, K = PTP_SYNTH_UNITS
+#                  units, writer), top_k2 (the same with K = 2); default $PTP_SYNTH_BLOCKS, else the ones hw/rtl/ keeps
 #                  (vertex_unit index_unit splitter tn_unit fact_unit ray_index ray_index_pipe4 ray_index_pipe16 fb_bank fb_writer decoder)
 #
 # Each hw/rtl/<block>.sv starts with a header naming the ICSC version and source revision, the LLVM
@@ -31,7 +32,7 @@ while [ $# -gt 0 ]; do
     --icsc-src) SRC=$2; shift 2 ;;
     --icsc-home) IHOME=$2; shift 2 ;;
     --jobs) JOBS=$2; shift 2 ;;
-    -h|--help) sed -n 2,22p "$0"; exit 0 ;;
+    -h|--help) sed -n 2,25p "$0"; exit 0 ;;
     -*) echo "synth.sh: unknown option $1" >&2; exit 2 ;;
     *) BLOCKS+=("$1"); shift ;;
   esac
@@ -39,7 +40,7 @@ done
 ALL_BLOCKS=(${PTP_SYNTH_BLOCKS:-vertex_unit index_unit splitter tn_unit fact_unit ray_index ray_index_pipe4 ray_index_pipe16 fb_bank fb_writer decoder})
 [ ${#BLOCKS[@]} -gt 0 ] || BLOCKS=("${ALL_BLOCKS[@]}")
 for b in "${BLOCKS[@]}"; do
-  case " vertex_unit index_unit splitter tn_unit fact_unit ray_index ray_index_pipe4 ray_index_pipe6 ray_index_pipe16 fb_bank fb_writer decoder dispatch top " in *" $b "*) ;; *) echo "synth.sh: unknown block '$b'" >&2; exit 2 ;; esac
+  case " vertex_unit index_unit splitter tn_unit fact_unit ray_index ray_index_pipe4 ray_index_pipe6 ray_index_pipe16 fb_bank fb_writer decoder dispatch top top_k2 " in *" $b "*) ;; *) echo "synth.sh: unknown block '$b'" >&2; exit 2 ;; esac
 done
 if [ ! -f "$IHOME/ptp-env.sh" ]; then
   [ -n "$SRC" ] || { echo "synth.sh: no ICSC in $IHOME (no ptp-env.sh): give --icsc-src DIR to build it" >&2; exit 2; }
