@@ -278,13 +278,15 @@ CHAINED_RE = re.compile(r"(?:^|[;{}])\s*([A-Za-z_][\w.]*(?:\[[^\]=]*\])?)\s*=(?!
 # parameter that is a type alone (`int`, `const T&`, `uint64_t*`).
 PARAMS_DEF_RE = re.compile(r"\b[\w:>&*]+\s+[&*]*(\w+)\s*\(([^()]*)\)\s*(?:const\s*)?(?:override\s*)?\{")
 UNNAMED_PARAM_RE = re.compile(r"(?:const\s+)?(?:unsigned\s+)?[\w:]+(?:<[^<>]*>)?(?:\s*const)?\s*[&*]*")
-ICSC_PENDING = {"modules/top.hpp"}
+# (none since Top translates with zero errors, issue 14: docs/hw.md "`Top` through ICSC")
+ICSC_PENDING = set()
 # I13: most elements of a module's member array (the decoder's 64-triangle history, 576 words, is
 # under it: flip-flops by design, read at two variable indices a clock)
 MEMBER_ARRAY_MAX = 1024
 # Translated by ICSC, but the RTL not yet read by Yosys: I7 (an array field in a channel's record,
-# ReadbackBeat::word[]) is reported there, not failed, until the writer's RTL goes to hw/rtl/.
-I7_PENDING = {"modules/fb_writer.hpp"}
+# ReadbackBeat::word[]) is reported there, not failed, until the writer's RTL goes to hw/rtl/; the
+# top's read-back port is the same record.
+I7_PENDING = {"modules/fb_writer.hpp", "modules/top.hpp"}
 # I8 reported, not failed, in these files (none since the stream decoder's datapath lost its chained
 # assignments, issue 14 I11).
 I8_PENDING = set()
@@ -727,7 +729,7 @@ def check(hw_dir, quiet=False, icsc=False):
         for e in c.errors:
             print(e)
         if c.icsc_findings:
-            print("check_synth_subset: %d ICSC findings in files ICSC has not been run on (ICSC_PENDING)" % len(c.icsc_findings))
+            print("check_synth_subset: %d ICSC findings reported, not failed (ICSC_PENDING, I7_PENDING: what Yosys does not read yet)" % len(c.icsc_findings))
         print("check_synth_subset: %s" % ("PASS" if ok else "FAIL (%d violations)" % len(c.errors)))
     return ok, c.errors
 
