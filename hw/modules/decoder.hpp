@@ -21,6 +21,10 @@
 // with dp::step_bits, the longest step (or
 // with the chunk's last word in), so a field never reads past what has arrived. At the end of a chunk it drops the window and toggles
 // chunk_done for the dispatcher.
+#include <cstdint>
+#include <ostream>
+#include <string>
+
 #include <systemc>
 
 #include "hw/datapath/decoder.hpp"
@@ -36,6 +40,25 @@ constexpr int DEC_WINDOW_WORDS = 6;   // a long strip start (15 + 9 x 24 bits) f
 static_assert((DEC_FIFO_BEATS & (DEC_FIFO_BEATS - 1)) == 0, "the FIFO depth is a power of two");
 static_assert(DEC_WINDOW_WORDS == 6, "the window is six scalar registers, win0_ .. win5_");
 
+// What the host reads of the decoder besides its data ports (the `status` port, written every
+// clock): its phase and FIFO level registers, and whether this clock counted as idle (no chunk)
+// or starved (the stream's bits not yet there). --model rtl counts the decoder's idle and starve
+// clocks from it and the cycle model's idle clock stop reads the level and the phase.
+struct DecStatus {
+  int phase = 0;
+  uint32_t level = 0;
+  bool idle = false, starve = false;
+};
+inline bool operator==(const DecStatus& a, const DecStatus& b) {
+  return a.phase == b.phase && a.level == b.level && a.idle == b.idle && a.starve == b.starve;
+}
+inline std::ostream& operator<<(std::ostream& o, const DecStatus& x) {
+  return o << "DecStatus{" << x.phase << " " << x.level << (x.idle ? " idle" : "") << (x.starve ? " starve" : "") << "}";
+}
+inline void sc_trace(sc_core::sc_trace_file* tf, const DecStatus& x, const std::string& n) {
+  sc_core::sc_trace(tf, x.level, n + ".level");
+}
+
 struct StreamDecoder : sc_core::sc_module {
   sc_core::sc_in<bool> clk;
   sc_core::sc_in<bool> rst;
@@ -50,6 +73,7 @@ struct StreamDecoder : sc_core::sc_module {
   sc_core::sc_in<bool> out_ready;
 
   sc_core::sc_out<bool> chunk_done;  // toggles when a chunk has been decoded
+  sc_core::sc_out<DecStatus> status;  // the phase, the FIFO level and this clock's idle/starve
 
   enum Phase { DESC = 0, START = 1, SV1 = 2, SV2 = 3, STEP = 4, EOPV = 5 };
 
@@ -214,8 +238,11 @@ struct StreamDecoder : sc_core::sc_module {
     bool ov_q = false, rdy_q = true;  // what the output signals hold (written only on a change)
     r_phase = DESC;
     r_level = 0;
+    DecStatus st0;  // (phase DESC, level 0)
+    status.write(st0);
     wait();
     while (true) {
+      bool idle_c = false, starve_c = false;
       dp::StreamFormat fmt;
       load_fmt(cfg.read(), fmt);
       if (out_v && out_ready.read()) {
@@ -311,9 +338,11 @@ struct StreamDecoder : sc_core::sc_module {
             }
           } else {
             ++act.starve;
+            starve_c = true;
           }
         } else if (count == 0) {
           ++act.idle;
+          idle_c = true;
         }
         if (strip_end) {
           --strips_left;
@@ -369,6 +398,12 @@ struct StreamDecoder : sc_core::sc_module {
       }
       r_phase = phase;
       r_level = count;
+      DecStatus st;
+      st.phase = phase;
+      st.level = count;
+      st.idle = idle_c;
+      st.starve = starve_c;
+      status.write(st);
       rdy = count < uint32_t(DEC_FIFO_BEATS);  // registered: at most one beat arrives per clock
       // the macro's ports for the next clock: this clock's write, the head's read
       write_on_change(f_we_, wv, we_q);

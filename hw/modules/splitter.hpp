@@ -19,6 +19,13 @@
 // While children are issued the block takes no new vertex (one may wait in the skid buffer).
 // The handshake is the shared stage wrapper (stage.hpp); the child-corner pattern, the child order
 // and the swap rule are dp::child_corners, dp::next_child and dp::step_slots.
+// The status registers and the split-in-progress flag are also an output port (`counts`, written
+// when a triangle or a child is done): a synthesizer keeps a register only when a port reads it,
+// and the host reads them (the RTL in --model rtl; the stage's idle count needs the flag).
+#include <cstdint>
+#include <ostream>
+#include <string>
+
 #include <systemc>
 
 #include "hw/datapath/hw_forms.hpp"
@@ -27,6 +34,27 @@
 
 namespace ptp::hw {
 
+// The splitter's status registers as one flat record (the `counts` port), with busy: a split is in
+// progress (its children still leaving).
+struct SplitCounts {
+  uint64_t triangles_in = 0, culled_near = 0, culled_degenerate = 0, triangles_split = 0, split_limited = 0;
+  uint64_t split_children = 0, split_vertices = 0;
+  int max_depth = 0;
+  bool busy = false;
+};
+inline bool operator==(const SplitCounts& a, const SplitCounts& b) {
+  return a.triangles_in == b.triangles_in && a.culled_near == b.culled_near &&
+         a.culled_degenerate == b.culled_degenerate && a.triangles_split == b.triangles_split &&
+         a.split_limited == b.split_limited && a.split_children == b.split_children &&
+         a.split_vertices == b.split_vertices && a.max_depth == b.max_depth && a.busy == b.busy;
+}
+inline std::ostream& operator<<(std::ostream& o, const SplitCounts& x) {
+  return o << "SplitCounts{" << x.triangles_in << (x.busy ? " busy" : "") << "}";
+}
+inline void sc_trace(sc_core::sc_trace_file* tf, const SplitCounts& x, const std::string& n) {
+  sc_core::sc_trace(tf, x.triangles_in, n + ".triangles_in");
+}
+
 template <int LANES>
 struct Splitter : Stage {
   static_assert(LANES >= 1 && LANES <= MAX_LANES, "1..MAX_LANES splitter lanes");
@@ -34,12 +62,14 @@ struct Splitter : Stage {
   sc_core::sc_in<StageVertex> in_data;
   sc_core::sc_out<SplitHeader> out_hdr;
   Lanes<sc_core::sc_out<TriLane>, LANES> out_lane;  // (one lane: a plain port, channels.hpp "a block's lanes")
+  sc_core::sc_out<SplitCounts> counts;  // the status registers below and busy, as the host reads them
 
   // status registers
   uint64_t triangles_in = 0, culled_near = 0, culled_degenerate = 0, triangles_split = 0, split_limited = 0,
            split_children = 0, split_vertices = 0;
   int max_depth = 0;
-  uint64_t child_cycles = 0;  // cycles spent issuing children
+  uint64_t child_cycles = 0;  // cycles spent issuing children (not on the port: the clocks after a
+                              // split's first with the output free while busy, which the ports show)
   // registers exposed to the trace
   int r_k = 0;        // depth of the split in progress
   bool r_busy = false;
@@ -69,6 +99,8 @@ struct Splitter : Stage {
     cj_ = 0;
     cdown_ = false;
     busy_ = false;
+    SplitCounts k;  // (all zero; not from the registers just reset: ICSC's I12)
+    counts.write(k);
   }
   void latch() override { hold_ = in_data.read(); }
   bool accept(bool from_skid) override {
@@ -135,6 +167,21 @@ struct Splitter : Stage {
     }
     out_hdr.write(h);
     r_busy = busy_;
+    write_counts();
+  }
+
+  void write_counts() {
+    SplitCounts k;
+    k.triangles_in = triangles_in;
+    k.culled_near = culled_near;
+    k.culled_degenerate = culled_degenerate;
+    k.triangles_split = triangles_split;
+    k.split_limited = split_limited;
+    k.split_children = split_children;
+    k.split_vertices = split_vertices;
+    k.max_depth = max_depth;
+    k.busy = busy_;
+    counts.write(k);
   }
 
   // One triangle (a, b, c) in winding order; returns whether it filled the output register.
@@ -209,6 +256,7 @@ struct Splitter : Stage {
         // of emit_children: ICSC inlines every call, docs/hw.md)
       }
     }
+    write_counts();  // (a split writes them again with busy in resume(), in this clock)
     return filled;
   }
 

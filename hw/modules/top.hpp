@@ -27,6 +27,7 @@ namespace ptp::hw {
 // status registers (models/rtl/rtl_blocks.hpp: the Verilated hw/rtl/*.sv, `--model rtl`).
 template <int LANES>
 struct ScBlocks {
+  using Decoder = StreamDecoder;
   using Vertex = VertexUnit;
   using Index = IndexUnit;
   using Split = Splitter<LANES>;
@@ -50,7 +51,7 @@ struct Unit : sc_core::sc_module {
   sc_core::sc_out<WBundle<LANES>> out_data;
   sc_core::sc_in<bool> out_ready;
 
-  StreamDecoder decoder;
+  typename B::Decoder decoder;
   typename B::Vertex vertex;
   typename B::Index index;
   typename B::Split splitter;
@@ -58,6 +59,7 @@ struct Unit : sc_core::sc_module {
   typename B::Fact fact;
 
   // the links between the blocks
+  link<DecStatus> d_status;  // the decoder's phase, FIFO level, idle and starve
   link<bool> d_valid, d_ready;
   link<SrcVertex> d_data;
   link<bool> v_valid, v_ready;
@@ -67,14 +69,15 @@ struct Unit : sc_core::sc_module {
   link<bool> s_valid, s_ready;
   link<SplitHeader> s_hdr;
   sc_core::sc_vector<link<TriLane>> s_lane;
+  link<SplitCounts> s_counts;  // the splitter's status registers
   link<bool> t_valid, t_ready;
   link<TBundle<LANES>> t_data;
   link<FactCounts> f_counts;  // the fact unit's status registers
 
   explicit Unit(sc_core::sc_module_name n)
       : sc_core::sc_module(n), decoder("decoder"), vertex("vertex"), index("index"), splitter("splitter"), tn("tn"), fact("fact"),
-        d_valid("d_valid"), d_ready("d_ready"), d_data("d_data"), v_valid("v_valid"), v_ready("v_ready"), v_data("v_data"), i_valid("i_valid"), i_ready("i_ready"),
-        i_data("i_data"), s_valid("s_valid"), s_ready("s_ready"), s_hdr("s_hdr"), s_lane("s_lane", LANES),
+        d_status("d_status"), d_valid("d_valid"), d_ready("d_ready"), d_data("d_data"), v_valid("v_valid"), v_ready("v_ready"), v_data("v_data"), i_valid("i_valid"), i_ready("i_ready"),
+        i_data("i_data"), s_valid("s_valid"), s_ready("s_ready"), s_hdr("s_hdr"), s_lane("s_lane", LANES), s_counts("s_counts"),
         t_valid("t_valid"), t_ready("t_ready"), t_data("t_data"), f_counts("f_counts") {
     decoder.clk(clk);
     decoder.rst(rst);
@@ -86,6 +89,7 @@ struct Unit : sc_core::sc_module {
     decoder.out_data(d_data);
     decoder.out_ready(d_ready);
     decoder.chunk_done(chunk_done);
+    decoder.status(d_status);
 
     vertex.clk(clk);
     vertex.rst(rst);
@@ -120,6 +124,7 @@ struct Unit : sc_core::sc_module {
     splitter.out_hdr(s_hdr);
     for (int q = 0; q < LANES; ++q) lane_port(splitter.out_lane, q)(s_lane[q]);
     splitter.out_ready(s_ready);
+    splitter.counts(s_counts);
 
     tn.clk(clk);
     tn.rst(rst);

@@ -98,6 +98,7 @@ struct Tb : sc_module {
   sc_signal<StageVertex> in_data{"in_data"};
   sc_signal<SplitHeader> out_hdr{"out_hdr"};
   sc_signal<TriLane> out_lane[LANES];
+  sc_signal<SplitCounts> counts{"counts"};
 #elif PTP_SYNTH_BLOCK == 4
   TNUnit<LANES> dut{"dut"};
   sc_signal<SplitHeader> in_hdr{"in_hdr"};
@@ -139,6 +140,7 @@ struct Tb : sc_module {
       chunk_done{"chunk_done"};
   sc_signal<StreamBeat> in_data{"in_data"};
   sc_signal<SrcVertex> out_data{"out_data"};
+  sc_signal<DecStatus> status{"status"};
 #elif PTP_SYNTH_BLOCK == 11
   // the whole processor: the dispatcher, K units, the frame-buffer writer (top.hpp)
   Top<LANES> dut{"dut", UNITS};
@@ -214,6 +216,7 @@ struct Tb : sc_module {
     dut.out_data(out_data);
     dut.out_ready(out_ready);
     dut.chunk_done(chunk_done);
+    dut.status(status);
 #else
     dut.rb_valid(rb_valid);
     dut.rb_data(rb_data);
@@ -234,6 +237,7 @@ struct Tb : sc_module {
     dut.in_data(in_data);
     dut.out_hdr(out_hdr);
     for (int q = 0; q < LANES; ++q) lane_port(dut.out_lane, q)(out_lane[q]);
+    dut.counts(counts);
 #elif PTP_SYNTH_BLOCK == 4
     dut.in_hdr(in_hdr);
     for (int q = 0; q < LANES; ++q) lane_port(dut.in_lane, q)(in_lane[q]);

@@ -501,6 +501,7 @@ json tb_splitter(uint64_t seed, uint64_t items) {
   sc_vector<sc_signal<hw::TriLane>>& ol = *new sc_vector<sc_signal<hw::TriLane>>("ol", L);
   dut.clk(c.clk); dut.rst(c.rst); dut.cfg(c.cfg); dut.count_en(c.count_en);
   dut.in_valid(iv); dut.in_data(id); dut.in_ready(ir); dut.out_valid(ov); dut.out_hdr(oh); dut.out_ready(orr);
+  dut.counts(*new sc_signal<hw::SplitCounts>("split_counts"));
   for (int q = 0; q < L; ++q) {
     lane_port(dut.out_lane, q)(ol[q]);
     mon.lane[q](ol[q]);
@@ -933,6 +934,7 @@ json tb_decoder(uint64_t seed, uint64_t items) {
     disp.out_valid[u](bv); disp.out_data[u](bd); disp.out_ready[u](br); disp.chunk_done[u](cd);
     d.clk(c.clk); d.rst(c.rst); d.cfg(c.cfg); d.in_valid(bv); d.in_data(bd); d.in_ready(br);
     d.out_valid(ov); d.out_data(od); d.out_ready(orr); d.chunk_done(cd);
+    d.status(*new sc_signal<hw::DecStatus>(("ds" + n).c_str()));
     m.clk(c.clk); m.rst(c.rst); m.valid(ov); m.data(od); m.ready(orr);
     dec.push_back(&d);
     mon.push_back(&m);
