@@ -10,7 +10,7 @@
 //     memory, chunk by chunk with a fresh history): every strip vertex in order, an eop per pass;
 //     the streams hold attached starts, history reuses and long starts, and their formats differ;
 //   - the SystemC module itself (hw::StreamDecoder under Debian's SystemC, on the same inputs in the
-//     same clocks): every output signal (in_ready, out_valid, out_data, chunk_done) equal in every
+//     same clocks): every output signal (in_ready, out_valid, out_data, chunk_done, status) equal in every
 //     clock, so the RTL is the cycle model's decoder clock for clock.
 #include <catch2/catch.hpp>
 
@@ -41,6 +41,7 @@ struct ScSide {
   sc_core::sc_signal<hw::FrameCfg> cfg{"cfg"};
   sc_core::sc_signal<hw::StreamBeat> in_data{"in_data"};
   sc_core::sc_signal<hw::SrcVertex> out_data{"out_data"};
+  sc_core::sc_signal<hw::DecStatus> status{"status"};
   hw::StreamDecoder dut{"dut"};
   ScSide() {
     dut.clk(clk);
@@ -53,6 +54,7 @@ struct ScSide {
     dut.out_data(out_data);
     dut.out_ready(out_ready);
     dut.chunk_done(chunk_done);
+    dut.status(status);
   }
   void settle() { sc_core::sc_start(sc_core::sc_time(1, sc_core::SC_NS)); }
   void edge() {
@@ -65,6 +67,16 @@ struct ScSide {
 ScSide& sc_side() {
   static ScSide* s = new ScSide;  // SystemC objects live until the process ends
   return *s;
+}
+
+// the status port (phase, FIFO level, this clock's idle and starve flags: --model rtl counts from it)
+hw::DecStatus rtl_status(const Vdecoder& m) {
+  hw::DecStatus x;
+  x.phase = int(int32_t(m.status_phase));
+  x.level = uint32_t(m.status_level);
+  x.idle = m.status_idle;
+  x.starve = m.status_starve;
+  return x;
 }
 
 hw::SrcVertex rtl_out(const Vdecoder& m) {
@@ -93,6 +105,7 @@ void set_format(Vdecoder& m, const dp::StreamFormat& f) {
 
 struct RunStats {
   uint64_t clocks = 0, mismatched_clocks = 0, protocol_errors = 0, chunk_done_toggles = 0, fifo_max = 0;
+  uint64_t idle = 0, starve = 0;  // clocks the RTL's status flagged (the SystemC module's act counts them too)
 };
 
 // How the two sides are driven: random gaps on in_valid and stalls on out_ready; full rate (valid
@@ -147,7 +160,8 @@ std::vector<hw::SrcVertex> run_both(Vdecoder& m, ScSide& sc, const dp::StreamFor
     const hw::SrcVertex w = rtl_out(m);
     // the SystemC module's outputs in this clock (its out_data matters only while out_valid)
     const bool same = bool(m.in_ready) == sc.in_ready.read() && bool(m.out_valid) == sc.out_valid.read() &&
-                      bool(m.chunk_done) == sc.chunk_done.read() && (!m.out_valid || w == sc.out_data.read());
+                      bool(m.chunk_done) == sc.chunk_done.read() && (!m.out_valid || w == sc.out_data.read()) &&
+                      rtl_status(m) == sc.status.read();
     st.mismatched_clocks += !same;
     const bool in_xfer = m.in_valid && m.in_ready;
     const bool out_xfer = m.out_valid && m.out_ready;
@@ -163,6 +177,8 @@ std::vector<hw::SrcVertex> run_both(Vdecoder& m, ScSide& sc, const dp::StreamFor
     m.eval();
     sc.edge();
     ++st.clocks;
+    st.idle += m.status_idle;
+    st.starve += m.status_starve;
     st.fifo_max = sc.dut.max_level;
     if (in_xfer) {
       ++next;
@@ -241,6 +257,10 @@ TEST_CASE("rtl: hw/rtl/decoder.sv decodes real streams as the software decoder a
       CHECK(st.mismatched_clocks == 0);
       CHECK(st.protocol_errors == 0);
       CHECK(st.chunk_done_toggles == 3 * packets);
+      // the flags on the status port, clock by clock, are the module's idle and starve counts
+      CHECK(st.idle == sc.dut.act.idle);
+      CHECK(st.starve == sc.dut.act.starve);
+      CHECK(st.idle + st.starve > 0);
       if (drive == SLOW_CONSUMER) fifo_full_runs += st.fifo_max == uint64_t(hw::DEC_FIFO_BEATS);
       std::printf("rtl.decoder: %s, %s: %llu chunks, %llu packets (%zu beats, three passes), %zu vertices a pass "
                   "(%llu attached starts, %llu reuses, %llu long starts), %llu clocks, FIFO up to %llu beats, %llu "

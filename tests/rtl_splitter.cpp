@@ -296,6 +296,23 @@ TEST_CASE("rtl: hw/rtl/splitter.sv assembles and splits triangles as the C++ dat
                                        << " want " << cs.want[first_bad].n[0].n_z);
       CHECK(bad == 0);
       CHECK(st.protocol_errors == 0);
+      // the status registers on the counts port (--model rtl reads them) against the golden tally
+      uint64_t children = 0, grid_vertices = 0;
+      int max_k = 0;
+      for (int k = 1; k <= g.k_max; ++k) {
+        children += uint64_t(cs.t.depth[k]) * uint64_t(child_count(k));
+        grid_vertices += uint64_t(cs.t.depth[k]) * uint64_t(grid_vertex_count(k));
+        if (cs.t.depth[k] > 0) max_k = k;
+      }
+      CHECK(m.counts_triangles_in == uint64_t(cs.t.near + cs.t.unsplit + cs.t.degenerate + cs.t.split));
+      CHECK(m.counts_culled_near == uint64_t(cs.t.near));
+      CHECK(m.counts_culled_degenerate == uint64_t(cs.t.degenerate));
+      CHECK(m.counts_triangles_split == uint64_t(cs.t.split));
+      CHECK(m.counts_split_limited == uint64_t(cs.t.limited));
+      CHECK(m.counts_split_children == children);
+      CHECK(m.counts_split_vertices == grid_vertices);
+      CHECK(int(m.counts_max_depth) == max_k);
+      CHECK(m.counts_busy == 0);  // the last split's children all left
       // the cases the stream is built to reach
       CHECK(cs.t.near > 5);
       CHECK(cs.t.unsplit > 100);

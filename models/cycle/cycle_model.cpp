@@ -190,7 +190,7 @@ struct Bench : BenchBase {
       hw::Unit<L, B>& x = top.units[u];
       {  // the stream decoder
         const std::string s = us + ".decoder";
-        hw::StreamDecoder* dec = &x.decoder;
+        auto* dec = &x.decoder;
         probe_bool(s, "in_valid", top.b_valid[u]);
         probe_bool(s, "in_ready", top.b_ready[u]);
         probe_bool(s, "out_valid", x.d_valid);
@@ -225,14 +225,15 @@ struct Bench : BenchBase {
       }
       {
         const std::string s = us + ".splitter";
-        hw::Splitter<L>* sp = &x.splitter;
+        auto* sp = &x.splitter;
         probe_bool(s, "out_valid", x.s_valid);
         probe_bool(s, "out_ready", x.s_ready);
         probe(s, "out_mask", L, x.s_hdr, [](const hw::SplitHeader& a) { return a.mask; });
         probe(s, "out_k0", 1, x.s_hdr, [](const hw::SplitHeader& a) { return a.k0; });
         probe(s, "out_eop", 1, x.s_hdr, [](const hw::SplitHeader& a) { return a.eop; });
         probe_reg(s, "r_busy", 1, [sp]() { return sp->r_busy; });
-        probe_reg(s, "r_k", 4, [sp]() { return sp->r_k; });
+        if constexpr (std::is_same_v<typename B::Split, hw::Splitter<L>>)  // (the RTL's is no port)
+          probe_reg(s, "r_k", 4, [sp]() { return sp->r_k; });
         for (int q = 0; q < L; ++q)
           for (int c = 0; c < 3; ++c) {
             const std::string ln = "lane" + std::to_string(q) + "_";

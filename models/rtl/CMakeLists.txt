@@ -10,10 +10,14 @@ find_package(verilator HINTS /usr/share/verilator QUIET)
 if(verilator_FOUND)
   target_compile_definitions(ptp_rtl_obj PRIVATE PTP_HAVE_VERILATOR=1)
   # -Wno-WIDTH: ICSC's narrow constants (scripts/synth/check_rtl.sh)
+  verilate(ptp_rtl_obj SOURCES ${PROJECT_SOURCE_DIR}/hw/rtl/decoder.sv ${PROJECT_SOURCE_DIR}/scripts/synth/ptp_dec_fifo_ram.sv
+           TOP_MODULE StreamDecoder PREFIX Vdecoder VERILATOR_ARGS -Wno-WIDTH)
   verilate(ptp_rtl_obj SOURCES ${PROJECT_SOURCE_DIR}/hw/rtl/vertex_unit.sv TOP_MODULE VertexUnit
            PREFIX Vvertex_unit VERILATOR_ARGS -Wno-WIDTH)
   verilate(ptp_rtl_obj SOURCES ${PROJECT_SOURCE_DIR}/hw/rtl/index_unit.sv TOP_MODULE IndexUnit
            PREFIX Vindex_unit)
+  verilate(ptp_rtl_obj SOURCES ${PROJECT_SOURCE_DIR}/hw/rtl/splitter.sv TOP_MODULE Splitter PREFIX Vsplitter
+           VERILATOR_ARGS -Wno-WIDTH)
   verilate(ptp_rtl_obj SOURCES ${PROJECT_SOURCE_DIR}/hw/rtl/tn_unit.sv TOP_MODULE TNUnit PREFIX Vtn_unit
            VERILATOR_ARGS -Wno-WIDTH)
   verilate(ptp_rtl_obj SOURCES ${PROJECT_SOURCE_DIR}/hw/rtl/fact_unit.sv TOP_MODULE FactUnit PREFIX Vfact_unit

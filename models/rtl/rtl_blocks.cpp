@@ -1,8 +1,10 @@
 // The Verilated models first: their runtime (verilated.cpp) is built without SystemC, and
 // verilated.h takes the SystemC kernel's time if SystemC's headers came before it.
 #ifdef PTP_HAVE_VERILATOR
+#include "Vdecoder.h"
 #include "Vfact_unit.h"
 #include "Vindex_unit.h"
+#include "Vsplitter.h"
 #include "Vtn_unit.h"
 #include "Vvertex_unit.h"
 #endif
@@ -13,7 +15,7 @@
 
 namespace ptp::rtl {
 
-std::vector<std::string> block_names() { return {"vertex", "index", "tn", "fact"}; }
+std::vector<std::string> block_names() { return {"decoder", "vertex", "index", "splitter", "tn", "fact"}; }
 
 std::string unavailable_reason() {
   return "--model rtl: this build has no Verilator (it was not found when the build was configured; "
@@ -27,12 +29,26 @@ StagePorts::StagePorts(sc_core::sc_module_name n) : sc_core::sc_module(n) {
   dont_initialize();
 }
 
+Decoder::Decoder(sc_core::sc_module_name n) : sc_core::sc_module(n) {
+  if (!available()) throw Error(unavailable_reason());
+#ifdef PTP_HAVE_VERILATOR
+  m_ = std::make_unique<Model>();
+#endif
+  SC_METHOD(tick);
+  sensitive << clk.pos();
+  dont_initialize();
+}
+
 #ifndef PTP_HAVE_VERILATOR
 
 bool available() { return false; }
 // (never reached: StagePorts refuses first)
+struct Decoder::Model {};
+Decoder::~Decoder() = default;
+void Decoder::tick() {}
 struct VertexUnit::Model {};
 struct IndexUnit::Model {};
+struct Splitter::Model {};
 struct TNUnit::Model {};
 struct FactUnit::Model {};
 VertexUnit::VertexUnit(sc_core::sc_module_name n) : StagePorts(n) {}
@@ -41,6 +57,9 @@ void VertexUnit::tick() {}
 IndexUnit::IndexUnit(sc_core::sc_module_name n) : StagePorts(n) {}
 IndexUnit::~IndexUnit() = default;
 void IndexUnit::tick() {}
+Splitter::Splitter(sc_core::sc_module_name n) : StagePorts(n) {}
+Splitter::~Splitter() = default;
+void Splitter::tick() {}
 TNUnit::TNUnit(sc_core::sc_module_name n) : StagePorts(n) {}
 TNUnit::~TNUnit() = default;
 void TNUnit::tick() {}
@@ -60,6 +79,7 @@ namespace {
   X(t_shift) X(k_max) X(coverage_exact) X(n_v) X(n_off) X(base0) X(base1) X(base2) X(res_w0) X(res_w1) X(res_w2)   \
   X(res_w3) X(reuse_code) X(total_samples) X(ws) X(hs) X(ws_magic) X(ws2_magic) X(tile_rows) X(tile_samples)        \
   X(passes) X(clear_first) X(read_all)
+#define PTP_DEC_STATUS(X) X(phase) X(level) X(idle) X(starve)
 #define PTP_SRC_FIELDS(X) X(v0) X(v1) X(v2) X(first) X(swap) X(eop)
 #define PTP_SV_FIELDS(X) \
   X(v0) X(v1) X(v2) X(r0) X(r1) X(r2) X(l) X(d_z) X(d_y) X(n_z) X(n_y) X(first) X(swap) X(eop)
@@ -73,6 +93,9 @@ namespace {
   X(d_y0) X(d_y1) X(d_y2)
 #define PTP_TBUNDLE1_FIELDS(X) X(mask) X(k0) X(zero) X(eop) X(code) PTP_LANE_INDEX_FIELDS(X) X(t) X(sat)
 #define PTP_WBUNDLE1_FIELDS(X) X(mask) X(eop) X(addr0) X(key0)
+#define PTP_SPLIT_COUNTS(X)                                                                                    \
+  X(triangles_in) X(culled_near) X(culled_degenerate) X(triangles_split) X(split_limited) X(split_children) \
+  X(split_vertices) X(max_depth)
 #define PTP_FACT_COUNTS(X) \
   X(culled_degenerate) X(off_screen) X(hits) X(t_saturations) X(exact_rejected) X(index_saturations)
 
@@ -98,8 +121,10 @@ void set_cfg(M& m, const hw::FrameCfg& c) {
 // from the signals, the activity registers from the block's registered outputs before the edge,
 // the clock, then the new outputs to the signals (a signal written only when it changes).
 // Returns whether an input transfer happened at this edge (and the block was out of reset).
+// busy: the block's own busy register before the edge (the splitter's; an idle clock is one
+// without work in progress too).
 template <class M, class SetIn>
-bool clock_block(StagePorts& p, M& m, bool (&q)[2], SetIn set_in) {
+bool clock_block(StagePorts& p, M& m, bool (&q)[2], SetIn set_in, bool busy = false) {
   const bool rst = p.rst.read(), iv = p.in_valid.read(), ordy = p.out_ready.read();
   m.rst = rst;
   if (rst) set_cfg(m, p.cfg.read());
@@ -116,7 +141,7 @@ bool clock_block(StagePorts& p, M& m, bool (&q)[2], SetIn set_in) {
     if (in_xfer) ++p.act.in;
     if (ov && ordy) ++p.act.out;
     if (ov && !ordy) ++p.act.stall;
-    else if (ir && !iv) ++p.act.idle;  // output free, skid empty, nothing arriving (stage.hpp)
+    else if (ir && !iv && !busy) ++p.act.idle;  // output free, not busy, skid empty, nothing arriving (stage.hpp)
   }
   m.clk = 0;
   m.eval();
@@ -129,6 +154,64 @@ bool clock_block(StagePorts& p, M& m, bool (&q)[2], SetIn set_in) {
 }
 
 }  // namespace
+
+// ---- the stream decoder -------------------------------------------------------------------------
+struct Decoder::Model {
+  Vdecoder v;
+  hw::FrameCfg cfg;  // what the model's cfg ports hold (the decoder reads cfg every clock)
+  bool q[3] = {false, false, false};  // in_ready, out_valid, chunk_done as the signals hold them
+};
+Decoder::~Decoder() = default;
+void Decoder::tick() {
+  Vdecoder& v = m_->v;
+  const bool r = rst.read(), iv = in_valid.read(), ordy = out_ready.read();
+  const hw::FrameCfg c = cfg.read();
+  if (!(c == m_->cfg)) {
+    set_cfg(v, c);
+    m_->cfg = c;
+  }
+  v.rst = r;
+  v.in_valid = iv;
+  v.out_ready = ordy;
+  if (iv) {
+    const hw::StreamBeat b = in_data.read();
+    put(v.in_data_w0, b.w0);
+    put(v.in_data_w1, b.w1);
+  }
+  const bool ir = v.in_ready, ov = v.out_valid;  // the registers before this edge
+  v.clk = 0;
+  v.eval();
+  v.clk = 1;
+  v.eval();
+  const bool ov_n = v.out_valid;
+  hw::SrcVertex o;
+#define X(f) get(o.f, v.out_data_##f);
+  PTP_SRC_FIELDS(X)
+#undef X
+  hw::DecStatus st;
+#define X(f) get(st.f, v.status_##f);
+  PTP_DEC_STATUS(X)
+#undef X
+  if (r) {
+    act.clear();
+    vertices = 0;
+  } else {
+    if (ir && iv) ++act.in;
+    if (ov && ordy) ++act.out;
+    if (ov && !ordy) ++act.stall;
+    if (ov_n && (!ov || ordy) && !o.eop) ++vertices;  // the output register loaded with a vertex
+    if (st.idle) ++act.idle;  // this clock's flags (the RTL's status register after the edge)
+    if (st.starve) ++act.starve;
+  }
+  r_phase = st.phase;
+  r_level = st.level;
+  const bool ir_n = v.in_ready, cd = v.chunk_done;
+  if (ir_n != m_->q[0]) in_ready.write(m_->q[0] = ir_n);
+  if (ov_n != m_->q[1]) out_valid.write(m_->q[1] = ov_n);
+  if (cd != m_->q[2]) chunk_done.write(m_->q[2] = cd);
+  out_data.write(o);
+  status.write(st);
+}
 
 // ---- the vertex unit ----------------------------------------------------------------------------
 struct VertexUnit::Model {
@@ -175,6 +258,50 @@ void IndexUnit::tick() {
   PTP_SV_FIELDS(X)
 #undef X
   out_data.write(o);
+}
+
+// ---- the splitter ------------------------------------------------------------------------------
+struct Splitter::Model {
+  Vsplitter v;
+  bool q[2] = {false, false};
+};
+Splitter::Splitter(sc_core::sc_module_name n) : StagePorts(n), m_(std::make_unique<Model>()) {}
+Splitter::~Splitter() = default;
+void Splitter::tick() {
+  Vsplitter& v = m_->v;
+  // the registers before the edge: busy, and whether the output register stays full
+  const bool busy = v.counts_busy && !rst.read();
+  if (busy && !(v.out_valid && !out_ready.read())) ++child_cycles;  // a child leaves after the split's first
+  clock_block(
+      *this, v, m_->q,
+      [&](Vsplitter& m) {
+        const hw::StageVertex x = in_data.read();
+#define X(f) put(m.in_data_##f, x.f);
+        PTP_SV_FIELDS(X)
+#undef X
+      },
+      busy);
+  if (rst.read()) child_cycles = 0;
+  hw::SplitHeader h;
+#define X(f) get(h.f, v.out_hdr_##f);
+  PTP_HDR_FIELDS(X)
+#undef X
+  out_hdr.write(h);
+  hw::TriLane l;
+#define X(f) get(l.f, v.out_lane_##f);
+  PTP_TRI_LANE_FIELDS(X)
+#undef X
+  out_lane.write(l);
+  hw::SplitCounts k;  // the RTL's status registers
+#define X(f) get(k.f, v.counts_##f);
+  PTP_SPLIT_COUNTS(X)
+#undef X
+#define X(f) f = k.f;
+  PTP_SPLIT_COUNTS(X)
+#undef X
+  get(k.busy, v.counts_busy);
+  r_busy = k.busy;
+  counts.write(k);
 }
 
 // ---- the t/normal unit --------------------------------------------------------------------------

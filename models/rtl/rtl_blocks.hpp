@@ -3,8 +3,8 @@
 // have RTL in hw/rtl/ (ICSC's SystemVerilog of these very modules) replaced by that RTL, compiled
 // by Verilator (--cc) and clocked from the SystemC clock. Each class here has the ports and the
 // status registers of the SystemC block it replaces (hw/modules/stage.hpp's handshake, the
-// block's data ports), so hw::Unit<1, Blocks> wires it in their place; the stream decoder and the
-// splitter (no RTL in hw/rtl/ yet), the dispatcher and the frame-buffer writer stay SystemC.
+// block's data ports), so hw::Unit<1, Blocks> wires it in their place; the dispatcher and the
+// frame-buffer writer stay SystemC.
 //
 // A block's clock: an SC_METHOD on the rising edge reads its input signals (their values before
 // the edge, as a clocked thread does), gives them to the Verilated model, clocks it once and
@@ -17,7 +17,10 @@
 // transfers, act.stall the clocks a valid output was not taken, act.idle the clocks the block
 // was empty (its skid buffer free, in_ready high) with nothing arriving and its output free;
 // VertexUnit::vertices the strip vertices (not end-of-pass marks) taken while count_en is high.
-// The fact unit's counters are ports of the block (hw::FactCounts): the RTL's own registers.
+// The splitter's and the fact unit's counters are ports of the blocks (hw::SplitCounts,
+// hw::FactCounts): the RTL's own registers. The splitter's port also shows its busy register (a
+// split in progress), which its idle clocks exclude and its child_cycles count (the clocks after a
+// split's first with the output free while busy, as hw::Splitter counts them).
 //
 // Without Verilator (at configure time) the classes exist but available() is false and
 // constructing one throws ptp::Error: the model refuses before elaborating anything.
@@ -29,6 +32,7 @@
 #include <systemc>
 
 #include "hw/modules/channels.hpp"
+#include "hw/modules/decoder.hpp"
 #include "hw/modules/fact_unit.hpp"
 #include "hw/modules/splitter.hpp"
 
@@ -60,6 +64,39 @@ struct StagePorts : sc_core::sc_module {
   virtual void tick() = 0;  // one rising edge
 };
 
+// The stream decoder of a unit (hw/rtl/decoder.sv on its FIFO macro's behavioural model,
+// scripts/synth/ptp_dec_fifo_ram.sv; hw::StreamDecoder). Not a stage: its ports and counters are
+// its own. act.in/out/stall and `vertices` are counted at the ports (a vertex when the output
+// register is loaded with one, as the module counts it); act.idle and act.starve from the RTL's
+// `status` port (this clock's flags), r_phase and r_level (the cycle model's idle clock stop reads
+// them) too.
+struct Decoder : sc_core::sc_module {
+  sc_core::sc_in<bool> clk;
+  sc_core::sc_in<bool> rst;
+  sc_core::sc_in<hw::FrameCfg> cfg;
+  sc_core::sc_in<bool> in_valid;
+  sc_core::sc_in<hw::StreamBeat> in_data;
+  sc_core::sc_out<bool> in_ready;
+  sc_core::sc_out<bool> out_valid;
+  sc_core::sc_out<hw::SrcVertex> out_data;
+  sc_core::sc_in<bool> out_ready;
+  sc_core::sc_out<bool> chunk_done;
+  sc_core::sc_out<hw::DecStatus> status;
+  hw::StageActivity act;
+  uint64_t vertices = 0;
+  int r_phase = hw::StreamDecoder::DESC;
+  uint32_t r_level = 0;
+
+  SC_HAS_PROCESS(Decoder);
+  explicit Decoder(sc_core::sc_module_name n);
+  ~Decoder() override;
+  struct Model;
+
+ private:
+  std::unique_ptr<Model> m_;
+  void tick();
+};
+
 // Fig. 3 block 1 (hw/rtl/vertex_unit.sv, hw::VertexUnit).
 struct VertexUnit : StagePorts {
   sc_core::sc_in<hw::SrcVertex> in_data;
@@ -80,6 +117,27 @@ struct IndexUnit : StagePorts {
   sc_core::sc_out<hw::StageVertex> out_data;
   explicit IndexUnit(sc_core::sc_module_name n);
   ~IndexUnit() override;
+  struct Model;
+
+ private:
+  std::unique_ptr<Model> m_;
+  void tick() override;
+};
+
+// Fig. 3 block 2, one lane (hw/rtl/splitter.sv, hw::Splitter<1>); its status registers are the
+// RTL's `counts` outputs.
+struct Splitter : StagePorts {
+  sc_core::sc_in<hw::StageVertex> in_data;
+  sc_core::sc_out<hw::SplitHeader> out_hdr;
+  sc_core::sc_out<hw::TriLane> out_lane;
+  sc_core::sc_out<hw::SplitCounts> counts;
+  uint64_t triangles_in = 0, culled_near = 0, culled_degenerate = 0, triangles_split = 0, split_limited = 0,
+           split_children = 0, split_vertices = 0;
+  int max_depth = 0;
+  uint64_t child_cycles = 0;
+  bool r_busy = false;  // the RTL's busy register (the trace's)
+  explicit Splitter(sc_core::sc_module_name n);
+  ~Splitter() override;
   struct Model;
 
  private:
@@ -120,9 +178,10 @@ struct FactUnit : StagePorts {
 
 // The blocks of a unit in --model rtl (hw/modules/top.hpp's ScBlocks for the SystemC ones).
 struct Blocks {
+  using Decoder = rtl::Decoder;
   using Vertex = VertexUnit;
   using Index = IndexUnit;
-  using Split = hw::Splitter<1>;  // no splitter in hw/rtl/ yet
+  using Split = Splitter;
   using TN = TNUnit;
   using Fact = FactUnit;
 };
