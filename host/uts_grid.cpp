@@ -403,7 +403,7 @@ Mesh grid_split(const CoarseMesh& c, int n, unsigned threads, std::vector<std::s
 }
 
 Mesh grid_split_edges(const CoarseMesh& c, const std::function<int(uint32_t, uint32_t)>& edge_n, unsigned threads,
-                      std::vector<std::size_t>* face_triangles) {
+                      std::vector<std::size_t>* face_triangles, double zigzag_l_max, std::size_t* zigzag_faces) {
   const Mesh& cm = c.mesh;
   const std::size_t V = cm.positions.size(), F = cm.triangles.size();
   // Edges: one id per undirected edge, in key order.
@@ -430,17 +430,17 @@ Mesh grid_split_edges(const CoarseMesh& c, const std::function<int(uint32_t, uin
   // A face's grid has n_f = the most segments of its three edges; an edge with fewer has the
   // face's boundary points merged onto its own (the triangles that collapse are dropped).
   std::vector<int> fn(F);
-  std::vector<std::size_t> face_off(F + 1, 0);
+  std::size_t inner_bound = 0;
   for (std::size_t f = 0; f < F; ++f) {
     fn[f] = std::max(en[face_edge[3 * f]], std::max(en[face_edge[3 * f + 1]], en[face_edge[3 * f + 2]]));
-    face_off[f + 1] = face_off[f] + std::size_t(fn[f] - 1) * std::size_t(std::max(0, fn[f] - 2)) / 2;
+    inner_bound += std::size_t(fn[f] - 1) * std::size_t(std::max(0, fn[f] - 2)) / 2;
   }
   const CoarseSurface surf(c);
   const std::size_t face_base = V + edge_off[E];
-  const std::size_t total_v = face_base + face_off[F];
-  if (total_v >= UINT32_MAX) throw Error("grid_split: the grid needs more than 32-bit indices");
+  if (face_base + inner_bound >= UINT32_MAX) throw Error("grid_split: the grid needs more than 32-bit indices");
   Mesh out;
-  out.positions.resize(total_v);
+  out.positions.reserve(face_base + inner_bound);  // the grid's count (a zigzag's rays may differ)
+  out.positions.resize(face_base);
   std::copy(cm.positions.begin(), cm.positions.end(), out.positions.begin());
   // Edge points, from the lower vertex id to the higher: the edge's cubic alone.
   parallel_for(E, threads, [&](std::size_t b, std::size_t e) {
@@ -449,6 +449,111 @@ Mesh grid_split_edges(const CoarseMesh& c, const std::function<int(uint32_t, uin
       for (int t = 1; t < en[i]; ++t) out.positions[V + edge_off[i] + std::size_t(t - 1)] = cubic.at(t, en[i]);
     }
   });
+  // Thin faces (kept input slivers: a grid is n_f^2 triangles however narrow the face) are
+  // zigzagged instead when that has fewer triangles: from the corner B opposite the edge CA of
+  // fewest segments (m), one ray to each of CA's points (the outer two are the edges BA and BC),
+  // the inner rays on the face's PN patch with points at most L_max / 2 apart, and each band
+  // between two neighbouring rays one zigzag (its diagonals, the shorter first, <= L_max: a
+  // sparse edge beside a dense ray keeps them near the band's width). m = 1 is the face's
+  // boundary polygon alone. A face where some diagonal would be longer keeps its grid. Inner ray
+  // points are numbered face_base + their index here until the face's offset is known.
+  std::vector<std::vector<std::array<uint32_t, 3>>> zig(zigzag_l_max > 0 ? F : 0);
+  std::vector<std::vector<glm::dvec3>> zig_points(zig.size());
+  if (zigzag_l_max > 0) {
+    const double z2 = zigzag_l_max * zigzag_l_max;
+    parallel_for(F, threads, [&](std::size_t fb, std::size_t fe) {
+      std::vector<std::vector<uint32_t>> rays;
+      std::vector<uint32_t> P, ca;
+      std::vector<glm::dvec3> pts;
+      std::vector<std::array<uint32_t, 3>> tris;
+      for (std::size_t f = fb; f < fe; ++f) {
+        const auto& T = cm.triangles[f];
+        int r = 0;  // corners A = T[r], B, C with C -> A the edge of the fewest segments (B opposite it)
+        for (int k = 1; k < 3; ++k)
+          if (en[face_edge[3 * f + std::size_t((k + 2) % 3)]] < en[face_edge[3 * f + std::size_t((r + 2) % 3)]]) r = k;
+        const int ka = r, kb = (r + 1) % 3, kc = (r + 2) % 3;
+        const int m = en[face_edge[3 * f + std::size_t(kc)]];
+        if (fn[f] < 3 || 2 * m > fn[f]) continue;  // not thin: its grid is as good
+        // the points of face edge k from corner T[k] to T[k + 1] (reversed: from T[k + 1]), both excluded
+        auto edge_points = [&](int k, bool reversed, std::vector<uint32_t>& out_ids) {
+          const std::size_t e = face_edge[3 * f + std::size_t(k)];
+          const int ne = en[e];
+          const bool up = T[k] < T[(k + 1) % 3];
+          for (int s = 1; s < ne; ++s) {
+            const int t = reversed ? ne - s : s;  // steps from T[k]
+            out_ids.push_back(uint32_t(V + edge_off[e] + std::size_t((up ? t : ne - t) - 1)));
+          }
+        };
+        auto pos = [&](uint32_t id) -> const glm::dvec3& { return id >= face_base ? pts[id - face_base] : out.positions[id]; };
+        auto d2 = [&](uint32_t x, uint32_t y) {
+          const glm::dvec3 d = pos(x) - pos(y);
+          return glm::dot(d, d);
+        };
+        ca.assign(1, T[ka]);  // CA's points from A to C: ray i ends at ca[i]
+        edge_points(kc, true, ca);
+        ca.push_back(T[kc]);
+        rays.assign(std::size_t(m) + 1, std::vector<uint32_t>(1, T[kb]));
+        edge_points(ka, true, rays[0]);  // B -> A
+        rays[0].push_back(T[ka]);
+        edge_points(kb, false, rays[std::size_t(m)]);  // B -> C
+        rays[std::size_t(m)].push_back(T[kc]);
+        pts.clear();
+        bool fits = true;
+        if (m > 1) {
+          const PnPatch patch = surf.patch(f);
+          auto at = [&](double sb, double t) {  // s along the ray from B, t along CA from A
+            double w[3];
+            w[ka] = sb * (1.0 - t), w[kb] = 1.0 - sb, w[kc] = sb * t;
+            return patch.at(w[0], w[1], w[2]);
+          };
+          for (int i = 1; i < m && fits; ++i) {
+            const double t = double(i) / m;
+            double len = 0;
+            for (int q = 1; q <= 8; ++q) len += glm::length(at(q / 8.0, t) - at((q - 1) / 8.0, t));
+            const int n = std::max(1, int(std::ceil(2.0 * len / zigzag_l_max)));
+            auto& ray = rays[std::size_t(i)];
+            for (int j = 1; j < n; ++j) {
+              ray.push_back(uint32_t(face_base + pts.size()));
+              pts.push_back(at(double(j) / n, t));
+            }
+            ray.push_back(ca[std::size_t(i)]);
+            for (std::size_t j = 1; j < ray.size() && fits; ++j) fits = d2(ray[j - 1], ray[j]) <= z2;
+          }
+        }
+        tris.clear();
+        for (int i = 0; i < m && fits; ++i) {  // band i: from B between ray i and ray i + 1 to ca[i]
+          const std::vector<uint32_t>& Q = rays[std::size_t(i)];
+          P = rays[std::size_t(i) + 1];
+          P.push_back(ca[std::size_t(i)]);
+          const std::size_t a = P.size() - 1, b = Q.size() - 1;
+          tris.push_back({Q[1], P[0], P[1]});
+          std::size_t x = 1, y = 1;
+          auto done = [&] { return (x == a && y == b - 1) || (x == a - 1 && y == b); };
+          fits = done() || d2(P[1], Q[1]) <= z2;
+          while (fits && !done()) {
+            // P steps onto the shared end P[a] = Q[b] last only: a fan from it over Q's rest would be
+            // flat (Q's last points lie on Q's ray or edge towards it); Q may step onto it earlier
+            const bool can_p = x < a && (x + 1 < a || y == b - 1), can_q = y < b;
+            if (can_p && (!can_q || d2(P[x + 1], Q[y]) <= d2(P[x], Q[y + 1]))) {
+              tris.push_back({Q[y], P[x], P[x + 1]});
+              ++x;
+            } else {
+              tris.push_back({Q[y + 1], Q[y], P[x]});
+              ++y;
+            }
+            fits = done() || d2(P[x], Q[y]) <= z2;
+          }
+        }
+        if (fits && tris.size() < std::size_t(fn[f]) * std::size_t(fn[f])) {  // against the grid's count below
+          zig[f] = tris;
+          zig_points[f] = pts;
+        }
+      }
+    });
+  }
+  // Where each face's inner points start (set below, once it is known which faces zigzag; the
+  // counting before it compares ids only, which the offsets do not change).
+  std::vector<std::size_t> face_off(F + 1, 0);
   // Grid point (i, j, k) of face f, i + j + k = n_f: barycentric weights of its corners a, b, c.
   auto vid = [&](std::size_t f, int i, int j, int k) -> uint32_t {
     const auto& T = cm.triangles[f];
@@ -499,14 +604,41 @@ Mesh grid_split_edges(const CoarseMesh& c, const std::function<int(uint32_t, uin
       std::size_t cnt = 0;
       each_triangle(f, [&](const std::array<uint32_t, 3>&) { ++cnt; });
       tri_off[f + 1] = cnt;
+      if (!zig.empty() && !zig[f].empty()) {  // the zigzag only when it has fewer triangles
+        if (zig[f].size() < cnt) {
+          tri_off[f + 1] = zig[f].size();
+        } else {
+          zig[f] = {};
+          zig_points[f] = {};
+        }
+      }
     }
   });
-  for (std::size_t f = 0; f < F; ++f) tri_off[f + 1] += tri_off[f];
+  std::size_t zigzagged = 0;
+  for (std::size_t f = 0; f < F; ++f) {
+    const bool z = !zig.empty() && !zig[f].empty();
+    zigzagged += z;
+    face_off[f + 1] = face_off[f] + (z ? zig_points[f].size() : std::size_t(fn[f] - 1) * std::size_t(std::max(0, fn[f] - 2)) / 2);
+    tri_off[f + 1] += tri_off[f];
+  }
+  if (zigzag_faces) *zigzag_faces = zigzagged;
+  if (face_base + face_off[F] >= UINT32_MAX) throw Error("grid_split: the grid needs more than 32-bit indices");
+  out.positions.resize(face_base + face_off[F]);
   if (face_triangles) *face_triangles = tri_off;
   if (tri_off[F] >= UINT32_MAX) throw Error("grid_split: the grid needs more than 32-bit indices");
   out.triangles.resize(tri_off[F]);
   parallel_for(F, threads, [&](std::size_t fb, std::size_t fe) {
     for (std::size_t f = fb; f < fe; ++f) {
+      if (!zig.empty() && !zig[f].empty()) {  // its inner ray points at the face's offset now
+        std::copy(zig_points[f].begin(), zig_points[f].end(), out.positions.begin() + std::ptrdiff_t(face_base + face_off[f]));
+        std::size_t o = tri_off[f];
+        for (auto t : zig[f]) {
+          for (uint32_t& v : t)
+            if (v >= face_base) v = uint32_t(v + face_off[f]);
+          out.triangles[o++] = t;
+        }
+        continue;
+      }
       const PnPatch patch = surf.patch(f);  // edges flat as the edge points above
       const int n = fn[f];
       for (int k = 1; k <= n - 2; ++k)
@@ -628,8 +760,9 @@ void build_uts(Mesh& m, double l_max, const UtsBuildOptions& opt, UtsBuildReport
       if (opt.on_stage) opt.on_stage("grid");
       const auto t1 = std::chrono::steady_clock::now();
       std::vector<std::size_t> face_tris;
-      Mesh g = uniform ? grid_split_edges(cm, uniform_n, opt.threads, &face_tris)
-                       : grid_split_edges(cm, seg_n, opt.threads, &face_tris);
+      const double zz = opt.zigzag ? l_max : 0.0;
+      Mesh g = uniform ? grid_split_edges(cm, uniform_n, opt.threads, &face_tris, zz, &rep.zigzag_faces)
+                       : grid_split_edges(cm, seg_n, opt.threads, &face_tris, zz, &rep.zigzag_faces);
       // The grid's points onto the input's smooth surface (the coarse vertices are there already).
       const std::size_t v0 = cm.mesh.positions.size();
       parallel_for(g.positions.size() - v0, opt.threads, [&](std::size_t b, std::size_t e) {

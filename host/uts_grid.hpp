@@ -19,6 +19,7 @@ struct UtsBuildOptions {
   int grid_n = 0;                // segments per coarse edge, the same on all; 0: per edge, from its length
   bool choose_uniform = true;    // per-edge n: also build the uniform n and keep the smaller (--grid-n 0)
   double edge_stretch = 1.0;     // per-edge n: n_e = ceil(edge_stretch * curve length / L_max)
+  bool zigzag = true;             // thin faces zigzagged, not gridded (grid_split_edges)
   double alpha = 0.85;           // coarse target edge L_c = alpha * n * L_max
   int iterations = 3;            // of CGAL's remeshing
   int relax_iterations = 30;     // of the edge-length equalisation after it (host/remesh.hpp)
@@ -58,6 +59,7 @@ struct UtsBuildReport {
   std::size_t refined_coarse_triangles = 0;  // of them, remeshed finer than L_c (level > 0)
   int levels = 0;                            // deepest level used (target L_c / 2^level)
   std::size_t grid_triangles = 0;  // n^2 per coarse triangle
+  std::size_t zigzag_faces = 0;    // thin coarse faces zigzagged instead of gridded (grid_split_edges)
   std::size_t flipped_edges = 0;   // long edges flipped to the short diagonal before it (flip_long_edges)
   std::size_t split_triangles = 0; // added by the local eq. (1) splitting afterwards
   double remesh_seconds = 0, grid_seconds = 0, split_seconds = 0;
@@ -75,8 +77,16 @@ Mesh grid_split(const CoarseMesh& c, int n, unsigned threads = 0, std::vector<st
 // triangles are dropped). Still conforming: both faces of an edge use exactly its points.
 // face_triangles, when given, gets F + 1 offsets: the grid of coarse face f is triangles
 // [face_triangles[f], face_triangles[f + 1]).
+// zigzag_l_max > 0: a thin face (a kept input sliver: its grid is n_f^2 triangles however narrow
+// it is; at most n_f / 2 segments on its shortest edge CA) is zigzagged instead when that has
+// fewer triangles: rays from the corner B opposite CA to each of CA's points (the outer two are
+// BA and BC; inner ones on the PN patch, points <= zigzag_l_max / 2 apart) and one zigzag per
+// band between neighbouring rays, every diagonal <= zigzag_l_max (before any move onto the
+// input), else the grid. One band (CA one segment) is the boundary polygon alone: N points, N - 2
+// triangles. Same winding, still conforming (edges keep their points); zigzag_faces counts them.
 Mesh grid_split_edges(const CoarseMesh& c, const std::function<int(uint32_t, uint32_t)>& edge_n, unsigned threads = 0,
-                      std::vector<std::size_t>* face_triangles = nullptr);
+                      std::vector<std::size_t>* face_triangles = nullptr, double zigzag_l_max = 0,
+                      std::size_t* zigzag_faces = nullptr);
 
 // The vertices of `input` (those of its triangles) farther than tol from the grid `g` of the
 // coarse mesh c (face_triangles as grid_split_edges gives them, before any splitting): each is

@@ -157,6 +157,7 @@ int main(int argc, char** argv) {
   prep->add_option("--grid-keep-rings", po.scene.build.keep_rings,
                    "grid method: input vertices > L_max/4 from the grid keep their input triangles and this many rings (0: no check)")
       ->capture_default_str();
+  prep->add_flag("!--no-grid-zigzag", po.scene.build.zigzag, "grid method: grid thin faces too (no zigzag)");
   prep->add_option("--grid-alpha", po.scene.build.alpha, "coarse edge target L_c = alpha * n * L_max")->capture_default_str();
   prep->add_option("--remesh-iterations", po.scene.build.iterations, "iterations of the isotropic remeshing")
       ->capture_default_str();

@@ -757,6 +757,7 @@ nlohmann::json uts_summary(const host::PreparedScene& sc) {
                   {"coarse_refined_triangles", b.refined_coarse_triangles},
                   {"coarse_levels", b.levels},
                   {"grid_triangles", b.grid_triangles},
+                  {"zigzag_faces", b.zigzag_faces},
                   {"flipped_edges", b.flipped_edges},
                   {"split_triangles", b.split_triangles},
                   {"remesh_seconds", b.remesh_seconds},

@@ -141,6 +141,116 @@ TEST_CASE("grid split with per-edge n: conforming across edges of different n, a
   CHECK(u.positions == r.positions);
 }
 
+TEST_CASE("grid split zigzags thin faces: boundary points only, N - 2 triangles, conforming, every edge short",
+          "[uts_grid]") {
+  // Two slivers (a 6 x 0.5 strip cut along its diagonal) beside a 6 x 6 right triangle on the
+  // strip's long side y = 0.5, each edge in ceil(length) segments. The slivers' grids would be
+  // n_f = 7 x 7 (less their merged rows) across a width of 0.5; zigzagged, each is its boundary
+  // polygon's N - 2 triangles, every diagonal <= 1; the big face keeps its grid.
+  host::CoarseMesh c;
+  c.mesh.positions = {{0, 0, 0}, {6, 0, 0}, {6, 0.5, 0}, {0, 0.5, 0}, {0, 6.5, 0}};
+  c.mesh.triangles = {{0, 1, 2}, {0, 2, 3}, {3, 2, 4}};
+  c.normals.assign(5, glm::dvec3(0, 0, 1));
+  const auto n_of = [&](uint32_t a, uint32_t b) {
+    return int(std::ceil(glm::length(c.mesh.positions[a] - c.mesh.positions[b]) - 1e-9));
+  };
+  std::vector<std::size_t> ft, ft0;
+  std::size_t zz = 99, zz0 = 99;
+  const host::Mesh g = host::grid_split_edges(c, n_of, 2, &ft, 1.0, &zz);
+  const host::Mesh g0 = host::grid_split_edges(c, n_of, 2, &ft0, 0.0, &zz0);
+  CHECK(zz == 2);
+  CHECK(zz0 == 0);
+  // Sliver (0, 1, 2): edges 6, 1, 7 segments -> 14 boundary points, 12 triangles; (0, 2, 3): 7,
+  // 6, 1 -> 12. The big face (3, 2, 4): legs 6, hypotenuse 9: its grid, the same in both.
+  REQUIRE(ft.size() == 4);
+  CHECK(ft[1] - ft[0] == 12);
+  CHECK(ft[2] - ft[1] == 12);
+  CHECK(ft[3] - ft[2] == ft0[3] - ft0[2]);
+  CHECK(ft0[2] - ft0[0] > 2 * 24);  // the slivers' grids: more
+  // No inner point for the slivers: the grid's points less their (7-1)(7-2)/2 each.
+  CHECK(g.positions.size() + 2 * 15 == g0.positions.size());
+  double area = 0;
+  std::map<std::pair<uint32_t, uint32_t>, int> directed;
+  for (std::size_t t = 0; t < ft[2]; ++t) {
+    const auto& T = g.triangles[t];
+    const glm::dvec3 cr = glm::cross(g.positions[T[1]] - g.positions[T[0]], g.positions[T[2]] - g.positions[T[0]]);
+    CHECK(cr.z > 1e-9);  // the parent's winding, none degenerate
+    area += 0.5 * cr.z;
+    for (int k = 0; k < 3; ++k) CHECK(glm::length(g.positions[T[k]] - g.positions[T[(k + 1) % 3]]) <= 1.0 + 1e-9);
+  }
+  CHECK(area == Approx(3.0).epsilon(1e-12));
+  for (const auto& T : g.triangles)
+    for (int k = 0; k < 3; ++k) ++directed[{T[k], T[(k + 1) % 3]}];
+  // Conforming: every edge used once each way inside; the border is the outline's segments
+  // (6 + 1 on the strip, 6 + 1 on the left, 9 on the hypotenuse).
+  int border = 0;
+  for (const auto& [e, cnt] : directed) {
+    CHECK(cnt == 1);
+    border += directed.count({e.second, e.first}) == 0;
+  }
+  CHECK(border == 6 + 1 + 1 + 6 + 9);
+  // A face whose zigzag would have a diagonal over the bound keeps its grid: all of them at 0.4.
+  std::size_t none = 99;
+  const host::Mesh h = host::grid_split_edges(c, n_of, 1, nullptr, 0.4, &none);
+  CHECK(none == 0);
+  CHECK(h.triangles == g0.triangles);
+}
+
+TEST_CASE("grid split zigzags a sliver wider than L_max in bands along an inner ray", "[uts_grid]") {
+  // A right triangle with legs 12 and 1.6: edges of 12, 13 and 2 segments (ceil of their length),
+  // so m = 2 bands from the corner at (12, 0) to the short leg's midpoint; the inner ray's points
+  // <= 0.5 apart. Every edge <= 1 with L_max = 1 (a grid would be 13^2 less its merged rows).
+  host::CoarseMesh c;
+  c.mesh.positions = {{0, 0, 0}, {12, 0, 0}, {0, 1.6, 0}};
+  c.mesh.triangles = {{0, 1, 2}};
+  c.normals.assign(3, glm::dvec3(0, 0, 1));
+  const auto n_of = [&](uint32_t a, uint32_t b) {
+    return int(std::ceil(glm::length(c.mesh.positions[a] - c.mesh.positions[b]) - 1e-9));
+  };
+  std::size_t zz = 0, zz0 = 0;
+  const host::Mesh g = host::grid_split_edges(c, n_of, 1, nullptr, 1.0, &zz);
+  const host::Mesh g0 = host::grid_split_edges(c, n_of, 1, nullptr, 0.0, &zz0);
+  CHECK(zz == 1);
+  CHECK(zz0 == 0);
+  CHECK(2 * g.triangles.size() < g0.triangles.size());
+  // 3 corners, 11 + 12 + 1 edge points, and the inner ray's: ceil(2 x 12.03) - 1 = 24
+  CHECK(g.positions.size() == 3 + 24 + 24);
+  double area = 0;
+  std::map<std::pair<uint32_t, uint32_t>, int> directed;
+  for (const auto& T : g.triangles) {
+    const glm::dvec3 cr = glm::cross(g.positions[T[1]] - g.positions[T[0]], g.positions[T[2]] - g.positions[T[0]]);
+    CHECK(cr.z > 1e-9);
+    area += 0.5 * cr.z;
+    for (int k = 0; k < 3; ++k) {
+      CHECK(glm::length(g.positions[T[k]] - g.positions[T[(k + 1) % 3]]) <= 1.0 + 1e-9);
+      ++directed[{T[k], T[(k + 1) % 3]}];
+    }
+  }
+  CHECK(area == Approx(9.6).epsilon(1e-12));
+  int border = 0;
+  for (const auto& [e, cnt] : directed) {
+    CHECK(cnt == 1);
+    border += directed.count({e.second, e.first}) == 0;
+  }
+  CHECK(border == 12 + 13 + 2);
+  CHECK(g.triangles.size() == std::size_t(border + 2 * 24 - 2));  // a triangulation of 51 points, 24 inside
+}
+
+TEST_CASE("grid split zigzags: watertight on a sphere with mixed segments per edge", "[uts_grid]") {
+  // Segments per edge from a hash of its ends (1..9): many faces are thin in segments, and with a
+  // generous bound every one of them that can zigzags. Closed and consistently wound either way.
+  const host::Mesh ico = icosphere(2);
+  host::CoarseMesh c;
+  c.mesh = ico;
+  c.normals = ico.positions;
+  const auto n_of = [](uint32_t a, uint32_t b) { return 1 + int((a * 7919u + b * 104729u) % 9u); };
+  std::size_t zz = 0;
+  const host::Mesh g = host::grid_split_edges(c, n_of, 2, nullptr, 10.0, &zz);
+  CHECK(zz > 10);
+  CHECK(closed_and_oriented(g));
+  for (const auto& t : g.triangles) CHECK((t[0] != t[1] && t[1] != t[2] && t[2] != t[0]));
+}
+
 TEST_CASE("flip_long_edges: a long edge goes to the quad's short diagonal, never onto a bad one", "[uts_grid]") {
   // Two triangles over the long diagonal (0, 2) of a 1 x 0.4 rhombus-like quad: the other
   // diagonal (1, 3) is short.
