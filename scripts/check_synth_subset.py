@@ -33,7 +33,7 @@ every Fig. 3 block translates, docs/hw.md; in the files ICSC has not been run on
                                I4 no static record constant (`constexpr Format R{..}`: R.frac_bits) in
                                   process code; I5 no address-of (`f(&x)`) in process code;
                                I6 no channel (sc_in/sc_out/sc_signal/link) of a record that holds records
-                               I7 no channel of a record with an array field, no array of ports (ICSC
+                               I7 no channel of a record with an array field, no array or sc_vector of ports (ICSC
                                   makes them unpacked array ports and whole-array copies, which Yosys
                                   0.55 rejects; arrays sized by LANES are the multi-lane forms, whose
                                   1-lane specialisation is what synthesis gets)
@@ -49,6 +49,13 @@ every Fig. 3 block translates, docs/hw.md; in the files ICSC has not been run on
                                   (ICSC: "Register variable cannot be read in reset section"; the RTL
                                   assigns the register with <=, so the read gets its old value: the
                                   decoder's bit counts from its stream registers were wrong so)
+                               I14 no register array: a module's member array its process code writes
+                                  (ICSC writes its next state as a whole-array copy, `x__next = x_;`,
+                                  which Yosys 0.55 rejects: "Insufficient number of array indices").
+                                  Scalars, or registers of an ICSC modular interface in an sc_vector
+                                  (which ICSC writes element by element, docs/hw.md); code under
+                                  `#ifndef __SC_TOOL__` (or a `#ifdef __SC_TOOL__`'s #else) is the
+                                  simulation's and not checked; I14_PENDING: reported only
                                I13 no member array of a module of more than MEMBER_ARRAY_MAX elements
                                   (a RAM as flip-flops: ICSC's generation of the decoder with its
                                   4,096 x 2-word FIFO did not finish in 35 min; a memory macro, an
@@ -168,6 +175,35 @@ def class_spans(code):
     return out
 
 
+def synth_only(code):
+    """The code ICSC sees: the branches for the simulation only (`#ifndef __SC_TOOL__ ... #else/#endif`,
+    and the #else of `#ifdef __SC_TOOL__`) blanked, line structure kept. Not nested conditionals."""
+    out, skip, depth = [], False, 0
+    for line in code.split("\n"):
+        t = line.strip()
+        if depth == 0 and re.match(r"#\s*(ifndef\s+__SC_TOOL__|if\s+!\s*defined\s*\(?\s*__SC_TOOL__)", t):
+            depth, skip = 1, True
+        elif depth == 0 and re.match(r"#\s*(ifdef\s+__SC_TOOL__|if\s+defined\s*\(?\s*__SC_TOOL__)", t):
+            depth, skip = 1, False
+        elif depth >= 1 and re.match(r"#\s*if", t):
+            depth += 1
+        elif depth == 1 and re.match(r"#\s*else\b", t):
+            skip = not skip
+        elif depth >= 1 and re.match(r"#\s*endif\b", t):
+            depth -= 1
+            if depth == 0:
+                skip = False
+        elif depth >= 1 and skip:
+            line = " " * len(line)
+        out.append(line)
+    return "\n".join(out)
+
+
+class _View:
+    def __init__(self, code):
+        self.code = code
+
+
 class Source:
     def __init__(self, path, rel):
         self.path = path
@@ -281,12 +317,16 @@ UNNAMED_PARAM_RE = re.compile(r"(?:const\s+)?(?:unsigned\s+)?[\w:]+(?:<[^<>]*>)?
 # (none since Top translates with zero errors, issue 14: docs/hw.md "`Top` through ICSC")
 ICSC_PENDING = set()
 # I13: most elements of a module's member array (the decoder's 64-triangle history, 576 words, is
-# under it: flip-flops by design, read at two variable indices a clock)
+# under it: flip-flops by design, read at two variable indices a clock; a register array, I14)
 MEMBER_ARRAY_MAX = 1024
 # Translated by ICSC, but the RTL not yet read by Yosys: I7 (an array field in a channel's record,
-# ReadbackBeat::word[]) is reported there, not failed, until the writer's RTL goes to hw/rtl/; the
-# top's read-back port is the same record.
+# ReadbackBeat::word[], and the writer's sc_vector unit ports) is reported there, not failed, until
+# Yosys reads the writer's RTL; the top's read-back port is the same record.
 I7_PENDING = {"modules/fb_writer.hpp", "modules/top.hpp"}
+# I14 (and I7's sc_vector ports) reported, not failed, in these module classes: their RTL is
+# translated but not yet read by Yosys (the writer, the decoder's history, Top: docs/hw.md's cost
+# table) or not kept in hw/rtl/ (the dispatcher).
+I14_PENDING = {"FbWriter", "StreamDispatch", "StreamDecoder", "Top"}
 # I8 reported, not failed, in these files (none since the stream decoder's datapath lost its chained
 # assignments, issue 14 I11).
 I8_PENDING = set()
@@ -349,10 +389,10 @@ class Checker:
                 if pm.group(1) in self.records:
                     self.record_ports.add(pm.group(2))
 
-    def icsc(self, src, pos, rule, msg):
+    def icsc(self, src, pos, rule, msg, pending=False):
         e = "%s:%d: [%s] %s" % (src.rel, line_of(src.code, pos), rule, msg)
         if self.icsc_strict and src.rel not in ICSC_PENDING and not (rule == "I7" and src.rel in I7_PENDING) \
-                and not (rule == "I8" and src.rel in I8_PENDING):
+                and not (rule == "I8" and src.rel in I8_PENDING) and not (rule in ("I7", "I14") and pending):
             self.errors.append(e)
         elif e not in self.icsc_findings:
             self.icsc_findings.append(e)
@@ -372,6 +412,12 @@ class Checker:
             for m in re.finditer(r"\b(?:sc_core::)?(sc_in|sc_out)<[^;()]*>\s+(\w+)\s*\[", s.code):
                 self.icsc(s, m.start(), "I7", "%s array %s: an unpacked array port (Lanes<>, channels.hpp)" %
                           (m.group(1), m.group(2)))
+            spans = [c for c in class_spans(s.code) if c[0] in self.module_classes]
+            for m in re.finditer(r"\b(?:sc_core::)?sc_vector<\s*(?:sc_core::)?(sc_in|sc_out)<[^;()]*>\s*>\s*(\w+)", s.code):
+                owner = [c[0] for c in spans if c[3] < m.start() < c[4]]
+                self.icsc(s, m.start(), "I7", "sc_vector of %s %s: an unpacked array port (ICSC writes `%s[N]`; "
+                          "Yosys 0.55: \"syntax error, unexpected '['\")" % (m.group(1), m.group(2), m.group(2)),
+                          pending=bool(owner) and owner[0] in I14_PENDING)
 
         # I10: every parameter of a function definition named (ICSC throws on an unnamed one)
         for s in self.modules + self.datapath:
@@ -627,6 +673,32 @@ class Checker:
                                   "generation takes hours): a memory macro, an ICSC black box (fb_bank_ram.hpp)"
                                   % (c[0], mv, n))
 
+    def check_register_arrays(self):
+        # I14: a module's member array written by its code (a register array: ICSC copies it whole)
+        for s in self.modules:
+            view = _View(synth_only(s.code))
+            for c in class_spans(view.code):
+                if c[0] not in self.module_classes:
+                    continue
+                body = view.code[c[3] + 1:c[4] - 1]
+                for rm in re.finditer(r"^\s*(?:(?:dp|hw|ptp)::)*(\w+)\s+(\w+)\s*(?:=[^;]*|\{[^;]*\})?;",
+                                      top_level(body), re.M):
+                    if rm.group(1) in self.array_records:
+                        self.icsc(s, c[3] + 1 + body.find(rm.group(0).strip()), "I14",
+                                  "%s::%s: a register record with an array field (%s; ICSC copies the array "
+                                  "whole, which Yosys 0.55 rejects)" % (c[0], rm.group(2), rm.group(1)),
+                                  pending=c[0] in I14_PENDING)
+                for mv, dims in self.member_vars(view, c[3] + 1).items():
+                    if not dims:
+                        continue
+                    w = re.search(r"(\+\+|--)\s*\b%s\s*\[|\b%s\s*(\[[^\]]*\]\s*)+(\+\+|--|[-+*/%%&|^]?=(?!=)|<<=|>>=)"
+                                  % (mv, mv), body)
+                    if w:
+                        self.icsc(s, c[3] + 1 + w.start(), "I14", "%s::%s: a register array (written by the process; "
+                                  "ICSC copies it whole, `%s_next = %s;`, which Yosys 0.55 rejects): scalars, or the "
+                                  "registers of an sc_vector of modular interfaces (docs/hw.md, I14)"
+                                  % (c[0], mv, mv, mv), pending=c[0] in I14_PENDING)
+
     def check_process_code(self):
         todo = []
         for (s, kind, name, pos) in self.processes():
@@ -711,6 +783,7 @@ class Checker:
         self.check_files()
         self.check_icsc_files()
         self.check_member_arrays()
+        self.check_register_arrays()
         self.check_process_code()
         return not self.errors
 
@@ -774,13 +847,17 @@ ICSC_PLANTS = [
     ("I7", "modules/vertex_unit.hpp", ("struct VertexUnit : Stage {", "  sc_core::sc_out<StageVertex> out_data;"),
      ("struct Spare {\n  int32_t w[2];\n};\nstruct VertexUnit : Stage {",
       "  sc_core::sc_out<StageVertex> out_data;\n  sc_core::sc_out<Spare> spy;\n  sc_core::sc_in<bool> pins[2];")),
+    ("I7", "modules/vertex_unit.hpp", "  sc_core::sc_out<StageVertex> out_data;",
+     "  sc_core::sc_out<StageVertex> out_data;\n  sc_core::sc_vector<sc_core::sc_in<bool>> taps;"),
     ("I8", "modules/channels.hpp", "    in = 0;\n    out = 0;\n", "    in = out = 0;\n"),
     ("I10", "modules/channels.hpp", "inline void lane_read(P& p, int q, T& x)", "inline void lane_read(P& p, int, T& x)"),
     ("I10", "datapath/datapath.hpp", "PTP_HOT int64_t abs64(int64_t x)", "PTP_HOT int64_t abs64(int64_t x, const int&)"),
     ("I8", "modules/fact_unit.hpp", "    culled_degenerate = 0;\n", "    culled_degenerate = off_screen = 0;\n"),
     ("I12", "modules/decoder.hpp", "    max_level = 0;\n", "    max_level = 0;\n    r_level = max_level + 1u;\n"),
-    ("I13", "modules/decoder.hpp", "  dp::TriHistory hist_;",
-     "  dp::TriHistory hist_;\n  uint64_t spare_[DEC_FIFO_BEATS][BEAT_WORDS];"),
+    ("I13", "modules/decoder.hpp", "  int s0_ = 0, s1_ = 1, s2_ = 2;\n",
+     "  int s0_ = 0, s1_ = 1, s2_ = 2;\n  uint64_t spare_[DEC_FIFO_BEATS][BEAT_WORDS];\n"),
+    ("I14", "modules/vertex_unit.hpp", ("struct VertexUnit : Stage {", "    o.first = x.first;"),
+     ("struct VertexUnit : Stage {\n  uint32_t spare_[4] = {};", "    o.first = x.first;\n    spare_[1] = 0;")),
 ]
 
 

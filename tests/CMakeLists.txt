@@ -249,6 +249,14 @@ if(verilator_FOUND)
   verilate(ptp_rtl_decoder SOURCES ${PROJECT_SOURCE_DIR}/hw/rtl/decoder.sv ${PROJECT_SOURCE_DIR}/scripts/synth/ptp_dec_fifo_ram.sv
            TOP_MODULE StreamDecoder PREFIX Vdecoder VERILATOR_ARGS -Wno-WIDTH)
   add_test(NAME rtl.decoder COMMAND ptp_rtl_decoder "rtl: hw/rtl/decoder.sv*")
+  # the frame-buffer writer (FbWriter<1> on its four bank macros' behavioural model) on tiled passes,
+  # against the software frame buffer and, clock for clock, the SystemC module (its own process too)
+  add_executable(ptp_rtl_fb_writer main.cpp rtl_fb_writer.cpp)
+  target_include_directories(ptp_rtl_fb_writer PRIVATE ${PROJECT_SOURCE_DIR})
+  target_link_libraries(ptp_rtl_fb_writer PRIVATE ptp_host ptp_hw_modules Catch2::Catch2)
+  verilate(ptp_rtl_fb_writer SOURCES ${PROJECT_SOURCE_DIR}/hw/rtl/fb_writer.sv ${PROJECT_SOURCE_DIR}/scripts/synth/ptp_fb_bank_ram.sv
+           TOP_MODULE FbWriter PREFIX Vfb_writer VERILATOR_ARGS -Wno-WIDTH)
+  add_test(NAME rtl.fb_writer COMMAND ptp_rtl_fb_writer "rtl: hw/rtl/fb_writer.sv*")
 else()
   message(STATUS "Verilator not found: the RTL simulation test (rtl.ray_index) is not built")
   # --model rtl refuses, naming what is missing (models/rtl built without the RTL)
