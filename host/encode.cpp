@@ -137,24 +137,40 @@ int class_of(const dp::StreamFormat& f, int w) {
     if (f.res_w[k] >= w && (best == dp::RES_CLASSES || dp::vcode_bits(f, k) < dp::vcode_bits(f, best))) best = k;
   return best;
 }
-// A vertex code as the decoder reads it (dp::read_vcode): the code word of class k (0, 10, 110,
-// 1110, 1111 read LSB first; which word is which class is the format's reuse_code) and residual
-// d, or the reuse's word and the history triangle h, vertex j.
-void put_vcode(BitWriter& bw, const dp::StreamFormat& f, int k, const int64_t d[3], uint32_t h = 0, uint32_t j = 0) {
-  const int word = dp::symbol_code_word(f, k);
-  const int code = dp::code_word_bits(word);
-  uint64_t v = (uint64_t(1) << (word < 4 ? word : 4)) - 1;
-  if (k == dp::VCODE_REUSE) {
-    (void)j;  // always dp::REUSE_SLOT
-    v |= uint64_t(h) << code;
-  } else {
-    const int rw = f.res_w[k];
-    for (int q = 0; q < 3; ++q) v |= twos(d[q], rw) << (code + q * rw);
+// What a step needs of the stream format, computed once per stream instead of per step: the class
+// of each residual width (class_of), and per symbol (the four classes, then the reuse) its code's
+// bits, its code word as the decoder reads it (dp::read_vcode: 0, 10, 110, 1110, 1111 LSB first;
+// which word is which symbol is the format's reuse_code) and that word's length.
+struct VcodeTable {
+  int8_t cls[64];
+  int res_bits[dp::RES_CLASSES + 1];  // the code bits of class k; [RES_CLASSES]: none fits
+  int bits[dp::CODE_WORDS], word_len[dp::CODE_WORDS], res_w[dp::RES_CLASSES];
+  uint64_t word[dp::CODE_WORDS];
+  explicit VcodeTable(const dp::StreamFormat& f) {
+    for (int w = 0; w < 64; ++w) cls[w] = int8_t(class_of(f, w));
+    for (int k = 0; k < dp::RES_CLASSES; ++k) res_bits[k] = dp::vcode_bits(f, k), res_w[k] = f.res_w[k];
+    res_bits[dp::RES_CLASSES] = 1 << 20;
+    for (int k = 0; k < dp::CODE_WORDS; ++k) {
+      const int wd = dp::symbol_code_word(f, k);
+      bits[k] = dp::vcode_bits(f, k);
+      word_len[k] = dp::code_word_bits(wd);
+      word[k] = (uint64_t(1) << (wd < 4 ? wd : 4)) - 1;
+    }
   }
-  bw.put(v, dp::vcode_bits(f, k));
-}
-// Bits of a residual code of class k (RES_CLASSES: none fits).
-int residual_code_bits(const dp::StreamFormat& f, int k) { return k < dp::RES_CLASSES ? dp::vcode_bits(f, k) : 1 << 20; }
+  // The vertex code of class k and residual d, or the reuse's word and the history triangle h
+  // (its slot is always dp::REUSE_SLOT).
+  void put(BitWriter& bw, int k, const int64_t d[3], uint32_t h = 0) const {
+    const int code = word_len[k];
+    uint64_t v = word[k];
+    if (k == dp::VCODE_REUSE) {
+      v |= uint64_t(h) << code;
+    } else {
+      const int rw = res_w[k];
+      for (int q = 0; q < 3; ++q) v |= twos(d[q], rw) << (code + q * rw);
+    }
+    bw.put(v, bits[k]);
+  }
+};
 
 // Everything the encoder writes for one strip before it knows whether the strip continues: the
 // start and the steps go to a strip buffer, and the header (whose length field's width depends on
@@ -165,6 +181,7 @@ struct Emit {
   const dp::StreamFormat& f;
   BitWriter bw;
   EncodedStream& es;
+  VcodeTable vt{f};
   uint64_t chunk_tris = 0, chunk_strips = 0, chunk_bit = 0;
   uint32_t steps = 0, mode = 0;
   std::vector<uint64_t> body_words = std::vector<uint64_t>(64, 0);
@@ -215,8 +232,8 @@ struct Emit {
       const HistoryIndex::Candidate& h = cand[std::size_t(i)];
       if (best_cls == 0 && h.k != cand[std::size_t(best)].k) break;
       int64_t d[3];
-      const int k_cls = class_of(f, residual(P(h.a), P(h.b), P(h.o), P(x[(h.j + 2) % 3]), d));
-      const int bits = residual_code_bits(f, k_cls);
+      const int k_cls = vt.cls[residual(P(h.a), P(h.b), P(h.o), P(x[(h.j + 2) % 3]), d)];
+      const int bits = vt.res_bits[k_cls];
       if (bits >= best_bits) continue;
       best_bits = bits;
       best_cls = k_cls;
@@ -230,16 +247,16 @@ struct Emit {
     const int plain_bits = compact ? dp::start_bits_compact(f) : dp::start_bits_long(f);
     uint32_t rk = 0, rj = 0;
     if (best_k >= 0 && reusable(x[(cand[std::size_t(best)].j + 2) % 3], rk, rj) &&
-        dp::vcode_bits(f, dp::VCODE_REUSE) < best_bits) {
+        vt.bits[dp::VCODE_REUSE] < best_bits) {
       best_cls = dp::VCODE_REUSE;
-      best_bits = dp::vcode_bits(f, dp::VCODE_REUSE);
+      best_bits = vt.bits[dp::VCODE_REUSE];
     }
     if (best_k >= 0 && best_bits < (1 << 20) && dp::start_bits_attached(f, best_cls) < plain_bits) {
       mode = dp::START_ATTACHED;
       body.put(uint64_t(best_k), dp::HIST_BITS);
       body.put(cand[std::size_t(best)].e, dp::START_EDGE_BITS);
       body.put(cand[std::size_t(best)].r, dp::START_ROT_BITS);
-      put_vcode(body, f, best_cls, best_d, rk, rj);
+      vt.put(body, best_cls, best_d, rk);
       ++es.stats.attached_starts;
     } else {
       mode = compact ? dp::START_COMPACT : dp::START_LONG;
@@ -262,13 +279,13 @@ struct Emit {
   bool step(uint32_t swap, uint32_t a, uint32_t b, uint32_t c, uint32_t n) {
     if (steps == dp::STRIP_MAX_STEPS) { ++es.stats.restarts_length; return false; }
     int64_t d[3];
-    int k = class_of(f, residual(P(a), P(b), P(c), P(n), d));
+    int k = vt.cls[residual(P(a), P(b), P(c), P(n), d)];
     uint32_t rk = 0, rj = 0;
-    const bool reuse = reusable(n, rk, rj) && dp::vcode_bits(f, dp::VCODE_REUSE) < residual_code_bits(f, k);
+    const bool reuse = reusable(n, rk, rj) && vt.bits[dp::VCODE_REUSE] < vt.res_bits[k];
     if (reuse) k = dp::VCODE_REUSE;
     else if (k == dp::RES_CLASSES) { ++es.stats.restarts_offset; return false; }
     body.put(swap, 1);
-    put_vcode(body, f, k, d, rk, rj);
+    vt.put(body, k, d, rk);
     push(a, b, n);
     if (reuse) ++es.stats.reuse_steps;
     else ++es.stats.class_steps[k];
