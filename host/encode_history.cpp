@@ -72,16 +72,7 @@ const AttachGeometry& AttachGeometry::get() {
 
 void HistoryIndex::clear() {
   std::memset(head_, 0xff, sizeof head_);  // -1: empty
-  std::memset(linked_, 0, sizeof linked_);
   synced_ = 0;
-}
-
-void HistoryIndex::unlink(int id) {
-  const int p = prev_[id], n = next_[id];
-  if (p >= 0) next_[p] = int16_t(n);
-  else head_[-1 - p] = int16_t(n);
-  if (n >= 0) prev_[n] = int16_t(p);
-  linked_[id] = false;
 }
 
 void HistoryIndex::sync(const uint32_t (*hist)[3], uint32_t head, uint64_t count) {
@@ -94,15 +85,12 @@ void HistoryIndex::sync(const uint32_t (*hist)[3], uint32_t head, uint64_t count
     const uint32_t h[3] = {vhash(t[0]), vhash(t[1]), vhash(t[2])};
     for (int e = 0; e < 3; ++e) {
       const int id = int(3 * s) + e;
-      if (linked_[id]) unlink(id);
       const uint32_t key = ekey(h[g.from[e]], h[g.to[e]]);
-      const int b = int(key >> (32 - BUCKET_BITS));
+      const int b = bucket(key);
       key_[id] = key;
+      filed_[id] = ++filings_;
       next_[id] = head_[b];
-      prev_[id] = int16_t(-1 - b);
-      if (head_[b] >= 0) prev_[head_[b]] = int16_t(id);
       head_[b] = int16_t(id);
-      linked_[id] = true;
     }
   }
   synced_ = count;
@@ -115,7 +103,10 @@ int HistoryIndex::find(const uint32_t x[3], const uint32_t (*hist)[3], uint32_t 
   for (uint32_t j = 0; j < 3; ++j) {
     const uint32_t u = x[j], w = x[(j + 1) % 3];
     const uint32_t key = ekey(hx[j], hx[(j + 1) % 3]);
-    for (int id = head_[key >> (32 - BUCKET_BITS)]; id >= 0; id = next_[id]) {
+    const int b = bucket(key);
+    // the head is current while it is filed in this bucket; a later entry while it is older too
+    const auto current = [&](int id, uint64_t before) { return id >= 0 && bucket(key_[id]) == b && filed_[id] < before; };
+    for (int id = current(head_[b], ~uint64_t(0)) ? head_[b] : -1; id >= 0; id = current(next_[id], filed_[id]) ? next_[id] : -1) {
       if (key_[id] != key) continue;
       const uint32_t s = uint32_t(id) / 3, e = uint32_t(id) % 3;
       const uint32_t* t = hist[s];

@@ -32,7 +32,10 @@ struct AttachGeometry {
 // directed edge: an edge (u -> v) of a history triangle that a start could run along is filed
 // under the coordinates of u and v, so coordinate twins (distinct vertex numbers on one grid
 // point) are found as the scan by coordinates found them. Kept up to date lazily: sync() files
-// the triangles pushed since the last call (at most the ring's size).
+// the triangles pushed since the last call (at most the ring's size). Nothing is unlinked: the
+// ring overwrites its oldest triangle, whose entries are the oldest filed, so a re-filed entry
+// is where every bucket chain (newest first) ends; a chain is read while each entry is still
+// filed in that bucket and older than the one before it.
 class HistoryIndex {
  public:
   explicit HistoryIndex(const std::vector<std::array<int32_t, 3>>& v) : v_(v) { clear(); }
@@ -63,13 +66,14 @@ class HistoryIndex {
   bool same(uint32_t u, uint32_t w) const {
     return u == w || (v_[u][0] == v_[w][0] && v_[u][1] == v_[w][1] && v_[u][2] == v_[w][2]);
   }
-  void unlink(int id);
+  static int bucket(uint32_t key) { return int(key >> (32 - BUCKET_BITS)); }
   const std::vector<std::array<int32_t, 3>>& v_;
-  int16_t head_[BUCKETS];
-  int16_t next_[ENTRIES], prev_[ENTRIES];  // prev_ < 0: first of bucket -1 - prev_
-  uint32_t key_[ENTRIES];
-  bool linked_[ENTRIES];
-  uint64_t synced_ = 0;  // pushes filed since the last clear
+  int16_t head_[BUCKETS];  // the newest entry filed in the bucket (-1: none since the clear)
+  int16_t next_[ENTRIES];  // the bucket's head when the entry was filed
+  uint32_t key_[ENTRIES] = {};
+  uint64_t filed_[ENTRIES] = {};  // when the entry was last filed (filings_ then)
+  uint64_t filings_ = 0;          // never reset: chains stay ordered across clears
+  uint64_t synced_ = 0;           // pushes filed since the last clear
 };
 
 }  // namespace ptp::host
