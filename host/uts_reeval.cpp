@@ -125,12 +125,11 @@ PreparedScene DynamicScene::evaluate(std::vector<glm::dvec3> moved, const Deform
   parallel_for(T.size(), threads, [&](std::size_t b, std::size_t e) {
     double lw = 0;
     std::size_t nb = 0;
+    const glm::dvec3* P = m.positions.data();
     for (std::size_t i = b; i < e; ++i) {
-      double tl = 0;
-      for (int k = 0; k < 3; ++k) {
-        const glm::dvec3 dd = m.positions[T[i][k]] - m.positions[T[i][(k + 1) % 3]];
-        tl = std::max(tl, glm::dot(dd, dd));
-      }
+      const glm::dvec3 &p0 = P[T[i][0]], &p1 = P[T[i][1]], &p2 = P[T[i][2]];
+      const glm::dvec3 d01 = p0 - p1, d12 = p1 - p2, d20 = p2 - p0;
+      const double tl = std::max(std::max(glm::dot(d01, d01), glm::dot(d12, d12)), glm::dot(d20, d20));
       if (tl > l2) {
         bad[i] = 1;
         ++nb;
