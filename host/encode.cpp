@@ -144,6 +144,7 @@ int class_of(const dp::StreamFormat& f, int w) {
 // bits, its code word as the decoder reads it (dp::read_vcode: 0, 10, 110, 1110, 1111 LSB first;
 // which word is which symbol is the format's reuse_code) and that word's length.
 struct VcodeTable {
+  static_assert(1 + 4 + 3 * dp::N_RES_MAX <= 64 && 1 + 4 + dp::REUSE_BITS <= 64, "a step is one BitWriter::put");
   int8_t cls[64];
   int res_bits[dp::RES_CLASSES + 1];  // the code bits of class k; [RES_CLASSES]: none fits
   int bits[dp::CODE_WORDS], word_len[dp::CODE_WORDS], res_w[dp::RES_CLASSES];
@@ -160,17 +161,18 @@ struct VcodeTable {
     }
   }
   // The vertex code of class k and residual d, or the reuse's word and the history triangle h
-  // (its slot is always dp::REUSE_SLOT).
-  void put(BitWriter& bw, int k, const int64_t d[3], uint32_t h = 0) const {
-    const int code = word_len[k];
-    uint64_t v = word[k];
+  // (its slot is always dp::REUSE_SLOT); after lead_bits bits `lead` (a step's swap bit), in one
+  // write (at most 1 + 4 + 3 x 15 bits).
+  void put(BitWriter& bw, int k, const int64_t d[3], uint32_t h, uint64_t lead = 0, int lead_bits = 0) const {
+    const int code = word_len[k] + lead_bits;
+    uint64_t v = word[k] << lead_bits | lead;
     if (k == dp::VCODE_REUSE) {
       v |= uint64_t(h) << code;
     } else {
       const int rw = res_w[k];
       for (int q = 0; q < 3; ++q) v |= twos(d[q], rw) << (code + q * rw);
     }
-    bw.put(v, bits[k]);
+    bw.put(v, bits[k] + lead_bits);
   }
 };
 
@@ -286,8 +288,7 @@ struct Emit {
     const bool reuse = reusable(n, rk, rj) && vt.bits[dp::VCODE_REUSE] < vt.res_bits[k];
     if (reuse) k = dp::VCODE_REUSE;
     else if (k == dp::RES_CLASSES) { ++es.stats.restarts_offset; return false; }
-    body.put(swap, 1);
-    vt.put(body, k, d, rk);
+    vt.put(body, k, d, rk, swap, 1);
     push(a, b, n);
     if (reuse) ++es.stats.reuse_steps;
     else ++es.stats.class_steps[k];
