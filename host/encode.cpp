@@ -633,8 +633,10 @@ struct BoundsAcc {
     for (int q = 0; q < 3; ++q) b.axis[q] = float(sum[q] / l);
     const glm::dvec3 a(b.axis[0], b.axis[1], b.axis[2]);
     const double al = glm::length(a);
-    double cmin = 1.0;
-    for (const glm::dvec3& n : normals) cmin = std::min(cmin, glm::dot(n, a) / al);
+    // min(dot / al) is min(dot) / al (al > 0; a rounded division is monotone): one division
+    double dmin = al;
+    for (const glm::dvec3& n : normals) dmin = std::min(dmin, glm::dot(n, a));
+    const double cmin = std::min(1.0, dmin / al);
     // Rounded outwards: the float cone must still hold every normal.
     b.cos_half = std::max(-1.f, float(cmin - 1e-6));
     return b;
