@@ -186,6 +186,7 @@ nlohmann::json exact_hook(const RenderOptions& opt, const host::PreparedScene& s
                        {"embree_trace_cpu_seconds", ps.trace_cpu_seconds},
                        {"embree_trace_low_cpu_seconds", ps.trace_low_cpu_seconds},
                        {"embree_static_cpu_seconds", ps.static_cpu_seconds()},
+                       {"embree_dynamic_cpu_seconds", ps.dynamic_cpu_seconds()},
                        {"fast_cpu_speedup_static",
                         ps.fast_cpu_seconds > 0 ? ps.static_cpu_seconds() / ps.fast_cpu_seconds : 0.0}};
   }

@@ -653,6 +653,14 @@ nlohmann::json render_sequence(const RenderOptions& opt) {
                                    {"embree_best_dynamic_seconds", embree},
                                    {"speedup", ours > 0 ? embree / ours : 0.0},
                                    {"host_within_fast", rv.seconds <= ps["fast_seconds"].get<double>()}};
+        // the same in CPU seconds of the process (the load moves wall seconds far more)
+        const double ours_cpu = rv.cpu_seconds + ps["fast_cpu_seconds"].get<double>();
+        const double embree_cpu = ps["embree_dynamic_cpu_seconds"].get<double>();
+        e["dynamic_comparison"].update({{"host_cpu_seconds", rv.cpu_seconds},
+                                        {"fast_cpu_seconds", ps["fast_cpu_seconds"]},
+                                        {"embree_best_dynamic_cpu_seconds", embree_cpu},
+                                        {"cpu_speedup", ours_cpu > 0 ? embree_cpu / ours_cpu : 0.0},
+                                        {"host_within_fast_cpu", rv.cpu_seconds <= ps["fast_cpu_seconds"].get<double>()}});
       }
     }
     e["wall_seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - tf).count();

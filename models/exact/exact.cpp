@@ -562,6 +562,10 @@ DeltaP delta_p(const host::Frame& fr, const host::EncodedStream& stream, int thr
 double PeerSpeed::dynamic_seconds() const {
   return std::min(build_seconds + trace_seconds, build_low_seconds + trace_low_seconds);
 }
+double PeerSpeed::dynamic_cpu_seconds() const {
+  return std::min(std::min(build_cpu_seconds + trace_cpu_seconds, build_low_cpu_seconds + trace_low_cpu_seconds),
+                  refit_cpu_seconds + trace_refit_cpu_seconds);
+}
 double PeerSpeed::static_seconds() const { return std::min(trace_seconds, trace_low_seconds); }
 
 PeerSpeed peer_speed(const host::PreparedScene& sc, const host::Frame& fr, int threads, int repeat) {
@@ -577,6 +581,7 @@ PeerSpeed peer_speed(const host::PreparedScene& sc, const host::Frame& fr, int t
   ps.fast_seconds = ps.decode_seconds = ps.build_seconds = ps.build_low_seconds = inf;
   ps.trace_seconds = ps.trace_low_seconds = ps.refit_seconds = ps.trace_refit_seconds = inf;
   ps.fast_cpu_seconds = ps.trace_cpu_seconds = ps.trace_low_cpu_seconds = inf;
+  ps.build_cpu_seconds = ps.build_low_cpu_seconds = ps.refit_cpu_seconds = ps.trace_refit_cpu_seconds = inf;
   FrameBuffer fb;
   for (int r = 0; r < repeat; ++r) {
     fb.reset(fr.cam.width, fr.cam.height, fr.S);
@@ -599,8 +604,11 @@ PeerSpeed peer_speed(const host::PreparedScene& sc, const host::Frame& fr, int t
     double& b = q == 0 ? ps.build_seconds : ps.build_low_seconds;
     double& t = q == 0 ? ps.trace_seconds : ps.trace_low_seconds;
     double& tc = q == 0 ? ps.trace_cpu_seconds : ps.trace_low_cpu_seconds;
+    double& bc = q == 0 ? ps.build_cpu_seconds : ps.build_low_cpu_seconds;
     for (int r = 0; r < repeat; ++r) {
+      const double cb = process_cpu_seconds();
       const Scene s(g, o);
+      bc = std::min(bc, process_cpu_seconds() - cb);
       b = std::min(b, s.build_seconds());
       double ts = 0;
       const double c0 = process_cpu_seconds();
@@ -616,9 +624,13 @@ PeerSpeed peer_speed(const host::PreparedScene& sc, const host::Frame& fr, int t
     o.robust = false;
     Scene s(g, o);
     for (int r = 0; r < repeat; ++r) {
+      const double c0 = process_cpu_seconds();
       ps.refit_seconds = std::min(ps.refit_seconds, s.refit());
+      const double c1 = process_cpu_seconds();
       double ts = 0;
       s.trace_only(fr, &ts);
+      ps.refit_cpu_seconds = std::min(ps.refit_cpu_seconds, c1 - c0);
+      ps.trace_refit_cpu_seconds = std::min(ps.trace_refit_cpu_seconds, process_cpu_seconds() - c1);
       ps.trace_refit_seconds = std::min(ps.trace_refit_seconds, ts);
     }
   }

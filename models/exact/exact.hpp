@@ -202,7 +202,10 @@ struct PeerSpeed {
   double fast_cpu_seconds = 0.0;
   double trace_cpu_seconds = 0.0;      // MEDIUM BVH
   double trace_low_cpu_seconds = 0.0;  // LOW BVH
+  // and over each build and the refit (vertex update + refit) and its trace: a dynamic frame's CPU
+  double build_cpu_seconds = 0.0, build_low_cpu_seconds = 0.0, refit_cpu_seconds = 0.0, trace_refit_cpu_seconds = 0.0;
   double static_cpu_seconds() const { return trace_cpu_seconds < trace_low_cpu_seconds ? trace_cpu_seconds : trace_low_cpu_seconds; }
+  double dynamic_cpu_seconds() const;  // min over the two builds and the refit of it + its trace
   double dynamic_seconds() const;   // min over the two builds of build + its trace
   double refit_dynamic_seconds() const { return refit_seconds + trace_refit_seconds; }
   double static_seconds() const;    // min of the two traces
