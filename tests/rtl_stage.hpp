@@ -22,6 +22,10 @@ struct StageRunStats {
 // set_in(m, item) puts an item on the in_data ports; get_out(m) reads the out_data ports as an Out
 // (with operator==). max_clocks bounds the run (default 30 a item: a block that gives several outputs
 // an item, the splitter, sets its own).
+// After the last item went in, the run goes on until DRAIN_CLOCKS clocks pass without out_valid:
+// items still in a pipelined block's registers (the index unit's divider, LATENCY 4) come out.
+constexpr int DRAIN_CLOCKS = 32;
+
 template <class Out, class M, class In, class SetIn, class GetOut>
 std::vector<Out> run_stage(M& m, const std::vector<In>& items, std::mt19937_64& rng, bool stalls, SetIn set_in,
                            GetOut get_out, StageRunStats& st, uint64_t max_clocks = 0) {
@@ -38,7 +42,9 @@ std::vector<Out> run_stage(M& m, const std::vector<In>& items, std::mt19937_64& 
   bool held = false;
   Out last{};
   const uint64_t limit = max_clocks ? max_clocks : 30 * items.size() + 100;
-  for (uint64_t cyc = 0; cyc < limit && (next < items.size() || m.out_valid); ++cyc) {
+  int quiet = 0;  // clocks without an output since the last item went in (a pipelined block's drain)
+  for (uint64_t cyc = 0; cyc < limit && (next < items.size() || m.out_valid || quiet < DRAIN_CLOCKS); ++cyc) {
+    if (next == items.size()) quiet = m.out_valid ? 0 : quiet + 1;
     if (!m.in_valid && next < items.size() && (!stalls || rng() % 4 != 0)) {
       set_in(m, items[next]);
       m.in_valid = 1;
@@ -56,7 +62,7 @@ std::vector<Out> run_stage(M& m, const std::vector<In>& items, std::mt19937_64& 
     last = w;
     m.clk = 1;
     m.eval();
-    ++st.clocks;
+    if (out_xfer) st.clocks = cyc + 1;
     if (in_xfer) {
       ++next;
       m.in_valid = 0;

@@ -176,6 +176,11 @@ TEST_CASE("rtl: hw/rtl/index_unit.sv computes dp::ray_index_hw (Verilator)", "[r
     ptp::test::StageRunStats st;
     const std::vector<SV> got = ptp::test::run_stage<SV>(m, items, rng, stalls, set_in, get_sv<Vindex_unit>, st);
     check_same(got, want, st, stalls);
+    // at full rate one vertex a clock through the pipelined divider (hw/modules/index_unit.hpp:
+    // the prep and three stages of five restoring steps, 4 registers to the output): the last of
+    // N vertices, taken in clock N - 1, is in the output register 4 edges later and transferred in
+    // clock N + 3: N + 4 clocks (the one-clock unit's: N + 1)
+    if (!stalls) CHECK(st.clocks == items.size() + 4);
     CHECK(saturated > 500);  // the saturation compare and the restoring steps both
     CHECK(below > 1000);     // the l_near cull
     m.final();

@@ -25,10 +25,10 @@
 namespace ptp::dp {
 
 struct DivState {
-  uint64_t r;  // the partial remainder
-  uint32_t q;  // the quotient bits so far
-  bool neg;    // a < 0: the result is -q
-  bool sat;    // |ceil(a / b)| >= SAT: the result is ±SAT
+  uint64_t r = 0;     // the partial remainder
+  uint32_t q = 0;     // the quotient bits so far
+  bool neg = false;   // a < 0: the result is -q
+  bool sat = false;   // |ceil(a / b)| >= SAT: the result is ±SAT
 };
 
 // Stages of K steps for Q quotient bits (besides the prep stage).

@@ -11,7 +11,9 @@
 //      issuing children) continues it; else the skid buffer's item, else the arriving item, goes
 //      through the block's transform (one call site, on the item chosen; it may or may not fill
 //      the output register), and if that left the block busy (a split started) the continuation
-//      gives its first output in the same clock (again one call site);
+//      gives its first output in the same clock (again one call site); a pipelined block
+//      (drains(): the index unit) gets the transform call in a clock with no item too, as a
+//      bubble (from_skid with its skid empty), so what is in flight moves on;
 //      an arrival not used in this clock goes to the one-entry skid buffer;
 //   4. in_ready for the next edge = the skid buffer is empty (a registered ready: nothing
 //      combinational crosses a block boundary, and back-pressure stalls instead of dropping).
@@ -23,6 +25,11 @@
 //   bool accept(bool from_skid)  the transform of the skid's item or the input signals' item:
 //                                writes the output signals and returns true if it filled the
 //                                output register
+//   bool drains()                (optional, a constant) the transform is a pipeline: it is called
+//                                in every clock the output register is free, an empty one as
+//                                accept(true) with the skid empty (the block keeps its skid's
+//                                valid bit: latch() sets it, accept(true) clears it); the
+//                                pipeline holds while the output register is stalled
 //   bool busy()                  (optional) an item still needs outputs; then
 //   bool resume(bool first)      gives the next (returns true if it filled the output register;
 //                                first: in the clock accept() started the item)
@@ -62,6 +69,7 @@ struct Stage : sc_core::sc_module {
   virtual bool accept(bool from_skid) = 0;
   // Defaults for blocks that finish every item in the clock that accepts it.
   virtual bool busy() const { return false; }
+  virtual bool drains() const { return false; }  // a pipelined transform (above)
   virtual bool resume(bool first) { return first && false; }  // (first read: ICSC takes no unnamed parameter, I10)
 
  protected:
@@ -93,19 +101,19 @@ struct Stage : sc_core::sc_module {
         bool first = false;  // (not a const local from a call: ICSC's finding I11, docs/hw.md)
         if (!busy()) {
           first = true;
-          if (hold_v || arrived) {
+          if (!hold_v && !arrived) ++act.idle;
+          if (hold_v || arrived || drains()) {
             // One call of the transform on the item chosen (the skid's first): ICSC inlines each
             // call site and joins the thread state at every branch, so two calls cost two copies
-            // of the datapath in the RTL (docs/hw.md, the splitter's diagnosis).
-            const bool from_skid = hold_v;
+            // of the datapath in the RTL (docs/hw.md, the splitter's diagnosis). A pipelined
+            // block's clock without an item is a call from the (empty) skid: a bubble.
+            const bool from_skid = hold_v || !arrived;
             out_v = accept(from_skid);
             if (from_skid) {
               hold_v = false;
             } else {
               used = true;
             }
-          } else {
-            ++act.idle;
           }
         }
         // The continuation, one call site too: an item the transform left busy (a split it
