@@ -184,6 +184,10 @@ TEST_CASE("rtl: hw/rtl/tn_unit.sv computes t (eqs. 9, 10) and the normal code (V
       CHECK(bad == 0);
       CHECK(st.protocol_errors == 0);
       if (!stalls) CHECK(st.full_rate_misses == 0);
+      // at full rate one bundle a clock through the two register stages (hw/modules/tn_unit.hpp):
+      // the last of N bundles, taken in clock N - 1, is in the output register 2 edges later and
+      // transferred in clock N + 1: N + 2 clocks (the one-clock unit's: N + 1)
+      if (!stalls) CHECK(st.clocks == items.size() + 2);
       CHECK(coded > 20000);  // the normal block's shifter on most bundles
       if (t_shift == 0) CHECK(saturated > 10000);  // t's saturation
       if (t_shift == 30) CHECK(saturated < 5000);

@@ -456,14 +456,28 @@ PTP_HOT int nearest_vertex(const VertexState& a, const VertexState& b, const Ver
 
 // t = |r|^2 in grid units^2 from the full-precision r (Q28.4: a 66-bit sum of squares, the
 // fraction truncated), >> t_shift, saturated to T_MAX.
+// In two halves, a register between them in the t/normal unit (issue 14, item 3: its logic depth,
+// docs/hw.md "The t/normal unit pipelined"): the three squares (full products), then their sum,
+// the shift and the saturation. t_param is the two in a row.
 // (The flag by reference: the synthesizer takes no `&x`, docs/hw.md finding I5; the pointer form
 // is the software callers'.)
-inline uint32_t t_param(const VertexState& s, int t_shift, bool& saturated) {
-  unsigned __int128 sum = 0;
-  for (int q = 0; q < 3; ++q) sum += (unsigned __int128)(__int128(s.r[q]) * __int128(s.r[q]));
-  const unsigned __int128 t = sum >> (2 * R_FRAC + t_shift);
+struct TSquares {
+  unsigned __int128 q0 = 0, q1 = 0, q2 = 0;  // r[0]^2, r[1]^2, r[2]^2
+};
+PTP_HOT void t_squares(const VertexState& s, TSquares& x) {
+  x.q0 = (unsigned __int128)(__int128(s.r[0]) * __int128(s.r[0]));
+  x.q1 = (unsigned __int128)(__int128(s.r[1]) * __int128(s.r[1]));
+  x.q2 = (unsigned __int128)(__int128(s.r[2]) * __int128(s.r[2]));
+}
+PTP_HOT uint32_t t_of_squares(const TSquares& x, int t_shift, bool& saturated) {
+  const unsigned __int128 t = (x.q0 + x.q1 + x.q2) >> (2 * R_FRAC + t_shift);
   saturated = t > T_MAX;
   return saturated ? T_MAX : uint32_t(t);
+}
+inline uint32_t t_param(const VertexState& s, int t_shift, bool& saturated) {
+  TSquares x;
+  t_squares(s, x);
+  return t_of_squares(x, t_shift, saturated);
 }
 inline uint32_t t_param(const VertexState& s, int t_shift, bool* saturated) { return t_param(s, t_shift, *saturated); }
 

@@ -6,6 +6,12 @@
 //             normal block; the cross product came from the splitter) and its zero flag.
 // The position indices and their remainders ride along unchanged to the intersection-fact block. The handshake is the
 // shared stage wrapper (stage.hpp).
+// Two register stages (issue 14, item 3: the one-clock unit was 127 generic gate levels, over the
+// 200 MHz budget of about 115; docs/hw.md "The t/normal unit pipelined"): the first takes the
+// bundle, picks V_vm and squares its r (dp::t_squares) and packs the normal; the second sums the
+// squares, shifts and saturates (dp::t_of_squares) into the output register. LATENCY = 2 clocks
+// from the input to the output register, one bundle a clock; the stage register moves when the
+// output register is free and holds while it is stalled (stage.hpp's drains()).
 #include <systemc>
 
 #include "hw/datapath/datapath.hpp"
@@ -20,10 +26,17 @@ struct TNUnit : Stage {
   Lanes<sc_core::sc_in<TriLane>, LANES> in_lane;  // (one lane: a plain port, channels.hpp "a block's lanes")
   sc_core::sc_out<TBundle<LANES>> out_data;
 
+  static constexpr int LATENCY = 2;  // clocks from the input to the output register
+
   explicit TNUnit(sc_core::sc_module_name n) : Stage(n) {}
 
-  void reset_block() override {}
+  void reset_block() override {
+    held_ = false;
+    p_v_ = false;
+  }
+  bool drains() const override { return true; }
   void latch() override {
+    held_ = true;
     hold_hdr_ = in_hdr.read();
     for (int q = 0; q < LANES; ++q) {
       if ((hold_hdr_.mask >> q) & 1u) {
@@ -33,16 +46,38 @@ struct TNUnit : Stage {
       }
     }
   }
-  // The bundle from the skid buffer (from_skid) or straight from the input signals.
+  // The second stage from the stage register into the output register, then the first on the
+  // bundle from the skid buffer (from_skid; none if it is empty: a bubble) or the input signals.
   bool accept(bool from_skid) override {
+    const bool out = p_v_;
+    if (out) {
+      TBundle<LANES> f;  // (locals: wires)
+      f = p_;
+      for (int q = 0; q < LANES; ++q) {
+        if ((f.mask >> q) & 1u) {
+          dp::TSquares sq;
+          lane_get(sq_, q, sq);
+          TLane t;
+          t = f.lane(q);
+          bool sat = false;
+          t.t = dp::t_of_squares(sq, this->regs_.t_shift, sat);
+          t.sat = sat;
+          f.set_lane(q, t);
+        }
+      }
+      out_data.write(f);
+    }
     SplitHeader h;  // the header and the lane being transformed (locals: wires)
     TriLane x;
-    TBundle<LANES> o;  // the output register's next value (dead lanes stay zero: not part of its value;
-                       // a local: a member written only here would be a latch in ICSC's next-state function)
-    if (from_skid)  // (ifs, not ?: — ICSC has no conditional operator on records)
+    TBundle<LANES> o;  // the stage register's next value (dead lanes stay zero: not part of its value)
+    bool v = true;
+    if (from_skid) {  // (ifs, not ?: — ICSC has no conditional operator on records)
       h = hold_hdr_;
-    else
+      v = held_;
+      held_ = false;
+    } else {
       h = in_hdr.read();
+    }
     dp::Cross cross;
     h.get_face(cross);
     o.mask = h.mask;
@@ -63,21 +98,28 @@ struct TNUnit : Stage {
         x.get_state(2, s2);
         const int m = dp::nearest_vertex(s0, s1, s2);
         x.get_state(m, sm);
-        bool sat = false;
+        dp::TSquares sq;
+        dp::t_squares(sm, sq);
+        lane_set(sq_, q, sq);
         TLane t;
         copy_lane_index(t, x);
-        t.t = dp::t_param(sm, this->regs_.t_shift, sat);
-        t.sat = sat;
         o.set_lane(q, t);
       }
     }
-    out_data.write(o);
-    return true;
+    p_ = o;
+    p_v_ = v;
+    return out;
   }
 
  private:
   SplitHeader hold_hdr_;  // the skid register
   Lanes<TriLane, LANES> hold_lane_;
+  bool held_ = false;  // it holds a bundle (stage.hpp's skid state, for the bubble of drains())
+  // the stage register: the bundle (t and sat not yet filled in), each lane's three squares, and
+  // whether it holds a bundle
+  TBundle<LANES> p_;
+  Lanes<dp::TSquares, LANES> sq_;
+  bool p_v_ = false;
 };
 
 }  // namespace ptp::hw
