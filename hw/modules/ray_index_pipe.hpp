@@ -15,8 +15,9 @@
 // Not one thread with arrays of stage registers: ICSC writes a register array's next state as one
 // array assignment (`d__next = d_;`), which Yosys 0.55 does not read ("Insufficient number of
 // array indices").
-// Not used by the cycle model (hw/modules/index_unit.hpp calls dp::ray_index_hw in one clock):
-// docs/hw.md "A pipelined divider" says why.
+// The divider pair alone, for the cost table and the iCE40 runs: the cycle model's index unit
+// (hw/modules/index_unit.hpp) runs the same steps (hw/datapath/div_pipe.hpp, P = 4) inside its own
+// stage thread; docs/hw.md "A pipelined divider" says why P = 4.
 #include <systemc>
 
 #include "hw/datapath/div_pipe.hpp"
