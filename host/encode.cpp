@@ -645,11 +645,13 @@ struct BoundsAcc {
 
 // Connected patches of at most `cap` triangles whose face normals lie within the cone of the
 // seed's; the next seed is taken next to the previous patch so patches tile the surface in order.
+// patch_of: each triangle's patch.
 std::vector<std::vector<uint32_t>> grow_patches(const GridMesh& gm, const std::vector<uint32_t>& nbr, uint32_t cap,
-                                                double cone_deg, uint32_t min_tris, const std::vector<glm::dvec3>& nf) {
+                                                double cone_deg, uint32_t min_tris, const std::vector<glm::dvec3>& nf,
+                                                std::vector<uint32_t>& patch_of) {
   const std::size_t nt = gm.tri.size();
   const double cos_cone = std::cos(cone_deg * M_PI / 180.0);
-  std::vector<uint32_t> patch_of(nt, NONE);
+  patch_of.assign(nt, NONE);
   std::vector<std::vector<uint32_t>> patches;
   std::vector<uint32_t> frontier;  // unassigned neighbours of finished patches: the next seeds
   std::size_t scan = 0;
@@ -765,11 +767,9 @@ EncodedStream encode(const GridMesh& gm, const EncodeOptions& opt) {
     for (std::size_t t = lo; t < hi; ++t) nf[t] = face_cross(gm.v[T[t][0]].data(), gm.v[T[t][1]].data(), gm.v[T[t][2]].data());
     units_of(nf.data() + lo, hi - lo);
   });
+  std::vector<uint32_t> patch_of;
   const std::vector<std::vector<uint32_t>> patches =
-      grow_patches(gm, nbr, opt.chunk_triangles, opt.cone_deg, opt.chunk_min_triangles, nf);
-  std::vector<uint32_t> patch_of(nt, NONE);
-  for (uint32_t p = 0; p < patches.size(); ++p)
-    for (uint32_t t : patches[p]) patch_of[t] = p;
+      grow_patches(gm, nbr, opt.chunk_triangles, opt.cone_deg, opt.chunk_min_triangles, nf, patch_of);
   std::vector<char> visited(nt, 0);
   std::vector<uint8_t> degree(nt, 0);
   auto same = [&](uint32_t t, uint32_t u) { return u != NONE && patch_of[u] == patch_of[t]; };
