@@ -29,6 +29,7 @@
 #include "hw/modules/decoder.hpp"
 #include "models/cycle/input_port.hpp"
 #include "tb/cycle/decoder_golden.hpp"
+#include "sc_clocked.hpp"
 
 using namespace ptp;
 
@@ -56,18 +57,10 @@ struct ScSide {
     dut.chunk_done(chunk_done);
     dut.status(status);
   }
-  void settle() { sc_core::sc_start(sc_core::sc_time(1, sc_core::SC_NS)); }
-  void edge() {
-    clk.write(true);
-    settle();
-    clk.write(false);
-    settle();
-  }
+  void settle() { test::sc_settle(); }
+  void edge() { test::sc_edge(clk); }
 };
-ScSide& sc_side() {
-  static ScSide* s = new ScSide;  // SystemC objects live until the process ends
-  return *s;
-}
+ScSide& sc_side() { return test::sc_side_of<ScSide>(); }
 
 // the status port (phase, FIFO level, this clock's idle and starve flags: --model rtl counts from it)
 hw::DecStatus rtl_status(const Vdecoder& m) {

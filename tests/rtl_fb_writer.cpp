@@ -25,6 +25,7 @@
 #include <systemc>
 
 #include "hw/modules/fb_writer.hpp"
+#include "sc_clocked.hpp"
 
 using namespace ptp;
 
@@ -53,18 +54,10 @@ struct ScSide {
     dut.pass_done(pass_done);
     dut.frame_done(frame_done);
   }
-  void settle() { sc_core::sc_start(sc_core::sc_time(1, sc_core::SC_NS)); }
-  void edge() {
-    clk.write(true);
-    settle();
-    clk.write(false);
-    settle();
-  }
+  void settle() { test::sc_settle(); }
+  void edge() { test::sc_edge(clk); }
 };
-ScSide& sc_side() {
-  static ScSide* s = new ScSide;  // SystemC objects live until the process ends
-  return *s;
-}
+ScSide& sc_side() { return test::sc_side_of<ScSide>(); }
 
 // The writer's frame registers (the others are the blocks' and do not reach it).
 void set_cfg(Vfb_writer& m, const hw::FrameCfg& c) {
