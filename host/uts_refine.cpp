@@ -295,14 +295,23 @@ void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles, con
     std::vector<uint8_t>& marks = level_marks.back();
     // Pass 1: mark long edges, count children exactly (both cores: each slice its own counts).
     const unsigned slices = slice_count(tri.size(), 0);
-    std::vector<std::size_t> slice_children(slices, 0), slice_marked(slices, 0);
+    const std::size_t p = levels.size() - 1;
+    const uint32_t base_p = level_base.back();
+    const uint32_t* nbr_p = track ? level_nbr[p].data() : nullptr;
+    // A marked edge with a neighbour reference (`track`) is split by the first of its two
+    // triangles in the level; only the others (boundaries, non-manifold or inconsistently wound
+    // edges, everything without `track`) go through the slices' edge tables (slice_hashed).
+    std::vector<std::size_t> slice_children(slices, 0), slice_marked(slices, 0), slice_hashed(slices, 0);
     parallel_slices(tri.size(), slices, [&](unsigned sl, std::size_t lo, std::size_t hi) {
-      std::size_t ch = 0, mi = 0;
+      std::size_t ch = 0, mi = 0, hs = 0;
       for (std::size_t i = lo; i < hi; ++i) {
         const auto& t = tri[i];
         uint8_t mk = 0;
         for (int k = 0; k < 3; ++k)
-          if (len2(pos[t[k]], pos[t[(k + 1) % 3]]) > l2) mk |= static_cast<uint8_t>(1u << k);
+          if (len2(pos[t[k]], pos[t[(k + 1) % 3]]) > l2) {
+            mk |= static_cast<uint8_t>(1u << k);
+            hs += !nbr_p || nbr_p[3 * i + std::size_t(k)] == kNoRef;
+          }
         marks[i] = mk;
         const int n = (mk & 1) + ((mk >> 1) & 1) + ((mk >> 2) & 1);
         ch += 1 + static_cast<std::size_t>(n);
@@ -310,6 +319,7 @@ void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles, con
       }
       slice_children[sl] = ch;
       slice_marked[sl] = mi;
+      slice_hashed[sl] = hs;
     });
     std::size_t children = settled, marked_incidences = 0;
     for (unsigned sl = 0; sl < slices; ++sl) {
@@ -326,25 +336,45 @@ void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles, con
 
     // Pass 2: split, on the mark pass's slices (both cores), numbering the new vertices as one walk
     // over the whole level would: in the order their edges are first met, each made from the
-    // triangle that meets it first (the PN curve's rounding depends on the edge's direction).
-    // A: each slice a table of the edges it splits, in the order it meets them.
+    // triangle that meets it first (the PN curve's rounding depends on the edge's direction). A
+    // triangle meets its marked edges in the order (a, b), (c, a), (b, c) of its split's rotation.
+    // mid[3i + k]: the vertex that splits edge k of tri[i] (once numbered).
+    // An edge with a neighbour reference is first met by the first of its two triangles: that one
+    // numbers it and the other reads its number; no table. The rest (slice_hashed) go through
+    // the slices' edge tables, an edge an earlier slice met being that slice's.
     struct SliceSplit {
       EdgeMap map;
-      std::vector<uint32_t> inc;                    // per marked edge incidence met: its edge
-      std::vector<std::array<uint32_t, 2>> edges;   // per edge: (a, b) as first met
-      std::vector<uint32_t> gid, owned;             // per edge: its vertex; edges no earlier slice has
+      std::vector<uint32_t> inc;                    // per table incidence met: its edge
+      std::vector<std::array<uint32_t, 2>> edges;   // per table edge: (a, b) as first met
+      std::vector<uint32_t> gid;                    // per table edge: its vertex
+      std::vector<std::array<uint32_t, 2>> from;    // per table edge: (slice, edge) of an earlier slice, or none
       std::vector<std::array<uint32_t, 3>> creases; // (a, b, vertex) of crease edges split
-      std::size_t unmarked = 0, out_begin = 0;
+      std::size_t unmarked = 0, out_begin = 0, fresh = 0, first = 0;
     };
     std::vector<SliceSplit> sp(slices);
-    // touched[s][v]: slice s splits an edge at v (an edge two slices share has both ends in both)
-    std::vector<std::vector<uint8_t>> touched(slices - 1, std::vector<uint8_t>(pos.size(), 0));
+    std::vector<uint32_t> mid(3 * tri.size());
+    // touched[s][v]: slice s tables an edge at v (an edge two slices share has both ends in both)
+    std::vector<std::vector<uint8_t>> touched;
+    for (unsigned sl = 0; sl + 1 < slices; ++sl)
+      if (slice_hashed[sl]) touched.resize(slices - 1);
+    for (auto& tv : touched) tv.assign(pos.size(), 0);
+    // The edge k of tri[i] an edge reference names; whether tri[i] meets it first.
+    auto first_of_two = [&](std::size_t i, uint32_t R) { return std::size_t(R >> 2) - base_p > i; };
+    // A: each slice's rotations, its table of the edges without a reference in the order it
+    // meets them, and how many of its edges are new.
     parallel_slices(tri.size(), slices, [&](unsigned sl, std::size_t lo, std::size_t hi) {
       SliceSplit& S = sp[sl];
-      S.map.reset(slice_marked[sl]);
-      S.inc.reserve(slice_marked[sl]);
-      uint8_t* tch = sl + 1 < slices ? touched[sl].data() : nullptr;
-      auto meet = [&](uint32_t a, uint32_t b) {
+      if (slice_hashed[sl]) {
+        S.map.reset(slice_hashed[sl]);
+        S.inc.reserve(slice_hashed[sl]);
+      }
+      uint8_t* tch = sl < touched.size() ? touched[sl].data() : nullptr;
+      std::size_t fresh = 0;
+      auto meet = [&](std::size_t i, int k, uint32_t a, uint32_t b) {
+        if (nbr_p && nbr_p[3 * i + std::size_t(k)] != kNoRef) {
+          fresh += first_of_two(i, nbr_p[3 * i + std::size_t(k)]);
+          return;
+        }
         bool inserted = false;
         const uint32_t id = S.map.find_or_insert(edge_key(a, b), static_cast<uint32_t>(S.edges.size()), inserted);
         if (inserted) {
@@ -369,31 +399,35 @@ void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles, con
         if (e[2] > e[r]) r = 2;
         marks[i] = static_cast<uint8_t>(mk | (r << 3));
         const uint32_t a = t[r], b = t[(r + 1) % 3], c = t[(r + 2) % 3];
-        meet(a, b);
-        if ((mk >> ((r + 2) % 3)) & 1) meet(c, a);
-        if ((mk >> ((r + 1) % 3)) & 1) meet(b, c);
+        meet(i, r, a, b);
+        if ((mk >> ((r + 2) % 3)) & 1) meet(i, (r + 2) % 3, c, a);
+        if ((mk >> ((r + 1) % 3)) & 1) meet(i, (r + 1) % 3, b, c);
       }
+      S.fresh = fresh;
     });
-    // B: the numbering (one walk's order: slice by slice, an edge an earlier slice met is its).
+    // B: which table edges an earlier slice has (one walk's order: slice by slice), and where each
+    // slice's new vertices start.
     uint32_t next_id = static_cast<uint32_t>(pos.size());
+    const uint32_t first_new = next_id;
     std::size_t unmarked = 0;
     for (unsigned sl = 0; sl < slices; ++sl) {
       SliceSplit& S = sp[sl];
-      S.gid.resize(S.edges.size());
+      S.from.assign(S.edges.size(), {UINT32_MAX, 0});
+      S.gid.assign(S.edges.size(), UINT32_MAX);
       for (std::size_t j = 0; j < S.edges.size(); ++j) {
         const uint32_t a = S.edges[j][0], b = S.edges[j][1];
-        uint32_t g = UINT32_MAX;
-        for (unsigned s2 = 0; s2 < sl && g == UINT32_MAX; ++s2)
+        for (unsigned s2 = 0; s2 < sl && s2 < touched.size(); ++s2)
           if (touched[s2][a] && touched[s2][b]) {
             const uint32_t* f = sp[s2].map.find(edge_key(a, b));
-            if (f) g = sp[s2].gid[*f];
+            if (f) {
+              S.from[j] = {s2, *f};
+              break;
+            }
           }
-        if (g == UINT32_MAX) {
-          g = next_id++;
-          S.owned.push_back(static_cast<uint32_t>(j));
-        }
-        S.gid[j] = g;
+        if (S.from[j][0] == UINT32_MAX) ++S.fresh;
       }
+      S.first = next_id;
+      next_id = static_cast<uint32_t>(next_id + S.fresh);
       unmarked += S.unmarked;
     }
     touched.clear();
@@ -405,7 +439,69 @@ void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles, con
         o += slice_children[sl] - sp[sl].unmarked;
       }
     }
-    // C: the new vertices (both cores; each slice those it owns).
+    // The numbering (both cores): each slice walks its triangles again and numbers the edges it
+    // meets first, in meeting order; parent[v - first_new] is the edge (a, b) of vertex v as met.
+    std::vector<std::array<uint32_t, 2>> parent(next_id - first_new);
+    parallel_slices(tri.size(), slices, [&](unsigned sl, std::size_t lo, std::size_t hi) {
+      SliceSplit& S = sp[sl];
+      uint32_t v = S.first;
+      std::size_t q = 0, seen = 0;  // table incidences, table edges met so far
+      auto meet = [&](std::size_t i, int k, uint32_t a, uint32_t b) {
+        if (nbr_p && nbr_p[3 * i + std::size_t(k)] != kNoRef) {
+          if (first_of_two(i, nbr_p[3 * i + std::size_t(k)])) {
+            parent[v - first_new] = {a, b};
+            mid[3 * i + std::size_t(k)] = v++;
+          }
+          return;
+        }
+        const uint32_t j = S.inc[q++];
+        if (j == seen) {  // its first meeting in this slice
+          ++seen;
+          if (S.from[j][0] == UINT32_MAX) {
+            parent[v - first_new] = {a, b};
+            S.gid[j] = v++;
+          }
+        }
+      };
+      for (std::size_t i = lo; i < hi; ++i) {
+        const uint8_t mk = marks[i];
+        if (!mk) continue;
+        const auto& t = tri[i];
+        const int r = mk >> 3;
+        meet(i, r, t[r], t[(r + 1) % 3]);
+        if ((mk >> ((r + 2) % 3)) & 1) meet(i, (r + 2) % 3, t[(r + 2) % 3], t[r]);
+        if ((mk >> ((r + 1) % 3)) & 1) meet(i, (r + 1) % 3, t[(r + 1) % 3], t[(r + 2) % 3]);
+      }
+    });
+    // Then every incidence its vertex: the second of two triangles reads the first's, a table
+    // edge of an earlier slice reads that slice's.
+    parallel_slices(tri.size(), slices, [&](unsigned sl, std::size_t lo, std::size_t hi) {
+      SliceSplit& S = sp[sl];
+      std::size_t q = 0;
+      auto meet = [&](std::size_t i, int k) {
+        const std::size_t ik = 3 * i + std::size_t(k);
+        if (nbr_p && nbr_p[ik] != kNoRef) {
+          const uint32_t R = nbr_p[ik];
+          if (!first_of_two(i, R)) mid[ik] = mid[3 * (std::size_t(R >> 2) - base_p) + (R & 3)];
+          return;
+        }
+        const uint32_t j = S.inc[q++];
+        mid[ik] = S.from[j][0] == UINT32_MAX ? S.gid[j] : sp[S.from[j][0]].gid[S.from[j][1]];
+      };
+      for (std::size_t i = lo; i < hi; ++i) {
+        const uint8_t mk = marks[i];
+        if (!mk) continue;
+        const int r = mk >> 3;
+        meet(i, r);
+        if ((mk >> ((r + 2) % 3)) & 1) meet(i, (r + 2) % 3);
+        if ((mk >> ((r + 1) % 3)) & 1) meet(i, (r + 1) % 3);
+      }
+    });
+    for (SliceSplit& S : sp) {
+      std::vector<uint32_t>().swap(S.inc);
+      std::vector<std::array<uint32_t, 2>>().swap(S.from);
+    }
+    // C: the new vertices (both cores).
     const std::size_t m_in = trace ? trace->input_vertices : 0;
     pos.resize(next_id);
     if (opt.normal_based) {
@@ -416,10 +512,10 @@ void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles, con
       trace->parents.resize(next_id - m_in);
       trace->flat.resize(next_id - m_in);
     }
-    parallel_slices(slices, slices, [&](unsigned sl, std::size_t, std::size_t) {
+    parallel_slices(parent.size(), slices, [&](unsigned sl, std::size_t lo, std::size_t hi) {
       SliceSplit& S = sp[sl];
-      for (uint32_t j : S.owned) {
-        const uint32_t a = S.edges[j][0], b = S.edges[j][1], v = S.gid[j];
+      for (std::size_t w = lo; w < hi; ++w) {
+        const uint32_t a = parent[w][0], b = parent[w][1], v = first_new + uint32_t(w);
         if (trace) trace->parents[v - m_in] = {a, b};
         if (!opt.normal_based) {
           pos[v] = 0.5 * (pos[a] + pos[b]);
@@ -430,22 +526,23 @@ void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles, con
         const bool crease = on_crease[a] && on_crease[b] && sharp.count(edge_key(a, b)) != 0;
         const bool flat = crease || on_crease[a] || on_crease[b] || nrm[a] == glm::dvec3(0.0) ||
                           nrm[b] == glm::dvec3(0.0);
-        glm::dvec3 p, n;
+        glm::dvec3 pv, n;
         if (flat) {
-          p = 0.5 * (pos[a] + pos[b]);
+          pv = 0.5 * (pos[a] + pos[b]);
           n = nrm[a] + nrm[b];
           const double l = glm::length(n);
           n = l > 0 ? n / l : glm::dvec3(0.0);
         } else {
-          pn_edge_midpoint(pos[a], pos[b], nrm[a], nrm[b], p, n);
+          pn_edge_midpoint(pos[a], pos[b], nrm[a], nrm[b], pv, n);
         }
         if (crease) S.creases.push_back({a, b, v});
-        pos[v] = p;
+        pos[v] = pv;
         nrm[v] = n;
         on_crease[v] = flat ? 1 : 0;
         if (trace) trace->flat[v - m_in] = flat ? 1 : 0;
       }
     });
+    std::vector<std::array<uint32_t, 2>>().swap(parent);
     for (const SliceSplit& S : sp)  // both halves of a crease stay creases
       for (const auto& c : S.creases) {
         sharp.erase(edge_key(c[0], c[1]));
@@ -454,8 +551,6 @@ void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles, con
       }
     // D: the children, each slice at its place in the level (both cores).
     std::vector<std::array<uint32_t, 3>> next(children - settled - unmarked);
-    const std::size_t p = levels.size() - 1;
-    const uint32_t base_p = level_base.back();
     if (track && std::size_t(base_p) + tri.size() + next.size() >= kMaxNodes) {
       track = false;  // too many nodes for a reference: the caller builds the adjacency
       level_nbr.clear();
@@ -512,8 +607,7 @@ void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles, con
       }
     };
     parallel_slices(tri.size(), slices, [&](unsigned sl, std::size_t lo, std::size_t hi) {
-      const SliceSplit& S = sp[sl];
-      std::size_t o = S.out_begin, q = 0;
+      std::size_t o = sp[sl].out_begin;
       for (std::size_t i = lo; i < hi; ++i) {
         const uint8_t mk = marks[i];
         if (!mk) continue;
@@ -522,10 +616,10 @@ void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles, con
         const int r = mk >> 3;
         const uint32_t a = t[r], b = t[(r + 1) % 3], c = t[(r + 2) % 3];
         const bool mark_bc = (mk >> ((r + 1) % 3)) & 1, mark_ca = (mk >> ((r + 2) % 3)) & 1;
-        const uint32_t mab = S.gid[S.inc[q++]];
+        const uint32_t mab = mid[3 * i + std::size_t(r)];
         // Half (a, mab, c): edge (c, a) may be marked.
         if (mark_ca) {
-          const uint32_t mca = S.gid[S.inc[q++]];
+          const uint32_t mca = mid[3 * i + std::size_t((r + 2) % 3)];
           next[o++] = {c, mca, mab};
           next[o++] = {mca, a, mab};
         } else {
@@ -533,7 +627,7 @@ void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles, con
         }
         // Half (mab, b, c): edge (b, c) may be marked.
         if (mark_bc) {
-          const uint32_t mbc = S.gid[S.inc[q++]];
+          const uint32_t mbc = mid[3 * i + std::size_t((r + 1) % 3)];
           next[o++] = {b, mbc, mab};
           next[o++] = {mbc, c, mab};
         } else {

@@ -768,6 +768,43 @@ TEST_CASE("refine: the adjacency carried through the refinement is triangle_neig
   check(degenerate, 0.5, pn, false);
 }
 
+TEST_CASE("refine: edges split through the carried adjacency as through the edge tables", "[mesh][refine][adjacency]") {
+  // With `neighbours` an edge with a neighbour is numbered by the first of its two triangles, the
+  // rest through the slices' edge tables; without it every edge goes through the tables.
+  // Independent expectation: the tables-only refinement, the same vertices (bit for bit, in the
+  // same order), triangles and trace. The meshes are fine enough that a level has several slices.
+  auto check = [](const Mesh& in, double l_max, ptp::host::RefineOptions opt) {
+    Mesh a = in, b = in;
+    ptp::host::RefineTrace ta, tb;
+    std::vector<uint32_t> nbr;
+    ptp::host::refine_to_edge_length(a, l_max, 200000000, opt, &ta, &nbr);
+    ptp::host::refine_to_edge_length(b, l_max, 200000000, opt, &tb, nullptr);
+    INFO("triangles " << a.triangles.size());
+    CHECK(a.triangles.size() > 20000);
+    REQUIRE(nbr.size() == 3 * a.triangles.size());  // carried, so the carried numbering ran
+    REQUIRE(a.triangles.size() == b.triangles.size());
+    REQUIRE(a.positions.size() == b.positions.size());
+    REQUIRE(ta.parents.size() == tb.parents.size());
+    std::size_t tris_differ = 0, positions_differ = 0, parents_differ = 0;  // counted, not printed
+    for (std::size_t i = 0; i < a.triangles.size(); ++i) tris_differ += a.triangles[i] != b.triangles[i];
+    for (std::size_t i = 0; i < a.positions.size(); ++i)
+      positions_differ += std::memcmp(&a.positions[i], &b.positions[i], sizeof(a.positions[i])) != 0;
+    for (std::size_t i = 0; i < ta.parents.size(); ++i) parents_differ += ta.parents[i] != tb.parents[i];
+    CHECK(tris_differ == 0);
+    CHECK(positions_differ == 0);
+    CHECK(parents_differ == 0);
+    CHECK((ta.flat == tb.flat));
+    CHECK(ta.pass_begin == tb.pass_begin);
+  };
+  const ptp::host::RefineOptions pn{true, 60.0}, flat{false, 60.0};
+  check(octahedron(1.0), 0.02, pn);  // closed
+  check(octahedron(1.0), 0.02, flat);
+  Mesh fin;  // boundaries, a non-manifold edge (three triangles on 1-2), an inconsistently wound one
+  fin.positions = {{0, 0, 0}, {3, 0, 0}, {0, 4, 0.5}, {3, 4, 0}, {1.5, -0.2, 0}, {1.5, 2, 2}, {-1, -1, 0.3}};
+  fin.triangles = {{0, 1, 2}, {1, 3, 2}, {0, 4, 1}, {1, 2, 5}, {0, 4, 6}};
+  check(fin, 0.06, pn);
+}
+
 TEST_CASE("refine the Stanford bunny (boundary and orientation preserved)", "[mesh][refine]") {
   REQUIRE(fs::is_directory(shared_meshes()));
   const Mesh bunny = ptp::host::load_mesh((shared_meshes() / "stanford_bunny.obj").string());
