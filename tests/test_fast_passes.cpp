@@ -275,3 +275,70 @@ TEST_CASE("split grid: the vector form equals the scalar form", "[strip_passes][
     check_grid_forms(v[0], v[1], v[2], k, trial % 2 == 0);
   }
 }
+
+namespace {
+// Every write and every V_vm it is told of (probe), in arrival order.
+struct ProbingSink {
+  std::vector<std::vector<int64_t>> w;
+  void probe(const dp::VertexState& s) { w.push_back({s.r[0], s.r[1], s.r[2], s.l, s.d_z, s.d_y}); }
+  void operator()(uint32_t addr, uint64_t key) { w.push_back({int64_t(addr), int64_t(key)}); }
+};
+}  // namespace
+
+TEST_CASE("split in lanes: split_triangle's writes and counters", "[strip_passes][simd]") {
+  // fast::split_triangle_lanes (models/fast/split_lanes.hpp) against dp::split_triangle's scalar form
+  // on one parent at a time: the same writes in the same order, the same V_vm told to the sink
+  // before each, the same counters.
+  if (!dp::vertex_simd_enabled()) WARN("this CPU has no AVX-512 (or PTP_SIMD=0): the lane form is not run");
+  std::mt19937_64 rng(1507);
+  const auto uni = [&](int64_t lo, int64_t hi) { return std::uniform_int_distribution<int64_t>(lo, hi)(rng); };
+  dp::SplitScratch s1, s2;
+  fast::GridLanes grid;
+  dp::Counters total;
+  for (int trial = 0; trial < 240; ++trial) {
+    const int k = 1 + trial % dp::K_MAX_LIMIT;
+    if (k >= 7 && trial > 60) continue;  // the largest grids a few times are enough
+    const bool wide = trial % 4 == 3;    // the whole 64-bit range (indices mostly saturated or off screen)
+    dp::VertexState v[3];
+    for (auto& s : v) {
+      if (wide) {
+        s.l = uni(1, (int64_t(1) << (45 - k)) - 1);
+        const int64_t dm = (int64_t(1) << (60 - k)) - 1;
+        s.d_z = uni(-dm, dm) >> uni(0, 30);
+        s.d_y = uni(-dm, dm) >> uni(0, 30);
+        for (auto& r : s.r) r = uni(-(int64_t(1) << 60), int64_t(1) << 60);
+      } else {  // small values: grid points on ray boundaries, children on and off screen
+        s.l = uni(1, 6);
+        s.d_z = trial % 5 == 4 ? uni(-(int64_t(1) << 40), int64_t(1) << 40) : uni(-20, 20);
+        s.d_y = uni(-20, 20);
+        for (auto& r : s.r) r = uni(-1000, 1000);
+      }
+    }
+    REQUIRE(dp::cover_fits64(v[0], v[1], v[2], k));
+    dp::FrameRegs g;
+    g.half_w = 12;
+    g.half_h = 9;
+    g.t_shift = int32_t(trial % 3);
+    g.coverage_exact = trial % 2;
+    const dp::Cross cross{{3, -5, 7}};
+    dp::LazyNormal c1{cross}, c2{cross};
+    dp::Counters n1, n2;
+    ProbingSink w1, w2;
+    dp::split_triangle(g, v[0], v[1], v[2], k, c1, s1, n1, w1, false);
+#ifdef PTP_VERTEX_AVX512
+    if (dp::vertex_simd_enabled()) fast::split_triangle_lanes(g, v[0], v[1], v[2], k, c2, grid, s2, n2, w2);
+    else
+#endif
+      dp::split_triangle(g, v[0], v[1], v[2], k, c2, s2, n2, w2, false);
+    INFO("trial " << trial << " k " << k);
+    REQUIRE(fields(n2) == fields(n1));
+    REQUIRE(w2.w == w1.w);
+    total.add(n1);
+  }
+  // the parents reach every outcome of a child
+  CHECK(total.hits > 1000);
+  CHECK(total.off_screen > 1000);
+  CHECK(total.exact_rejected > 100);
+  CHECK(total.index_saturations > 0);
+  CHECK(total.max_depth == dp::K_MAX_LIMIT);
+}

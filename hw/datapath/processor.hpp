@@ -180,13 +180,14 @@ __attribute__((noinline)) void split_triangle(const FrameRegs& g, const VertexSt
 // The whole processor for one decoded triangle (a, b, c) in the winding of the mesh: grid
 // vertices v*, their stage-1 states s* and indices i* (computed once per strip vertex).
 // (process_triangle_uncounted leaves n.triangles_in to its caller: process_strip counts a whole
-// strip at once.)
-template <class Sink>
-PTP_HOT void process_triangle_uncounted(const FrameRegs& g, const int32_t* va, const int32_t* vb,
-                              const int32_t* vc, const VertexState& sa, const VertexState& sb,
-                              const VertexState& sc, const VertexIndex& ia, const VertexIndex& ib,
-                              const VertexIndex& ic, SplitScratch& scratch, Counters& n, Sink& sink,
-                              bool maybe_saturated = true, bool simd = false) {
+// strip at once.) process_triangle_split is the same with the split as a parameter:
+// split(k, code) does split_triangle's work for the depth-k split (the fast model's lane form,
+// models/fast/split_lanes.hpp).
+template <class Sink, class Split>
+PTP_HOT void process_triangle_split(const FrameRegs& g, const int32_t* va, const int32_t* vb, const int32_t* vc,
+                                    const VertexState& sa, const VertexState& sb, const VertexState& sc,
+                                    const VertexIndex& ia, const VertexIndex& ib, const VertexIndex& ic,
+                                    Counters& n, Sink& sink, bool maybe_saturated, Split&& split) {
   const int64_t l_vm = min64(sa.l, min64(sb.l, sc.l));
   if (l_vm < g.l_near) { ++n.culled_near; return; }
   bool limited;
@@ -217,7 +218,17 @@ PTP_HOT void process_triangle_uncounted(const FrameRegs& g, const int32_t* va, c
   if (cross.zero()) { ++n.culled_degenerate; ++n.culled_degenerate_split; return; }  // nothing to split
   if (limited) ++n.split_limited;
   LazyNormal code{cross};
-  split_triangle(g, sa, sb, sc, k, code, scratch, n, sink, simd);
+  split(k, code);
+}
+
+template <class Sink>
+PTP_HOT void process_triangle_uncounted(const FrameRegs& g, const int32_t* va, const int32_t* vb,
+                              const int32_t* vc, const VertexState& sa, const VertexState& sb,
+                              const VertexState& sc, const VertexIndex& ia, const VertexIndex& ib,
+                              const VertexIndex& ic, SplitScratch& scratch, Counters& n, Sink& sink,
+                              bool maybe_saturated = true, bool simd = false) {
+  process_triangle_split(g, va, vb, vc, sa, sb, sc, ia, ib, ic, n, sink, maybe_saturated,
+                         [&](int k, LazyNormal& code) { split_triangle(g, sa, sb, sc, k, code, scratch, n, sink, simd); });
 }
 
 template <class Sink>

@@ -23,6 +23,7 @@
 
 #include "hw/datapath/processor.hpp"
 #include "models/fast/chunk_decoder.hpp"
+#include "models/fast/split_lanes.hpp"
 
 namespace ptp::fast {
 
@@ -40,6 +41,7 @@ struct LeanStrip {
 
 struct LeanScratch {
   dp::SplitScratch split;
+  GridLanes grid;                     // a split's grid in lanes (models/fast/split_lanes.hpp)
   LeanStrip lean;
   ChunkBuffer chunk;                  // the decoded chunk (models/fast/chunk_decoder.hpp)
   std::vector<dp::TripleVertex> v;    // a dense chunk's vertex records
@@ -236,7 +238,7 @@ inline void process_encoded_lean(const dp::FrameRegs& g, const dp::StreamFormat&
     if (scratch.v.size() < nv) scratch.v.resize(2 * std::size_t(nv));
     dp::TripleVertex* v = scratch.v.data();
     dp::load_strip_vertices(g, c.x.data(), c.y.data(), c.z.data(), nv, v, simd);
-    for (uint32_t i = 0; i < nt; ++i, tri += 3) dp::process_tri(g, v[tri[0]], v[tri[1]], v[tri[2]], scratch.split, n, sink, simd);
+    for (uint32_t i = 0; i < nt; ++i, tri += 3) process_tri_lanes(g, v[tri[0]], v[tri[1]], v[tri[2]], scratch.grid, scratch.split, n, sink, simd);
     return;
   }
   uint32_t acted = 0;
@@ -247,7 +249,7 @@ inline void process_encoded_lean(const dp::FrameRegs& g, const dp::StreamFormat&
     lean_vertex(g, c, s, o[0], ta);
     lean_vertex(g, c, s, o[1], tb);
     lean_vertex(g, c, s, o[2], tc);
-    dp::process_tri(g, ta, tb, tc, scratch.split, n, sink, simd);
+    process_tri_lanes(g, ta, tb, tc, scratch.grid, scratch.split, n, sink, simd);
   };
 #ifdef PTP_VERTEX_AVX512
   if (simd) {
