@@ -212,6 +212,11 @@ struct Emit {
     (void)b;
     seen[c] = serial << 2 | dp::REUSE_SLOT;  // a reuse names a triangle's third vertex only
   }
+  // Whether a step to vertex v could reuse it from this chunk's history (reusable's test).
+  bool in_history(uint32_t v) const {
+    const uint32_t s = seen[v] >> 2;
+    return s != 0 && s > chunk_serial && serial - s < uint32_t(dp::HIST_TRIS);
+  }
   // The newest history triangle and slot holding vertex v, if it is in this chunk's history.
   bool reusable(uint32_t v, uint32_t& k, uint32_t& j) const {
     const uint32_t s = seen[v] >> 2;
@@ -280,10 +285,13 @@ struct Emit {
   }
   // Tries to append a step to the new triangle (a, b, n), c the vertex that leaves; false if the
   // residual fits no class (or the strip is full).
-  bool step(uint32_t swap, uint32_t a, uint32_t b, uint32_t c, uint32_t n) {
+  // pre_d, pre_w: the step's residual and its width when the caller has them already.
+  bool step(uint32_t swap, uint32_t a, uint32_t b, uint32_t c, uint32_t n, const int64_t* pre_d = nullptr,
+            int pre_w = 0) {
     if (steps == dp::STRIP_MAX_STEPS) { ++es.stats.restarts_length; return false; }
-    int64_t d[3];
-    int k = vt.cls[residual(P(a), P(b), P(c), P(n), d)];
+    int64_t own[3];
+    const int64_t* d = pre_d ? pre_d : own;
+    int k = vt.cls[pre_d ? pre_w : residual(P(a), P(b), P(c), P(n), own)];
     uint32_t rk = 0, rj = 0;
     const bool reuse = reusable(n, rk, rj) && vt.bits[dp::VCODE_REUSE] < vt.res_bits[k];
     if (reuse) k = dp::VCODE_REUSE;
@@ -401,6 +409,12 @@ void choose_residual_widths(const uint64_t hist[dp::N_RES_MAX + 2], const uint64
 
 dp::StreamFormat plan_format(const GridMesh& gm, const StripPlan& plan, int n_off) {
   dp::StreamFormat f = stream_format(gm, n_off);
+  const PlanHistogram h = plan_histogram(gm, plan);
+  choose_residual_widths(h.hist, h.reusable, f);
+  return f;
+}
+
+PlanHistogram plan_histogram(const GridMesh& gm, const StripPlan& plan) {
   // Histogram of the residual widths of every step of the plan (the triple evolves the same
   // whether a step is sent or restarts its strip, so this bounds what encode_planned sends). The
   // ops are cut at chunk ends that begin a strip (the walk starts afresh there), one part per core.
@@ -465,14 +479,13 @@ dp::StreamFormat plan_format(const GridMesh& gm, const StripPlan& plan, int n_of
   });
   for (const char* e : err)
     if (e) throw Error(e);
-  uint64_t hist[dp::N_RES_MAX + 2] = {}, rhist[dp::N_RES_MAX + 2] = {};
+  PlanHistogram h;
   for (unsigned s = 0; s < slices; ++s)
     for (int w = 0; w < dp::N_RES_MAX + 2; ++w) {
-      hist[w] += part[s][std::size_t(w)];
-      rhist[w] += part_reuse[s][std::size_t(w)];
+      h.hist[w] += part[s][std::size_t(w)];
+      h.reusable[w] += part_reuse[s][std::size_t(w)];
     }
-  choose_residual_widths(hist, rhist, f);
-  return f;
+  return h;
 }
 
 void append_stream(EncodedStream& a, const EncodedStream& b) {
@@ -506,24 +519,26 @@ void append_stream(EncodedStream& a, const EncodedStream& b) {
 
 EncodedStream encode_plan(const GridMesh& gm, const StripPlan& plan, const dp::StreamFormat& fmt,
                           const std::vector<char>* skip, unsigned threads, const std::vector<glm::dvec3>* face_normals,
-                          const SplitChildren* children) {
+                          const SplitChildren* children, PlanHistogram* plan_hist) {
   const std::size_t nc = plan.chunk_end.size();
   const std::size_t half_tris = nc ? plan.chunk_tri_end[nc - 1] / 2 : 0;
   const std::size_t mid = std::size_t(std::lower_bound(plan.chunk_tri_end.begin(), plan.chunk_tri_end.end(), half_tris) -
                                       plan.chunk_tri_end.begin());
-  if (threads <= 1 || mid == 0 || mid >= nc) return encode_planned(gm, plan, fmt, skip, 0, 0, face_normals, children);
+  if (threads <= 1 || mid == 0 || mid >= nc)
+    return encode_planned(gm, plan, fmt, skip, 0, 0, face_normals, children, plan_hist);
   EncodedStream second;
+  PlanHistogram second_hist;
   std::exception_ptr err;
   std::thread worker([&] {
     try {
-      second = encode_planned(gm, plan, fmt, skip, mid, nc, face_normals, children);
+      second = encode_planned(gm, plan, fmt, skip, mid, nc, face_normals, children, plan_hist ? &second_hist : nullptr);
     } catch (...) {
       err = std::current_exception();
     }
   });
   EncodedStream es;
   try {
-    es = encode_planned(gm, plan, fmt, skip, 0, mid, face_normals, children);
+    es = encode_planned(gm, plan, fmt, skip, 0, mid, face_normals, children, plan_hist);
   } catch (...) {
     worker.join();
     throw;
@@ -531,6 +546,33 @@ EncodedStream encode_plan(const GridMesh& gm, const StripPlan& plan, const dp::S
   worker.join();
   if (err) std::rethrow_exception(err);
   append_stream(es, second);
+  if (plan_hist) *plan_hist += second_hist;
+  return es;
+}
+
+PlanHistogram& PlanHistogram::operator+=(const PlanHistogram& o) {
+  for (int w = 0; w < dp::N_RES_MAX + 2; ++w) {
+    hist[w] += o.hist[w];
+    reusable[w] += o.reusable[w];
+  }
+  return *this;
+}
+
+EncodedStream encode_plan_guessed(const GridMesh& gm, const StripPlan& plan, int n_off, const dp::StreamFormat& guess,
+                                  const std::vector<char>* skip, unsigned threads,
+                                  const std::vector<glm::dvec3>* face_normals, const SplitChildren* children,
+                                  bool* reencoded) {
+  dp::StreamFormat f = stream_format(gm, n_off);  // base and n_v: plan_format's
+  dp::StreamFormat g = f;
+  for (int k = 0; k < dp::RES_CLASSES; ++k) g.res_w[k] = guess.res_w[k];
+  g.reuse_code = guess.reuse_code;
+  if (!dp::residual_widths_valid(g)) g = f;  // (a default guess: encoded again below)
+  PlanHistogram h;
+  EncodedStream es = encode_plan(gm, plan, g, skip, threads, face_normals, children, &h);
+  choose_residual_widths(h.hist, h.reusable, f);
+  const bool same = f.reuse_code == g.reuse_code && std::equal(f.res_w, f.res_w + dp::RES_CLASSES, g.res_w);
+  if (reencoded) *reencoded = !same;
+  if (!same) es = encode_plan(gm, plan, f, skip, threads, face_normals, children);
   return es;
 }
 
@@ -1002,7 +1044,8 @@ struct ChildWriter {
 
 EncodedStream encode_planned(const GridMesh& gm, const StripPlan& plan, const dp::StreamFormat& fmt,
                              const std::vector<char>* skip, std::size_t chunk_begin, std::size_t chunk_end,
-                             const std::vector<glm::dvec3>* face_normals, const SplitChildren* children) {
+                             const std::vector<glm::dvec3>* face_normals, const SplitChildren* children,
+                             PlanHistogram* plan_hist) {
   if (chunk_end == 0) chunk_end = plan.chunk_end.size();
   if (face_normals && face_normals->size() != gm.tri.size()) face_normals = nullptr;
   if (chunk_begin > chunk_end || chunk_end > plan.chunk_end.size() || plan.chunk_tri_end.size() != plan.chunk_end.size())
@@ -1026,8 +1069,18 @@ EncodedStream encode_planned(const GridMesh& gm, const StripPlan& plan, const dp
   static const SplitChildren no_children;
   ChildWriter cw{children ? *children : no_children, gm, em, acc, face_normals != nullptr, {}};
   auto P = [&](uint32_t v) { return gm.v[v].data(); };
+  // The plan's histograms (plan_format's): each plan step's residual over the plan's triple, and
+  // whether the plan's history (one push per plan triangle) holds its new vertex. Without skipped
+  // triangles the encoder pushes exactly the plan's triangles, so its own history answers; else
+  // the plan's is kept beside it (plan_seen: the serial of the plan push that last brought a vertex).
+  PlanHistogram ph;
+  std::vector<uint32_t> plan_seen;
+  uint32_t plan_serial = 0, plan_chunk_serial = 0;
+  if (plan_hist && skip) plan_seen.assign(nv, 0);
+  const bool own_plan_history = !plan_seen.empty();
   for (std::size_t c = chunk_begin; c < chunk_end; ++c) {
     const std::size_t end = plan.chunk_end[c];
+    plan_chunk_serial = plan_serial;
     acc.reset();
     bool in_strip = false;
     bool boxed = false;  // (x0, x1, x2) are in acc's box already
@@ -1043,6 +1096,7 @@ EncodedStream encode_planned(const GridMesh& gm, const StripPlan& plan, const dp
         x1 = plan.ops[i + 1];
         x2 = plan.ops[i + 2];
         if (x0 >= nv || x1 >= nv || x2 >= nv) throw Error("strip plan: vertex out of range");
+        if (own_plan_history) plan_seen[x2] = ++plan_serial;
         if (in_strip) em.end_strip();
         in_strip = !skipped;
         detached = skipped && children;
@@ -1061,6 +1115,20 @@ EncodedStream encode_planned(const GridMesh& gm, const StripPlan& plan, const dp
         const uint32_t swap = w >> 30, n = w & ((1u << 30) - 1);
         if (n >= nv || swap > 1) throw Error("strip plan: bad step");
         const uint32_t y0 = swap == 0 ? x0 : x2, y1 = swap == 0 ? x2 : x1, leaves = swap == 0 ? x1 : x0;
+        int64_t d[3];
+        int rw = 0;
+        if (plan_hist) {
+          rw = residual(P(y0), P(y1), P(leaves), P(n), d);
+          const int hw = std::min(rw, dp::N_RES_MAX + 1);
+          ++ph.hist[hw];
+          if (own_plan_history) {
+            const uint32_t sn = plan_seen[n];
+            if (sn > plan_chunk_serial && plan_serial - sn < uint32_t(dp::HIST_TRIS)) ++ph.reusable[hw];
+            plan_seen[n] = ++plan_serial;
+          } else if (em.in_history(n)) {
+            ++ph.reusable[hw];
+          }
+        }
         if (skipped && children) {
           if (!detached) e0 = x0, e1 = x1, e2 = x2;
           cw.write(plan.tri[k], in_strip, e0, e1, e2);
@@ -1078,7 +1146,7 @@ EncodedStream encode_planned(const GridMesh& gm, const StripPlan& plan, const dp
         } else if (!in_strip) {
           em.start(y0, y1, n);
           in_strip = true;
-        } else if (!em.step(swap, y0, y1, leaves, n)) {
+        } else if (!em.step(swap, y0, y1, leaves, n, plan_hist ? d : nullptr, rw)) {
           em.end_strip();
           em.start(y0, y1, n);
         }
@@ -1105,6 +1173,7 @@ EncodedStream encode_planned(const GridMesh& gm, const StripPlan& plan, const dp
     em.close_chunk();
     if (es.chunks.size() > before) es.bounds.push_back(acc.finish(0));
   }
+  if (plan_hist) *plan_hist += ph;
   es.stats.bits = em.bw.pos;
   es.words.resize(((es.stats.bits + 63) >> 6) + 1);
   for (std::size_t c = 0; c < es.chunks.size(); ++c)

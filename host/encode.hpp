@@ -116,6 +116,15 @@ EncodedStream encode(const GridMesh& gm, const EncodeOptions& opt);
 // the four residual widths and the reuse's code word of least total step bits over the histograms
 // of the plan's residuals (all steps, and those whose vertex the history will hold).
 dp::StreamFormat plan_format(const GridMesh& gm, const StripPlan& plan, int n_off);
+// The residual-width histograms plan_format chooses the widths from (hist[w]: the plan's steps
+// whose residual needs w bits, N_RES_MAX + 1 for wider; reusable[w]: of those, the steps whose new
+// vertex the decoder's history holds): from a walk of the plan alone, or taken by encode_planned
+// while it encodes.
+struct PlanHistogram {
+  uint64_t hist[dp::N_RES_MAX + 2] = {}, reusable[dp::N_RES_MAX + 2] = {};
+  PlanHistogram& operator+=(const PlanHistogram& o);
+};
+PlanHistogram plan_histogram(const GridMesh& gm, const StripPlan& plan);
 // The residual widths of least step bits for a histogram of residual widths (hist[w]: steps whose
 // residual needs w bits, w = 1..N_RES_MAX; hist[N_RES_MAX + 1]: wider, sent as strip restarts).
 void choose_residual_widths(const uint64_t hist[dp::N_RES_MAX + 2], dp::StreamFormat& f);
@@ -143,15 +152,27 @@ struct SplitChildren {
 // skipped triangle's children are written where it was, in its chunk: the strip goes on into them
 // across the edge it would have crossed, walks them, and goes on to the plan's next triangle when
 // that is the triple a step gives (else new strips start, attached to the history where they can).
+// plan_hist: when given, the plan's histograms over these chunks are added to it (what
+// plan_histogram counts, whatever skip and children do to the strips).
 EncodedStream encode_planned(const GridMesh& gm, const StripPlan& plan, const dp::StreamFormat& fmt,
                              const std::vector<char>* skip = nullptr, std::size_t chunk_begin = 0,
                              std::size_t chunk_end = 0, const std::vector<glm::dvec3>* face_normals = nullptr,
-                             const SplitChildren* children = nullptr);
+                             const SplitChildren* children = nullptr, PlanHistogram* plan_hist = nullptr);
 // encode_planned over all the plan's chunks, the two halves (by triangles) on two threads when
 // threads > 1, joined by append_stream: the same stream as one call.
 EncodedStream encode_plan(const GridMesh& gm, const StripPlan& plan, const dp::StreamFormat& fmt,
                           const std::vector<char>* skip, unsigned threads,
-                          const std::vector<glm::dvec3>* face_normals = nullptr, const SplitChildren* children = nullptr);
+                          const std::vector<glm::dvec3>* face_normals = nullptr, const SplitChildren* children = nullptr,
+                          PlanHistogram* plan_hist = nullptr);
+// The stream encode_plan(gm, plan, plan_format(gm, plan, n_off), skip, threads, face_normals,
+// children) gives, bit for bit, in one walk when `guess`'s residual widths and reuse code are the
+// ones plan_format chooses (a moving frame's usually are the previous frame's): the plan's
+// histograms are taken while encoding in the guessed format, the format chosen from them, and the
+// plan encoded again only when that differs from the guess (*reencoded says whether it did).
+EncodedStream encode_plan_guessed(const GridMesh& gm, const StripPlan& plan, int n_off, const dp::StreamFormat& guess,
+                                  const std::vector<char>* skip, unsigned threads,
+                                  const std::vector<glm::dvec3>* face_normals = nullptr,
+                                  const SplitChildren* children = nullptr, bool* reencoded = nullptr);
 // Appends stream b (same format: the same grid vertices) after a's payload: b's chunks move by
 // a's length in bits.
 void append_stream(EncodedStream& a, const EncodedStream& b);

@@ -40,12 +40,16 @@ std::vector<glm::dvec3> replay_refinement(const Mesh& input, const RefineTrace& 
   }
   for (std::size_t p = 0; p + 1 < tr.pass_begin.size(); ++p) {
     const std::size_t b0 = tr.pass_begin[p], e0 = tr.pass_begin[p + 1];
+    // the last pass's vertices are nobody's parents: their normals are never read
+    const bool last = p + 2 == tr.pass_begin.size();
     parallel_for(e0 - b0, threads, [&](std::size_t b, std::size_t e) {
       for (std::size_t i = b0 + b; i < b0 + e; ++i) {
         const uint32_t a = tr.parents[i][0], c = tr.parents[i][1];
         const std::size_t v = nin + i;
-        if (!tr.normal_based) {
+        if (!tr.normal_based || (last && tr.flat[i])) {
           P[v] = 0.5 * (P[a] + P[c]);
+        } else if (last) {
+          P[v] = pn_edge_point(P[a], P[c], N[a], N[c]);
         } else if (tr.flat[i]) {  // as refine_to_edge_length: the midpoint, the normals' mean
           P[v] = 0.5 * (P[a] + P[c]);
           glm::dvec3 n = N[a] + N[c];
@@ -192,10 +196,11 @@ PreparedScene DynamicScene::evaluate(std::vector<glm::dvec3> moved, const Deform
   sc.quant_rms_error = gm.quant_rms_error;
   rep.quantise_seconds = since(t);
   const int n_off = base_.stream.fmt.n_off;
-  {  // the residual widths for this frame's steps, then two halves of the chunks, one per core
+  {  // two halves of the chunks, one per core, in the prepared stream's residual widths while the
+     // histograms of this frame's steps are taken (again in the widths they choose if those differ)
     const std::vector<char>* skip = rep.stretched_triangles ? &bad : nullptr;
-    sc.stream = encode_plan(gm, rec_.plan, plan_format(gm, rec_.plan, n_off), skip, threads, nullptr,
-                            children.empty() ? nullptr : &split);
+    sc.stream = encode_plan_guessed(gm, rec_.plan, n_off, base_.stream.fmt, skip, threads, nullptr,
+                                    children.empty() ? nullptr : &split, &rep.format_reencoded);
   }
   rep.encode_seconds = since(t);
   sc.uts_triangles = T.size() - rep.stretched_triangles + rep.split_triangles;

@@ -40,6 +40,7 @@ struct ReevalReport {
   double seconds = 0, deform_seconds = 0, vertex_seconds = 0, check_seconds = 0, split_seconds = 0,
          quantise_seconds = 0, encode_seconds = 0;  // encode: strips and chunk bounds
   double cpu_seconds = 0;
+  bool format_reencoded = false;  // the frame's residual widths were not the prepared stream's: encoded twice
 };
 
 // The vertices refine_to_edge_length would make from `input` (same connectivity as when `trace`

@@ -97,12 +97,17 @@ class EdgeMap {
 // PN-triangle edge curve (Vlachos et al. 2001): the cubic Bezier from a to b whose inner control
 // points are the end points' tangent-plane projections; its midpoint and the quadratic normal
 // there.
-void pn_edge_midpoint(const glm::dvec3& a, const glm::dvec3& b, const glm::dvec3& na, const glm::dvec3& nb,
-                      glm::dvec3& p, glm::dvec3& n) {
+glm::dvec3 pn_edge_point(const glm::dvec3& a, const glm::dvec3& b, const glm::dvec3& na, const glm::dvec3& nb) {
   const glm::dvec3 d = b - a;
   const glm::dvec3 b1 = (2.0 * a + b - glm::dot(d, na) * na) / 3.0;
   const glm::dvec3 b2 = (2.0 * b + a + glm::dot(d, nb) * nb) / 3.0;
-  p = (a + 3.0 * b1 + 3.0 * b2 + b) / 8.0;
+  return (a + 3.0 * b1 + 3.0 * b2 + b) / 8.0;
+}
+
+void pn_edge_midpoint(const glm::dvec3& a, const glm::dvec3& b, const glm::dvec3& na, const glm::dvec3& nb,
+                      glm::dvec3& p, glm::dvec3& n) {
+  const glm::dvec3 d = b - a;
+  p = pn_edge_point(a, b, na, nb);
   const double dd = glm::dot(d, d);
   glm::dvec3 h = na + nb - (dd > 0 ? 2.0 * glm::dot(d, na + nb) / dd : 0.0) * d;
   const double hl = glm::length(h);

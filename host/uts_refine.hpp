@@ -61,5 +61,7 @@ void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles = 20
 // points' normals, and the normal there (what normal-based refinement places).
 void pn_edge_midpoint(const glm::dvec3& a, const glm::dvec3& b, const glm::dvec3& na, const glm::dvec3& nb,
                       glm::dvec3& p, glm::dvec3& n);
+// Its split point alone (the same value), for a vertex no later split takes as a parent.
+glm::dvec3 pn_edge_point(const glm::dvec3& a, const glm::dvec3& b, const glm::dvec3& na, const glm::dvec3& nb);
 
 }  // namespace ptp::host

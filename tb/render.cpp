@@ -638,6 +638,7 @@ nlohmann::json render_sequence(const RenderOptions& opt) {
                      {"longest_edge_over_l_max", rv.longest_edge / moving.objects[0].levels[0].uts.l_max},
                      {"host_seconds", rv.seconds},
                      {"host_cpu_seconds", rv.cpu_seconds},
+                     {"format_reencoded", rv.format_reencoded},
                      {"stages", {{"deform", rv.deform_seconds}, {"vertices", rv.vertex_seconds},
                                  {"eq1_check", rv.check_seconds}, {"split", rv.split_seconds},
                                  {"quantise", rv.quantise_seconds}, {"encode", rv.encode_seconds}}}};

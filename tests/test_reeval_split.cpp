@@ -123,3 +123,71 @@ TEST_CASE("a moving frame's split children are written in their parents' places"
   const host::EncodedStream plain = host::encode_plan(gm, plan, fmt, nullptr, 2);
   CHECK(same.words == plain.words);
 }
+
+TEST_CASE("a moving frame's residual widths guessed: the histograms taken while encoding", "[reeval][stream]") {
+  const int n = 24;
+  host::GridMesh gm = sheet(n);
+  host::StripPlan plan;
+  host::EncodeOptions eo;
+  eo.plan = &plan;
+  eo.chunk_triangles = 256;
+  eo.chunk_min_triangles = 64;
+  const host::EncodedStream before = host::encode(gm, eo);
+  REQUIRE(plan.chunk_end.size() > 2);
+  // The vertices move (a frame later): a bump that changes the residuals' widths.
+  for (std::size_t v = 0; v < gm.v.size(); ++v) gm.v[v][2] += int32_t((v * 2654435761u >> 7) % 9) * int32_t(v % 3);
+  // Every 5th quad split at its diagonal's midpoint, as in the test above.
+  const std::size_t nt = gm.tri.size();
+  std::vector<char> skip(nt, 0);
+  host::SplitChildren ch;
+  for (std::size_t q = 0; q < nt / 2; q += 5) {
+    const auto a = gm.tri[2 * q], b = gm.tri[2 * q + 1];
+    const uint32_t m = uint32_t(gm.v.size());
+    gm.v.push_back({(gm.v[a[1]][0] + gm.v[a[2]][0]) / 2, (gm.v[a[1]][1] + gm.v[a[2]][1]) / 2,
+                    (gm.v[a[1]][2] + gm.v[a[2]][2]) / 2});
+    skip[2 * q] = skip[2 * q + 1] = 1;
+    ch.roots.push_back(uint32_t(2 * q));
+    ch.tri.push_back({a[0], a[1], m});
+    ch.tri.push_back({a[0], m, a[2]});
+    ch.end.push_back(uint32_t(ch.tri.size()));
+    ch.roots.push_back(uint32_t(2 * q + 1));
+    ch.tri.push_back({b[0], b[1], m});
+    ch.tri.push_back({m, b[1], b[2]});
+    ch.end.push_back(uint32_t(ch.tri.size()));
+  }
+  const host::PlanHistogram want = host::plan_histogram(gm, plan);
+  const dp::StreamFormat fmt = host::plan_format(gm, plan, eo.n_off);
+  dp::StreamFormat wrong = fmt;
+  wrong.res_w[0] = wrong.res_w[0] == 1 ? 2 : 1;  // a guess plan_format would not choose
+  for (bool split : {false, true})
+    for (unsigned threads : {1u, 2u}) {
+      INFO("split " << split << ", threads " << threads);
+      const std::vector<char>* sk = split ? &skip : nullptr;
+      const host::SplitChildren* c = split ? &ch : nullptr;
+      // the histograms taken while encoding (whatever the format) are plan_histogram's
+      host::PlanHistogram got;
+      (void)host::encode_plan(gm, plan, wrong, sk, threads, nullptr, c, &got);
+      for (int w = 0; w < dp::N_RES_MAX + 2; ++w) {
+        INFO("width " << w);
+        CHECK(got.hist[w] == want.hist[w]);
+        CHECK(got.reusable[w] == want.reusable[w]);
+      }
+      const host::EncodedStream ref = host::encode_plan(gm, plan, fmt, sk, threads, nullptr, c);
+      for (const dp::StreamFormat* guess : {&fmt, static_cast<const dp::StreamFormat*>(&wrong)}) {
+        bool again = false;
+        const host::EncodedStream es = host::encode_plan_guessed(gm, plan, eo.n_off, *guess, sk, threads, nullptr, c, &again);
+        CHECK(again == (guess == &wrong));
+        CHECK(es.words == ref.words);
+        CHECK(es.stats.bits == ref.stats.bits);
+        CHECK(es.bounds == ref.bounds);
+        CHECK(std::equal(es.fmt.res_w, es.fmt.res_w + dp::RES_CLASSES, fmt.res_w));
+        CHECK(es.fmt.reuse_code == fmt.reuse_code);
+      }
+    }
+  // the moved sheet's histograms are not all in one width (the test means something)
+  int widths = 0;
+  for (int w = 0; w < dp::N_RES_MAX + 2; ++w) widths += want.hist[w] > 0;
+  CHECK(widths >= 3);
+  CHECK(want.reusable[1] + want.reusable[2] + want.reusable[3] + want.reusable[4] > 0);
+  (void)before;
+}
