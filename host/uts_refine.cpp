@@ -119,24 +119,26 @@ void pn_edge_midpoint(const glm::dvec3& a, const glm::dvec3& b, const glm::dvec3
 
 namespace {
 // Creases: non-manifold edges and edges whose two faces meet at more than crease_deg.
+// An edge of three or more faces, or of two whose unit normals (the first two in triangle order)
+// meet at more than crease_deg. Found by sorting the (edge, triangle) pairs, not a hash map of
+// every edge (a node allocated per edge: 5 % of a moving bunny frame's instructions, its local split).
 std::unordered_set<uint64_t> crease_edges(const Mesh& m, double crease_deg) {
-  std::unordered_map<uint64_t, std::pair<int, glm::dvec3>> faces;  // edge -> (count, first normal)
-  std::unordered_set<uint64_t> sharp;
   const double cos_lim = std::cos(crease_deg * M_PI / 180.0);
-  faces.reserve(3 * m.triangles.size());
-  for (const auto& t : m.triangles) {
-    glm::dvec3 fn = glm::cross(m.positions[t[1]] - m.positions[t[0]], m.positions[t[2]] - m.positions[t[0]]);
-    const double l = glm::length(fn);
-    fn = l > 0 ? fn / l : glm::dvec3(0.0);
-    for (int k = 0; k < 3; ++k) {
-      const uint64_t e = edge_key(t[k], t[(k + 1) % 3]);
-      auto it = faces.find(e);
-      if (it == faces.end()) {
-        faces.emplace(e, std::make_pair(1, fn));
-      } else {
-        if (++it->second.first > 2 || glm::dot(it->second.second, fn) < cos_lim) sharp.insert(e);
-      }
-    }
+  const std::size_t nt = m.triangles.size();
+  std::vector<glm::dvec3> fn(nt);
+  std::vector<std::pair<uint64_t, uint32_t>> ek(3 * nt);
+  for (std::size_t i = 0; i < nt; ++i) {
+    const auto& t = m.triangles[i];
+    glm::dvec3 f = glm::cross(m.positions[t[1]] - m.positions[t[0]], m.positions[t[2]] - m.positions[t[0]]);
+    const double l = glm::length(f);
+    fn[i] = l > 0 ? f / l : glm::dvec3(0.0);
+    for (int k = 0; k < 3; ++k) ek[3 * i + std::size_t(k)] = {edge_key(t[k], t[(k + 1) % 3]), uint32_t(i)};
+  }
+  std::sort(ek.begin(), ek.end());  // by edge, then triangle: each run's first two are the first two faces
+  std::unordered_set<uint64_t> sharp;
+  for (std::size_t a = 0, b; a < ek.size(); a = b) {
+    for (b = a + 1; b < ek.size() && ek[b].first == ek[a].first;) ++b;
+    if (b - a > 2 || (b - a == 2 && glm::dot(fn[ek[a].second], fn[ek[a + 1].second]) < cos_lim)) sharp.insert(ek[a].first);
   }
   return sharp;
 }
