@@ -41,26 +41,23 @@ host::GridMesh sheet(int n) {
     }
   return gm;
 }
-}  // namespace
 
-TEST_CASE("a moving frame's split children are written in their parents' places", "[reeval][stream]") {
-  const int n = 24;
-  host::GridMesh gm = sheet(n);
-  host::StripPlan plan;
+// The sheet's encoding options: its walk recorded in plan, in chunks of at most 256 triangles.
+host::EncodeOptions planned_in_chunks(host::StripPlan* plan) {
   host::EncodeOptions eo;
-  eo.plan = &plan;
+  eo.plan = plan;
   eo.chunk_triangles = 256;
   eo.chunk_min_triangles = 64;
-  const host::EncodedStream before = host::encode(gm, eo);
-  REQUIRE(plan.chunk_end.size() > 2);
-  // Split the diagonal of every 7th quad at its midpoint (as a stretched pair would be): the two
-  // triangles are skipped and four children take their place.
+  return eo;
+}
+
+// Splits the diagonal of every `every`-th quad of a sheet at its midpoint (as a stretched pair
+// would be): the two triangles are flagged in skip and four children take their place in ch.
+void split_quads(host::GridMesh& gm, std::size_t every, std::vector<char>& skip, host::SplitChildren& ch) {
   const std::size_t nt = gm.tri.size();
-  std::vector<char> skip(nt, 0);
-  host::SplitChildren ch;
-  std::vector<Tri> want;
+  skip.assign(nt, 0);
   auto P = [&](uint32_t v) { return gm.v[v]; };
-  for (std::size_t q = 0; q < nt / 2; q += 7) {
+  for (std::size_t q = 0; q < nt / 2; q += every) {
     const auto a = gm.tri[2 * q], b = gm.tri[2 * q + 1];  // (p00, p10, p01), (p10, p11, p01)
     const uint32_t m = uint32_t(gm.v.size());
     gm.v.push_back({(P(a[1])[0] + P(a[2])[0]) / 2, (P(a[1])[1] + P(a[2])[1]) / 2, (P(a[1])[2] + P(a[2])[2]) / 2});
@@ -74,6 +71,24 @@ TEST_CASE("a moving frame's split children are written in their parents' places"
     ch.tri.push_back({m, b[1], b[2]});
     ch.end.push_back(uint32_t(ch.tri.size()));
   }
+}
+}  // namespace
+
+TEST_CASE("a moving frame's split children are written in their parents' places", "[reeval][stream]") {
+  const int n = 24;
+  host::GridMesh gm = sheet(n);
+  host::StripPlan plan;
+  const host::EncodeOptions eo = planned_in_chunks(&plan);
+  const host::EncodedStream before = host::encode(gm, eo);
+  REQUIRE(plan.chunk_end.size() > 2);
+  // Split the diagonal of every 7th quad at its midpoint: the two triangles are skipped and four
+  // children take their place.
+  const std::size_t nt = gm.tri.size();
+  std::vector<char> skip;
+  host::SplitChildren ch;
+  split_quads(gm, 7, skip, ch);
+  std::vector<Tri> want;
+  auto P = [&](uint32_t v) { return gm.v[v]; };
   for (std::size_t t = 0; t < nt; ++t)
     if (!skip[t]) want.push_back({P(gm.tri[t][0]), P(gm.tri[t][1]), P(gm.tri[t][2])});
   for (const auto& t : ch.tri) want.push_back({P(t[0]), P(t[1]), P(t[2])});
@@ -125,36 +140,17 @@ TEST_CASE("a moving frame's split children are written in their parents' places"
 }
 
 TEST_CASE("a moving frame's residual widths guessed: the histograms taken while encoding", "[reeval][stream]") {
-  const int n = 24;
-  host::GridMesh gm = sheet(n);
+  host::GridMesh gm = sheet(24);
   host::StripPlan plan;
-  host::EncodeOptions eo;
-  eo.plan = &plan;
-  eo.chunk_triangles = 256;
-  eo.chunk_min_triangles = 64;
-  const host::EncodedStream before = host::encode(gm, eo);
+  const host::EncodeOptions eo = planned_in_chunks(&plan);
+  (void)host::encode(gm, eo);  // the plan, on the sheet before it moves
   REQUIRE(plan.chunk_end.size() > 2);
   // The vertices move (a frame later): a bump that changes the residuals' widths.
   for (std::size_t v = 0; v < gm.v.size(); ++v) gm.v[v][2] += int32_t((v * 2654435761u >> 7) % 9) * int32_t(v % 3);
   // Every 5th quad split at its diagonal's midpoint, as in the test above.
-  const std::size_t nt = gm.tri.size();
-  std::vector<char> skip(nt, 0);
+  std::vector<char> skip;
   host::SplitChildren ch;
-  for (std::size_t q = 0; q < nt / 2; q += 5) {
-    const auto a = gm.tri[2 * q], b = gm.tri[2 * q + 1];
-    const uint32_t m = uint32_t(gm.v.size());
-    gm.v.push_back({(gm.v[a[1]][0] + gm.v[a[2]][0]) / 2, (gm.v[a[1]][1] + gm.v[a[2]][1]) / 2,
-                    (gm.v[a[1]][2] + gm.v[a[2]][2]) / 2});
-    skip[2 * q] = skip[2 * q + 1] = 1;
-    ch.roots.push_back(uint32_t(2 * q));
-    ch.tri.push_back({a[0], a[1], m});
-    ch.tri.push_back({a[0], m, a[2]});
-    ch.end.push_back(uint32_t(ch.tri.size()));
-    ch.roots.push_back(uint32_t(2 * q + 1));
-    ch.tri.push_back({b[0], b[1], m});
-    ch.tri.push_back({m, b[1], b[2]});
-    ch.end.push_back(uint32_t(ch.tri.size()));
-  }
+  split_quads(gm, 5, skip, ch);
   const host::PlanHistogram want = host::plan_histogram(gm, plan);
   const dp::StreamFormat fmt = host::plan_format(gm, plan, eo.n_off);
   dp::StreamFormat wrong = fmt;
@@ -189,5 +185,4 @@ TEST_CASE("a moving frame's residual widths guessed: the histograms taken while 
   for (int w = 0; w < dp::N_RES_MAX + 2; ++w) widths += want.hist[w] > 0;
   CHECK(widths >= 3);
   CHECK(want.reusable[1] + want.reusable[2] + want.reusable[3] + want.reusable[4] > 0);
-  (void)before;
 }
