@@ -19,6 +19,8 @@
 // hw/datapath's decoder on every stream of the stream tests) decodes it whole, and the vertex pass
 // and the filter run over all its vertices and triangles.
 #include <cstdint>
+#include <type_traits>
+#include <utility>
 #include <vector>
 
 #include "hw/datapath/processor.hpp"
@@ -47,6 +49,38 @@ struct LeanScratch {
   std::vector<dp::TripleVertex> v;    // a dense chunk's vertex records
   int dense = 0;                      // chunks left to take unfiltered
 };
+
+// The frame-buffer lines a triangle whose corners' indices span [z0, z1] x [y0, y1] will write
+// (eq. 8: its ray is (z0, y0); a split's children's rays lie in [z0, z1) x [y0, y1), up to four
+// rows of them), asked of the sink ahead of the triangle when it has prefetch(addr) (the fast
+// model's sinks: the frame buffer is far larger than the caches at N_sub 4 and 16). Only a hint:
+// nothing is written or counted.
+template <class S, class = void>
+struct HasPrefetch : std::false_type {};
+template <class S>
+struct HasPrefetch<S, decltype(std::declval<S&>().prefetch(0u))> : std::true_type {};
+template <class Sink>
+PTP_HOT void lean_prefetch(const dp::FrameRegs& g, int64_t z0, int64_t z1, int64_t y0, int64_t y1, Sink& sink) {
+  if constexpr (HasPrefetch<Sink>::value) {
+    const int64_t w = 2 * int64_t(g.half_w), col = z0 - 1 + g.half_w;
+    if (uint64_t(col) >= uint64_t(w)) return;
+    const int64_t top = y1 - 1 > y0 + 3 ? y0 + 3 : y1 - 1;
+    for (int64_t y = y0; y <= (top > y0 ? top : y0); ++y) {
+      const int64_t row = int64_t(g.half_h) - y;
+      if (uint64_t(row) < uint64_t(2 * int64_t(g.half_h))) sink.prefetch(uint32_t(row * w + col));
+    }
+  } else {
+    (void)g, (void)z0, (void)z1, (void)y0, (void)y1, (void)sink;
+  }
+}
+template <class Sink>
+PTP_HOT void lean_prefetch(const dp::FrameRegs& g, const dp::VertexIndex& a, const dp::VertexIndex& b,
+                           const dp::VertexIndex& c, Sink& sink) {
+  using dp::max64;
+  using dp::min64;
+  lean_prefetch(g, min64(a.n_z, min64(b.n_z, c.n_z)), max64(a.n_z, max64(b.n_z, c.n_z)),
+                min64(a.n_y, min64(b.n_y, c.n_y)), max64(a.n_y, max64(b.n_y, c.n_y)), sink);
+}
 
 // Strip vertex p as dp::load_triple_vertex makes it.
 PTP_HOT void lean_vertex(const dp::FrameRegs& g, const ChunkBuffer& b, const LeanStrip& s, uint32_t p,
@@ -229,6 +263,9 @@ inline void process_encoded_lean(const dp::FrameRegs& g, const dp::StreamFormat&
   n.vertices_stage1 += nv;
   const uint32_t* tri = c.tri.data();
   const bool k0 = g.k_max <= 0;
+  // the frame-buffer lines are fetched ahead only where the frame buffer is beyond the caches
+  // (at 1024x768 N_sub 1, 6 MiB, the prefetches cost more than they save: docs/benchmarks.md round 7)
+  const bool big_fb = uint64_t(g.half_w) * uint64_t(g.half_h) * 4 * sizeof(uint64_t) > (uint64_t(16) << 20);
   // Where most triangles act (N_sub 16: nearly all split) the filter is pure cost: after a chunk
   // in which more than half acted, the next DENSE_RUN chunks take dp::process_encoded's records
   // and loop unfiltered, then the filter is tried again.
@@ -238,7 +275,14 @@ inline void process_encoded_lean(const dp::FrameRegs& g, const dp::StreamFormat&
     if (scratch.v.size() < nv) scratch.v.resize(2 * std::size_t(nv));
     dp::TripleVertex* v = scratch.v.data();
     dp::load_strip_vertices(g, c.x.data(), c.y.data(), c.z.data(), nv, v, simd);
-    for (uint32_t i = 0; i < nt; ++i, tri += 3) process_tri_lanes(g, v[tri[0]], v[tri[1]], v[tri[2]], scratch.grid, scratch.split, n, sink, simd);
+    constexpr uint32_t AHEAD = 4;  // triangles between a prefetch and its write
+    for (uint32_t i = 0; i < nt; ++i, tri += 3) {
+      if (big_fb && i + AHEAD < nt) {
+        const uint32_t* o = tri + 3 * AHEAD;
+        lean_prefetch(g, v[o[0]].idx, v[o[1]].idx, v[o[2]].idx, sink);
+      }
+      process_tri_lanes(g, v[tri[0]], v[tri[1]], v[tri[2]], scratch.grid, scratch.split, n, sink, simd);
+    }
     return;
   }
   uint32_t acted = 0;
@@ -257,7 +301,8 @@ inline void process_encoded_lean(const dp::FrameRegs& g, const dp::StreamFormat&
       lean_vertices_x8(g, c.x.data() + i, c.y.data() + i, c.z.data() + i, int(nv - i < 8 ? nv - i : 8),
                        s.l.data() + i, s.lf.data() + i, s.dz.data() + i, s.dy.data() + i, s.nz.data() + i,
                        s.ny.data() + i);
-    for (uint32_t i = 0; i < nt; i += 8) {
+    // group i's triangles that act; their frame-buffer lines are fetched while group i - 8 acts
+    const auto group = [&](uint32_t i) {
       const int m = int(nt - i < 8 ? nt - i : 8);
       const uint32_t* o = tri + 3 * std::size_t(i);
       uint32_t pad[24];
@@ -265,8 +310,21 @@ inline void process_encoded_lean(const dp::FrameRegs& g, const dp::StreamFormat&
         for (int e = 0; e < 24; ++e) pad[e] = e < 3 * m ? o[e] : o[e % 3];
         o = pad;
       }
-      for (uint32_t bits = lean_filter_x8(s, o, m, g.l_near, k0); bits; bits &= bits - 1)
-        act(i + uint32_t(__builtin_ctz(bits)));
+      const uint32_t bits = lean_filter_x8(s, o, m, g.l_near, k0);
+      for (uint32_t b = big_fb ? bits : 0; b; b &= b - 1) {
+        const uint32_t* p = tri + 3 * std::size_t(i + uint32_t(__builtin_ctz(b)));
+        using dp::max64;
+        using dp::min64;
+        lean_prefetch(g, min64(s.nz[p[0]], min64(s.nz[p[1]], s.nz[p[2]])), max64(s.nz[p[0]], max64(s.nz[p[1]], s.nz[p[2]])),
+                      min64(s.ny[p[0]], min64(s.ny[p[1]], s.ny[p[2]])), max64(s.ny[p[0]], max64(s.ny[p[1]], s.ny[p[2]])), sink);
+      }
+      return bits;
+    };
+    uint32_t bits = nt ? group(0) : 0;
+    for (uint32_t i = 0; i < nt; i += 8) {
+      const uint32_t next = i + 8 < nt ? group(i + 8) : 0;
+      for (; bits; bits &= bits - 1) act(i + uint32_t(__builtin_ctz(bits)));
+      bits = next;
     }
     if (2 * acted > nt) scratch.dense = DENSE_RUN;
     return;

@@ -125,34 +125,30 @@ PTP_HOT void emit_child_lanes(const dp::FrameRegs& g, const dp::VertexState& a, 
                               const dp::VertexState& c, int k, const GridLanes& G, int p0, int p1, int p2,
                               dp::LazyNormal& normal, dp::Counters& n, Sink& sink) {
   using namespace dp;
-  const int p[3] = {p0, p1, p2};
-  VertexIndex ix[3];
-  for (int q = 0; q < 3; ++q) {
-    ix[q].n_z = G.NZ[std::size_t(p[q])];
-    ix[q].n_y = G.NY[std::size_t(p[q])];
-  }
-  const VertexIndex ray = ray_of(ix[0], ix[1], ix[2]);
+  const std::size_t q0 = std::size_t(p0), q1 = std::size_t(p1), q2 = std::size_t(p2);
+  const VertexIndex i0{G.NZ[q0], G.NY[q0]}, i1{G.NZ[q1], G.NY[q1]}, i2{G.NZ[q2], G.NY[q2]};
+  const VertexIndex ray = ray_of(i0, i1, i2);
   uint32_t addr;
   if (!fb_address(g, ray, &addr)) { ++n.off_screen; return; }
   if (g.coverage_exact) {
-    VertexFrac f[3];
-    for (int q = 0; q < 3; ++q) {
+    const auto frac = [&](std::size_t q, const VertexIndex& x) {
       VertexState u{};
-      u.l = G.L[std::size_t(p[q])];
-      u.d_z = G.DZ[std::size_t(p[q])];
-      u.d_y = G.DY[std::size_t(p[q])];
-      f[q] = vertex_frac(u, ix[q]);
-    }
-    if (!claims(g, ix[0], ix[1], ix[2], f[0], f[1], f[2], ray)) { ++n.exact_rejected; return; }
+      u.l = G.L[q];
+      u.d_z = G.DZ[q];
+      u.d_y = G.DY[q];
+      return vertex_frac(u, x);
+    };
+    if (!claims(g, i0, i1, i2, frac(q0, i0), frac(q1, i1), frac(q2, i2), ray)) { ++n.exact_rejected; return; }
   }
   // nearest_vertex on the children's l (L >> k, see the top), ties to the earlier corner
-  int m = 0;
-  int64_t lm = G.L[std::size_t(p0)] >> k;
-  if ((G.L[std::size_t(p1)] >> k) < lm) { m = 1; lm = G.L[std::size_t(p1)] >> k; }
-  if ((G.L[std::size_t(p2)] >> k) < lm) m = 2;
+  const int64_t l0 = G.L[q0] >> k, l1 = G.L[q1] >> k, l2 = G.L[q2] >> k;
+  std::size_t qm = q0;
+  int64_t lm = l0;
+  if (l1 < lm) { qm = q1; lm = l1; }
+  if (l2 < lm) qm = q2;
   const GridCoordinates& gc = grid_coordinates();
   VertexState s;
-  child_vertex(a, b, c, gc.i[k][std::size_t(p[m])], gc.j[k][std::size_t(p[m])], k, s);
+  child_vertex(a, b, c, gc.i[k][qm], gc.j[k][qm], k, s);
   bool tsat;
   const uint32_t t = t_param(s, g.t_shift, &tsat);
   if (tsat) ++n.t_saturations;
