@@ -691,6 +691,8 @@ struct BoundsAcc {
   }
 };
 
+constexpr std::size_t kPatchAhead = 6;  // queue places grow_patches fetches ahead
+
 // Connected patches of at most `cap` triangles whose face normals lie within the cone of the
 // seed's; the next seed is taken next to the previous patch so patches tile the surface in order.
 // patch_of: each triangle's patch.
@@ -724,6 +726,16 @@ std::vector<std::vector<uint32_t>> grow_patches(const GridMesh& gm, const std::v
     p.push_back(seed);
     for (std::size_t head = 0; head < p.size(); ++head) {  // breadth first: round, compact patches
       const uint32_t t = p[head];
+      // The walk waits on the normals and patch marks of the triangles it reaches (random to the
+      // cache): fetch those of a triangle a few places ahead in the queue.
+      if (head + kPatchAhead < p.size()) {
+        const uint32_t* ahead = &nbr[3 * std::size_t(p[head + kPatchAhead])];
+        for (int k = 0; k < 3; ++k)
+          if (ahead[k] != NONE) {
+            __builtin_prefetch(&nf[ahead[k]]);
+            __builtin_prefetch(&patch_of[ahead[k]]);
+          }
+      }
       for (int k = 0; k < 3; ++k) {
         const uint32_t u = nbr[3 * t + k];
         if (u == NONE || patch_of[u] != NONE) continue;
@@ -856,8 +868,12 @@ EncodedStream encode(const GridMesh& gm, const EncodeOptions& opt) {
     std::vector<uint32_t>& tri = out.tri;
     std::size_t sl_tris = 0;
     for (std::size_t p = patch_cut[sl]; p < patch_cut[sl + 1]; ++p) sl_tris += patches[p].size();
-    ops.reserve(sl_tris + 2 * (patch_cut[sl + 1] - patch_cut[sl]));
-    tri.reserve(sl_tris);
+    // Slice 0's plan is the whole plan once the others are joined to it: room for all of it (the
+    // join then copies only theirs, not slice 0's again into fresh memory). A step is one op, a
+    // start three; room for a start every two triangles (pages never touched cost nothing).
+    const std::size_t room = sl == 0 ? nt : sl_tris;
+    ops.reserve(2 * room + 2 * patches.size());
+    tri.reserve(room);
     std::vector<std::vector<uint32_t>> bucket(4);
     uint32_t cur_patch = 0;
     // (the patch first: another core may be walking u's patch)

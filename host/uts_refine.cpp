@@ -259,6 +259,21 @@ void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles, con
       on_crease[uint32_t(e)] = 1;
     }
   }
+  {  // Room for the vertices the passes add, reserved once (pages never touched cost nothing):
+     // grown pass by pass, every earlier vertex was copied again into freshly mapped memory. A
+     // closed mesh has about half as many vertices as triangles, and the refinement makes 3-5x
+     // the area bound's triangles (stream.md).
+    const std::size_t room = pos.size() + std::size_t(std::min(3.0 * lower_bound, double(max_triangles)));
+    pos.reserve(room);
+    if (opt.normal_based) {
+      nrm.reserve(room);
+      on_crease.reserve(room);
+    }
+    if (trace) {
+      trace->parents.reserve(room - pos.size());
+      trace->flat.reserve(room - pos.size());
+    }
+  }
   // A triangle no pass marks is final: its vertices never move, so no later pass marks it either.
   // Pass p therefore looks only at levels[p], the children of pass p-1's splits (the input for
   // p = 0), in the order the whole mesh would have them; marks[p][i] says which edges of
