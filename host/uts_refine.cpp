@@ -245,19 +245,15 @@ void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles, con
   const double l2 = l_max * l_max;
   std::vector<glm::dvec3> pos = m.positions;
   std::vector<glm::dvec3> nrm;                 // vertex normals (normal_based only)
-  std::unordered_set<uint64_t> sharp;          // crease edges (normal_based only)
   // Vertices on a crease have no single trustworthy normal (each side's faces want their own):
   // edges touching them split flat, and so do the vertices those splits create, so the faces
-  // beside a crease stay flat instead of bulging.
+  // beside a crease stay flat instead of bulging. (A crease edge has both ends on a crease, so
+  // it splits flat too: the crease edges themselves are needed only here. Until this round a
+  // set of them was kept through the passes and looked up per split, with no effect.)
   std::vector<char> on_crease;
   if (opt.normal_based) {
     nrm = vertex_normals(m);
-    sharp = crease_edges(m, opt.crease_deg);
-    on_crease.assign(pos.size(), 0);
-    for (uint64_t e : sharp) {
-      on_crease[uint32_t(e >> 32)] = 1;
-      on_crease[uint32_t(e)] = 1;
-    }
+    on_crease = crease_vertices(m, opt.crease_deg);
   }
   {  // Room for the vertices the passes add, reserved once (pages never touched cost nothing):
      // grown pass by pass, every earlier vertex was copied again into freshly mapped memory. A
@@ -370,7 +366,6 @@ void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles, con
       std::vector<std::array<uint32_t, 2>> edges;   // per table edge: (a, b) as first met
       std::vector<uint32_t> gid;                    // per table edge: its vertex
       std::vector<std::array<uint32_t, 2>> from;    // per table edge: (slice, edge) of an earlier slice, or none
-      std::vector<std::array<uint32_t, 3>> creases; // (a, b, vertex) of crease edges split
       std::size_t unmarked = 0, out_begin = 0, fresh = 0, first = 0;
     };
     std::vector<SliceSplit> sp(slices);
@@ -534,8 +529,7 @@ void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles, con
       trace->parents.resize(next_id - m_in);
       trace->flat.resize(next_id - m_in);
     }
-    parallel_slices(parent.size(), slices, [&](unsigned sl, std::size_t lo, std::size_t hi) {
-      SliceSplit& S = sp[sl];
+    parallel_slices(parent.size(), slices, [&](unsigned, std::size_t lo, std::size_t hi) {
       for (std::size_t w = lo; w < hi; ++w) {
         const uint32_t a = parent[w][0], b = parent[w][1], v = first_new + uint32_t(w);
         if (trace) trace->parents[v - m_in] = {a, b};
@@ -544,10 +538,7 @@ void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles, con
           if (trace) trace->flat[v - m_in] = 1;
           continue;
         }
-        // Both ends of a crease edge are on a crease: only then can (a, b) be one.
-        const bool crease = on_crease[a] && on_crease[b] && sharp.count(edge_key(a, b)) != 0;
-        const bool flat = crease || on_crease[a] || on_crease[b] || nrm[a] == glm::dvec3(0.0) ||
-                          nrm[b] == glm::dvec3(0.0);
+        const bool flat = on_crease[a] || on_crease[b] || nrm[a] == glm::dvec3(0.0) || nrm[b] == glm::dvec3(0.0);
         glm::dvec3 pv, n;
         if (flat) {
           pv = 0.5 * (pos[a] + pos[b]);
@@ -557,7 +548,6 @@ void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles, con
         } else {
           pn_edge_midpoint(pos[a], pos[b], nrm[a], nrm[b], pv, n);
         }
-        if (crease) S.creases.push_back({a, b, v});
         pos[v] = pv;
         nrm[v] = n;
         on_crease[v] = flat ? 1 : 0;
@@ -565,12 +555,6 @@ void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles, con
       }
     });
     std::vector<std::array<uint32_t, 2>>().swap(parent);
-    for (const SliceSplit& S : sp)  // both halves of a crease stay creases
-      for (const auto& c : S.creases) {
-        sharp.erase(edge_key(c[0], c[1]));
-        sharp.insert(edge_key(c[0], c[2]));
-        sharp.insert(edge_key(c[2], c[1]));
-      }
     // D: the children, each slice at its place in the level (both cores).
     std::vector<std::array<uint32_t, 3>> next(children - settled - unmarked);
     if (track && std::size_t(base_p) + tri.size() + next.size() >= kMaxNodes) {
@@ -669,7 +653,6 @@ void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles, con
   // The normals and creases served the splits only: their memory goes before the walk's.
   std::vector<glm::dvec3>().swap(nrm);
   std::vector<char>().swap(on_crease);
-  sharp = std::unordered_set<uint64_t>();
   // The forest, depth first: a marked triangle of level p is replaced by its children, the next
   // 1 + (marked edges) triangles of level p + 1.
   std::vector<std::array<uint32_t, 3>> out;
