@@ -377,6 +377,16 @@ void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles, con
     for (auto& tv : touched) tv.assign(pos.size(), 0);
     // The edge k of tri[i] an edge reference names; whether tri[i] meets it first.
     auto first_of_two = [&](std::size_t i, uint32_t R) { return std::size_t(R >> 2) - base_p > i; };
+    // f(i, k, a, b) for the marked edges k = (a, b) of tri[i] in the order its split meets them
+    // (marks[i] with its rotation): (a, b), (c, a), (b, c).
+    auto each_split_edge = [&](std::size_t i, auto&& f) {
+      const auto& t = tri[i];
+      const uint8_t mk = marks[i];
+      const int r = mk >> 3, r1 = (r + 1) % 3, r2 = (r + 2) % 3;
+      f(i, r, t[r], t[r1]);
+      if ((mk >> r2) & 1) f(i, r2, t[r2], t[r]);
+      if ((mk >> r1) & 1) f(i, r1, t[r1], t[r2]);
+    };
     // A: each slice's rotations, its table of the edges without a reference in the order it
     // meets them, and how many of its edges are new.
     parallel_slices(tri.size(), slices, [&](unsigned sl, std::size_t lo, std::size_t hi) {
@@ -415,10 +425,7 @@ void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles, con
         if (e[1] > e[r]) r = 1;
         if (e[2] > e[r]) r = 2;
         marks[i] = static_cast<uint8_t>(mk | (r << 3));
-        const uint32_t a = t[r], b = t[(r + 1) % 3], c = t[(r + 2) % 3];
-        meet(i, r, a, b);
-        if ((mk >> ((r + 2) % 3)) & 1) meet(i, (r + 2) % 3, c, a);
-        if ((mk >> ((r + 1) % 3)) & 1) meet(i, (r + 1) % 3, b, c);
+        each_split_edge(i, meet);
       }
       S.fresh = fresh;
     });
@@ -480,22 +487,15 @@ void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles, con
           }
         }
       };
-      for (std::size_t i = lo; i < hi; ++i) {
-        const uint8_t mk = marks[i];
-        if (!mk) continue;
-        const auto& t = tri[i];
-        const int r = mk >> 3;
-        meet(i, r, t[r], t[(r + 1) % 3]);
-        if ((mk >> ((r + 2) % 3)) & 1) meet(i, (r + 2) % 3, t[(r + 2) % 3], t[r]);
-        if ((mk >> ((r + 1) % 3)) & 1) meet(i, (r + 1) % 3, t[(r + 1) % 3], t[(r + 2) % 3]);
-      }
+      for (std::size_t i = lo; i < hi; ++i)
+        if (marks[i]) each_split_edge(i, meet);
     });
     // Then every incidence its vertex: the second of two triangles reads the first's, a table
     // edge of an earlier slice reads that slice's.
     parallel_slices(tri.size(), slices, [&](unsigned sl, std::size_t lo, std::size_t hi) {
       SliceSplit& S = sp[sl];
       std::size_t q = 0;
-      auto meet = [&](std::size_t i, int k) {
+      auto meet = [&](std::size_t i, int k, uint32_t, uint32_t) {
         const std::size_t ik = 3 * i + std::size_t(k);
         if (nbr_p && nbr_p[ik] != kNoRef) {
           const uint32_t R = nbr_p[ik];
@@ -505,14 +505,8 @@ void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles, con
         const uint32_t j = S.inc[q++];
         mid[ik] = S.from[j][0] == UINT32_MAX ? S.gid[j] : sp[S.from[j][0]].gid[S.from[j][1]];
       };
-      for (std::size_t i = lo; i < hi; ++i) {
-        const uint8_t mk = marks[i];
-        if (!mk) continue;
-        const int r = mk >> 3;
-        meet(i, r);
-        if ((mk >> ((r + 2) % 3)) & 1) meet(i, (r + 2) % 3);
-        if ((mk >> ((r + 1) % 3)) & 1) meet(i, (r + 1) % 3);
-      }
+      for (std::size_t i = lo; i < hi; ++i)
+        if (marks[i]) each_split_edge(i, meet);
     });
     for (SliceSplit& S : sp) {
       std::vector<uint32_t>().swap(S.inc);
