@@ -758,17 +758,19 @@ inline P& lane_port(P (&p)[N], int q) { return p[q]; }
 
 // --- frame-buffer read-back (to the host): one word per bank per beat ---------------------------
 constexpr int FB_BANKS = 4;
-struct ReadbackBeat {
-  uint32_t addr = 0;             // sample address of the 2 x 2 block's top-left sample (bank 0)
-  uint64_t word[FB_BANKS]{};     // bank b holds sample addr + (b / 2) * ws + b % 2; stored form (fb_ram.hpp)
+struct ReadbackBeat {  // four scalar words, no array (I7: ICSC made word[4] an unpacked array port)
+  uint32_t addr = 0;  // sample address of the 2 x 2 block's top-left sample (bank 0)
+  // bank b's word (stored form, fb_ram.hpp) holds sample addr + (b / 2) * ws + b % 2
+  uint64_t w0 = 0, w1 = 0, w2 = 0, w3 = 0;
+  static_assert(FB_BANKS == 4, "a read-back beat is a word of each of the four banks, w0..w3");
+  uint64_t word(int b) const { return b == 0 ? w0 : b == 1 ? w1 : b == 2 ? w2 : w3; }  // (the host side's loops)
 };
 inline bool operator==(const ReadbackBeat& a, const ReadbackBeat& b) {
-  if (a.addr != b.addr) return false;
-  for (int q = 0; q < FB_BANKS; ++q)
-    if (a.word[q] != b.word[q]) return false;
-  return true;
+  return a.addr == b.addr && a.w0 == b.w0 && a.w1 == b.w1 && a.w2 == b.w2 && a.w3 == b.w3;
 }
-inline std::ostream& operator<<(std::ostream& o, const ReadbackBeat& x) { return o << "ReadbackBeat{" << x.addr << "}"; }
+inline std::ostream& operator<<(std::ostream& o, const ReadbackBeat& x) {
+  return o << "ReadbackBeat{" << x.addr << "," << x.w0 << "," << x.w1 << "," << x.w2 << "," << x.w3 << "}";
+}
 inline void sc_trace(sc_core::sc_trace_file* tf, const ReadbackBeat& x, const std::string& n) {
   sc_core::sc_trace(tf, x.addr, n + ".addr");
 }

@@ -304,7 +304,10 @@ struct FbWriter : sc_core::sc_module {
         if (!rb_v && rbq_ready != 0) {
           ReadbackBeat beat;
           beat.addr = rbq_addr_[rbq_out];
-          for (int b = 0; b < FB_BANKS; ++b) beat.word[b] = rbq_word_[rbq_out][b];
+          beat.w0 = rbq_word_[rbq_out][0];  // (scalar fields: I7)
+          beat.w1 = rbq_word_[rbq_out][1];
+          beat.w2 = rbq_word_[rbq_out][2];
+          beat.w3 = rbq_word_[rbq_out][3];
           rb_data.write(beat);
           rb_v = true;
           rbq_out = rbq_out + 1 == RB_SLOTS ? 0 : rbq_out + 1;

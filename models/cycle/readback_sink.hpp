@@ -70,7 +70,7 @@ class ReadbackSink : public sc_core::sc_module {
       ++beats;
       for (int q = 0; q < hw::FB_BANKS; ++q) {  // a 2 x 2 block: bank q at row + q/2, column + q%2
         const uint64_t a = uint64_t(b.addr) + uint64_t(q >> 1) * uint64_t(fb->ws()) + uint64_t(q & 1);
-        if (a < fb->key.size()) fb->key[a] = hw::fb_unpack(b.word[q]);
+        if (a < fb->key.size()) fb->key[a] = hw::fb_unpack(b.word(q));
       }
       // beats come in row-pair order: the rows above this beat's are complete, and its own two
       // when it is the last column pair
