@@ -256,6 +256,14 @@ struct TriHistory {
 
 // Component q of the vertex a code gives: the parallelogram over (a, b) with c leaving, or the reuse.
 // (No call in a subscript or in another call's arguments, and one return: ICSC, issue 14.)
+// On the reused vertex itself (rv: vertex c.j of the history's triangle c.hist, fetched by the
+// caller: the hardware decoder's history is register cells, not a TriHistory), and on a TriHistory.
+PTP_HOT int32_t code_vertex_v(const VCode& c, const int32_t rv[3], int32_t a, int32_t b, int32_t cc, int q) {
+  const int32_t d = c.d[q];
+  int32_t v = rv[q];
+  if (c.k != VCODE_REUSE) v = step_predict(a, b, cc, d);
+  return v;
+}
 PTP_HOT int32_t code_vertex(const VCode& c, const TriHistory& h, int32_t a, int32_t b, int32_t cc, int q) {
   const uint32_t hs = h.slot(c.hist);
   const uint32_t j = c.j > 2 ? 2 : c.j;
@@ -287,8 +295,14 @@ struct StartFields {
 // On the words w from bit pos (moved past the start); info gets the start's fields. The form the
 // hardware decoder calls on its window (no pointer in a record, no call in another call's
 // arguments: ICSC, issue 14).
-PTP_HOT uint32_t read_strip_start(const uint64_t* w, uint64_t& pos, const StreamFormat& f, const TriHistory& hist,
-                                  int32_t x[3][3], StartFields& info) {
+// The strip start in two parts, for a decoder that fetches the history's entries itself (the
+// hardware decoder: its history is register cells, docs/hw.md): read_start_head reads the header
+// and, for an attached start, its fields and the third vertex's code (info.hist, info.edge,
+// info.rot; c), so the caller can fetch triangle info.hist (ht, vertex by vertex) and, for a reuse,
+// vertex c.j of triangle c.hist (rv); read_start_body reads the rest and builds x from them.
+// read_strip_start below is the two on a TriHistory.
+PTP_HOT uint32_t read_start_head(const uint64_t* w, uint64_t& pos, const StreamFormat& f, VCode& c,
+                                 StartFields& info) {
   const uint64_t p0 = pos;
   // long_len and mode are not const: ICSC evaluates a const local from its initializer where an
   // argument expression reads it under a branch, and stops at the call there (finding I11)
@@ -297,26 +311,45 @@ PTP_HOT uint32_t read_strip_start(const uint64_t* w, uint64_t& pos, const Stream
   uint32_t mode = uint32_t(read_bits(w, pos, START_MODE_BITS));
   const int header = int(pos - p0);
   uint32_t k = 0, e = 0, r = 0;
-  int vk = 0;
-  uint32_t vj = 0, vh = 0;
   if (mode == START_ATTACHED) {
     k = uint32_t(read_bits(w, pos, HIST_BITS));
     e = uint32_t(read_bits(w, pos, START_EDGE_BITS));
     r = uint32_t(read_bits(w, pos, START_ROT_BITS));
-    VCode c;
     const int vneed = vcode_max_bits(f);
     const uint64_t cv = peek_bits(w, pos, vneed);
     const int vbits = read_vcode(cv, f, c);
     pos += uint64_t(vbits);
-    const uint32_t hs = hist.slot(k);  // triangle k of the history, hist.t[hs] (no reference: ICSC, I5)
+  } else {  // (no code: the fields the caller fetches by are zero; field by field, ICSC I2)
+    c.k = 0;
+    c.hist = 0;
+    c.j = 0;
+    c.d[0] = 0;
+    c.d[1] = 0;
+    c.d[2] = 0;
+  }
+  info.mode = mode;
+  info.hist = k;
+  info.edge = e;
+  info.rot = r;
+  info.header_bits = header;
+  info.bits = int(pos - p0);
+  return steps;
+}
+PTP_HOT void read_start_body(const uint64_t* w, uint64_t& pos, const StreamFormat& f, const VCode& c,
+                             const int32_t ht[3][3], const int32_t rv[3], int32_t x[3][3], StartFields& info) {
+  const uint64_t p1 = pos;
+  int vk = 0;
+  uint32_t vj = 0, vh = 0;
+  if (info.mode == START_ATTACHED) {
+    const uint32_t e = info.edge, r = info.rot;
     const int ec = e > 2 ? 2 : int(e), rc = r > 2 ? 2 : int(r);
     const int ip = ec, iq = ec == 2 ? 0 : ec + 1, io = ec == 0 ? 2 : ec - 1;
     int32_t tri[3][3];
     for (int q = 0; q < 3; ++q) {
-      const int32_t vq = hist.t[hs][iq][q], vp = hist.t[hs][ip][q], vo = hist.t[hs][io][q];
+      const int32_t vq = ht[iq][q], vp = ht[ip][q], vo = ht[io][q];
       tri[0][q] = vq;
       tri[1][q] = vp;
-      tri[2][q] = code_vertex(c, hist, vq, vp, vo, q);
+      tri[2][q] = code_vertex_v(c, rv, vq, vp, vo, q);
     }
     vk = c.k;
     vj = c.j;
@@ -326,7 +359,7 @@ PTP_HOT uint32_t read_strip_start(const uint64_t* w, uint64_t& pos, const Stream
       for (int q = 0; q < 3; ++q) x[j][q] = tri[src][q];
     }
   } else {
-    const bool long_start = mode != START_COMPACT;
+    const bool long_start = info.mode != START_COMPACT;
     for (int q = 0; q < 3; ++q) x[0][q] = f.base[q] + int32_t(read_bits(w, pos, f.n_v));
     for (int j = 1; j < 3; ++j)
       for (int q = 0; q < 3; ++q) {
@@ -338,12 +371,18 @@ PTP_HOT uint32_t read_strip_start(const uint64_t* w, uint64_t& pos, const Stream
   info.vcode = vk;
   info.reuse_j = vj;
   info.reuse_hist = vh;
-  info.mode = mode;
-  info.hist = k;
-  info.edge = e;
-  info.rot = r;
-  info.header_bits = header;
-  info.bits = int(pos - p0);
+  info.bits += int(pos - p1);
+}
+PTP_HOT uint32_t read_strip_start(const uint64_t* w, uint64_t& pos, const StreamFormat& f, const TriHistory& hist,
+                                  int32_t x[3][3], StartFields& info) {
+  VCode c;
+  const uint32_t steps = read_start_head(w, pos, f, c, info);
+  int32_t ht[3][3], rv[3];
+  const uint32_t hs = hist.slot(info.hist), rs = hist.slot(c.hist), rj = c.j > 2 ? 2 : c.j;
+  for (int j = 0; j < 3; ++j)
+    for (int q = 0; q < 3; ++q) ht[j][q] = hist.t[hs][j][q];
+  for (int q = 0; q < 3; ++q) rv[q] = hist.t[rs][rj][q];
+  read_start_body(w, pos, f, c, ht, rv, x, info);
   return steps;
 }
 PTP_HOT uint32_t read_strip_start(BitReader& br, const StreamFormat& f, const TriHistory& hist, int32_t x[3][3],

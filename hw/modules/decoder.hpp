@@ -16,8 +16,8 @@
 // window and hands one strip vertex {v, first, swap, eop} to the vertex unit: a strip start
 // (dp::read_strip_start) gives three vertices in three clocks, a step (dp::read_step, the
 // parallelogram dp::step_predict, dp::step_slots) one; every triangle also goes into the triangle
-// history (dp::TriHistory, HIST_TRIS triangles: one write per clock), which an attached start
-// reads once. It decodes a start only with dp::start_bits_max bits in the window and a step only
+// history (HIST_TRIS triangles, one push per clock: dec_hist_cell.hpp), which an attached start
+// and a reused vertex read. It decodes a start only with dp::start_bits_max bits in the window and a step only
 // with dp::step_bits, the longest step (or
 // with the chunk's last word in), so a field never reads past what has arrived. At the end of a chunk it drops the window and toggles
 // chunk_done for the dispatcher.
@@ -30,6 +30,7 @@
 #include "hw/datapath/decoder.hpp"
 #include "hw/modules/channels.hpp"
 #include "hw/modules/dec_fifo_ram.hpp"
+#include "hw/modules/dec_hist_cell.hpp"
 
 namespace ptp::hw {
 
@@ -97,6 +98,23 @@ struct StreamDecoder : sc_core::sc_module {
     fifo.raddr(f_raddr_);
     fifo.rdata0(f_rdata0_);
     fifo.rdata1(f_rdata1_);
+#ifdef __SC_TOOL__
+    for (int i = 0; i < dp::HIST_TRIS; ++i) {
+      hcell_[i].clk(clk);
+      hcell_[i].rst(rst);
+      hcell_[i].we(h_we_);
+      if (i > 0) hcell_[i].bind_after(hcell_[i - 1]);
+    }
+    hcell_[0].d0(h_d0_);
+    hcell_[0].d1(h_d1_);
+    hcell_[0].d2(h_d2_);
+    hcell_[0].d3(h_d3_);
+    hcell_[0].d4(h_d4_);
+    hcell_[0].d5(h_d5_);
+    hcell_[0].d6(h_d6_);
+    hcell_[0].d7(h_d7_);
+    hcell_[0].d8(h_d8_);
+#endif
     SC_CTHREAD(run, clk.pos());
     reset_signal_is(rst, true);
   }
@@ -115,7 +133,96 @@ struct StreamDecoder : sc_core::sc_module {
   uint64_t win0_ = 0, win1_ = 0, win2_ = 0, win3_ = 0, win4_ = 0, win5_ = 0;
   int32_t x00_ = 0, x01_ = 0, x02_ = 0, x10_ = 0, x11_ = 0, x12_ = 0, x20_ = 0, x21_ = 0, x22_ = 0;
   int s0_ = 0, s1_ = 1, s2_ = 2;
-  dp::TriHistory hist_;  // the packet's last HIST_TRIS triangles
+  // The triangle history: HIST_TRIS triangles by number (0 = the newest), dp::TriHistory's
+  // contents. A push is registered here (h_we_, h_d*: this clock's triangle) and taken by the cells
+  // at the next edge, so a read forwards it itself (the bypass: with a push pending, triangle 0 is
+  // h_d*, triangle k > 0 is cell k - 1). The RTL's cells are DecHistCell registers, a shift
+  // register (dec_hist_cell.hpp: ICSC writes them element by element, a member array it copies
+  // whole, which Yosys 0.55 does not read: I14). The simulation keeps the same contents as a ring
+  // (cell c at hring_[(hhead_ - 1 - c) mod HIST_TRIS]: no 576 words moved a triangle, and no
+  // 64 clocked processes a decoder); rtl.decoder checks the two against each other every clock.
+#ifdef __SC_TOOL__
+  sc_core::sc_vector<DecHistCell> hcell_{"hcell_", dp::HIST_TRIS};
+  sc_core::sc_signal<bool> h_we_{"h_we_"};
+  sc_core::sc_signal<int32_t> h_d0_{"h_d0_"}, h_d1_{"h_d1_"}, h_d2_{"h_d2_"}, h_d3_{"h_d3_"}, h_d4_{"h_d4_"},
+      h_d5_{"h_d5_"}, h_d6_{"h_d6_"}, h_d7_{"h_d7_"}, h_d8_{"h_d8_"};
+  bool h_pend() const { return h_we_.read(); }
+  int32_t h_pend_word(int i) const {  // word i (vertex i / 3, component i % 3) of the pending push
+    int32_t v = h_d8_.read();
+    if (i == 0) v = h_d0_.read();
+    if (i == 1) v = h_d1_.read();
+    if (i == 2) v = h_d2_.read();
+    if (i == 3) v = h_d3_.read();
+    if (i == 4) v = h_d4_.read();
+    if (i == 5) v = h_d5_.read();
+    if (i == 6) v = h_d6_.read();
+    if (i == 7) v = h_d7_.read();
+    return v;
+  }
+  int32_t h_cell_word(uint32_t c, int i) const {  // word i of cell c
+    int32_t v = hcell_[c].q8.read();
+    if (i == 0) v = hcell_[c].q0.read();
+    if (i == 1) v = hcell_[c].q1.read();
+    if (i == 2) v = hcell_[c].q2.read();
+    if (i == 3) v = hcell_[c].q3.read();
+    if (i == 4) v = hcell_[c].q4.read();
+    if (i == 5) v = hcell_[c].q5.read();
+    if (i == 6) v = hcell_[c].q6.read();
+    if (i == 7) v = hcell_[c].q7.read();
+    return v;
+  }
+  void h_reset() { h_we_.write(false); }
+  void h_commit(bool push, const int32_t t[9]) {  // the end of every clock: this clock's push, if any
+    h_we_.write(push);
+    if (push) {
+      h_d0_.write(t[0]);
+      h_d1_.write(t[1]);
+      h_d2_.write(t[2]);
+      h_d3_.write(t[3]);
+      h_d4_.write(t[4]);
+      h_d5_.write(t[5]);
+      h_d6_.write(t[6]);
+      h_d7_.write(t[7]);
+      h_d8_.write(t[8]);
+    }
+  }
+#else
+  int32_t hring_[dp::HIST_TRIS][9] = {};
+  uint32_t hhead_ = 0;  // where the ring's next cell 0 goes
+  bool h_we_ = false;
+  int32_t h_d_[9] = {};
+  bool h_pend() const { return h_we_; }
+  int32_t h_pend_word(int i) const { return h_d_[i]; }
+  int32_t h_cell_word(uint32_t c, int i) const { return hring_[(hhead_ - 1u - c) & uint32_t(dp::HIST_TRIS - 1)][i]; }
+  void h_reset() {
+    h_we_ = false;
+    hhead_ = 0;
+  }
+  void h_commit(bool push, const int32_t t[9]) {
+    if (h_we_) {  // the cells take the pending push (the RTL's shift at this edge)
+      for (int i = 0; i < 9; ++i) hring_[hhead_][i] = h_d_[i];
+      hhead_ = (hhead_ + 1u) & uint32_t(dp::HIST_TRIS - 1);
+    }
+    h_we_ = push;
+    if (push)
+      for (int i = 0; i < 9; ++i) h_d_[i] = t[i];
+  }
+#endif
+  int32_t hist_word(uint32_t k, int i) const {  // word i of the history's triangle k, the bypass first
+    bool pend = h_pend();
+    uint32_t c = (pend ? k - 1u : k) & uint32_t(dp::HIST_TRIS - 1);
+    int32_t v = h_cell_word(c, i);
+    if (pend && k == 0) v = h_pend_word(i);
+    return v;
+  }
+  void hist_tri(uint32_t k, int32_t t[3][3]) const {  // triangle k
+    for (int j = 0; j < 3; ++j)
+      for (int q = 0; q < 3; ++q) t[j][q] = hist_word(k, 3 * j + q);
+  }
+  void hist_vertex(uint32_t k, uint32_t j, int32_t v[3]) const {  // vertex j of triangle k (j = 3 reads 2)
+    int jj = j > 2 ? 2 : int(j);
+    for (int q = 0; q < 3; ++q) v[q] = hist_word(k, 3 * jj + q);
+  }
 
   void get_win(uint64_t w[DEC_WINDOW_WORDS]) const {
     w[0] = win0_;
@@ -191,13 +298,17 @@ struct StreamDecoder : sc_core::sc_module {
   }
   int slot(int k) const { return k == 0 ? s0_ : (k == 1 ? s1_ : s2_); }  // the register holding x_k
 
-  // the triple x0, x1, x2 into the history
-  void push_hist() {
+  // the triple x0, x1, x2 as a history entry (pushed at the end of the clock: h_commit)
+  void hist_entry(int32_t t[9]) const {
     int32_t a[3], b[3], c[3];
     get_x(s0_, a);
     get_x(s1_, b);
     get_x(s2_, c);
-    hist_.push(a, b, c);
+    for (int q = 0; q < 3; ++q) {
+      t[q] = a[q];
+      t[3 + q] = b[q];
+      t[6 + q] = c[q];
+    }
   }
 
  public:
@@ -226,7 +337,7 @@ struct StreamDecoder : sc_core::sc_module {
     dp::StreamFormat f0;
     load_fmt(cfg.read(), f0);
     const int start_need = dp::start_bits_max(f0), step_need = dp::step_bits(f0);
-    hist_.clear();
+    h_reset();
     in_ready.write(true);
     out_valid.write(false);
     chunk_done.write(false);
@@ -250,6 +361,9 @@ struct StreamDecoder : sc_core::sc_module {
         ++act.out;
       }
       if (out_v) ++act.stall;
+      bool hpush = false;  // this clock's history push
+      int32_t hent[9];
+      for (int i = 0; i < 9; ++i) hent[i] = 0;
       // the FIFO's write port: one beat per clock, into the macro at the next edge
       const bool was_empty = count == 0;  // then a beat written now is the head (head == tail)
       bool wv = false;
@@ -288,15 +402,21 @@ struct StreamDecoder : sc_core::sc_module {
             get_win(w);
             if (phase == START) {
               dp::StartFields sf;
-              int32_t xs[3][3];
-              steps_left = dp::read_strip_start(w, bp, fmt, hist_, xs, sf);
+              dp::VCode vc;
+              int32_t xs[3][3], ht[3][3], rv[3];
+              steps_left = dp::read_start_head(w, bp, fmt, vc, sf);
+              uint32_t hk = sf.hist, rk = vc.hist, rj = vc.j;  // the history's entries it reads
+              hist_tri(hk, ht);
+              hist_vertex(rk, rj, rv);
+              dp::read_start_body(w, bp, fmt, vc, ht, rv, xs, sf);
               set_x(0, xs[0]);
               set_x(1, xs[1]);
               set_x(2, xs[2]);
               s0_ = 0;
               s1_ = 1;
               s2_ = 2;
-              push_hist();
+              hist_entry(hent);
+              hpush = true;
               o.set_v(xs[0]);
               o.first = true;
               phase = SV1;
@@ -307,13 +427,15 @@ struct StreamDecoder : sc_core::sc_module {
               // the step rule's registers in locals, no call in a subscript or argument (ICSC, I11)
               int ka = dp::step_keep0(swap), kb = dp::step_keep1(swap), kc = dp::step_leaves(swap);
               int ra = slot(ka), rb = slot(kb), rc = slot(kc);
-              int32_t xa[3], xb[3], xc[3], nv[3];
+              int32_t xa[3], xb[3], xc[3], nv[3], rv[3];
+              uint32_t rk = sc.hist, rj = sc.j;
+              hist_vertex(rk, rj, rv);
               get_x(ra, xa);
               get_x(rb, xb);
               get_x(rc, xc);
               for (int q = 0; q < 3; ++q) {
                 int32_t a = xa[q], b = xb[q], c = xc[q];
-                nv[q] = dp::code_vertex(sc, hist_, a, b, c, q);
+                nv[q] = dp::code_vertex_v(sc, rv, a, b, c, q);
               }
               int s0 = s0_, s1 = s1_, s2 = s2_;
               int fresh = dp::step_slots(swap, s0, s1, s2);  // the swap rule
@@ -322,7 +444,8 @@ struct StreamDecoder : sc_core::sc_module {
               s2_ = s2;
               set_x(fresh, nv);
               o.set_v(nv);
-              push_hist();
+              hist_entry(hent);
+              hpush = true;
               o.swap = swap != 0;
               --steps_left;
               if (steps_left == 0) strip_end = true;
@@ -419,6 +542,7 @@ struct StreamDecoder : sc_core::sc_module {
       lw1 = in1;
       write_on_change(out_valid, out_v, ov_q);
       write_on_change(in_ready, rdy, rdy_q);
+      h_commit(hpush, hent);
       wait();
     }
   }
