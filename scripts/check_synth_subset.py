@@ -319,14 +319,14 @@ ICSC_PENDING = set()
 # I13: most elements of a module's member array (the decoder's 64-triangle history, 576 words, is
 # under it: flip-flops by design, read at two variable indices a clock; a register array, I14)
 MEMBER_ARRAY_MAX = 1024
-# Translated by ICSC, but the RTL not yet read by Yosys: I7 (an array field in a channel's record,
-# ReadbackBeat::word[], and the writer's sc_vector unit ports) is reported there, not failed, until
-# Yosys reads the writer's RTL; the top's read-back port is the same record.
+# Translated by ICSC, but the RTL not yet read by Yosys: I7 (the writer's sc_vector unit ports, K of
+# them; ReadbackBeat::word[] has scalars since, w0..w3) is reported there, not failed, until Yosys
+# reads the writer's RTL; the top's ports between dispatcher, units and writer are the same.
 I7_PENDING = {"modules/fb_writer.hpp", "modules/top.hpp"}
 # I14 (and I7's sc_vector ports) reported, not failed, in these module classes: their RTL is
-# translated but not yet read by Yosys (the writer, the decoder's history, Top: docs/hw.md's cost
-# table) or not kept in hw/rtl/ (the dispatcher).
-I14_PENDING = {"FbWriter", "StreamDispatch", "StreamDecoder", "Top"}
+# translated but not yet read by Yosys (the writer, Top: docs/hw.md's cost table) or not kept in
+# hw/rtl/ (the dispatcher). The decoder's history is register cells since (dec_hist_cell.hpp).
+I14_PENDING = {"FbWriter", "StreamDispatch", "Top"}
 # I8 reported, not failed, in these files (none since the stream decoder's datapath lost its chained
 # assignments, issue 14 I11).
 I8_PENDING = set()

@@ -247,7 +247,7 @@ if(verilator_FOUND)
   target_include_directories(ptp_rtl_decoder PRIVATE ${PROJECT_SOURCE_DIR})
   target_link_libraries(ptp_rtl_decoder PRIVATE ptp_host ptp_hw_modules Catch2::Catch2)
   verilate(ptp_rtl_decoder SOURCES ${PROJECT_SOURCE_DIR}/hw/rtl/decoder.sv ${PROJECT_SOURCE_DIR}/scripts/synth/ptp_dec_fifo_ram.sv
-           TOP_MODULE StreamDecoder PREFIX Vdecoder VERILATOR_ARGS -Wno-WIDTH)
+           TOP_MODULE StreamDecoder PREFIX Vdecoder VERILATOR_ARGS -Wno-WIDTH -Wno-MULTIDRIVEN)
   add_test(NAME rtl.decoder COMMAND ptp_rtl_decoder "rtl: hw/rtl/decoder.sv*")
   # the frame-buffer writer (FbWriter<1> on its four bank macros' behavioural model) on tiled passes,
   # against the software frame buffer and, clock for clock, the SystemC module (its own process too)

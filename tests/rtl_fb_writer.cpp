@@ -76,7 +76,10 @@ void set_cfg(Vfb_writer& m, const hw::FrameCfg& c) {
 hw::ReadbackBeat rtl_beat(const Vfb_writer& m) {
   hw::ReadbackBeat b;
   b.addr = m.rb_data_addr;
-  for (int q = 0; q < hw::FB_BANKS; ++q) b.word[q] = m.rb_data_word[q];
+  b.w0 = m.rb_data_w0;
+  b.w1 = m.rb_data_w1;
+  b.w2 = m.rb_data_w2;
+  b.w3 = m.rb_data_w3;
   return b;
 }
 
@@ -137,7 +140,7 @@ void run_both(Vfb_writer& m, ScSide& sc, const hw::FrameCfg& cfg, const std::vec
       ++st.beats;
       for (int q = 0; q < hw::FB_BANKS; ++q) {  // bank q: row + q / 2, column + q % 2
         const uint64_t a = uint64_t(b.addr) + uint64_t(q >> 1) * cfg.ws + uint64_t(q & 1);
-        if (a < fb.size()) fb[a] = hw::fb_unpack(b.word[q]);
+        if (a < fb.size()) fb[a] = hw::fb_unpack(b.word(q));
       }
     }
     held = m.rb_valid && !m.rb_ready;

@@ -39,10 +39,10 @@ for f in ${unread[@]+"${unread[@]}"}; do
 done
 [ ${#files[@]} -gt 0 ] || { echo "rtl.yosys: no design Yosys reads"; exit 0; }
 t0=$(date +%s)
-# The Fig. 3 blocks: read, elaborated and their multipliers and dividers counted (the coarse pass);
+# The Fig. 3 blocks and the stream decoder: read, elaborated and their multipliers and dividers counted (the coarse pass);
 # their gate-level rows in docs/hw.md are scripts/synth/cost.sh's (minutes of CPU a block, which
 # would take the suite past its 15 minutes), not re-measured here.
-export COST_COARSE_ONLY=${COST_COARSE_ONLY-vertex_unit index_unit splitter tn_unit fact_unit}
+export COST_COARSE_ONLY=${COST_COARSE_ONLY-vertex_unit index_unit splitter tn_unit fact_unit decoder}
 # The splitter's coarse pass without the SAT-based resource sharing (`share` took minutes of CPU on
 # it: docs/hw.md), so its multipliers and dividers are counted unshared.
 export COST_NOSHARE=${COST_NOSHARE-splitter}
