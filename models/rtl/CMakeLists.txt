@@ -9,9 +9,10 @@ target_link_libraries(ptp_rtl_obj PRIVATE ptp_util ptp_hw_modules)
 find_package(verilator HINTS /usr/share/verilator QUIET)
 if(verilator_FOUND)
   target_compile_definitions(ptp_rtl_obj PRIVATE PTP_HAVE_VERILATOR=1)
-  # -Wno-WIDTH: ICSC's narrow constants (scripts/synth/check_rtl.sh)
+  # -Wno-WIDTH: ICSC's narrow constants; -Wno-MULTIDRIVEN: the decoder's history cells, each on its own
+  # clock port (scripts/synth/check_rtl.sh)
   verilate(ptp_rtl_obj SOURCES ${PROJECT_SOURCE_DIR}/hw/rtl/decoder.sv ${PROJECT_SOURCE_DIR}/scripts/synth/ptp_dec_fifo_ram.sv
-           TOP_MODULE StreamDecoder PREFIX Vdecoder VERILATOR_ARGS -Wno-WIDTH)
+           TOP_MODULE StreamDecoder PREFIX Vdecoder VERILATOR_ARGS -Wno-WIDTH -Wno-MULTIDRIVEN)
   verilate(ptp_rtl_obj SOURCES ${PROJECT_SOURCE_DIR}/hw/rtl/vertex_unit.sv TOP_MODULE VertexUnit
            PREFIX Vvertex_unit VERILATOR_ARGS -Wno-WIDTH)
   verilate(ptp_rtl_obj SOURCES ${PROJECT_SOURCE_DIR}/hw/rtl/index_unit.sv TOP_MODULE IndexUnit
