@@ -580,7 +580,8 @@ struct StreamDispatch : sc_core::sc_module {
 
  private:
   const int units_;
-  StreamBeat fifo_[2];  // the input register and its skid entry
+  StreamBeat fifo0_, fifo1_;  // the input register and its skid entry (by number, not an array:
+                              // ICSC remarks on a reference to fifo_[head], I7 on an array register)
   uint32_t load_[MAX_UNITS] = {};
   bool done_q_[MAX_UNITS] = {};
   bool vq_[MAX_UNITS] = {};
@@ -610,7 +611,11 @@ struct StreamDispatch : sc_core::sc_module {
       }
       if (out_v) ++act.stall;
       if (rdy && in_valid.read()) {
-        fifo_[(head + count) & 1u] = in_data.read();
+        if (((head + count) & 1u) == 0) {
+          fifo0_ = in_data.read();
+        } else {
+          fifo1_ = in_data.read();
+        }
         ++count;
         ++act.in;
       }
@@ -625,7 +630,8 @@ struct StreamDispatch : sc_core::sc_module {
       if (pass_done.read()) waiting = false;
       if (waiting) ++wait_pass;
       if (!out_v && count > 0 && !waiting) {
-        const StreamBeat& b = fifo_[head];
+        StreamBeat b = fifo0_;  // a copy of the head entry (no reference at a variable index)
+        if (head != 0) b = fifo1_;
         bool pop = true;
         if (left > 0) {  // a word beat of the current chunk
           out_u = target;
@@ -668,7 +674,11 @@ struct StreamDispatch : sc_core::sc_module {
       write_on_change(in_ready, rdy, rdy_q);
       for (int u = 0; u < MAX_UNITS; ++u) {
         if (u >= units_) break;
-        write_on_change(out_valid[u], out_v && out_u == u, vq_[u]);
+        const bool v = out_v && out_u == u;  // (write_on_change's compare, without a reference to vq_[u])
+        if (v != vq_[u]) {
+          out_valid[u].write(v);
+          vq_[u] = v;
+        }
       }
       wait();
     }
