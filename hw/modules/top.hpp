@@ -14,6 +14,7 @@
 
 #include "hw/modules/channels.hpp"
 #include "hw/modules/decoder.hpp"
+#include "hw/modules/dispatch.hpp"
 #include "hw/modules/fact_unit.hpp"
 #include "hw/modules/fb_writer.hpp"
 #include "hw/modules/index_unit.hpp"

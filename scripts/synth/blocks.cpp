@@ -6,6 +6,7 @@
 #include <systemc.h>
 
 #include "hw/modules/channels.hpp"
+#include "hw/modules/dispatch.hpp"
 #include "hw/modules/fact_unit.hpp"
 #include "hw/modules/fb_bank_ram.hpp"
 #include "hw/modules/index_unit.hpp"
@@ -149,7 +150,7 @@ struct Tb : sc_module {
   sc_signal<StreamBeat> in_data{"in_data"};
   sc_signal<ReadbackBeat> rb_data{"rb_data"};
 #elif PTP_SYNTH_BLOCK == 12
-  // the input port's dispatcher (decoder.hpp), K unit outputs
+  // the input port's dispatcher (dispatch.hpp), K unit outputs
   StreamDispatch dut{"dut", UNITS};
   sc_signal<bool> in_valid{"in_valid"}, in_ready{"in_ready"}, pass_done{"pass_done"};
   sc_signal<StreamBeat> in_data{"in_data"};

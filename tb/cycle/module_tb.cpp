@@ -18,6 +18,7 @@
 #include "host/encode.hpp"
 #include "hw/datapath/processor.hpp"
 #include "hw/modules/decoder.hpp"
+#include "hw/modules/dispatch.hpp"
 #include "hw/modules/fact_unit.hpp"
 #include "hw/modules/fb_writer.hpp"
 #include "hw/modules/index_unit.hpp"
