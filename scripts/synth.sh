@@ -16,7 +16,8 @@
 #                  macro, hw/modules/dec_fifo_ram.hpp), dispatch (the input port's dispatcher, K =
 #                  PTP_SYNTH_UNITS outputs), top (the whole processor: dispatcher, K = PTP_SYNTH_UNITS
 #                  units, writer), top_k2 (the same with K = 2); default $PTP_SYNTH_BLOCKS, else the ones hw/rtl/ keeps
-#                  (vertex_unit index_unit splitter tn_unit fact_unit ray_index ray_index_pipe4 ray_index_pipe16 fb_bank fb_writer decoder)
+#                  (vertex_unit index_unit splitter tn_unit fact_unit ray_index ray_index_pipe4 ray_index_pipe16 fb_bank
+#                  fb_writer decoder dispatch top top_k2)
 #
 # Each hw/rtl/<block>.sv starts with a header naming the ICSC version and source revision, the LLVM
 # it was built against, and the hash of the hw/ sources (scripts/synth/hw_hash.sh) it came from;
@@ -32,12 +33,12 @@ while [ $# -gt 0 ]; do
     --icsc-src) SRC=$2; shift 2 ;;
     --icsc-home) IHOME=$2; shift 2 ;;
     --jobs) JOBS=$2; shift 2 ;;
-    -h|--help) sed -n 2,25p "$0"; exit 0 ;;
+    -h|--help) sed -n 2,26p "$0"; exit 0 ;;
     -*) echo "synth.sh: unknown option $1" >&2; exit 2 ;;
     *) BLOCKS+=("$1"); shift ;;
   esac
 done
-ALL_BLOCKS=(${PTP_SYNTH_BLOCKS:-vertex_unit index_unit splitter tn_unit fact_unit ray_index ray_index_pipe4 ray_index_pipe16 fb_bank fb_writer decoder})
+ALL_BLOCKS=(${PTP_SYNTH_BLOCKS:-vertex_unit index_unit splitter tn_unit fact_unit ray_index ray_index_pipe4 ray_index_pipe16 fb_bank fb_writer decoder dispatch top top_k2})
 [ ${#BLOCKS[@]} -gt 0 ] || BLOCKS=("${ALL_BLOCKS[@]}")
 for b in "${BLOCKS[@]}"; do
   case " vertex_unit index_unit splitter tn_unit fact_unit ray_index ray_index_pipe4 ray_index_pipe6 ray_index_pipe16 fb_bank fb_writer decoder dispatch top top_k2 " in *" $b "*) ;; *) echo "synth.sh: unknown block '$b'" >&2; exit 2 ;; esac
