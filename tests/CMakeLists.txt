@@ -257,6 +257,16 @@ if(verilator_FOUND)
   verilate(ptp_rtl_fb_writer SOURCES ${PROJECT_SOURCE_DIR}/hw/rtl/fb_writer.sv ${PROJECT_SOURCE_DIR}/scripts/synth/ptp_fb_bank_ram.sv
            TOP_MODULE FbWriter PREFIX Vfb_writer VERILATOR_ARGS -Wno-WIDTH)
   add_test(NAME rtl.fb_writer COMMAND ptp_rtl_fb_writer "rtl: hw/rtl/fb_writer.sv*")
+  # the input port's dispatcher at K = 1 and 2 (StreamDispatch; -Wno-WIDTH: ICSC's narrow constants), against the packet protocol and,
+  # clock for clock, the SystemC module (its own process too)
+  add_executable(ptp_rtl_dispatch main.cpp rtl_dispatch.cpp)
+  target_include_directories(ptp_rtl_dispatch PRIVATE ${PROJECT_SOURCE_DIR})
+  target_link_libraries(ptp_rtl_dispatch PRIVATE ptp_hw_modules Catch2::Catch2)
+  verilate(ptp_rtl_dispatch SOURCES ${PROJECT_SOURCE_DIR}/hw/rtl/dispatch.sv TOP_MODULE StreamDispatch PREFIX Vdispatch
+           VERILATOR_ARGS -Wno-WIDTH)
+  verilate(ptp_rtl_dispatch SOURCES ${PROJECT_SOURCE_DIR}/hw/rtl/dispatch_k2.sv TOP_MODULE StreamDispatch PREFIX Vdispatch_k2
+           VERILATOR_ARGS -Wno-WIDTH)
+  add_test(NAME rtl.dispatch COMMAND ptp_rtl_dispatch "rtl: hw/rtl/dispatch.sv*")
 else()
   message(STATUS "Verilator not found: the RTL simulation test (rtl.ray_index) is not built")
   # --model rtl refuses, naming what is missing (models/rtl built without the RTL)

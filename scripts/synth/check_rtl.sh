@@ -29,16 +29,17 @@ echo "check_rtl.sh: ${#files[@]} files match the hw/ sources ($want)"
 # operand they are assigned to or compared with (`phase == 1'h0` for a 32-bit phase, `ONE = 2'sh1 <<<
 # R_FRAC` for a 64-bit ONE), which SystemVerilog extends by its rules (same value); every other
 # warning stays fatal (docs/hw.md).
-NO_MULTIDRIVEN=" decoder "
-NO_WIDTH=" fb_writer vertex_unit splitter tn_unit fact_unit decoder "  # (splitter, tn_unit: when their RTL is in hw/rtl/)
+NO_MULTIDRIVEN=" decoder top top_k2 "
+NO_WIDTH=" fb_writer vertex_unit splitter tn_unit fact_unit decoder dispatch dispatch_k2 top top_k2 "  # (splitter, tn_unit: when their RTL is in hw/rtl/)
 if command -v verilator >/dev/null; then
   for f in "${files[@]}"; do
     b=$(basename "$f" .sv)
     w=()
     case "$NO_WIDTH" in *" $b "*) w=(-Wno-WIDTH) ;; esac
     # ICSC gives every element of an sc_vector of modular interfaces (the decoder's history cells,
-    # hw/modules/dec_hist_cell.hpp) its own clock port (`posedge hcell__clk[sct_i]`, each assigned
-    # clk), so Verilator sees one array written under 64 clocks: MULTIDRIVEN (docs/hw.md, I14)
+    # hw/modules/dec_hist_cell.hpp, in decoder.sv and in Top's) its own clock port (`posedge
+    # hcell__clk[sct_i]`, each assigned clk), so Verilator sees one array written under 64 clocks:
+    # MULTIDRIVEN (docs/hw.md, I14)
     case "$NO_MULTIDRIVEN" in *" $b "*) w+=(-Wno-MULTIDRIVEN) ;; esac
     # the memory macros a design instantiates (ICSC black boxes) come from their behavioural models, as library files
     verilator --lint-only ${w[@]+"${w[@]}"} "$f" -v "$HERE/ptp_fb_bank_ram.sv" -v "$HERE/ptp_dec_fifo_ram.sv" || { echo "check_rtl.sh: Verilator rejects ${f#$ROOT/}" >&2; exit 1; }
