@@ -324,8 +324,8 @@ MEMBER_ARRAY_MAX = 1024
 # reads the writer's RTL; the top's ports between dispatcher, units and writer are the same.
 I7_PENDING = {"modules/fb_writer.hpp", "modules/top.hpp"}
 # I14 (and I7's sc_vector ports) reported, not failed, in these module classes: their RTL is
-# translated but not yet read by Yosys (the writer, Top: docs/hw.md's cost table) or not kept in
-# hw/rtl/ (the dispatcher). The decoder's history is register cells since (dec_hist_cell.hpp).
+# translated but not yet read by Yosys (the writer, the dispatcher, Top: docs/hw.md's cost table).
+# The decoder's history is register cells since (dec_hist_cell.hpp).
 I14_PENDING = {"FbWriter", "StreamDispatch", "Top"}
 # I8 reported, not failed, in these files (none since the stream decoder's datapath lost its chained
 # assignments, issue 14 I11).
