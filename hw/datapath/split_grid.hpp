@@ -68,6 +68,29 @@ PTP_AVX512 inline __m512i avx512_bary(int64_t a, int64_t b, int64_t c, __m128i k
   return _mm512_add_epi64(_mm512_set1_epi64(a), _mm512_sra_epi64(sum, k));
 }
 
+// Grid vertices q0 .. q0 + 7 of a depth-k split (ti, tj: their (i, j), GridCoordinates): the
+// unrounded point (bary_exact64 of l, d_z, d_y) and the indices' estimate (avx512_ceil_index; a set
+// bit of fix: near an integer, the scalar ray_index decides). Also the fast model's grid
+// (models/fast/split_lanes.hpp).
+struct Avx512GridPoints {
+  __m512i i, j, l, d_z, d_y, n_z, n_y;
+  __mmask8 fix;
+};
+PTP_AVX512 inline Avx512GridPoints avx512_grid_points(const VertexState& a, const VertexState& b, const VertexState& c,
+                                                      int k, const int32_t* ti, const int32_t* tj) {
+  Avx512GridPoints p;
+  p.i = _mm512_cvtepi32_epi64(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(ti)));
+  p.j = _mm512_cvtepi32_epi64(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(tj)));
+  p.l = avx512_bary_exact(a.l, b.l, c.l, k, p.i, p.j);
+  p.d_z = avx512_bary_exact(a.d_z, b.d_z, c.d_z, k, p.i, p.j);
+  p.d_y = avx512_bary_exact(a.d_y, b.d_y, c.d_y, k, p.i, p.j);
+  const __m512d inv_b = _mm512_div_pd(_mm512_set1_pd(1.0), _mm512_cvtepi64_pd(_mm512_add_epi64(p.l, p.l)));
+  p.fix = 0;
+  p.n_z = avx512_ceil_index(p.d_z, p.l, inv_b, &p.fix);
+  p.n_y = avx512_ceil_index(p.d_y, p.l, inv_b, &p.fix);
+  return p;
+}
+
 PTP_AVX512 inline bool split_grid_x8(const VertexState& a, const VertexState& b, const VertexState& c, int k,
                                      bool exact, VertexState* s, VertexIndex* idx, VertexFrac* frac) {
   const GridCoordinates& gc = grid_coordinates();
@@ -86,18 +109,14 @@ PTP_AVX512 inline bool split_grid_x8(const VertexState& a, const VertexState& b,
   bool saturated = false;
   alignas(64) int64_t R0[8], R1[8], R2[8], LR[8], L[8], DZ[8], DY[8], NZ[8], NY[8];
   for (int q0 = 0; q0 < count; q0 += 8) {
-    const __m512i i = _mm512_cvtepi32_epi64(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(ti + q0)));
-    const __m512i j = _mm512_cvtepi32_epi64(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(tj + q0)));
-    const __m512i l = avx512_bary_exact(a.l, b.l, c.l, k, i, j);
-    const __m512i d_z = avx512_bary_exact(a.d_z, b.d_z, c.d_z, k, i, j);
-    const __m512i d_y = avx512_bary_exact(a.d_y, b.d_y, c.d_y, k, i, j);
-    const __m512d inv_b = _mm512_div_pd(_mm512_set1_pd(1.0), _mm512_cvtepi64_pd(_mm512_add_epi64(l, l)));
-    __mmask8 fix = 0;
-    _mm512_store_si512(NZ, avx512_ceil_index(d_z, l, inv_b, &fix));
-    _mm512_store_si512(NY, avx512_ceil_index(d_y, l, inv_b, &fix));
-    _mm512_store_si512(L, l);
-    _mm512_store_si512(DZ, d_z);
-    _mm512_store_si512(DY, d_y);
+    const Avx512GridPoints p = avx512_grid_points(a, b, c, k, ti + q0, tj + q0);
+    const __m512i i = p.i, j = p.j;
+    const __mmask8 fix = p.fix;
+    _mm512_store_si512(NZ, p.n_z);
+    _mm512_store_si512(NY, p.n_y);
+    _mm512_store_si512(L, p.l);
+    _mm512_store_si512(DZ, p.d_z);
+    _mm512_store_si512(DY, p.d_y);
     if (r_small) {
       _mm512_store_si512(R0, avx512_bary(a.r[0], b.r[0], c.r[0], kk, i, j));
       _mm512_store_si512(R1, avx512_bary(a.r[1], b.r[1], c.r[1], kk, i, j));

@@ -31,6 +31,9 @@ namespace ptp::fast {
 struct GridLanes {
   std::vector<int64_t> L, DZ, DY;  // the unrounded grid point (child_point64)
   std::vector<int32_t> NZ, NY;     // its ray indices (child_index_with)
+#ifdef PTP_VERTEX_AVX512
+  const dp::GridCoordinates* gc = &dp::grid_coordinates();  // (i, j) of each grid vertex, per depth
+#endif
   GridLanes() {
     const std::size_t n = std::size_t(dp::grid_vertex_count(dp::K_MAX_LIMIT)) + 48;
     for (auto* a : {&L, &DZ, &DY}) a->assign(n, 0);
@@ -66,25 +69,18 @@ inline const ChildCorners& child_corners_small() {
 PTP_AVX512 inline bool grid_lanes_x8(const dp::VertexState& a, const dp::VertexState& b, const dp::VertexState& c,
                                      int k, GridLanes& G) {
   using namespace dp;
-  const GridCoordinates& gc = grid_coordinates();
-  const int32_t* ti = gc.i[k].data();
-  const int32_t* tj = gc.j[k].data();
+  const int32_t* ti = G.gc->i[k].data();
+  const int32_t* tj = G.gc->j[k].data();
   const int count = grid_vertex_count(k);
   const __m512i sat = _mm512_set1_epi64(INDEX_SAT);
   __mmask8 saturated = 0;
   for (int q0 = 0; q0 < count; q0 += 8) {
-    const __m512i i = _mm512_cvtepi32_epi64(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(ti + q0)));
-    const __m512i j = _mm512_cvtepi32_epi64(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(tj + q0)));
-    const __m512i l = avx512_bary_exact(a.l, b.l, c.l, k, i, j);
-    const __m512i d_z = avx512_bary_exact(a.d_z, b.d_z, c.d_z, k, i, j);
-    const __m512i d_y = avx512_bary_exact(a.d_y, b.d_y, c.d_y, k, i, j);
-    const __m512d inv_b = _mm512_div_pd(_mm512_set1_pd(1.0), _mm512_cvtepi64_pd(_mm512_add_epi64(l, l)));
-    __mmask8 fix = 0;
-    __m512i n_z = avx512_ceil_index(d_z, l, inv_b, &fix);
-    __m512i n_y = avx512_ceil_index(d_y, l, inv_b, &fix);
-    _mm512_storeu_si512(G.L.data() + q0, l);
-    _mm512_storeu_si512(G.DZ.data() + q0, d_z);
-    _mm512_storeu_si512(G.DY.data() + q0, d_y);
+    const Avx512GridPoints p = avx512_grid_points(a, b, c, k, ti + q0, tj + q0);
+    __m512i n_z = p.n_z, n_y = p.n_y;
+    __mmask8 fix = p.fix;
+    _mm512_storeu_si512(G.L.data() + q0, p.l);
+    _mm512_storeu_si512(G.DZ.data() + q0, p.d_z);
+    _mm512_storeu_si512(G.DY.data() + q0, p.d_y);
     const __mmask8 live = count - q0 < 8 ? __mmask8((1u << (count - q0)) - 1u) : __mmask8(0xff);
     fix &= live;
     if (__builtin_expect(fix != 0, 0)) {  // near an integer: the scalar form decides
@@ -146,9 +142,8 @@ PTP_HOT void emit_child_lanes(const dp::FrameRegs& g, const dp::VertexState& a, 
   int64_t lm = l0;
   if (l1 < lm) { qm = q1; lm = l1; }
   if (l2 < lm) qm = q2;
-  const GridCoordinates& gc = grid_coordinates();
   VertexState s;
-  child_vertex(a, b, c, gc.i[k][qm], gc.j[k][qm], k, s);
+  child_vertex(a, b, c, G.gc->i[k][qm], G.gc->j[k][qm], k, s);
   bool tsat;
   const uint32_t t = t_param(s, g.t_shift, &tsat);
   if (tsat) ++n.t_saturations;
