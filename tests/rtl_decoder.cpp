@@ -118,19 +118,10 @@ std::vector<hw::SrcVertex> run_both(Vdecoder& m, ScSide& sc, const dp::StreamFor
   // reset: the decoder loads the stream registers in its reset section
   m.in_valid = 0;
   m.out_ready = 0;
-  m.rst = 1;
-  m.clk = 0;
-  m.eval();
-  m.clk = 1;
-  m.eval();
-  m.rst = 0;
+  test::rtl_reset(m);
   sc.in_valid.write(false);
   sc.out_ready.write(false);
-  sc.rst.write(true);
-  sc.settle();
-  sc.edge();
-  sc.rst.write(false);
-  sc.settle();
+  test::sc_reset(sc.rst, sc.clk);
   std::vector<hw::SrcVertex> got;
   std::size_t next = 0;
   bool held = false, cd_q = false;

@@ -122,19 +122,10 @@ std::vector<Out> run_both(M& m, ScSide& side, const std::vector<hw::StreamBeat>&
     sc.out_ready[u].write(false);
     sc.chunk_done[u].write(false);
   }
-  m.rst = 1;
-  m.clk = 0;
-  m.eval();
-  m.clk = 1;
-  m.eval();
-  m.rst = 0;
+  test::rtl_reset(m);
   sc.in_valid.write(false);
   sc.pass_done.write(false);
-  sc.rst.write(true);
-  test::sc_settle();
-  side.edge();
-  sc.rst.write(false);
-  test::sc_settle();
+  test::sc_reset(sc.rst, side.clk);
   std::vector<Out> got;
   std::size_t next = 0;
   // per unit: the beats still to come of the chunk it is taking, the chunk_done level, and the

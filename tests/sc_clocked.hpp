@@ -1,5 +1,5 @@
 // A SystemC module clocked by hand beside its Verilated RTL, clock for clock: what the RTL tests that
-// compare the two (rtl_decoder.cpp, rtl_fb_writer.cpp) share. One SystemC elaboration a process.
+// compare the two (rtl_decoder.cpp, rtl_fb_writer.cpp, rtl_dispatch.cpp) share. One SystemC elaboration a process.
 #pragma once
 
 #include <systemc>
@@ -14,6 +14,27 @@ inline void sc_edge(sc_core::sc_signal<bool>& clk) {
   clk.write(true);
   sc_settle();
   clk.write(false);
+  sc_settle();
+}
+
+// The Verilated module's synchronous reset: one rising edge of `clk` with `rst` high, then `rst` low
+// (M: a Verilated top with ports clk and rst; nothing evaluated after the release).
+template <class M>
+void rtl_reset(M& m) {
+  m.rst = 1;
+  m.clk = 0;
+  m.eval();
+  m.clk = 1;
+  m.eval();
+  m.rst = 0;
+}
+
+// The SystemC side's: `rst` high through one clock on `clk`, then low and settled.
+inline void sc_reset(sc_core::sc_signal<bool>& rst, sc_core::sc_signal<bool>& clk) {
+  rst.write(true);
+  sc_settle();
+  sc_edge(clk);
+  rst.write(false);
   sc_settle();
 }
 
