@@ -20,13 +20,15 @@ struct AtomicMinSink {
     while (k < cur &&
            !__atomic_compare_exchange_n(&key[addr], &cur, k, true, __ATOMIC_RELAXED, __ATOMIC_RELAXED)) {
     }
-  }  void prefetch(uint32_t addr) const { __builtin_prefetch(key + addr, 1); }  // (lean_loop.hpp)
+  }
+  void prefetch(uint32_t addr) const { __builtin_prefetch(key + addr, 1); }  // (lean_loop.hpp)
 };
 struct PlainMinSink {
   uint64_t* key;
   void operator()(uint32_t addr, uint64_t k) const {
     if (k < key[addr]) key[addr] = k;
-  }  void prefetch(uint32_t addr) const { __builtin_prefetch(key + addr, 1); }
+  }
+  void prefetch(uint32_t addr) const { __builtin_prefetch(key + addr, 1); }
 };
 
 // Runs work(item, scratch, counters, sink) over items [0, n): inline with a plain sink on one

@@ -62,12 +62,10 @@ struct HasPrefetch<S, decltype(std::declval<S&>().prefetch(0u))> : std::true_typ
 template <class Sink>
 PTP_HOT void lean_prefetch(const dp::FrameRegs& g, int64_t z0, int64_t z1, int64_t y0, int64_t y1, Sink& sink) {
   if constexpr (HasPrefetch<Sink>::value) {
-    const int64_t w = 2 * int64_t(g.half_w), col = z0 - 1 + g.half_w;
-    if (uint64_t(col) >= uint64_t(w)) return;
     const int64_t top = y1 - 1 > y0 + 3 ? y0 + 3 : y1 - 1;
     for (int64_t y = y0; y <= (top > y0 ? top : y0); ++y) {
-      const int64_t row = int64_t(g.half_h) - y;
-      if (uint64_t(row) < uint64_t(2 * int64_t(g.half_h))) sink.prefetch(uint32_t(row * w + col));
+      uint32_t addr = 0;
+      if (dp::fb_address(g, dp::VertexIndex{int32_t(z0), int32_t(y)}, addr)) sink.prefetch(addr);  // stage 5's address
     }
   } else {
     (void)g, (void)z0, (void)z1, (void)y0, (void)y1, (void)sink;
