@@ -728,6 +728,9 @@ std::vector<std::vector<uint32_t>> grow_patches(const GridMesh& gm, const std::v
       const uint32_t t = p[head];
       // The walk waits on the normals and patch marks of the triangles it reaches (random to the
       // cache): fetch those of a triangle a few places ahead in the queue.
+      // Two stages: the neighbour list of the triangle 2 * kPatchAhead places ahead (itself a miss),
+      // then the normals and marks of the neighbours of the one kPatchAhead places ahead.
+      if (head + 2 * kPatchAhead < p.size()) __builtin_prefetch(&nbr[3 * std::size_t(p[head + 2 * kPatchAhead])]);
       if (head + kPatchAhead < p.size()) {
         const uint32_t* ahead = &nbr[3 * std::size_t(p[head + kPatchAhead])];
         for (int k = 0; k < 3; ++k)
@@ -809,8 +812,11 @@ EncodedStream encode(const GridMesh& gm, const EncodeOptions& opt) {
   const std::size_t nt = T.size();
   Walker wk{T, nbr};
 
-  closed = nt > 0 && std::find(nbr.begin(), nbr.end(), NONE) == nbr.end();
-  if (closed) {  // the sign of the enclosed volume says whether the winding points outwards
+  // Closed, and the sign of the enclosed volume (whether the winding points outwards): one serial
+  // sum in triangle order, so it runs on a second thread beside the serial patch growth below.
+  auto closed_and_orientation = [&] {
+    closed = nt > 0 && std::find(nbr.begin(), nbr.end(), NONE) == nbr.end();
+    if (!closed) return;
     double vol = 0.0;
     for (const auto& t : T) {
       const glm::dvec3 a(gm.v[t[0]][0], gm.v[t[0]][1], gm.v[t[0]][2]), b(gm.v[t[1]][0], gm.v[t[1]][1], gm.v[t[1]][2]),
@@ -818,7 +824,7 @@ EncodedStream encode(const GridMesh& gm, const EncodeOptions& opt) {
       vol += glm::dot(a, glm::cross(b, c));
     }
     orientation = vol > 0.0 ? 1 : vol < 0.0 ? -1 : 0;
-  }
+  };
 
   // Chunks: normal-coherent patches; the strip walk stays inside the current patch.
   // (the unit face normals serve the patches and then the chunks' normal cones)
@@ -828,8 +834,15 @@ EncodedStream encode(const GridMesh& gm, const EncodeOptions& opt) {
     units_of(nf.data() + lo, hi - lo);
   });
   std::vector<uint32_t> patch_of;
-  const std::vector<std::vector<uint32_t>> patches =
-      grow_patches(gm, nbr, opt.chunk_triangles, opt.cone_deg, opt.chunk_min_triangles, nf, patch_of);
+  std::vector<std::vector<uint32_t>> patches;
+  if (nt >= 65536) {
+    std::thread side(closed_and_orientation);
+    patches = grow_patches(gm, nbr, opt.chunk_triangles, opt.cone_deg, opt.chunk_min_triangles, nf, patch_of);
+    side.join();
+  } else {
+    closed_and_orientation();
+    patches = grow_patches(gm, nbr, opt.chunk_triangles, opt.cone_deg, opt.chunk_min_triangles, nf, patch_of);
+  }
   std::vector<char> visited(nt, 0);
   std::vector<uint8_t> degree(nt, 0);
   auto same = [&](uint32_t t, uint32_t u) { return u != NONE && patch_of[u] == patch_of[t]; };

@@ -57,10 +57,12 @@ double longest_edge(const Mesh& m) {
   const unsigned S = slice_count(m.triangles.size(), 0);
   std::vector<double> l(S, 0.0);  // per slice (a maximum: the same whatever the slices)
   parallel_slices(m.triangles.size(), S, [&](unsigned s, std::size_t b, std::size_t e) {
+    double mx = 0.0;  // (in a register: the slices' l[s] share a cache line)
     for (std::size_t i = b; i < e; ++i) {
       const auto& t = m.triangles[i];
-      for (int k = 0; k < 3; ++k) l[s] = std::max(l[s], len2(m.positions[t[k]], m.positions[t[(k + 1) % 3]]));
+      for (int k = 0; k < 3; ++k) mx = std::max(mx, len2(m.positions[t[k]], m.positions[t[(k + 1) % 3]]));
     }
+    l[s] = mx;
   });
   return std::sqrt(*std::max_element(l.begin(), l.end()));
 }

@@ -2,7 +2,11 @@
 // The host's one way to use both cores on a loop (UTS construction and re-evaluation).
 #include <algorithm>
 #include <cstddef>
+#include <memory>
+#include <new>
 #include <thread>
+#include <type_traits>
+#include <utility>
 #include <vector>
 
 namespace ptp::host {
@@ -45,5 +49,30 @@ void parallel_slices(std::size_t n, unsigned slices, F body) {
   body(0u, std::size_t(0), n / slices);
   for (auto& t : pool) t.join();
 }
+
+// An allocator whose value-initialisation (vector(n), resize(n)) leaves elements of trivial types
+// unwritten: for buffers the loops that fill them touch first, on both cores, instead of one core
+// writing zeros into fresh pages (every buffer of 1 MiB or more is mapped afresh, tb/main.cpp:
+// first touches, not the writes, are most of the cost). Every element must be written before read.
+template <class T>
+struct UninitAlloc : std::allocator<T> {
+  template <class U>
+  struct rebind {
+    using other = UninitAlloc<U>;
+  };
+  UninitAlloc() = default;
+  template <class U>
+  UninitAlloc(const UninitAlloc<U>&) noexcept {}
+  template <class U>
+  void construct(U* p) noexcept(std::is_nothrow_default_constructible<U>::value) {
+    ::new (static_cast<void*>(p)) U;
+  }
+  template <class U, class... A>
+  void construct(U* p, A&&... a) {
+    ::new (static_cast<void*>(p)) U(std::forward<A>(a)...);
+  }
+};
+template <class T>
+using UninitVector = std::vector<T, UninitAlloc<T>>;
 
 }  // namespace ptp::host

@@ -145,7 +145,8 @@ PreparedScene prepare_scene(const SceneOptions& opt, const CameraSpec& cam) {
     bo.neighbours = &neighbours;
     build_uts(mesh, sc.uts.l_max, bo, &sc.build);
     if (opt.record) opt.record->refined = sc.build.method == "refine";
-    sc.longest_edge = longest_edge(mesh);
+    // (the refinement measured it: one walk over the refined mesh less)
+    sc.longest_edge = sc.build.method == "refine" && !mesh.triangles.empty() ? sc.build.refined_longest_edge : longest_edge(mesh);
   }
   sc.uts_triangles = mesh.triangles.size();
   if (opt.record) {
@@ -153,7 +154,12 @@ PreparedScene prepare_scene(const SceneOptions& opt, const CameraSpec& cam) {
     opt.record->generated = opt.mesh.empty();
   }
   if (opt.on_stage) opt.on_stage("quantise");
-  const GridMesh gm = quantize_mesh(mesh, sc.uts.delta_l);
+  // The triangles move into the grid mesh unless the mesh is kept (quantize_mesh copies them: 12 B
+  // per UTS triangle of fresh memory, written on one core).
+  std::vector<std::array<uint32_t, 3>> tris;
+  if (!opt.keep_mesh) tris.swap(mesh.triangles);
+  GridMesh gm = quantize_mesh(mesh, sc.uts.delta_l);
+  if (!opt.keep_mesh) gm.tri = std::move(tris);
   if (opt.keep_mesh) sc.uts_mesh = std::move(mesh);
   mesh = Mesh{};
   sc.quant_max_error = gm.quant_max_error;

@@ -865,7 +865,8 @@ void build_uts(Mesh& m, double l_max, const UtsBuildOptions& opt, UtsBuildReport
   const auto t2 = std::chrono::steady_clock::now();
   if (rep.method != "remesh+grid") {
     if (opt.on_stage) opt.on_stage("refine");
-    refine_to_edge_length(m, l_max, opt.max_triangles, opt.refine, opt.trace, opt.neighbours);
+    refine_to_edge_length(m, l_max, opt.max_triangles, opt.refine, opt.trace, opt.neighbours, nullptr,
+                          &rep.refined_longest_edge);
     rep.split_seconds = seconds_since(t2);
   }
   if (report) *report = rep;

@@ -63,6 +63,7 @@ struct UtsBuildReport {
   std::size_t flipped_edges = 0;   // long edges flipped to the short diagonal before it (flip_long_edges)
   std::size_t split_triangles = 0; // added by the local eq. (1) splitting afterwards
   double remesh_seconds = 0, grid_seconds = 0, split_seconds = 0;
+  double refined_longest_edge = 0;  // method "refine": longest_edge of the result, from the refinement (else 0)
 };
 
 // Splits every coarse triangle into its n × n grid on the PN patch of its corners' normals

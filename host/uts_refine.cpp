@@ -218,7 +218,8 @@ bool adjacency_carries(const std::vector<std::array<uint32_t, 3>>& T) {
 }  // namespace
 
 void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles, const RefineOptions& opt,
-                           RefineTrace* trace, std::vector<uint32_t>* neighbours, std::vector<uint32_t>* root_end) {
+                           RefineTrace* trace, std::vector<uint32_t>* neighbours, std::vector<uint32_t>* root_end,
+                           double* longest) {
   if (trace) {
     *trace = RefineTrace{};
     trace->input_vertices = m.positions.size();
@@ -230,6 +231,7 @@ void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles, con
   check_indices(m, "refine_to_edge_length");
   if (neighbours) neighbours->clear();
   if (root_end) root_end->assign(m.triangles.size(), 0);
+  if (longest) *longest = 0.0;
   if (m.triangles.empty()) return;
   if (m.triangles.size() > max_triangles)
     throw ptp::Error("refine_to_edge_length: mesh already has " + std::to_string(m.triangles.size()) +
@@ -244,16 +246,18 @@ void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles, con
 
   const double l2 = l_max * l_max;
   std::vector<glm::dvec3> pos = m.positions;
-  std::vector<glm::dvec3> nrm;                 // vertex normals (normal_based only)
+  UninitVector<glm::dvec3> nrm;                // vertex normals (normal_based only)
   // Vertices on a crease have no single trustworthy normal (each side's faces want their own):
   // edges touching them split flat, and so do the vertices those splits create, so the faces
   // beside a crease stay flat instead of bulging. (A crease edge has both ends on a crease, so
   // it splits flat too: the crease edges themselves are needed only here. Until this round a
   // set of them was kept through the passes and looked up per split, with no effect.)
-  std::vector<char> on_crease;
+  UninitVector<char> on_crease;
   if (opt.normal_based) {
-    nrm = vertex_normals(m);
-    on_crease = crease_vertices(m, opt.crease_deg);
+    const std::vector<glm::dvec3> n0 = vertex_normals(m);
+    const std::vector<char> c0 = crease_vertices(m, opt.crease_deg);
+    nrm.assign(n0.begin(), n0.end());
+    on_crease.assign(c0.begin(), c0.end());
   }
   {  // Room for the vertices the passes add, reserved once (pages never touched cost nothing):
      // grown pass by pass, every earlier vertex was copied again into freshly mapped memory. A
@@ -276,22 +280,25 @@ void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles, con
   // levels[p][i] pass p split (0: final; bits 3-4: the rotation the split used). The refined mesh is the depth-first walk of that forest
   // (children in place of their parent), the same triangles in the same order as rewriting the
   // whole mesh every pass, and the midpoints are made in the same order too.
-  std::vector<std::vector<std::array<uint32_t, 3>>> levels;
-  std::vector<std::vector<uint8_t>> level_marks;  // per triangle: bit k = edge (v_k, v_{k+1}) is long
-  levels.push_back(m.triangles);
+  // (The per-level buffers below are written in full by the loops that fill them, on both cores:
+  // UninitVector, no zeros written first on one core.)
+  std::vector<UninitVector<std::array<uint32_t, 3>>> levels;
+  std::vector<UninitVector<uint8_t>> level_marks;  // per triangle: bit k = edge (v_k, v_{k+1}) is long
+  levels.emplace_back(m.triangles.begin(), m.triangles.end());
   std::size_t settled = 0;  // final triangles of the levels before the current one
+  double final_len2 = 0.0;  // the longest squared edge of a triangle a pass left unsplit (final)
   // The adjacency through the forest (`neighbours`): level_nbr[q][3i + k] refers to the triangle
   // across edge k of levels[q][i] (kNoRef: none, as triangle_neighbours says) — for a triangle
   // not yet split, the current one, since a split writes its children into the references of its
   // final neighbours. Nodes: level q's triangle i is level_base[q] + i.
   bool track = neighbours && m.triangles.size() < kMaxNodes && adjacency_carries(m.triangles);
-  std::vector<std::vector<uint32_t>> level_nbr;
+  std::vector<UninitVector<uint32_t>> level_nbr;
   std::vector<uint32_t> level_base{0};
   if (track) {
     const std::vector<uint32_t> n0 = triangle_neighbours(m);
     const auto& T = m.triangles;
     level_nbr.emplace_back(n0.size(), kNoRef);
-    std::vector<uint32_t>& L = level_nbr.back();
+    UninitVector<uint32_t>& L = level_nbr.back();
     for (std::size_t t = 0; t < T.size(); ++t)
       for (int k = 0; k < 3; ++k) {
         const uint32_t u = n0[3 * t + k];
@@ -308,9 +315,9 @@ void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles, con
   static const ChildEdgeTable child_edge;
 
   while (true) {
-    const std::vector<std::array<uint32_t, 3>>& tri = levels.back();
-    level_marks.emplace_back(tri.size(), 0);
-    std::vector<uint8_t>& marks = level_marks.back();
+    const UninitVector<std::array<uint32_t, 3>>& tri = levels.back();
+    level_marks.emplace_back(tri.size());  // (pass 1 writes every mark)
+    UninitVector<uint8_t>& marks = level_marks.back();
     // Pass 1: mark long edges, count children exactly (both cores: each slice its own counts).
     const unsigned slices = slice_count(tri.size(), 0);
     const std::size_t p = levels.size() - 1;
@@ -320,16 +327,22 @@ void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles, con
     // triangles in the level; only the others (boundaries, non-manifold or inconsistently wound
     // edges, everything without `track`) go through the slices' edge tables (slice_hashed).
     std::vector<std::size_t> slice_children(slices, 0), slice_marked(slices, 0), slice_hashed(slices, 0);
+    std::vector<double> slice_final_len2(slices, 0.0);
     parallel_slices(tri.size(), slices, [&](unsigned sl, std::size_t lo, std::size_t hi) {
       std::size_t ch = 0, mi = 0, hs = 0;
+      double fl = 0.0;
       for (std::size_t i = lo; i < hi; ++i) {
         const auto& t = tri[i];
         uint8_t mk = 0;
-        for (int k = 0; k < 3; ++k)
-          if (len2(pos[t[k]], pos[t[(k + 1) % 3]]) > l2) {
+        double e[3];
+        for (int k = 0; k < 3; ++k) {
+          e[k] = len2(pos[t[k]], pos[t[(k + 1) % 3]]);
+          if (e[k] > l2) {
             mk |= static_cast<uint8_t>(1u << k);
             hs += !nbr_p || nbr_p[3 * i + std::size_t(k)] == kNoRef;
           }
+        }
+        if (!mk) fl = std::max(fl, std::max(e[0], std::max(e[1], e[2])));
         marks[i] = mk;
         const int n = (mk & 1) + ((mk >> 1) & 1) + ((mk >> 2) & 1);
         ch += 1 + static_cast<std::size_t>(n);
@@ -338,7 +351,9 @@ void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles, con
       slice_children[sl] = ch;
       slice_marked[sl] = mi;
       slice_hashed[sl] = hs;
+      slice_final_len2[sl] = fl;
     });
+    for (double fl : slice_final_len2) final_len2 = std::max(final_len2, fl);
     std::size_t children = settled, marked_incidences = 0;
     for (unsigned sl = 0; sl < slices; ++sl) {
       children += slice_children[sl];
@@ -369,7 +384,7 @@ void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles, con
       std::size_t unmarked = 0, out_begin = 0, fresh = 0, first = 0;
     };
     std::vector<SliceSplit> sp(slices);
-    std::vector<uint32_t> mid(3 * tri.size());
+    UninitVector<uint32_t> mid(3 * tri.size());  // (read only where written: the marked edges)
     // touched[s][v]: slice s tables an edge at v (an edge two slices share has both ends in both)
     std::vector<std::vector<uint8_t>> touched;
     for (unsigned sl = 0; sl + 1 < slices; ++sl)
@@ -465,7 +480,7 @@ void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles, con
     }
     // The numbering (both cores): each slice walks its triangles again and numbers the edges it
     // meets first, in meeting order; parent[v - first_new] is the edge (a, b) of vertex v as met.
-    std::vector<std::array<uint32_t, 2>> parent(next_id - first_new);
+    UninitVector<std::array<uint32_t, 2>> parent(next_id - first_new);
     parallel_slices(tri.size(), slices, [&](unsigned sl, std::size_t lo, std::size_t hi) {
       SliceSplit& S = sp[sl];
       uint32_t v = S.first;
@@ -548,18 +563,18 @@ void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles, con
         if (trace) trace->flat[v - m_in] = flat ? 1 : 0;
       }
     });
-    std::vector<std::array<uint32_t, 2>>().swap(parent);
+    UninitVector<std::array<uint32_t, 2>>().swap(parent);
     // D: the children, each slice at its place in the level (both cores).
-    std::vector<std::array<uint32_t, 3>> next(children - settled - unmarked);
+    UninitVector<std::array<uint32_t, 3>> next(children - settled - unmarked);
     if (track && std::size_t(base_p) + tri.size() + next.size() >= kMaxNodes) {
       track = false;  // too many nodes for a reference: the caller builds the adjacency
       level_nbr.clear();
     }
     const uint32_t base_n = base_p + uint32_t(tri.size());
-    std::vector<uint32_t> child_begin, nbr_next;
+    UninitVector<uint32_t> child_begin, nbr_next;
     if (track) {  // where each split triangle's children start in the next level
       child_begin.resize(tri.size());
-      nbr_next.assign(3 * next.size(), kNoRef);
+      nbr_next.resize(3 * next.size());  // (link writes every child's three references)
       parallel_slices(tri.size(), slices, [&](unsigned sl, std::size_t lo, std::size_t hi) {
         uint32_t o = uint32_t(sp[sl].out_begin);
         for (std::size_t i = lo; i < hi; ++i) {
@@ -593,7 +608,10 @@ void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles, con
         for (int h = 0; h <= int(split); ++h) {
           const uint32_t os = child_edge.v[mk][2 * k + h], off = os >> 2, slot = os & 3;
           uint32_t& e = cn[3 * off + slot];
-          if (R == kNoRef) continue;  // (e is kNoRef already)
+          if (R == kNoRef) {
+            e = kNoRef;
+            continue;
+          }
           const uint32_t u = R >> 2, ku = R & 3;
           if (u >= base_p && u < base_n && (marks[u - base_p] & 7)) {  // split too: its child
             const uint32_t us = child_edge.v[marks[u - base_p]][2 * ku + (split ? 1 - h : 0)];
@@ -645,26 +663,26 @@ void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles, con
     if (trace) trace->pass_begin.push_back(trace->parents.size());
   }
   // The normals and creases served the splits only: their memory goes before the walk's.
-  std::vector<glm::dvec3>().swap(nrm);
-  std::vector<char>().swap(on_crease);
+  UninitVector<glm::dvec3>().swap(nrm);
+  UninitVector<char>().swap(on_crease);
   // The forest, depth first: a marked triangle of level p is replaced by its children, the next
   // 1 + (marked edges) triangles of level p + 1.
   std::vector<std::array<uint32_t, 3>> out;
   out.reserve(settled + levels.back().size());
   std::vector<std::size_t> cursor(levels.size(), 0);
-  std::vector<uint32_t> out_index;  // per node: its place in out (final ones)
-  if (track) out_index.assign(std::size_t(level_base.back()) + levels.back().size(), kNoRef);
+  UninitVector<uint32_t> out_index;  // per node: its place in out (final ones; kNoRef: split)
+  if (track) out_index.resize(std::size_t(level_base.back()) + levels.back().size());  // (the walk visits every node)
   struct Walk {
-    const std::vector<std::vector<std::array<uint32_t, 3>>>& levels;
-    const std::vector<std::vector<uint8_t>>& marks;
+    const std::vector<UninitVector<std::array<uint32_t, 3>>>& levels;
+    const std::vector<UninitVector<uint8_t>>& marks;
     std::vector<std::size_t>& cursor;
     std::vector<std::array<uint32_t, 3>>& out;
     const std::vector<uint32_t>& level_base;
-    std::vector<uint32_t>& out_index;
+    UninitVector<uint32_t>& out_index;
     void emit(std::size_t p, std::size_t i) {
       const uint8_t mk = marks[p][i];
+      if (!out_index.empty()) out_index[level_base[p] + i] = mk ? kNoRef : uint32_t(out.size());
       if (!mk) {
-        if (!out_index.empty()) out_index[level_base[p] + i] = uint32_t(out.size());
         out.push_back(levels[p][i]);
         return;
       }
@@ -682,7 +700,7 @@ void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles, con
     neighbours->assign(3 * out.size(), UINT32_MAX);
     uint32_t* N = neighbours->data();
     for (std::size_t q = 0; q < level_nbr.size(); ++q) {
-      const std::vector<uint32_t>& L = level_nbr[q];
+      const UninitVector<uint32_t>& L = level_nbr[q];
       const uint32_t* idx = out_index.data() + level_base[q];
       parallel_for(L.size() / 3, 0, [&](std::size_t lo, std::size_t hi) {
         for (std::size_t i = lo; i < hi; ++i) {
@@ -695,11 +713,12 @@ void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles, con
           }
         }
       });
-      level_nbr[q] = std::vector<uint32_t>();
+      level_nbr[q] = UninitVector<uint32_t>();
     }
   }
   m.positions.swap(pos);
   m.triangles.swap(out);
+  if (longest) *longest = std::sqrt(final_len2);
 }
 
 }  // namespace ptp::host

@@ -53,9 +53,12 @@ std::vector<char> crease_vertices(const Mesh& m, double crease_deg);
 // when the input does not allow it (a triangle repeating a vertex, two triangles on the same three
 // vertices): the caller then builds it. root_end: when given, one per input triangle: one past the
 // last of the refined triangles it became (they follow each other in input order).
+// longest: when given, set to longest_edge(m) of the result (the passes measured every final edge
+// when they left it unsplit: the same value without another walk over the refined mesh).
 void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles = 200000000,
                            const RefineOptions& opt = {}, RefineTrace* trace = nullptr,
-                           std::vector<uint32_t>* neighbours = nullptr, std::vector<uint32_t>* root_end = nullptr);
+                           std::vector<uint32_t>* neighbours = nullptr, std::vector<uint32_t>* root_end = nullptr,
+                           double* longest = nullptr);
 
 // The split point of edge (a, b) on its PN-triangle cubic curve (Vlachos et al. 2001) from the end
 // points' normals, and the normal there (what normal-based refinement places).
