@@ -866,6 +866,11 @@ EncodedStream encode(const GridMesh& gm, const EncodeOptions& opt) {
   plan.orientation = orientation;
   const unsigned slices = slice_count(patches.size(), 0, 16);
   std::vector<StripPlan> part(slices);
+  // Each slice also takes plan_histogram's counts of its steps as it walks them (every chunk is a
+  // patch and starts with an empty history; the counts add up whatever the slices): no second walk
+  // of the plan for the format.
+  std::vector<PlanHistogram> part_hist(slices);
+  const uint32_t nv = uint32_t(gm.v.size());
   std::vector<std::size_t> patch_cut(slices + 1, patches.size());  // by triangles, not by patches
   {
     std::size_t acc = 0, s = 1;
@@ -889,6 +894,11 @@ EncodedStream encode(const GridMesh& gm, const EncodeOptions& opt) {
     tri.reserve(room);
     std::vector<std::vector<uint32_t>> bucket(4);
     uint32_t cur_patch = 0;
+    // plan_histogram's counts: seen[v], the serial of the last triangle pushed with v third.
+    uint64_t* hist = part_hist[sl].hist;
+    uint64_t* rhist = part_hist[sl].reusable;
+    std::vector<uint32_t> seen(nv, 0);
+    uint32_t serial = 0, chunk_serial = 0;
     // (the patch first: another core may be walking u's patch)
     auto free_nbr = [&](uint32_t u) { return u != NONE && patch_of[u] == cur_patch && !visited[u]; };
     auto visit = [&](uint32_t t) {
@@ -909,6 +919,7 @@ EncodedStream encode(const GridMesh& gm, const EncodeOptions& opt) {
           if (degree[members[i]] == d) bucket[std::size_t(d)].push_back(members[i]);
       std::size_t done = 0;
       const std::size_t patch_tri0 = tri.size();
+      chunk_serial = serial;  // a chunk: the decoder's history starts empty
       while (done < members.size()) {
         // Start: beside one of the chunk's last HIST_TRIS triangles if one is free (the decoder's
         // history still holds that triangle, so the start can be attached to it: 20-30 bits
@@ -952,6 +963,7 @@ EncodedStream encode(const GridMesh& gm, const EncodeOptions& opt) {
         ++done;
         ops.insert(ops.end(), {StripPlan::START | x0, x1, x2});
         tri.push_back(start);
+        seen[x2] = ++serial;
         for (;;) {
           const uint32_t u0 = wk.across(cur, x2, x0), u1 = wk.across(cur, x1, x2);
           const bool f0 = free_nbr(u0), f1 = free_nbr(u1);
@@ -964,6 +976,14 @@ EncodedStream encode(const GridMesh& gm, const EncodeOptions& opt) {
           // new triple: swap 0 -> (x0, x2, n); swap 1 -> (x2, x1, n)
           uint32_t y0, y1;
           if (swap == 0) { y0 = x0; y1 = x2; } else { y0 = x2; y1 = x1; }
+          {  // (plan_histogram's residual: the triple evolves whether the step is sent or restarts)
+            int64_t d[3];
+            const uint32_t c = swap == 0 ? x1 : x0;
+            const int rw = std::min(residual(gm.v[y0].data(), gm.v[y1].data(), gm.v[c].data(), gm.v[n].data(), d), dp::N_RES_MAX + 1);
+            ++hist[rw];
+            if (seen[n] > chunk_serial && serial - seen[n] < uint32_t(dp::HIST_TRIS)) ++rhist[rw];
+            seen[n] = ++serial;
+          }
           visit(u);
           ++done;
           ops.push_back(swap << 30 | n);
@@ -986,7 +1006,13 @@ EncodedStream encode(const GridMesh& gm, const EncodeOptions& opt) {
     for (std::size_t e : part[sl].chunk_tri_end) plan.chunk_tri_end.push_back(tri0 + e);
     part[sl] = StripPlan{};
   }
-  dp::StreamFormat f = plan_format(gm, plan, n_off);
+  // plan_format(gm, plan, n_off), from the walk's counts
+  dp::StreamFormat f = stream_format(gm, n_off);
+  {
+    PlanHistogram h;
+    for (const PlanHistogram& ph : part_hist) h += ph;
+    choose_residual_widths(h.hist, h.reusable, f);
+  }
   if (opt.format) {
     f = *opt.format;
     f.n_off = n_off;

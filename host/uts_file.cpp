@@ -101,7 +101,15 @@ void write_uts(const PreparedScene& sc, const std::string& path) {
     w.f32(b.cos_half);
   }
   const uint64_t nwords = (es.stats.bits + 63) >> 6;
+#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+  {  // the payload words as they are in memory (u64's byte order): one copy, not 8 push_backs a word
+    const std::size_t at = w.b.size();
+    w.b.resize(at + nwords * 8);
+    if (nwords) std::memcpy(w.b.data() + at, es.words.data(), nwords * 8);
+  }
+#else
   for (uint64_t i = 0; i < nwords; ++i) w.u64(es.words[i]);
+#endif
   unsigned char md[32];
   sha256(w.b.data(), w.b.size(), md);
   w.b.insert(w.b.end(), md, md + 32);

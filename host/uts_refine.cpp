@@ -313,6 +313,14 @@ void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles, con
     return q;
   };
   static const ChildEdgeTable child_edge;
+  // The passes' scratch (each pass's midpoints by edge and the split triangles' child starts), kept
+  // across the passes: one buffer grown to the largest level, its pages mapped once, instead of
+  // fresh memory every pass.
+  UninitVector<uint32_t> mid, child_begin;
+  auto scratch = [](UninitVector<uint32_t>& v, std::size_t n) {
+    if (n > v.capacity()) UninitVector<uint32_t>().swap(v);  // (no copy of the old contents)
+    v.resize(n);
+  };
 
   while (true) {
     const UninitVector<std::array<uint32_t, 3>>& tri = levels.back();
@@ -384,7 +392,7 @@ void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles, con
       std::size_t unmarked = 0, out_begin = 0, fresh = 0, first = 0;
     };
     std::vector<SliceSplit> sp(slices);
-    UninitVector<uint32_t> mid(3 * tri.size());  // (read only where written: the marked edges)
+    scratch(mid, 3 * tri.size());  // (read only where written: the marked edges)
     // touched[s][v]: slice s tables an edge at v (an edge two slices share has both ends in both)
     std::vector<std::vector<uint8_t>> touched;
     for (unsigned sl = 0; sl + 1 < slices; ++sl)
@@ -571,9 +579,9 @@ void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles, con
       level_nbr.clear();
     }
     const uint32_t base_n = base_p + uint32_t(tri.size());
-    UninitVector<uint32_t> child_begin, nbr_next;
+    UninitVector<uint32_t> nbr_next;
     if (track) {  // where each split triangle's children start in the next level
-      child_begin.resize(tri.size());
+      scratch(child_begin, tri.size());
       nbr_next.resize(3 * next.size());  // (link writes every child's three references)
       parallel_slices(tri.size(), slices, [&](unsigned sl, std::size_t lo, std::size_t hi) {
         uint32_t o = uint32_t(sp[sl].out_begin);
@@ -662,7 +670,10 @@ void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles, con
     levels.push_back(std::move(next));
     if (trace) trace->pass_begin.push_back(trace->parents.size());
   }
-  // The normals and creases served the splits only: their memory goes before the walk's.
+  // The normals, creases and the passes' scratch served the splits only: their memory goes before
+  // the walk's.
+  UninitVector<uint32_t>().swap(mid);
+  UninitVector<uint32_t>().swap(child_begin);
   UninitVector<glm::dvec3>().swap(nrm);
   UninitVector<char>().swap(on_crease);
   // The forest, depth first: a marked triangle of level p is replaced by its children, the next
