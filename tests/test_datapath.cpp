@@ -8,6 +8,7 @@
 #include <random>
 #include <set>
 #include <tuple>
+#include <vector>
 
 #include "hw/datapath/processor.hpp"
 
@@ -301,4 +302,39 @@ TEST_CASE("bit_length: the six-step priority encoder against the count of leadin
       REQUIRE(bit_length(x) == 64 - __builtin_clzll(x));
     }
   }
+}
+
+TEST_CASE("normal_code_clz: the software models' normal code equals the datapath's", "[datapath][normal]") {
+  // crafted cross products: every magnitude 2^b - 1, 2^b, 2^b + 1 (b = 0..50: the shift on both
+  // sides of NORMAL_BITS - 1) in every component and sign, with small and equal neighbours
+  std::vector<Cross> crosses;
+  for (int b = 0; b <= 50; ++b)
+    for (const int64_t d : {-1, 0, 1}) {
+      const int64_t m = (int64_t(1) << b) + d;
+      for (int q = 0; q < 3; ++q)
+        for (const int64_t other : {int64_t(0), int64_t(1), m / 3, m})
+          for (const int64_t sgn : {1, -1}) {
+            Cross c{{other, -other, other}};
+            c.n[q] = sgn * m;
+            crosses.push_back(c);
+          }
+    }
+  // and the cross products of random triangles of grid vertices at every scale (24-bit coordinates)
+  std::mt19937_64 rng(29);
+  for (int scale = 1; scale <= 23; ++scale)
+    for (int i = 0; i < 400; ++i) {
+      int32_t v[3][3];
+      for (auto& p : v)
+        for (int32_t& x : p) x = int32_t(int64_t(rng() % (uint64_t(2) << scale)) - (int64_t(1) << scale));
+      crosses.push_back(face_cross(v[0], v[1], v[2]));
+    }
+  int nonzero = 0;
+  for (const Cross& c : crosses) {
+    INFO(c.n[0] << " " << c.n[1] << " " << c.n[2]);
+    REQUIRE(normal_code_clz(c) == normal_code(c));
+    nonzero += normal_code(c) != 0;
+  }
+  CHECK(nonzero > int(crosses.size()) * 9 / 10);
+  LazyNormal lazy{crosses[7]};
+  CHECK(lazy.get() == normal_code(crosses[7]));
 }

@@ -61,6 +61,23 @@ struct StepTable {
   }
 };
 
+// The StepTable of the last format asked for, built again only when that format's residual widths
+// or reuse code word differ (so once per stream, not once per chunk: the chunks of a prepared UTS
+// hold 190-310 triangles, and the table's 32 entries cost about 1,000 instructions).
+struct StepTableCache {
+  StepTable tab{dp::StreamFormat{}};
+  dp::StreamFormat key;
+  const StepTable& get(const dp::StreamFormat& f) {
+    bool same = f.reuse_code == key.reuse_code;
+    for (int k = 0; k < dp::RES_CLASSES; ++k) same &= f.res_w[k] == key.res_w[k];
+    if (!same) {
+      tab = StepTable(f);
+      key = f;
+    }
+    return tab;
+  }
+};
+
 // The 64 stream bits from pos (the payload's padding word keeps w[i + 1] readable).
 PTP_HOT uint64_t chunk_window(const uint64_t* w, uint64_t pos) {
   const uint64_t i = pos >> 6;

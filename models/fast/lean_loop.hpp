@@ -46,6 +46,7 @@ struct LeanScratch {
   GridLanes grid;                     // a split's grid in lanes (models/fast/split_lanes.hpp)
   LeanStrip lean;
   ChunkBuffer chunk;                  // the decoded chunk (models/fast/chunk_decoder.hpp)
+  StepTableCache steps;               // its decoder's table, per stream
   std::vector<dp::TripleVertex> v;    // a dense chunk's vertex records
   int dense = 0;                      // chunks left to take unfiltered
 };
@@ -254,7 +255,7 @@ inline void process_encoded_lean(const dp::FrameRegs& g, const dp::StreamFormat&
                                  bool simd = dp::vertex_simd_enabled()) {
   ChunkBuffer& c = scratch.chunk;
   LeanStrip& s = scratch.lean;
-  decode_chunk(f, StepTable(f), br, strips, c, scratch.split.hist);
+  decode_chunk(f, scratch.steps.get(f), br, strips, c, scratch.split.hist);
   const uint32_t nv = c.nv, nt = c.nt;
   s.fit(nv);
   n.triangles_in += nt;
