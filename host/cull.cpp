@@ -19,6 +19,8 @@ CullStats& CullStats::operator+=(const CullStats& o) {
   triangles_frustum += o.triangles_frustum;
   triangles_backface += o.triangles_backface;
   strips_sent += o.strips_sent;
+  chunks_unencoded += o.chunks_unencoded;
+  triangles_unencoded += o.triangles_unencoded;
   bits += o.bits;
   bits_sent += o.bits_sent;
   backface_applied = backface_applied || o.backface_applied;
@@ -75,26 +77,42 @@ bool chunk_faces_away(const ChunkBounds& b, const Frame& fr, int orientation) {
   return true;
 }
 
+ChunkCull::ChunkCull(const Frame& f, double near_world, const CullOptions& opt, bool closed, int orient)
+    : fr(f), near_grid(near_world / f.xf.delta_l), frustum(opt.frustum), facing(opt.backface && closed && orient != 0),
+      orientation(orient) {}
+
+int ChunkCull::test(const ChunkBounds& b) const {
+  if (frustum && chunk_outside_frustum(b, fr, near_grid)) return DroppedChunks::FRUSTUM;
+  if (facing && chunk_faces_away(b, fr, orientation)) return DroppedChunks::FACING;
+  return 0;
+}
+
 CulledStream cull_chunks(const EncodedStream& es, const Frame& fr, double near_world, const CullOptions& opt) {
   if (es.bounds.size() != es.chunks.size()) throw Error("internal: stream without chunk bounds");
   CulledStream out;
   CullStats& s = out.stats;
-  const double near_grid = near_world / es.xf.delta_l;
-  const bool facing = opt.backface && es.closed && es.orientation != 0;
-  s.backface_applied = facing;
-  s.chunks = es.chunks.size();
+  const ChunkCull cull(fr, near_world, opt, es.closed, es.orientation);
+  s.backface_applied = cull.facing;
+  s.chunks = es.chunks.size() + es.dropped.total_chunks();
   s.bits = es.stats.bits;
+  s.chunks_frustum = es.dropped.chunks[0];
+  s.chunks_backface = es.dropped.chunks[1];
+  s.triangles = s.triangles_frustum = es.dropped.triangles[0];
+  s.triangles += s.triangles_backface = es.dropped.triangles[1];
+  s.chunks_unencoded = es.dropped.total_chunks();
+  s.triangles_unencoded = es.dropped.total_triangles();
   out.chunks.reserve(es.chunks.size());
   for (std::size_t c = 0; c < es.chunks.size(); ++c) {
     const dp::ChunkEntry& ch = es.chunks[c];
     const ChunkBounds& b = es.bounds[c];
     s.triangles += ch.triangles;
-    if (opt.frustum && chunk_outside_frustum(b, fr, near_grid)) {
+    const int why = cull.test(b);
+    if (why == DroppedChunks::FRUSTUM) {
       ++s.chunks_frustum;
       s.triangles_frustum += ch.triangles;
       continue;
     }
-    if (facing && chunk_faces_away(b, fr, es.orientation)) {
+    if (why == DroppedChunks::FACING) {
       ++s.chunks_backface;
       s.triangles_backface += ch.triangles;
       continue;

@@ -25,6 +25,9 @@ struct CullOptions {
 struct CullStats {
   uint64_t chunks = 0, chunks_sent = 0, chunks_frustum = 0, chunks_backface = 0;
   uint64_t triangles = 0, triangles_sent = 0, triangles_frustum = 0, triangles_backface = 0;
+  // Of the culled: those the host left out before encoding them (EncodedStream::dropped; their bits
+  // are in neither `bits` nor `bits_sent`).
+  uint64_t chunks_unencoded = 0, triangles_unencoded = 0;
   uint64_t strips_sent = 0;
   uint64_t bits = 0, bits_sent = 0;
   bool backface_applied = false;  // the stream is closed and oriented, and facing culling was on
@@ -43,7 +46,22 @@ struct CulledStream {
   }
 };
 
-// near_world: the frame's near distance (FrameOptions::near), world units.
+// The two tests of one frame on one stream's chunks (cull_chunks; and a moving surface's frame before
+// it encodes a chunk, host/uts_reeval.hpp). near_world: the frame's near distance
+// (FrameOptions::near), world units; closed, orientation: the stream's (facing only when closed and
+// oriented).
+struct ChunkCull {
+  ChunkCull(const Frame& fr, double near_world, const CullOptions& opt, bool closed, int orientation);
+  // 0: sent; DroppedChunks::FRUSTUM or FACING: culled, and by which test.
+  int test(const ChunkBounds& b) const;
+  Frame fr;
+  double near_grid = 0.0;
+  bool frustum = true, facing = false;
+  int orientation = 0;
+};
+
+// The stream's chunks the frame needs; the chunks the stream's encoder dropped already (es.dropped)
+// are counted as culled by their test.
 CulledStream cull_chunks(const EncodedStream& es, const Frame& fr, double near_world, const CullOptions& opt);
 
 // The individual tests, for tests and tools: true when the chunk cannot write a sample / faces

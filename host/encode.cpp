@@ -113,6 +113,14 @@ inline __attribute__((always_inline)) int residual(const int32_t* a, const int32
   return mag ? std::min(62, 65 - __builtin_clzll(mag)) : 1;
 }
 
+// Whether the decoder's history still holds the vertex last pushed (as a triangle's third vertex)
+// by push number `pushed` (0: never), now that `serial` pushes were made, `chunk_serial` of them
+// before this chunk (whose history starts empty): the test of a reuse step, for the encoder's own
+// history (Emit) and for the plan's (plan_histogram, encode_planned), which count pushes alike.
+inline bool in_chunk_history(uint32_t pushed, uint32_t chunk_serial, uint32_t serial) {
+  return pushed > chunk_serial && serial - pushed < uint32_t(dp::HIST_TRIS);  // (pushed > 0 follows)
+}
+
 // The generalized-strip walk (decoder.hpp): from the triple (x0, x1, x2), swap 0 crosses edge
 // (x2 -> x0), swap 1 crosses (x1 -> x2).
 struct Walker {
@@ -213,15 +221,11 @@ struct Emit {
     seen[c] = serial << 2 | dp::REUSE_SLOT;  // a reuse names a triangle's third vertex only
   }
   // Whether a step to vertex v could reuse it from this chunk's history (reusable's test).
-  bool in_history(uint32_t v) const {
-    const uint32_t s = seen[v] >> 2;
-    return s != 0 && s > chunk_serial && serial - s < uint32_t(dp::HIST_TRIS);
-  }
+  bool in_history(uint32_t v) const { return in_chunk_history(seen[v] >> 2, chunk_serial, serial); }
   // The newest history triangle and slot holding vertex v, if it is in this chunk's history.
   bool reusable(uint32_t v, uint32_t& k, uint32_t& j) const {
-    const uint32_t s = seen[v] >> 2;
-    if (s == 0 || s <= chunk_serial || serial - s >= uint32_t(dp::HIST_TRIS)) return false;
-    k = serial - s;
+    if (!in_history(v)) return false;
+    k = serial - (seen[v] >> 2);
     j = seen[v] & 3u;
     return true;
   }
@@ -318,6 +322,15 @@ struct Emit {
     }
     std::fill(body_words.begin(), body_words.begin() + std::ptrdiff_t(std::min<uint64_t>(body_words.size(), (body.pos >> 6) + 2)), 0);
     body.pos = 0;
+  }
+  // Takes out everything written from payload bit `bit` on (a whole chunk: its history is gone).
+  void rewind(uint64_t bit) {
+    const uint64_t w0 = bit >> 6, w1 = std::min<uint64_t>(bw.w.size(), (bw.pos >> 6) + 1);
+    if (w0 < w1) {
+      bw.w[w0] &= (uint64_t(1) << (bit & 63)) - 1;
+      std::fill(bw.w.begin() + std::ptrdiff_t(w0 + 1), bw.w.begin() + std::ptrdiff_t(w1), 0);
+    }
+    bw.pos = chunk_bit = bit;
   }
   void close_chunk() {
     if (chunk_strips) es.chunks.push_back({chunk_bit, chunk_strips, chunk_tris});
@@ -419,77 +432,42 @@ dp::StreamFormat plan_format(const GridMesh& gm, const StripPlan& plan, int n_of
   return f;
 }
 
+namespace {
+struct BoundsAcc;
+const char* walk_plan_chunk(const GridMesh& gm, const StripPlan& plan, std::size_t i, std::size_t end, std::size_t k,
+                            PlanHistogram* hist, uint32_t* seen, uint32_t& serial, BoundsAcc* acc,
+                            const std::vector<glm::dvec3>* face_normals);
+}  // namespace
+
 PlanHistogram plan_histogram(const GridMesh& gm, const StripPlan& plan) {
   // Histogram of the residual widths of every step of the plan (the triple evolves the same
-  // whether a step is sent or restarts its strip, so this bounds what encode_planned sends). The
-  // ops are cut at chunk ends that begin a strip (the walk starts afresh there), one part per core.
-  const std::size_t nops = plan.ops.size();
+  // whether a step is sent or restarts its strip, so this bounds what encode_planned sends), and
+  // beside it that of the steps whose new vertex the decoder's history will still hold (the
+  // encoder's Emit::reusable, by vertex number: the triangles pushed are the plan's triples), since
+  // a reuse step sends no residual. Each chunk's walk starts afresh: runs of whole chunks, one per core.
+  const std::size_t nops = plan.ops.size(), nc = plan.chunk_end.size();
+  if ((nc ? plan.chunk_end.back() : 0) != nops) throw Error("strip plan: ops past the last chunk");
   const unsigned slices = slice_count(nops, 0, 1u << 16);
-  std::vector<std::size_t> cut(slices + 1, nops);
+  std::vector<std::size_t> cut(slices + 1, nc);  // chunk numbers
   cut[0] = 0;
   for (unsigned s = 1; s < slices; ++s) {
-    auto it = std::lower_bound(plan.chunk_end.begin(), plan.chunk_end.end(), nops * s / slices);
-    while (it != plan.chunk_end.end() && *it < nops && !(plan.ops[*it] & StripPlan::START)) ++it;
-    cut[s] = std::max(cut[s - 1], it == plan.chunk_end.end() ? nops : *it);
+    const auto it = std::lower_bound(plan.chunk_end.begin(), plan.chunk_end.end(), nops * s / slices);
+    cut[s] = std::max(cut[s - 1], std::min(nc, std::size_t(it - plan.chunk_end.begin()) + 1));
   }
-  // Beside it, the histogram of the steps whose new vertex the decoder's history will still hold
-  // (the encoder's Emit::reusable, by vertex number: the triangles pushed are the plan's triples),
-  // since a reuse step sends no residual.
-  std::vector<std::array<uint64_t, dp::N_RES_MAX + 2>> part(slices), part_reuse(slices);
+  std::vector<PlanHistogram> part(slices);
   std::vector<const char*> err(slices, nullptr);
-  const uint32_t nv = uint32_t(gm.v.size());
+  const std::size_t nv = gm.v.size();
   parallel_slices(slices, slices, [&](unsigned s, std::size_t, std::size_t) {
-    uint64_t* hist = part[s].data();
-    uint64_t* rhist = part_reuse[s].data();
-    std::fill(hist, hist + dp::N_RES_MAX + 2, 0);
-    std::fill(rhist, rhist + dp::N_RES_MAX + 2, 0);
     std::vector<uint32_t> seen(nv, 0);  // the serial of the last triangle pushed holding the vertex
-    uint32_t serial = 0, chunk_serial = 0;
-    auto push = [&](uint32_t, uint32_t, uint32_t c) {
-      ++serial;
-      seen[c] = serial;  // a reuse names the third vertex (dp::REUSE_SLOT) of a history triangle
-    };
-    auto ce = std::upper_bound(plan.chunk_end.begin(), plan.chunk_end.end(), cut[s]);
-    uint32_t x0 = 0, x1 = 0, x2 = 0;
-    const std::size_t end = cut[s + 1];
-    for (std::size_t i = cut[s]; i < end;) {
-      while (ce != plan.chunk_end.end() && *ce <= i) {  // a new chunk: the history starts empty
-        chunk_serial = serial;
-        ++ce;
-      }
-      const uint32_t w = plan.ops[i];
-      if (w & StripPlan::START) {
-        if (i + 3 > end) { err[s] = "strip plan: a start runs past its end"; return; }
-        x0 = w & ~StripPlan::START;
-        x1 = plan.ops[i + 1];
-        x2 = plan.ops[i + 2];
-        if (x0 >= nv || x1 >= nv || x2 >= nv) { err[s] = "strip plan: vertex out of range"; return; }
-        push(x0, x1, x2);
-        i += 3;
-        continue;
-      }
-      const uint32_t swap = w >> 30, n = w & ((1u << 30) - 1);
-      if (n >= nv || swap > 1) { err[s] = "strip plan: bad step"; return; }
-      const uint32_t y0 = swap == 0 ? x0 : x2, y1 = swap == 0 ? x2 : x1, c = swap == 0 ? x1 : x0;
-      int64_t d[3];
-      const int rw = std::min(residual(gm.v[y0].data(), gm.v[y1].data(), gm.v[c].data(), gm.v[n].data(), d), dp::N_RES_MAX + 1);
-      ++hist[rw];
-      if (seen[n] > chunk_serial && serial - seen[n] < uint32_t(dp::HIST_TRIS)) ++rhist[rw];
-      push(y0, y1, n);
-      x0 = y0;
-      x1 = y1;
-      x2 = n;
-      ++i;
-    }
+    uint32_t serial = 0;
+    for (std::size_t c = cut[s]; c < cut[s + 1] && !err[s]; ++c)
+      err[s] = walk_plan_chunk(gm, plan, c ? plan.chunk_end[c - 1] : 0, plan.chunk_end[c], 0, &part[s], seen.data(),
+                               serial, nullptr, nullptr);
   });
   for (const char* e : err)
     if (e) throw Error(e);
   PlanHistogram h;
-  for (unsigned s = 0; s < slices; ++s)
-    for (int w = 0; w < dp::N_RES_MAX + 2; ++w) {
-      h.hist[w] += part[s][std::size_t(w)];
-      h.reusable[w] += part_reuse[s][std::size_t(w)];
-    }
+  for (const PlanHistogram& p : part) h += p;
   return h;
 }
 
@@ -520,30 +498,37 @@ void append_stream(EncodedStream& a, const EncodedStream& b) {
   for (int k = 0; k < dp::RES_CLASSES; ++k) a.stats.class_steps[k] += b.stats.class_steps[k];
   a.stats.reuse_steps += b.stats.reuse_steps;
   a.stats.bits = total;
+  for (int r = 0; r < 2; ++r) {
+    a.dropped.chunks[r] += b.dropped.chunks[r];
+    a.dropped.triangles[r] += b.dropped.triangles[r];
+  }
+  a.dropped.rewound += b.dropped.rewound;
+  a.dropped.walked_sent += b.dropped.walked_sent;
 }
 
 EncodedStream encode_plan(const GridMesh& gm, const StripPlan& plan, const dp::StreamFormat& fmt,
                           const std::vector<char>* skip, unsigned threads, const std::vector<glm::dvec3>* face_normals,
-                          const SplitChildren* children, PlanHistogram* plan_hist) {
+                          const SplitChildren* children, PlanHistogram* plan_hist, const ChunkFilter* filter) {
   const std::size_t nc = plan.chunk_end.size();
   const std::size_t half_tris = nc ? plan.chunk_tri_end[nc - 1] / 2 : 0;
   const std::size_t mid = std::size_t(std::lower_bound(plan.chunk_tri_end.begin(), plan.chunk_tri_end.end(), half_tris) -
                                       plan.chunk_tri_end.begin());
   if (threads <= 1 || mid == 0 || mid >= nc)
-    return encode_planned(gm, plan, fmt, skip, 0, 0, face_normals, children, plan_hist);
+    return encode_planned(gm, plan, fmt, skip, 0, 0, face_normals, children, plan_hist, filter);
   EncodedStream second;
   PlanHistogram second_hist;
   std::exception_ptr err;
   std::thread worker([&] {
     try {
-      second = encode_planned(gm, plan, fmt, skip, mid, nc, face_normals, children, plan_hist ? &second_hist : nullptr);
+      second = encode_planned(gm, plan, fmt, skip, mid, nc, face_normals, children, plan_hist ? &second_hist : nullptr,
+                              filter);
     } catch (...) {
       err = std::current_exception();
     }
   });
   EncodedStream es;
   try {
-    es = encode_planned(gm, plan, fmt, skip, 0, mid, face_normals, children, plan_hist);
+    es = encode_planned(gm, plan, fmt, skip, 0, mid, face_normals, children, plan_hist, filter);
   } catch (...) {
     worker.join();
     throw;
@@ -566,18 +551,18 @@ PlanHistogram& PlanHistogram::operator+=(const PlanHistogram& o) {
 EncodedStream encode_plan_guessed(const GridMesh& gm, const StripPlan& plan, int n_off, const dp::StreamFormat& guess,
                                   const std::vector<char>* skip, unsigned threads,
                                   const std::vector<glm::dvec3>* face_normals, const SplitChildren* children,
-                                  bool* reencoded) {
+                                  bool* reencoded, const ChunkFilter* filter) {
   dp::StreamFormat f = stream_format(gm, n_off);  // base and n_v: plan_format's
   dp::StreamFormat g = f;
   for (int k = 0; k < dp::RES_CLASSES; ++k) g.res_w[k] = guess.res_w[k];
   g.reuse_code = guess.reuse_code;
   if (!dp::residual_widths_valid(g)) g = f;  // (a default guess: encoded again below)
   PlanHistogram h;
-  EncodedStream es = encode_plan(gm, plan, g, skip, threads, face_normals, children, &h);
+  EncodedStream es = encode_plan(gm, plan, g, skip, threads, face_normals, children, &h, filter);
   choose_residual_widths(h.hist, h.reusable, f);
   const bool same = f.reuse_code == g.reuse_code && std::equal(f.res_w, f.res_w + dp::RES_CLASSES, g.res_w);
   if (reencoded) *reencoded = !same;
-  if (!same) es = encode_plan(gm, plan, f, skip, threads, face_normals, children);
+  if (!same) es = encode_plan(gm, plan, f, skip, threads, face_normals, children, nullptr, filter);
   return es;
 }
 
@@ -690,6 +675,62 @@ struct BoundsAcc {
     return b;
   }
 };
+
+// The walk of one chunk's plan ops [i, end) (its triangles from plan triangle k on) as the plan's
+// triples, whatever the encoder would restart: when hist is given, the histograms of its steps'
+// residuals with `seen` and `serial` the plan's history (plan_histogram's; the chunk's history starts
+// empty); when acc is given, every triangle's corners and face normal as encode_planned adds them
+// (face_normals: the unit normals it was given), so acc finishes to the chunk's ChunkBounds. Returns
+// what is wrong with the plan, or nullptr.
+const char* walk_plan_chunk(const GridMesh& gm, const StripPlan& plan, std::size_t i, std::size_t end, std::size_t k,
+                            PlanHistogram* hist, uint32_t* seen, uint32_t& serial, BoundsAcc* acc,
+                            const std::vector<glm::dvec3>* face_normals) {
+  const uint32_t nv = uint32_t(gm.v.size()), chunk_serial = serial;
+  auto P = [&](uint32_t v) { return gm.v[v].data(); };
+  auto normal = [&](uint32_t a, uint32_t b, uint32_t c) {
+    if (face_normals) acc->normal((*face_normals)[plan.tri[k]]);
+    else acc->cross(P(a), P(b), P(c));
+  };
+  uint32_t x0 = 0, x1 = 0, x2 = 0;
+  for (; i < end; ++k) {
+    const uint32_t w = plan.ops[i];
+    if (w & StripPlan::START) {
+      if (i + 3 > end) return "strip plan: a start runs past its chunk";
+      x0 = w & ~StripPlan::START;
+      x1 = plan.ops[i + 1];
+      x2 = plan.ops[i + 2];
+      if (x0 >= nv || x1 >= nv || x2 >= nv) return "strip plan: vertex out of range";
+      if (hist) seen[x2] = ++serial;  // a reuse names the third vertex (dp::REUSE_SLOT) of a history triangle
+      if (acc) {
+        acc->box(P(x0));
+        acc->box(P(x1));
+        acc->box(P(x2));
+        normal(x0, x1, x2);
+      }
+      i += 3;
+      continue;
+    }
+    const uint32_t swap = w >> 30, n = w & ((1u << 30) - 1);
+    if (n >= nv || swap > 1) return "strip plan: bad step";
+    const uint32_t y0 = swap == 0 ? x0 : x2, y1 = swap == 0 ? x2 : x1, c = swap == 0 ? x1 : x0;
+    if (hist) {
+      int64_t d[3];
+      const int rw = std::min(residual(P(y0), P(y1), P(c), P(n), d), dp::N_RES_MAX + 1);
+      ++hist->hist[rw];
+      if (in_chunk_history(seen[n], chunk_serial, serial)) ++hist->reusable[rw];
+      seen[n] = ++serial;
+    }
+    if (acc) {  // (y0, y1 are corners boxed already)
+      acc->box(P(n));
+      normal(y0, y1, n);
+    }
+    x0 = y0;
+    x1 = y1;
+    x2 = n;
+    ++i;
+  }
+  return nullptr;
+}
 
 constexpr std::size_t kPatchAhead = 6;  // queue places grow_patches fetches ahead
 
@@ -1106,7 +1147,7 @@ struct ChildWriter {
 EncodedStream encode_planned(const GridMesh& gm, const StripPlan& plan, const dp::StreamFormat& fmt,
                              const std::vector<char>* skip, std::size_t chunk_begin, std::size_t chunk_end,
                              const std::vector<glm::dvec3>* face_normals, const SplitChildren* children,
-                             PlanHistogram* plan_hist) {
+                             PlanHistogram* plan_hist, const ChunkFilter* filter) {
   if (chunk_end == 0) chunk_end = plan.chunk_end.size();
   if (face_normals && face_normals->size() != gm.tri.size()) face_normals = nullptr;
   if (chunk_begin > chunk_end || chunk_end > plan.chunk_end.size() || plan.chunk_tri_end.size() != plan.chunk_end.size())
@@ -1133,16 +1174,47 @@ EncodedStream encode_planned(const GridMesh& gm, const StripPlan& plan, const dp
   // The plan's histograms (plan_format's): each plan step's residual over the plan's triple, and
   // whether the plan's history (one push per plan triangle) holds its new vertex. Without skipped
   // triangles the encoder pushes exactly the plan's triangles, so its own history answers; else
-  // the plan's is kept beside it (plan_seen: the serial of the plan push that last brought a vertex).
+  // the plan's is kept beside it (plan_seen: the serial of the plan push that last brought a vertex),
+  // and so it is with a filter (a chunk it drops is never pushed to the encoder's history).
   PlanHistogram ph;
   std::vector<uint32_t> plan_seen;
   uint32_t plan_serial = 0, plan_chunk_serial = 0;
-  if (plan_hist && skip) plan_seen.assign(nv, 0);
+  if (plan_hist && (skip || filter)) plan_seen.assign(nv, 0);
   const bool own_plan_history = !plan_seen.empty();
   for (std::size_t c = chunk_begin; c < chunk_end; ++c) {
     const std::size_t end = plan.chunk_end[c];
     plan_chunk_serial = plan_serial;
     acc.reset();
+    // With a filter, a chunk without skipped triangles that is not guessed sent is walked for its
+    // bounds (and histograms) first, and encoded only when sent: then with those bounds, its
+    // histograms taken.
+    bool walked = false;
+    ChunkBounds walked_bounds;
+    const std::size_t k_begin = k, k_end = plan.chunk_tri_end[c];
+    auto drop = [&](int why, uint64_t triangles) {
+      ++es.dropped.chunks[why - 1];
+      es.dropped.triangles[why - 1] += triangles;
+    };
+    if (filter && !(c < filter->likely_sent.size() && filter->likely_sent[c])) {
+      bool plain = true;
+      for (std::size_t q = k; skip && plain && q < k_end; ++q) plain = !(*skip)[plan.tri[q]];
+      if (plain) {
+        if (const char* e = walk_plan_chunk(gm, plan, i, end, k, plan_hist ? &ph : nullptr, plan_seen.data(),
+                                            plan_serial, &acc, face_normals))
+          throw Error(e);
+        walked_bounds = acc.finish(0);
+        if (const int why = filter->test(walked_bounds)) {
+          drop(why, k_end - k_begin);  // (no skipped triangle: the plan's are the chunk's)
+          i = end;
+          k = k_end;
+          continue;
+        }
+        walked = true;
+        ++es.dropped.walked_sent;
+      }
+    }
+    const EncodeStats stats_before = es.stats;  // (a chunk the test drops after encoding is taken out)
+    const bool bounding = !walked, histogram = plan_hist && !walked;
     bool in_strip = false;
     bool boxed = false;  // (x0, x1, x2) are in acc's box already
     uint32_t x0 = 0, x1 = 0, x2 = 0;
@@ -1157,13 +1229,13 @@ EncodedStream encode_planned(const GridMesh& gm, const StripPlan& plan, const dp
         x1 = plan.ops[i + 1];
         x2 = plan.ops[i + 2];
         if (x0 >= nv || x1 >= nv || x2 >= nv) throw Error("strip plan: vertex out of range");
-        if (own_plan_history) plan_seen[x2] = ++plan_serial;
+        if (own_plan_history && histogram) plan_seen[x2] = ++plan_serial;
         if (in_strip) em.end_strip();
         in_strip = !skipped;
         detached = skipped && children;
         if (detached) cw.write(plan.tri[k], in_strip, e0, e1, e2);
-        if (!skipped) {
-          em.start(x0, x1, x2);
+        if (!skipped) em.start(x0, x1, x2);
+        if (!skipped && bounding) {
           acc.box(P(x0));
           acc.box(P(x1));
           acc.box(P(x2));
@@ -1178,13 +1250,12 @@ EncodedStream encode_planned(const GridMesh& gm, const StripPlan& plan, const dp
         const uint32_t y0 = swap == 0 ? x0 : x2, y1 = swap == 0 ? x2 : x1, leaves = swap == 0 ? x1 : x0;
         int64_t d[3];
         int rw = 0;
-        if (plan_hist) {
+        if (histogram) {
           rw = residual(P(y0), P(y1), P(leaves), P(n), d);
           const int hw = std::min(rw, dp::N_RES_MAX + 1);
           ++ph.hist[hw];
           if (own_plan_history) {
-            const uint32_t sn = plan_seen[n];
-            if (sn > plan_chunk_serial && plan_serial - sn < uint32_t(dp::HIST_TRIS)) ++ph.reusable[hw];
+            if (in_chunk_history(plan_seen[n], plan_chunk_serial, plan_serial)) ++ph.reusable[hw];
             plan_seen[n] = ++plan_serial;
           } else if (em.in_history(n)) {
             ++ph.reusable[hw];
@@ -1207,11 +1278,11 @@ EncodedStream encode_planned(const GridMesh& gm, const StripPlan& plan, const dp
         } else if (!in_strip) {
           em.start(y0, y1, n);
           in_strip = true;
-        } else if (!em.step(swap, y0, y1, leaves, n, plan_hist ? d : nullptr, rw)) {
+        } else if (!em.step(swap, y0, y1, leaves, n, histogram ? d : nullptr, rw)) {
           em.end_strip();
           em.start(y0, y1, n);
         }
-        if (!skipped) {  // y0, y1 are two of (x0, x1, x2)
+        if (!skipped && bounding) {  // y0, y1 are two of (x0, x1, x2)
           if (!boxed) {
             acc.box(P(y0));
             acc.box(P(y1));
@@ -1219,8 +1290,8 @@ EncodedStream encode_planned(const GridMesh& gm, const StripPlan& plan, const dp
           acc.box(P(n));
           if (face_normals) acc.normal((*face_normals)[plan.tri[k]]);
           else acc.cross(P(y0), P(y1), P(n));
-          detached = false;
         }
+        if (!skipped) detached = false;
         boxed = !skipped;
         x0 = y0;
         x1 = y1;
@@ -1231,8 +1302,20 @@ EncodedStream encode_planned(const GridMesh& gm, const StripPlan& plan, const dp
     }
     if (in_strip) em.end_strip();
     const std::size_t before = es.chunks.size();
+    const uint64_t chunk_bit = em.chunk_bit;
     em.close_chunk();
-    if (es.chunks.size() > before) es.bounds.push_back(acc.finish(0));
+    if (es.chunks.size() == before) continue;
+    const ChunkBounds b = walked ? walked_bounds : acc.finish(0);
+    const int why = filter && !walked ? filter->test(b) : 0;
+    if (!why) {
+      es.bounds.push_back(b);
+      continue;
+    }
+    drop(why, es.chunks.back().triangles);  // encoded after all: its bits and counts taken out again
+    ++es.dropped.rewound;
+    es.chunks.pop_back();
+    es.stats = stats_before;
+    em.rewind(chunk_bit);
   }
   if (plan_hist) *plan_hist += ph;
   es.stats.bits = em.bw.pos;

@@ -4,6 +4,7 @@
 // (bit layout: docs/stream.md). The host keeps and streams only the encoded form.
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 #include "host/camera.hpp"
@@ -87,6 +88,30 @@ struct StripPlan {
   std::size_t bytes() const { return (ops.size() + tri.size()) * 4 + 2 * chunk_end.size() * sizeof(std::size_t); }
 };
 
+// A frame's decision whether a chunk is sent, so that encode_planned leaves out the chunks it drops
+// (a moving surface's frame: host/cull.hpp ChunkCull::test). test: 0 to send the chunk, else why not
+// (DroppedChunks::FRUSTUM or FACING), from the bounds its triangles give (the ChunkBounds
+// encode_planned stores, bit for bit). likely_sent (optional, one per plan chunk): a guess of the
+// test's answer, which decides only how much work a chunk costs, never the stream: a chunk guessed
+// sent (or with a skipped triangle) is encoded with its bounds taken as it is written and taken out
+// again when the test drops it; any other is first walked for its bounds alone and encoded only when
+// the test sends it.
+struct ChunkFilter {
+  std::function<int(const ChunkBounds&)> test;
+  std::vector<char> likely_sent;
+};
+// The chunks of the plan a ChunkFilter left out: never encoded, so neither sent nor counted in the
+// stream's bits; per reason, chunks and the triangles they hold.
+struct DroppedChunks {
+  enum Reason { FRUSTUM = 1, FACING = 2 };
+  uint64_t chunks[2] = {0, 0}, triangles[2] = {0, 0};  // [reason - 1]
+  // where ChunkFilter::likely_sent guessed wrong: chunks encoded and taken out again; chunks walked
+  // for their bounds, then encoded
+  uint64_t rewound = 0, walked_sent = 0;
+  uint64_t total_chunks() const { return chunks[0] + chunks[1]; }
+  uint64_t total_triangles() const { return triangles[0] + triangles[1]; }
+};
+
 struct EncodedStream {
   dp::StreamFormat fmt;
   std::vector<uint64_t> words;            // payload + one zero padding word
@@ -95,6 +120,7 @@ struct EncodedStream {
   bool closed = false;      // every edge manifold and consistently wound (no boundary)
   int orientation = 0;      // closed only: +1 normals point out (positive volume), -1 in, 0 unknown
   EncodeStats stats;
+  DroppedChunks dropped;    // chunks of the plan left out before encoding (encode_planned's filter)
   ObjectTransform xf;
   double radius = 0.0;
   dp::StreamView view() const {
@@ -153,17 +179,21 @@ struct SplitChildren {
 // across the edge it would have crossed, walks them, and goes on to the plan's next triangle when
 // that is the triple a step gives (else new strips start, attached to the history where they can).
 // plan_hist: when given, the plan's histograms over these chunks are added to it (what
-// plan_histogram counts, whatever skip and children do to the strips).
+// plan_histogram counts, whatever skip and children do to the strips). filter: when given, the
+// chunks its test drops are left out (counted in `dropped`; ChunkFilter says at what cost). The
+// chunks sent are the bits they are without a filter (each chunk's history starts empty), so the
+// stream is the unfiltered one less those chunks, and plan_hist still counts every chunk.
 EncodedStream encode_planned(const GridMesh& gm, const StripPlan& plan, const dp::StreamFormat& fmt,
                              const std::vector<char>* skip = nullptr, std::size_t chunk_begin = 0,
                              std::size_t chunk_end = 0, const std::vector<glm::dvec3>* face_normals = nullptr,
-                             const SplitChildren* children = nullptr, PlanHistogram* plan_hist = nullptr);
+                             const SplitChildren* children = nullptr, PlanHistogram* plan_hist = nullptr,
+                             const ChunkFilter* filter = nullptr);
 // encode_planned over all the plan's chunks, the two halves (by triangles) on two threads when
 // threads > 1, joined by append_stream: the same stream as one call.
 EncodedStream encode_plan(const GridMesh& gm, const StripPlan& plan, const dp::StreamFormat& fmt,
                           const std::vector<char>* skip, unsigned threads,
                           const std::vector<glm::dvec3>* face_normals = nullptr, const SplitChildren* children = nullptr,
-                          PlanHistogram* plan_hist = nullptr);
+                          PlanHistogram* plan_hist = nullptr, const ChunkFilter* filter = nullptr);
 // The stream encode_plan(gm, plan, plan_format(gm, plan, n_off), skip, threads, face_normals,
 // children) gives, bit for bit, in one walk when `guess`'s residual widths and reuse code are the
 // ones plan_format chooses (a moving frame's usually are the previous frame's): the plan's
@@ -172,7 +202,8 @@ EncodedStream encode_plan(const GridMesh& gm, const StripPlan& plan, const dp::S
 EncodedStream encode_plan_guessed(const GridMesh& gm, const StripPlan& plan, int n_off, const dp::StreamFormat& guess,
                                   const std::vector<char>* skip, unsigned threads,
                                   const std::vector<glm::dvec3>* face_normals = nullptr,
-                                  const SplitChildren* children = nullptr, bool* reencoded = nullptr);
+                                  const SplitChildren* children = nullptr, bool* reencoded = nullptr,
+                                  const ChunkFilter* filter = nullptr);
 // Appends stream b (same format: the same grid vertices) after a's payload: b's chunks move by
 // a's length in bits.
 void append_stream(EncodedStream& a, const EncodedStream& b);

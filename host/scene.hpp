@@ -1,6 +1,7 @@
 #pragma once
 // A scene ready for the processor: the mesh (default or from a file) refined into a UTS for the
 // camera's D_min and γ, stripified and quantised to the object grid.
+#include <memory>
 #include <string>
 
 #include "host/camera.hpp"
@@ -64,6 +65,9 @@ struct PreparedScene {
   std::size_t input_triangles = 0; // before refinement
   UtsParams uts;
   EncodedStream stream;            // what the host holds and streams: the encoded form only
+  // A moving frame encoded without the chunks its camera culls (stream.dropped): when asked, the
+  // whole surface's stream beside it, for what needs every triangle (--peer-speed, --reference).
+  std::shared_ptr<const EncodedStream> whole;
   std::size_t uts_triangles = 0;   // triangles of the refined surface
   UtsBuildReport build;            // how the UTS was made (from_file only)
   Mesh uts_mesh;                   // keep_mesh only

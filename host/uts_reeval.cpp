@@ -77,18 +77,18 @@ std::size_t DynamicScene::record_bytes() const {
          rec_.trace.parents.size() * 9 + rec_.uts_triangles.size() * 12 + rec_.plan.bytes();
 }
 
-PreparedScene DynamicScene::frame(double phase, ReevalReport* report, unsigned threads) const {
+PreparedScene DynamicScene::frame(double phase, ReevalReport* report, unsigned threads, const FrameCull* cull) const {
   if (!std::isfinite(phase)) throw Error("deformation phase must be finite");
   const Clock::time_point t_start = Clock::now();
   std::vector<glm::dvec3> moved = rec_.input.positions;
   Deformation d = opt_.deform;
   d.phase = phase;
   deform_points(moved, rec_.wave_bounds, d);
-  return evaluate(std::move(moved), &d, t_start, report, threads);
+  return evaluate(std::move(moved), &d, t_start, report, threads, cull);
 }
 
 PreparedScene DynamicScene::frame_positions(std::vector<glm::dvec3> input, ReevalReport* report,
-                                            unsigned threads) const {
+                                            unsigned threads, const FrameCull* cull) const {
   const Clock::time_point t_start = Clock::now();
   if (input.size() != rec_.input.positions.size())
     throw Error(base_.name + ": a frame's vertex positions must be one per input vertex (" +
@@ -96,12 +96,12 @@ PreparedScene DynamicScene::frame_positions(std::vector<glm::dvec3> input, Reeva
   for (const glm::dvec3& p : input)
     if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
       throw Error(base_.name + ": a frame's vertex position is not finite");
-  return evaluate(std::move(input), nullptr, t_start, report, threads);
+  return evaluate(std::move(input), nullptr, t_start, report, threads, cull);
 }
 
 PreparedScene DynamicScene::evaluate(std::vector<glm::dvec3> moved, const Deformation* wave,
                                      std::chrono::steady_clock::time_point t_start, ReevalReport* report,
-                                     unsigned threads) const {
+                                     unsigned threads, const FrameCull* cull) const {
   if (!reevaluable_)
     throw Error(base_.name + ": the near-equilateral UTS (--uts-method grid) is not re-evaluated; it is prepared anew");
   ReevalReport rep;
@@ -196,11 +196,36 @@ PreparedScene DynamicScene::evaluate(std::vector<glm::dvec3> moved, const Deform
   sc.quant_rms_error = gm.quant_rms_error;
   rep.quantise_seconds = since(t);
   const int n_off = base_.stream.fmt.n_off;
+  const std::vector<char>* skip = rep.stretched_triangles ? &bad : nullptr;
+  const SplitChildren* in_place = children.empty() ? nullptr : &split;
   {  // two halves of the chunks, one per core, in the prepared stream's residual widths while the
-     // histograms of this frame's steps are taken (again in the widths they choose if those differ)
-    const std::vector<char>* skip = rep.stretched_triangles ? &bad : nullptr;
-    sc.stream = encode_plan_guessed(gm, rec_.plan, n_off, base_.stream.fmt, skip, threads, nullptr,
-                                    children.empty() ? nullptr : &split, &rep.format_reencoded);
+     // histograms of this frame's steps are taken (again in the widths they choose if those differ);
+     // the chunks the frame's camera culls are walked for their bounds only
+    std::optional<ChunkCull> cc;
+    if (cull && cull->cull) cc = cull->cull(sc.bounds, gm.xf, gm.radius, rec_.plan.closed, rec_.plan.orientation);
+    ChunkFilter keep;
+    if (cc) {
+      keep.test = [&cc](const ChunkBounds& b) { return cc->test(b); };
+      // the guess: the prepared frame's chunk bounds, moved into this frame's grid, under this camera
+      const std::vector<ChunkBounds>& pb = base_.stream.bounds;
+      if (pb.size() == rec_.plan.chunk_end.size()) {
+        int32_t shift[3];
+        for (int q = 0; q < 3; ++q)
+          shift[q] = int32_t(std::lround((base_.stream.xf.origin[q] - gm.xf.origin[q]) / gm.xf.delta_l));
+        keep.likely_sent.resize(pb.size());
+        for (std::size_t c = 0; c < pb.size(); ++c) {
+          ChunkBounds b = pb[c];
+          for (int q = 0; q < 3; ++q) b.lo[q] += shift[q], b.hi[q] += shift[q];
+          keep.likely_sent[c] = cc->test(b) == 0;
+        }
+      }
+    }
+    sc.stream = encode_plan_guessed(gm, rec_.plan, n_off, base_.stream.fmt, skip, threads, nullptr, in_place,
+                                    &rep.format_reencoded, cc ? &keep : nullptr);
+    rep.chunks_unencoded = sc.stream.dropped.total_chunks();
+    rep.triangles_unencoded = sc.stream.dropped.total_triangles();
+    rep.chunks_rewound = sc.stream.dropped.rewound;
+    rep.chunks_walked_sent = sc.stream.dropped.walked_sent;
   }
   rep.encode_seconds = since(t);
   sc.uts_triangles = T.size() - rep.stretched_triangles + rep.split_triangles;
@@ -208,6 +233,9 @@ PreparedScene DynamicScene::evaluate(std::vector<glm::dvec3> moved, const Deform
   rep.seconds = std::chrono::duration<double>(Clock::now() - t_start).count();
   rep.cpu_seconds = process_cpu_seconds() - cpu0;
   sc.prep_seconds = rep.seconds;
+  if (cull && cull->whole && rep.chunks_unencoded)  // (not the frame's host work: after its clocks)
+    sc.whole = std::make_shared<const EncodedStream>(
+        encode_plan(gm, rec_.plan, sc.stream.fmt, skip, threads, nullptr, in_place));
   if (report) *report = rep;
   return sc;
 }

@@ -9,8 +9,11 @@
 #include <array>
 #include <chrono>
 #include <cstddef>
+#include <functional>
+#include <optional>
 #include <vector>
 
+#include "host/cull.hpp"
 #include "host/encode.hpp"
 #include "host/mesh.hpp"
 #include "host/scene.hpp"
@@ -41,6 +44,20 @@ struct ReevalReport {
          quantise_seconds = 0, encode_seconds = 0;  // encode: strips and chunk bounds
   double cpu_seconds = 0;
   bool format_reencoded = false;  // the frame's residual widths were not the prepared stream's: encoded twice
+  std::size_t chunks_unencoded = 0, triangles_unencoded = 0;  // left out of the encoding (FrameCull)
+  std::size_t chunks_rewound = 0, chunks_walked_sent = 0;      // where the guess was wrong (DroppedChunks)
+};
+
+// A frame's camera, so that the chunks it culls are left out before they are encoded: from the
+// frame's world bounds (PreparedScene::bounds) and its stream's grid transform, radius, closedness
+// and orientation, the chunk test the render will apply (tb/render.cpp places the camera as render
+// does); std::nullopt: culling is off. whole: encode the whole surface as well (PreparedScene::whole,
+// outside the frame's timed host work).
+struct FrameCull {
+  std::function<std::optional<ChunkCull>(const Bounds& bounds, const ObjectTransform& xf, double radius, bool closed,
+                                         int orientation)>
+      cull;
+  bool whole = false;
 };
 
 // The vertices refine_to_edge_length would make from `input` (same connectivity as when `trace`
@@ -57,18 +74,20 @@ class DynamicScene {
   const PreparedScene& prepared() const { return base_; }
   bool reevaluable() const { return reevaluable_; }
   // The surface at deformation phase `phase` (the amplitude of the options), re-evaluated.
-  PreparedScene frame(double phase, ReevalReport* report = nullptr, unsigned threads = 0) const;
+  // With `cull`, the chunks its camera culls (and that no local split touched) are not encoded.
+  PreparedScene frame(double phase, ReevalReport* report = nullptr, unsigned threads = 0,
+                      const FrameCull* cull = nullptr) const;
   // The surface with its input vertices at `input` (placed, world; the same connectivity and
   // vertex order as the prepared input, one position per vertex): a sequence of vertex positions
   // over one connectivity. Throws ptp::Error on a wrong count or a non-finite position.
   PreparedScene frame_positions(std::vector<glm::dvec3> input, ReevalReport* report = nullptr,
-                                unsigned threads = 0) const;
+                                unsigned threads = 0, const FrameCull* cull = nullptr) const;
   const std::vector<glm::dvec3>& input_positions() const { return rec_.input.positions; }
   std::size_t record_bytes() const;
 
  private:
   PreparedScene evaluate(std::vector<glm::dvec3> moved, const Deformation* wave, std::chrono::steady_clock::time_point t0,
-                         ReevalReport* report, unsigned threads) const;
+                         ReevalReport* report, unsigned threads, const FrameCull* cull) const;
   SceneOptions opt_;
   DynamicRecord rec_;
   PreparedScene base_;

@@ -120,10 +120,17 @@ void validate_exact_options(const RenderOptions& opt) {
     throw Error("--diff-png needs --reference or --compare");
 }
 
-nlohmann::json exact_hook(const RenderOptions& opt, const host::PreparedScene& sc, const host::Frame& fr,
+nlohmann::json exact_hook(const RenderOptions& opt, const host::PreparedScene& sent, const host::Frame& fr,
                           FrameBuffer& fb) {
   nlohmann::json j;
   if (opt.reference.empty() && opt.compare_to.empty() && opt.peer_speed <= 0) return j;
+  // Every triangle of the surface, also of a moving frame whose culled chunks were never encoded
+  host::PreparedScene whole_sc;
+  if (sent.whole) {
+    whole_sc = sent;
+    whole_sc.stream = *sent.whole;
+  }
+  const host::PreparedScene& sc = sent.whole ? whole_sc : sent;
   const glm::dmat3& rot = sc.stream.xf.rot;
   exact::Options eo;
   eo.threads = opt.threads;

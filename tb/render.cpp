@@ -67,6 +67,31 @@ host::MultiScene prepare_for(const RenderOptions& opt, const host::CameraSpec& c
 }
 
 namespace {
+// A frame's camera as render() places it: the default for the scene's bounds and D_min, then
+// --eye, --view, --look-at; and the frame options and culling tests for it.
+host::CameraSpec frame_camera(const RenderOptions& opt, const host::Bounds& b, double d_min) {
+  host::CameraSpec cam = opt.cam;
+  host::place_default_camera(b, d_min, cam);
+  if (opt.eye) cam.eye = *opt.eye;
+  if (opt.view) cam.view = *opt.view;
+  else if (opt.look_at) cam.view = *opt.look_at - cam.eye;
+  else if (opt.eye) cam.view = b.centre() - cam.eye;
+  return cam;
+}
+host::FrameOptions frame_options(const RenderOptions& opt, double d_min) {
+  host::FrameOptions fo;
+  fo.near = opt.near ? *opt.near : d_min / 8.0;
+  fo.k_max = opt.k_max;
+  fo.coverage_exact = opt.coverage == "exact";
+  return fo;
+}
+host::CullOptions cull_options(const RenderOptions& opt) {
+  host::CullOptions c;
+  c.frustum = opt.cull;
+  c.backface = opt.cull && opt.cull_backface;
+  return c;
+}
+
 void check_output_dir(const std::string& path) {
   const std::size_t slash = path.find_last_of('/');
   const std::string dir = slash == std::string::npos ? "." : (slash == 0 ? "/" : path.substr(0, slash));
@@ -121,16 +146,8 @@ RenderResult render(const RenderOptions& opt, const host::MultiScene* pre, host:
   if (!pre) own = prepare_for(opt, cam);
   const host::MultiScene& ms = pre ? *pre : own;
   const host::PreparedScene& sc = ms.objects[0].levels[0];  // the first object: its UTS summary
-  host::place_default_camera(ms.bounds, ms.d_min, cam);
-  if (opt.eye) cam.eye = *opt.eye;
-  if (opt.view) cam.view = *opt.view;
-  else if (opt.look_at) cam.view = *opt.look_at - cam.eye;
-  else if (opt.eye) cam.view = ms.bounds.centre() - cam.eye;
-
-  host::FrameOptions fo;
-  fo.near = opt.near ? *opt.near : ms.d_min / 8.0;
-  fo.k_max = opt.k_max;
-  fo.coverage_exact = opt.coverage == "exact";
+  cam = frame_camera(opt, ms.bounds, ms.d_min);
+  host::FrameOptions fo = frame_options(opt, ms.d_min);
   // One draw per object: its level of detail for the distance, its frame registers (h and the
   // plane normals in its own grid), and the chunks it needs (host/cull.hpp).
   struct Draw {
@@ -142,9 +159,7 @@ RenderResult render(const RenderOptions& opt, const host::MultiScene* pre, host:
     host::CulledStream culled;
   };
   std::vector<Draw> draws;
-  host::CullOptions cull_opt;
-  cull_opt.frustum = opt.cull;
-  cull_opt.backface = opt.cull && opt.cull_backface;
+  const host::CullOptions cull_opt = cull_options(opt);
   const int S_axis = host::supersample_per_axis(cam.n_sub);
   for (std::size_t i = 0; i < ms.objects.size(); ++i) {
     const host::SceneObject& ob = ms.objects[i];
@@ -381,6 +396,8 @@ RenderResult render(const RenderOptions& opt, const host::MultiScene* pre, host:
                {"chunks_frustum", cs.chunks_frustum},
                {"chunks_backface", cs.chunks_backface},
                {"chunks_occlusion", os.chunks_occluded},
+               {"chunks_unencoded", cs.chunks_unencoded},
+               {"triangles_unencoded", cs.triangles_unencoded},
                {"triangles_stream", cs.triangles},
                {"triangles_sent", cs.triangles_sent},
                {"sent_fraction", cs.triangles ? double(cs.triangles_sent) / double(cs.triangles) : 0.0},
@@ -592,9 +609,23 @@ nlohmann::json render_sequence(const RenderOptions& opt) {
     host::MultiScene moving;
     host::ReevalReport rv;
     if (dyn) {  // frame 0: the preparation itself; then re-evaluated
+      // The chunks this frame's camera culls (render's tests) are not encoded; what needs every
+      // triangle (the exact models, Embree) gets the whole surface's stream as well.
+      host::FrameCull fc;
+      const double d_min = dyn->prepared().uts.d_min;
+      if (opt.cull) {
+        fc.whole = !opt.reference.empty() || !opt.compare_to.empty() || opt.peer_speed > 0;
+        fc.cull = [&o, d_min](const host::Bounds& b, const host::ObjectTransform& xf, double radius, bool closed,
+                              int orientation) -> std::optional<host::ChunkCull> {
+          host::FrameOptions fo = frame_options(o, d_min);
+          fo.object_radius = radius;
+          return host::ChunkCull(host::make_frame(frame_camera(o, b, d_min), xf, fo), fo.near, cull_options(o), closed,
+                                 orientation);
+        };
+      }
       host::SceneObject ob;
       if (f == 0) ob.levels.push_back(dyn->prepared());
-      else ob.levels.push_back(dyn->frame(double(f) / double(opt.frames), &rv, unsigned(opt.threads)));
+      else ob.levels.push_back(dyn->frame(double(f) / double(opt.frames), &rv, unsigned(opt.threads), &fc));
       ob.name = ob.levels[0].name;
       ob.bounds = moving.bounds = ob.levels[0].bounds;
       moving.d_min = ob.levels[0].uts.d_min;
@@ -639,6 +670,10 @@ nlohmann::json render_sequence(const RenderOptions& opt) {
                      {"host_seconds", rv.seconds},
                      {"host_cpu_seconds", rv.cpu_seconds},
                      {"format_reencoded", rv.format_reencoded},
+                     {"chunks_unencoded", rv.chunks_unencoded},
+                     {"triangles_unencoded", rv.triangles_unencoded},
+                     {"chunks_guessed_wrong", {{"encoded_then_dropped", rv.chunks_rewound},
+                                               {"walked_then_sent", rv.chunks_walked_sent}}},
                      {"stages", {{"deform", rv.deform_seconds}, {"vertices", rv.vertex_seconds},
                                  {"eq1_check", rv.check_seconds}, {"split", rv.split_seconds},
                                  {"quantise", rv.quantise_seconds}, {"encode", rv.encode_seconds}}}};
@@ -746,7 +781,7 @@ nlohmann::json uts_summary(const host::PreparedScene& sc) {
                       {"area", sc.area},
                       {"n_t_eq19", sc.uts.n_t_estimate},
                       {"input_triangles", sc.input_triangles},
-                      {"triangles", st.triangles},
+                      {"triangles", st.triangles + sc.stream.dropped.total_triangles()},
                       {"longest_edge", sc.longest_edge},
                       {"longest_edge_over_l_max", sc.longest_edge / sc.uts.l_max},
                       {"quantisation_max_error", sc.quant_max_error},
@@ -787,7 +822,10 @@ nlohmann::json uts_summary(const host::PreparedScene& sc) {
                  {"residual_widths", std::vector<int>(sc.stream.fmt.res_w, sc.stream.fmt.res_w + dp::RES_CLASSES)},
                  {"reuse_code", sc.stream.fmt.reuse_code},
                  {"class_steps", std::vector<uint64_t>(st.class_steps, st.class_steps + dp::RES_CLASSES)},
-                 {"bytes_in_memory", sc.stream.bytes()}};
+                 {"bytes_in_memory", sc.stream.bytes()},
+                 // a moving frame: triangles of chunks its camera culled, never encoded (not in the
+                 // counts above, which are of the encoded stream)
+                 {"triangles_unencoded", sc.stream.dropped.total_triangles()}};
   return u;
 }
 

@@ -186,3 +186,101 @@ TEST_CASE("a moving frame's residual widths guessed: the histograms taken while 
   CHECK(widths >= 3);
   CHECK(want.reusable[1] + want.reusable[2] + want.reusable[3] + want.reusable[4] > 0);
 }
+
+namespace {
+// Bits [b, b + n) of a stream's payload, from bit 0 of the result.
+std::vector<uint64_t> payload_bits(const host::EncodedStream& es, uint64_t b, uint64_t n) {
+  std::vector<uint64_t> out((n + 63) / 64, 0);
+  for (uint64_t i = 0; i < n; ++i)
+    if ((es.words[(b + i) >> 6] >> ((b + i) & 63)) & 1u) out[i >> 6] |= uint64_t(1) << (i & 63);
+  return out;
+}
+}  // namespace
+
+TEST_CASE("a moving frame's culled chunks are not encoded: the rest bit for bit", "[reeval][stream][cull]") {
+  host::GridMesh gm = sheet(32);
+  host::StripPlan plan;
+  const host::EncodeOptions eo = planned_in_chunks(&plan);
+  (void)host::encode(gm, eo);
+  REQUIRE(plan.chunk_end.size() >= 6);
+  const std::size_t nc = plan.chunk_end.size();
+  for (std::size_t v = 0; v < gm.v.size(); ++v) gm.v[v][2] += int32_t((v * 2654435761u >> 7) % 9) * int32_t(v % 3);
+  std::vector<char> skip;
+  host::SplitChildren ch;
+  split_quads(gm, 173, skip, ch);  // a few splits: chunks with and without skipped triangles
+  const host::PlanHistogram want = host::plan_histogram(gm, plan);
+  const dp::StreamFormat fmt = host::plan_format(gm, plan, eo.n_off);
+  // A test of no geometric meaning (any decision must do): by where the chunk's box starts.
+  host::ChunkFilter filter;
+  filter.test = [](const host::ChunkBounds& b) { return int(uint32_t(b.lo[0] / 8 + b.lo[1] / 8) % 3); };
+  // guesses: none (every plain chunk walked first), all sent (every chunk encoded first), alternating
+  std::vector<std::vector<char>> guesses = {{}, std::vector<char>(nc, 1), std::vector<char>(nc, 0)};
+  for (std::size_t c = 0; c < nc; c += 2) guesses[2][c] = 1;
+  for (bool split : {false, true})
+    for (unsigned threads : {1u, 2u}) {
+      INFO("split " << split << ", threads " << threads);
+      const std::vector<char>* sk = split ? &skip : nullptr;
+      const host::SplitChildren* c = split ? &ch : nullptr;
+      const host::EncodedStream ref = host::encode_plan(gm, plan, fmt, sk, threads, nullptr, c);
+      REQUIRE(ref.chunks.size() == nc);
+      // the chunks the test sends are the unfiltered stream's bit for bit (and their bounds); the
+      // others are counted, by reason, chunks with skipped triangles too
+      std::vector<std::size_t> sent;
+      host::DroppedChunks dropped;
+      std::size_t with_skip = 0;
+      for (std::size_t p = 0; p < nc; ++p) {
+        bool plain = true;
+        for (std::size_t q = p ? plan.chunk_tri_end[p - 1] : 0; sk && q < plan.chunk_tri_end[p]; ++q)
+          plain = plain && !skip[plan.tri[q]];
+        const int why = filter.test(ref.bounds[p]);
+        with_skip += !plain && why;
+        if (!why) {
+          sent.push_back(p);
+          continue;
+        }
+        ++dropped.chunks[why - 1];
+        dropped.triangles[why - 1] += ref.chunks[p].triangles;
+      }
+      REQUIRE(!sent.empty());
+      REQUIRE(sent.size() < nc);
+      if (split) CHECK(with_skip > 0);  // a dropped chunk with a split in it
+      std::vector<uint64_t> first_words;
+      for (const std::vector<char>& guess : guesses) {
+        INFO("guess " << guess.size() << (guess.empty() || guess[1] ? "" : " alternating"));
+        filter.likely_sent = guess;
+        host::PlanHistogram got;
+        const host::EncodedStream es = host::encode_plan(gm, plan, fmt, sk, threads, nullptr, c, &got, &filter);
+        for (int w = 0; w < dp::N_RES_MAX + 2; ++w) {  // the histograms are the whole plan's
+          CHECK(got.hist[w] == want.hist[w]);
+          CHECK(got.reusable[w] == want.reusable[w]);
+        }
+        REQUIRE(es.chunks.size() == sent.size());
+        for (std::size_t i = 0; i < sent.size(); ++i) {
+          const dp::ChunkEntry &a = es.chunks[i], &b = ref.chunks[sent[i]];
+          CHECK(a.strips == b.strips);
+          CHECK(a.triangles == b.triangles);
+          CHECK(es.bounds[i] == ref.bounds[sent[i]]);
+          CHECK(payload_bits(es, a.bit, es.bounds[i].bits) == payload_bits(ref, b.bit, ref.bounds[sent[i]].bits));
+        }
+        for (int r = 0; r < 2; ++r) {
+          CHECK(es.dropped.chunks[r] == dropped.chunks[r]);
+          CHECK(es.dropped.triangles[r] == dropped.triangles[r]);
+        }
+        CHECK(es.stats.triangles + es.dropped.total_triangles() == ref.stats.triangles);
+        CHECK(host::chunk_bounds(es.view()) == es.bounds);  // the stream decodes to what it says
+        // the guess changes the work, not the stream
+        if (first_words.empty()) first_words = es.words;
+        CHECK(es.words == first_words);
+        if (guess.size() == nc && guess[1]) CHECK(es.dropped.walked_sent == 0);
+        if (guess.empty()) CHECK(es.dropped.rewound == with_skip);
+      }
+      // a wrong guess of the widths: encoded again, filtered the same
+      dp::StreamFormat wrong = fmt;
+      wrong.res_w[0] = wrong.res_w[0] == 1 ? 2 : 1;
+      bool again = false;
+      const host::EncodedStream guessed =
+          host::encode_plan_guessed(gm, plan, eo.n_off, wrong, sk, threads, nullptr, c, &again, &filter);
+      CHECK(again);
+      CHECK(guessed.words == first_words);
+    }
+}
