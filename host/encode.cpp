@@ -116,7 +116,8 @@ inline __attribute__((always_inline)) int residual(const int32_t* a, const int32
 // Whether the decoder's history still holds the vertex last pushed (as a triangle's third vertex)
 // by push number `pushed` (0: never), now that `serial` pushes were made, `chunk_serial` of them
 // before this chunk (whose history starts empty): the test of a reuse step, for the encoder's own
-// history (Emit) and for the plan's (plan_histogram, encode_planned), which count pushes alike.
+// history (Emit) and for the plan's (plan_histogram, encode's walk, encode_planned), which count
+// pushes alike.
 inline bool in_chunk_history(uint32_t pushed, uint32_t chunk_serial, uint32_t serial) {
   return pushed > chunk_serial && serial - pushed < uint32_t(dp::HIST_TRIS);  // (pushed > 0 follows)
 }
@@ -1022,7 +1023,7 @@ EncodedStream encode(const GridMesh& gm, const EncodeOptions& opt) {
             const uint32_t c = swap == 0 ? x1 : x0;
             const int rw = std::min(residual(gm.v[y0].data(), gm.v[y1].data(), gm.v[c].data(), gm.v[n].data(), d), dp::N_RES_MAX + 1);
             ++hist[rw];
-            if (seen[n] > chunk_serial && serial - seen[n] < uint32_t(dp::HIST_TRIS)) ++rhist[rw];
+            if (in_chunk_history(seen[n], chunk_serial, serial)) ++rhist[rw];
             seen[n] = ++serial;
           }
           visit(u);
