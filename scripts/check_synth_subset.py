@@ -319,14 +319,15 @@ ICSC_PENDING = set()
 # I13: most elements of a module's member array (the decoder's 64-triangle history, 576 words, is
 # under it: flip-flops by design, read at two variable indices a clock; a register array, I14)
 MEMBER_ARRAY_MAX = 1024
-# Translated by ICSC, but the RTL not yet read by Yosys: I7 (the writer's sc_vector unit ports, K of
-# them; ReadbackBeat::word[] has scalars since, w0..w3) is reported there, not failed, until Yosys
-# reads the writer's RTL; the top's ports between dispatcher, units and writer are the same.
-I7_PENDING = {"modules/fb_writer.hpp", "modules/top.hpp"}
+# Translated by ICSC, but the RTL not yet read by Yosys: I7 (the top's sc_vector ports between the
+# dispatcher, the units and the writer) is reported there, not failed. The writer's unit ports are
+# plain at KMAX = 1 (UnitPorts) and ReadbackBeat::word[] has scalars since, w0..w3.
+I7_PENDING = {"modules/top.hpp"}
 # I14 (and I7's sc_vector ports) reported, not failed, in these module classes: their RTL is
-# translated but not yet read by Yosys (the writer, the dispatcher, Top: docs/hw.md's cost table).
-# The decoder's history is register cells since (dec_hist_cell.hpp).
-I14_PENDING = {"FbWriter", "StreamDispatch", "Top"}
+# translated but not yet read by Yosys (the dispatcher, Top: docs/hw.md's cost table).
+# The decoder's history is register cells since (dec_hist_cell.hpp), the writer's registers
+# scalars, records and a packed vector (fb_writer.hpp).
+I14_PENDING = {"StreamDispatch", "Top"}
 # I8 reported, not failed, in these files (none since the stream decoder's datapath lost its chained
 # assignments, issue 14 I11).
 I8_PENDING = set()

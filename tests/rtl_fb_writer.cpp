@@ -1,13 +1,15 @@
-// The generated RTL of the frame-buffer writer (hw/rtl/fb_writer.sv: FbWriter<1> of
+// The generated RTL of the frame-buffer writer (hw/rtl/fb_writer.sv: FbWriter<1, 1> of
 // hw/modules/fb_writer.hpp with one unit input, through ICSC, scripts/synth.sh, on its four bank
 // macros' behavioural model scripts/synth/ptp_fb_bank_ram.sv) compiled by Verilator, against two
 // references independent of each other:
 //   - the software frame buffer: every sample the minimum of the keys written to it (the min-key rule
 //     of docs/conventions.md), empty where nothing was written, as the RTL's read-back beats give it
 //     (each pass's tile of rows, 2 x 2 blocks, as models/cycle/readback_sink.hpp unpacks them);
-//   - the SystemC module itself (hw::FbWriter<1> under Debian's SystemC, on the same inputs in the
-//     same clocks): every output (in_ready, rb_valid, rb_data while valid, count_en, pass_done,
-//     frame_done) equal in every clock, so the RTL is the cycle model's writer clock for clock.
+//   - the SystemC module itself (hw::FbWriter<1, 1> under Debian's SystemC, on the same inputs in
+//     the same clocks): every output (in_ready, rb_valid, rb_data while valid, count_en, pass_done,
+//     frame_done) equal in every clock; and the cycle model's form of it (hw::FbWriter<1>: KMAX =
+//     MAX_UNITS, sc_vector unit ports and per-unit register arrays) beside it, its outputs and status
+//     counters equal to the synthesised form's, so the RTL is the cycle model's writer clock for clock.
 // The frame is tiled (four passes over the writes, each keeping its band of rows and dropping the
 // rest), with random gaps on in_valid and stalls on rb_ready, and at full rate; with and without the
 // clear sweep (clear_first) and with the read-back reading every word (read_all) or skipping the
@@ -36,17 +38,36 @@ struct ScSide {
   sc_core::sc_signal<bool> clk{"clk"}, rst{"rst"}, rb_valid{"rb_valid"}, rb_ready{"rb_ready"},
       count_en{"count_en"}, pass_done{"pass_done"}, frame_done{"frame_done"};
   sc_core::sc_signal<hw::FrameCfg> cfg{"cfg"};
-  sc_core::sc_vector<sc_core::sc_signal<bool>> in_valid{"in_valid", 1}, in_ready{"in_ready", 1};
-  sc_core::sc_vector<sc_core::sc_signal<hw::WBundle<1>>> in_data{"in_data", 1};
+  sc_core::sc_signal<bool> in_valid{"in_valid"}, in_ready{"in_ready"};
+  sc_core::sc_signal<hw::WBundle<1>> in_data{"in_data"};
   sc_core::sc_signal<hw::ReadbackBeat> rb_data{"rb_data"};
-  hw::FbWriter<1> dut{"dut", 1};
+  hw::FbWriter<1, 1> dut{"dut", 1};  // (one unit, as synthesised: plain unit ports)
+  // the same writer in the cycle model's form (KMAX = MAX_UNITS: sc_vector unit ports and per-unit
+  // register arrays, here with one unit) on the same inputs: its outputs must equal dut's
+  sc_core::sc_vector<sc_core::sc_signal<bool>> k_in_ready{"k_in_ready", 1};
+  sc_core::sc_signal<bool> k_rb_valid{"k_rb_valid"}, k_count_en{"k_count_en"}, k_pass_done{"k_pass_done"},
+      k_frame_done{"k_frame_done"};
+  sc_core::sc_signal<hw::ReadbackBeat> k_rb_data{"k_rb_data"};
+  hw::FbWriter<1> dut_k{"dut_k", 1};
   ScSide() {
+    dut_k.clk(clk);
+    dut_k.rst(rst);
+    dut_k.cfg(cfg);
+    dut_k.in_valid[0](in_valid);
+    dut_k.in_data[0](in_data);
+    dut_k.in_ready[0](k_in_ready[0]);
+    dut_k.rb_valid(k_rb_valid);
+    dut_k.rb_data(k_rb_data);
+    dut_k.rb_ready(rb_ready);
+    dut_k.count_en(k_count_en);
+    dut_k.pass_done(k_pass_done);
+    dut_k.frame_done(k_frame_done);
     dut.clk(clk);
     dut.rst(rst);
     dut.cfg(cfg);
-    dut.in_valid[0](in_valid[0]);
-    dut.in_data[0](in_data[0]);
-    dut.in_ready[0](in_ready[0]);
+    dut.in_valid(in_valid);
+    dut.in_data(in_data);
+    dut.in_ready(in_ready);
     dut.rb_valid(rb_valid);
     dut.rb_data(rb_data);
     dut.rb_ready(rb_ready);
@@ -56,6 +77,12 @@ struct ScSide {
   }
   void settle() { test::sc_settle(); }
   void edge() { test::sc_edge(clk); }
+  // the two SystemC forms agree (rb_data while valid)
+  bool forms_agree() const {
+    return in_ready.read() == k_in_ready[0].read() && rb_valid.read() == k_rb_valid.read() &&
+           (!rb_valid.read() || rb_data.read() == k_rb_data.read()) && count_en.read() == k_count_en.read() &&
+           pass_done.read() == k_pass_done.read() && frame_done.read() == k_frame_done.read();
+  }
 };
 ScSide& sc_side() { return test::sc_side_of<ScSide>(); }
 
@@ -84,7 +111,8 @@ hw::ReadbackBeat rtl_beat(const Vfb_writer& m) {
 }
 
 struct RunStats {
-  uint64_t clocks = 0, mismatched_clocks = 0, protocol_errors = 0, beats = 0, passes = 0, writes_in = 0;
+  uint64_t clocks = 0, mismatched_clocks = 0, forms_differ = 0, protocol_errors = 0, beats = 0, passes = 0,
+           writes_in = 0;
   bool done = false;
 };
 
@@ -94,10 +122,10 @@ void run_both(Vfb_writer& m, ScSide& sc, const hw::FrameCfg& cfg, const std::vec
               std::mt19937_64& rng, bool stalls, std::vector<uint64_t>& fb, RunStats& st) {
   sc.cfg.write(cfg);
   set_cfg(m, cfg);
-  m.in_valid[0] = 0;
+  m.in_valid = 0;
   m.rb_ready = 0;
   test::rtl_reset(m);
-  sc.in_valid[0].write(false);
+  sc.in_valid.write(false);
   sc.rb_ready.write(false);
   test::sc_reset(sc.rst, sc.clk);
   std::size_t next = 0;
@@ -105,27 +133,28 @@ void run_both(Vfb_writer& m, ScSide& sc, const hw::FrameCfg& cfg, const std::vec
   hw::ReadbackBeat last;
   const uint64_t limit = 40 * uint64_t(cfg.passes) * (items.size() + cfg.tile_samples) + 10000;
   for (uint64_t cyc = 0; cyc < limit && !st.done; ++cyc) {
-    if (!m.in_valid[0] && next < items.size() && (!stalls || rng() % 4 != 0)) {
+    if (!m.in_valid && next < items.size() && (!stalls || rng() % 4 != 0)) {
       const hw::WBundle<1>& w = items[next];
-      m.in_data_mask[0] = w.mask;
-      m.in_data_eop[0] = w.eop;
-      m.in_data_addr0[0] = w.addr0;
-      m.in_data_key0[0] = w.key0;
-      m.in_valid[0] = 1;
-      sc.in_data[0].write(w);
+      m.in_data_mask = w.mask;
+      m.in_data_eop = w.eop;
+      m.in_data_addr0 = w.addr0;
+      m.in_data_key0 = w.key0;
+      m.in_valid = 1;
+      sc.in_data.write(w);
     }
     m.rb_ready = !stalls || rng() % 3 != 0;
-    sc.in_valid[0].write(m.in_valid[0]);
+    sc.in_valid.write(m.in_valid);
     sc.rb_ready.write(m.rb_ready);
     m.clk = 0;
     m.eval();
     sc.settle();
     const hw::ReadbackBeat b = rtl_beat(m);
-    const bool same = bool(m.in_ready[0]) == sc.in_ready[0].read() && bool(m.rb_valid) == sc.rb_valid.read() &&
+    const bool same = bool(m.in_ready) == sc.in_ready.read() && bool(m.rb_valid) == sc.rb_valid.read() &&
                       (!m.rb_valid || b == sc.rb_data.read()) && bool(m.count_en) == sc.count_en.read() &&
                       bool(m.pass_done) == sc.pass_done.read() && bool(m.frame_done) == sc.frame_done.read();
     st.mismatched_clocks += !same;
-    const bool in_xfer = m.in_valid[0] && m.in_ready[0];
+    st.forms_differ += !sc.forms_agree();
+    const bool in_xfer = m.in_valid && m.in_ready;
     if (held && m.rb_valid && !(b == last)) ++st.protocol_errors;  // a held beat never changes
     if (m.rb_valid && m.rb_ready) {
       ++st.beats;
@@ -145,7 +174,7 @@ void run_both(Vfb_writer& m, ScSide& sc, const hw::FrameCfg& cfg, const std::vec
     if (in_xfer) {
       ++next;
       ++st.writes_in;
-      m.in_valid[0] = 0;
+      m.in_valid = 0;
     }
     if (pulse) {  // the next tile: the stream again from its start (what is held is the last pass's eop)
       ++st.passes;
@@ -211,11 +240,21 @@ TEST_CASE("rtl: hw/rtl/fb_writer.sv keeps the min-key rule over tiled passes as 
         }
         CHECK(bad == 0);
         CHECK(st.mismatched_clocks == 0);
+        CHECK(st.forms_differ == 0);
         CHECK(st.protocol_errors == 0);
         CHECK(st.passes == cfg.passes - 1);  // a pass_done pulse between passes, frame_done after the last
         // every write taken once a pass, each kept or dropped by the pass's tile
         CHECK(sc.dut.writes + sc.dut.combined + sc.dut.dropped_tile == offered * cfg.passes);
         CHECK(sc.dut.dropped_tile == offered * (cfg.passes - 1));
+        // the cycle model's form counted the same (its status registers; the RTL has none)
+        CHECK(sc.dut_k.writes == sc.dut.writes);
+        CHECK(sc.dut_k.replaced == sc.dut.replaced);
+        CHECK(sc.dut_k.combined == sc.dut.combined);
+        CHECK(sc.dut_k.dropped_tile == sc.dut.dropped_tile);
+        CHECK(sc.dut_k.tiles_skipped == sc.dut.tiles_skipped);
+        CHECK(sc.dut_k.conflict_cycles == sc.dut.conflict_cycles);
+        CHECK(sc.dut_k.cycles_stream == sc.dut.cycles_stream);
+        CHECK(sc.dut_k.cycles_readback == sc.dut.cycles_readback);
         if (read_all) {
           CHECK(st.beats == cfg.total_samples / 4);
         } else {
@@ -223,12 +262,12 @@ TEST_CASE("rtl: hw/rtl/fb_writer.sv keeps the min-key rule over tiled passes as 
           CHECK(sc.dut.tiles_skipped > 0);
         }
         std::printf("rtl.fb_writer: clear_first %d, read_all %d, %s: %llu writes a pass (%zu samples), %llu passes, "
-                    "%llu read-back beats, %llu clocks, %llu clocks differing from the SystemC module, %zu samples "
-                    "differing from the software frame buffer\n",
+                    "%llu read-back beats, %llu clocks, %llu clocks differing from the SystemC module (%llu between "
+                    "its two forms), %zu samples differing from the software frame buffer\n",
                     int(clear_first), int(read_all), stalls ? "gaps and stalls" : "full rate",
                     (unsigned long long)offered, written, (unsigned long long)cfg.passes,
                     (unsigned long long)st.beats, (unsigned long long)st.clocks,
-                    (unsigned long long)st.mismatched_clocks, bad);
+                    (unsigned long long)st.mismatched_clocks, (unsigned long long)st.forms_differ, bad);
         ++run;
       }
   m.final();

@@ -755,6 +755,17 @@ template <class P>
 inline P& lane_port(P& p, int q) { return p; }  // (elaboration: binding)
 template <class P, std::size_t N>
 inline P& lane_port(P (&p)[N], int q) { return p[q]; }
+// A module's per-unit ports (the frame-buffer writer's unit inputs): K set at elaboration, an
+// sc_vector; at most one unit (what synthesis gets, KMAX = 1), a plain port (I7). The lane_
+// functions read, write and bind unit u of either form.
+template <class P, int N>
+using UnitPorts = std::conditional_t<N == 1, P, sc_core::sc_vector<P>>;
+template <class P, class T>
+inline void lane_write(sc_core::sc_vector<P>& p, int q, const T& x) { p[q].write(x); }
+template <class P, class T>
+inline void lane_read(sc_core::sc_vector<P>& p, int q, T& x) { x = p[q].read(); }
+template <class P>
+inline P& lane_port(sc_core::sc_vector<P>& p, int q) { return p[q]; }
 
 // --- frame-buffer read-back (to the host): one word per bank per beat ---------------------------
 constexpr int FB_BANKS = 4;

@@ -21,6 +21,18 @@
 // the RAM is empty for the next pass and the next frame), and the stream is replayed for the next
 // tile (pass_done). After the last tile frame_done rises. The power-on contents are empty (the RAM's
 // initial value, like an FPGA block RAM's); cfg.clear_first sweeps it empty first instead.
+//
+// What synthesis gets (issue 14, docs/hw.md findings I7, I14): no array ICSC would write as an
+// unpacked array port or copy whole (`x_next = x;`, which Yosys 0.55 rejects). KMAX, the most units
+// the writer serves, is a template parameter: with KMAX = 1 (scripts/synth/blocks.cpp) the unit
+// ports and per-unit registers are plain members (Lanes<T, KMAX>, UnitPorts<P, KMAX>, channels.hpp),
+// with KMAX > 1 (Top, K set at elaboration) arrays and sc_vectors as before. The banks' operation
+// signals are named per bank (b0_op_v ... b3_op_key), the read-back queue is four records
+// (rbq0_ ... rbq3_), the dirty flags one FB_DIRTY_TILES-bit vector (sc_biguint: a packed vector),
+// op_q_ a bit mask; the trace registers r_we, r_word, r_data are the simulation's.
+#include <stdexcept>
+#include <string>
+
 #include <systemc>
 
 #include "hw/modules/channels.hpp"
@@ -29,15 +41,16 @@
 
 namespace ptp::hw {
 
-template <int LANES>
+template <int LANES, int KMAX = MAX_UNITS>
 struct FbWriter : sc_core::sc_module {
+  static_assert(KMAX >= 1 && KMAX <= MAX_UNITS, "1 to MAX_UNITS units");
   sc_core::sc_in<bool> clk;
   sc_core::sc_in<bool> rst;
   sc_core::sc_in<FrameCfg> cfg;
 
-  sc_core::sc_vector<sc_core::sc_in<bool>> in_valid;
-  sc_core::sc_vector<sc_core::sc_in<WBundle<LANES>>> in_data;
-  sc_core::sc_vector<sc_core::sc_out<bool>> in_ready;
+  UnitPorts<sc_core::sc_in<bool>, KMAX> in_valid;  // (KMAX = 1: plain ports; bind with lane_port)
+  UnitPorts<sc_core::sc_in<WBundle<LANES>>, KMAX> in_data;
+  UnitPorts<sc_core::sc_out<bool>, KMAX> in_ready;
 
   sc_core::sc_out<bool> rb_valid;  // read-back to the host
   sc_core::sc_out<ReadbackBeat> rb_data;
@@ -51,10 +64,19 @@ struct FbWriter : sc_core::sc_module {
   static constexpr uint32_t RB_SLOTS = 4;  // read-back beats in the banks' pipelines or queued (3 + 1: one a clock)
 
   // the four banks (memory macro + read-modify-write port) and their operation / result signals
+  // (the operations the process writes are named per bank: an sc_vector of signals written by a
+  // thread is a register array ICSC copies whole, I14; the results, written by the banks, are read only)
   sc_core::sc_vector<FbBank<FB_BANK_WORD_BITS>> bank;
-  sc_core::sc_vector<sc_core::sc_signal<bool>> b_op_v, b_op_clear, b_rd_v, b_repl;
-  sc_core::sc_vector<sc_core::sc_signal<uint32_t>> b_op_word;
-  sc_core::sc_vector<sc_core::sc_signal<uint64_t>> b_op_key, b_rd_data;
+  static_assert(FB_BANKS == 4, "the banks' operation signals are b0_ .. b3_");
+  sc_core::sc_signal<bool> b0_op_v{"b0_op_v"}, b1_op_v{"b1_op_v"}, b2_op_v{"b2_op_v"}, b3_op_v{"b3_op_v"};
+  sc_core::sc_signal<bool> b0_op_clear{"b0_op_clear"}, b1_op_clear{"b1_op_clear"}, b2_op_clear{"b2_op_clear"},
+      b3_op_clear{"b3_op_clear"};
+  sc_core::sc_signal<uint32_t> b0_op_word{"b0_op_word"}, b1_op_word{"b1_op_word"}, b2_op_word{"b2_op_word"},
+      b3_op_word{"b3_op_word"};
+  sc_core::sc_signal<uint64_t> b0_op_key{"b0_op_key"}, b1_op_key{"b1_op_key"}, b2_op_key{"b2_op_key"},
+      b3_op_key{"b3_op_key"};
+  sc_core::sc_vector<sc_core::sc_signal<bool>> b_rd_v, b_repl;
+  sc_core::sc_vector<sc_core::sc_signal<uint64_t>> b_rd_data;
 
   // status registers
   uint64_t writes = 0;          // read-modify-writes performed
@@ -62,7 +84,9 @@ struct FbWriter : sc_core::sc_module {
   uint64_t dropped_tile = 0;    // writes outside the pass's tile
   uint64_t combined = 0;        // writes folded into another lane's write to the same sample
   uint64_t conflict_cycles = 0; // cycles a write waited for its bank
-  uint64_t bank_writes[FB_BANKS] = {};
+#ifndef __SC_TOOL__
+  uint64_t bank_writes[FB_BANKS] = {};  // (the simulation's: ICSC drops a counter no port reads)
+#endif
   uint64_t cycles_clear = 0, cycles_stream = 0, cycles_readback = 0;
   uint64_t beats = 0;
   uint64_t tiles_skipped = 0;   // clean runs of FB_DIRTY_WORDS words the read-back passed over in a clock
@@ -70,23 +94,36 @@ struct FbWriter : sc_core::sc_module {
   // registers exposed to the trace
   int r_phase = CLEAR;
   uint32_t r_pass = 0;
-  bool r_we[FB_BANKS] = {};
+#ifndef __SC_TOOL__
+  bool r_we[FB_BANKS] = {};  // (the simulation's: the banks' op_v, op_word, op_key show the same)
   uint32_t r_word[FB_BANKS] = {};
   uint64_t r_data[FB_BANKS] = {};
+#endif
 
   SC_HAS_PROCESS(FbWriter);
   FbWriter(sc_core::sc_module_name n, int units)
-      : sc_core::sc_module(n), in_valid("in_valid", units), in_data("in_data", units), in_ready("in_ready", units),
-        bank("bank", FB_BANKS), b_op_v("b_op_v", FB_BANKS), b_op_clear("b_op_clear", FB_BANKS),
-        b_rd_v("b_rd_v", FB_BANKS), b_repl("b_repl", FB_BANKS), b_op_word("b_op_word", FB_BANKS),
-        b_op_key("b_op_key", FB_BANKS), b_rd_data("b_rd_data", FB_BANKS), units_(units) {
+      : sc_core::sc_module(n), in_valid("in_valid"), in_data("in_data"), in_ready("in_ready"),
+        bank("bank", FB_BANKS), b_rd_v("b_rd_v", FB_BANKS), b_repl("b_repl", FB_BANKS),
+        b_rd_data("b_rd_data", FB_BANKS), units_(units) {
+    if (units < 1 || units > KMAX)
+      throw std::invalid_argument("FbWriter: " + std::to_string(units) + " units, this writer takes 1 to " +
+                                  std::to_string(KMAX));
+    if constexpr (KMAX > 1) {
+      in_valid.init(units);
+      in_data.init(units);
+      in_ready.init(units);
+    }
+    sc_core::sc_signal<bool>* op_v[FB_BANKS] = {&b0_op_v, &b1_op_v, &b2_op_v, &b3_op_v};
+    sc_core::sc_signal<bool>* op_clear[FB_BANKS] = {&b0_op_clear, &b1_op_clear, &b2_op_clear, &b3_op_clear};
+    sc_core::sc_signal<uint32_t>* op_word[FB_BANKS] = {&b0_op_word, &b1_op_word, &b2_op_word, &b3_op_word};
+    sc_core::sc_signal<uint64_t>* op_key[FB_BANKS] = {&b0_op_key, &b1_op_key, &b2_op_key, &b3_op_key};
     for (int b = 0; b < FB_BANKS; ++b) {  // (the macros' power-on contents are empty)
       bank[b].clk(clk);
       bank[b].rst(rst);
-      bank[b].op_v(b_op_v[b]);
-      bank[b].op_clear(b_op_clear[b]);
-      bank[b].op_word(b_op_word[b]);
-      bank[b].op_key(b_op_key[b]);
+      bank[b].op_v(*op_v[b]);
+      bank[b].op_clear(*op_clear[b]);
+      bank[b].op_word(*op_word[b]);
+      bank[b].op_key(*op_key[b]);
       bank[b].rd_v(b_rd_v[b]);
       bank[b].repl(b_repl[b]);
       bank[b].rd_data(b_rd_data[b]);
@@ -102,38 +139,86 @@ struct FbWriter : sc_core::sc_module {
 
  private:
   const int units_;
-  // per-unit input registers
-  uint32_t pend_[MAX_UNITS] = {};
-  uint32_t bank_[MAX_UNITS][LANES] = {};
-  uint32_t word_[MAX_UNITS][LANES] = {};
-  uint64_t key_[MAX_UNITS][LANES] = {};
-  bool rdy_[MAX_UNITS] = {};
-  // a write touched this run of words since the last read-back: FB_DIRTY_TILES flags packed 64 to a
-  // word (a reset or clear loop of 64, which Verilator unrolls; of 4,096 single flags it does not)
-  static constexpr uint32_t DIRTY_WORDS = FB_DIRTY_TILES / 64;
-  uint64_t dirty_[DIRTY_WORDS];
-  bool rdy_q_[MAX_UNITS] = {};
-  bool op_q_[FB_BANKS] = {};  // what b_op_v holds
-  // the read-back queue: a slot is taken when its beat's reads are issued, filled when the banks
-  // answer (in order), freed when the beat goes out
-  uint32_t rbq_addr_[RB_SLOTS] = {};
-  uint64_t rbq_word_[RB_SLOTS][FB_BANKS] = {};
+  // per-unit input registers (unit u's lane q at u * LANES + q; KMAX = LANES = 1: scalars)
+  Lanes<uint32_t, KMAX> pend_;
+  Lanes<uint32_t, KMAX * LANES> bank_;
+  Lanes<uint32_t, KMAX * LANES> word_;
+  Lanes<uint64_t, KMAX * LANES> key_;
+  Lanes<bool, KMAX> rdy_;
+  // a write touched this run of words since the last read-back: FB_DIRTY_TILES flags, one packed
+  // vector (a member array would be a register array ICSC copies whole, I14)
+  sc_dt::sc_biguint<FB_DIRTY_TILES> dirty_;
+  Lanes<bool, KMAX> rdy_q_;
+  uint32_t op_q_ = 0;  // what b0_op_v .. b3_op_v hold, bit b
+  // the read-back queue: a slot is taken when its beat's reads are issued (its address), filled when
+  // the banks answer (in order; its words), freed when the beat goes out
+  static_assert(RB_SLOTS == 4, "the read-back queue's slots are rbq0_ .. rbq3_");
+  ReadbackBeat rbq0_, rbq1_, rbq2_, rbq3_;
   FrameCfg cfg_;
 
-  // one operation on bank b this clock (op_v is written on a change, the rest only with an operation)
-  void issue(int b, bool clear, uint32_t word, uint64_t key) {
-    b_op_clear[b].write(clear);
-    b_op_word[b].write(word);
-    b_op_key[b].write(key);
-    r_we[b] = true;
+  // one operation on bank b this clock (op_v is written on a change, the rest only with an
+  // operation); bit b of `we` marks it
+  void issue(uint32_t b, bool clear, uint32_t word, uint64_t key, uint32_t& we) {
+    if (b == 0) {
+      b0_op_clear.write(clear);
+      b0_op_word.write(word);
+      b0_op_key.write(key);
+    } else if (b == 1) {
+      b1_op_clear.write(clear);
+      b1_op_word.write(word);
+      b1_op_key.write(key);
+    } else if (b == 2) {
+      b2_op_clear.write(clear);
+      b2_op_word.write(word);
+      b2_op_key.write(key);
+    } else {
+      b3_op_clear.write(clear);
+      b3_op_word.write(word);
+      b3_op_key.write(key);
+    }
+    we |= 1u << b;
+#ifndef __SC_TOOL__
     r_word[b] = word;
     r_data[b] = key;
+#endif
+  }
+  // bank b's op_v follows bit b of `we` (written on a change: op_q_ holds what it is)
+  void op_v_follow(sc_core::sc_signal<bool>& op_v, uint32_t b, uint32_t we) {
+    const bool v = ((we >> b) & 1u) != 0;
+    if (v != (((op_q_ >> b) & 1u) != 0)) op_v.write(v);
+  }
+  void set_words(ReadbackBeat& s, uint64_t d0, uint64_t d1, uint64_t d2, uint64_t d3) {
+    s.w0 = d0;
+    s.w1 = d1;
+    s.w2 = d2;
+    s.w3 = d3;
+  }
+
+  // The reset section's per-unit registers, by name (not through lane_set: ICSC writes an assignment
+  // through a reference parameter in a reset section as a blocking one, which Verilator rejects
+  // beside the register's non-blocking ones, BLKANDNBLK). One unit, the synthesised form:
+  template <int N = KMAX>
+  std::enable_if_t<N == 1> reset_units(bool ready) {
+    pend_ = 0;
+    rdy_ = ready;
+    rdy_q_ = ready;
+    in_ready.write(ready);
+  }
+  template <int N = KMAX>
+  std::enable_if_t<(N > 1)> reset_units(bool ready) {
+    for (int u = 0; u < KMAX; ++u) {  // (a static bound: Verilator unrolls it)
+      pend_[u] = 0;
+      if (u < units_) {
+        rdy_[u] = ready;
+        in_ready[u].write(ready);
+        rdy_q_[u] = ready;
+      }
+    }
   }
 
   void set_ready(bool v) {
-    for (int u = 0; u < MAX_UNITS; ++u) {
-      if (u >= units_) break;
-      rdy_[u] = v;
+    for (int u = 0; u < KMAX; ++u) {  // (no break or continue in a loop: Yosys 0.55 reads neither)
+      if (u < units_) lane_set(rdy_, u, v);
     }
   }
 
@@ -150,36 +235,45 @@ struct FbWriter : sc_core::sc_module {
     dropped_tile = 0;
     conflict_cycles = 0;
     combined = 0;
+#ifndef __SC_TOOL__
+    for (int b = 0; b < FB_BANKS; ++b) bank_writes[b] = 0;  // (a status counter no port reads: the simulation's)
+#endif
+    b0_op_v.write(false);
+    b1_op_v.write(false);
+    b2_op_v.write(false);
+    b3_op_v.write(false);
+    b0_op_clear.write(false);
+    b1_op_clear.write(false);
+    b2_op_clear.write(false);
+    b3_op_clear.write(false);
+    b0_op_word.write(0);
+    b1_op_word.write(0);
+    b2_op_word.write(0);
+    b3_op_word.write(0);
+    b0_op_key.write(0);
+    b1_op_key.write(0);
+    b2_op_key.write(0);
+    b3_op_key.write(0);
+    op_q_ = 0;
+#ifndef __SC_TOOL__
     for (int b = 0; b < FB_BANKS; ++b) {
-      bank_writes[b] = 0;
-      b_op_v[b].write(false);
-      b_op_clear[b].write(false);
-      b_op_word[b].write(0);
-      b_op_key[b].write(0);
-      op_q_[b] = false;
       r_we[b] = false;
       r_word[b] = 0;
       r_data[b] = 0;
     }
+#endif
     cycles_clear = 0;
     cycles_stream = 0;
     cycles_readback = 0;
     beats = 0;
     tiles_skipped = 0;
-    for (uint32_t t = 0; t < DIRTY_WORDS; ++t) dirty_[t] = 0;  // reset: the RAM is empty
+    dirty_ = 0;  // reset: the RAM is empty
     act.clear();
-    for (int u = 0; u < MAX_UNITS; ++u) pend_[u] = 0;
     const FrameCfg c0 = cfg.read();  // the frame registers are stable from reset to frame_done
     cfg_ = c0;
     const bool stream0 = !c0.clear_first;  // (a local: the reset section reads no register)
     phase = stream0 ? STREAM : CLEAR;
-    for (int u = 0; u < MAX_UNITS; ++u) {  // (a static bound and no break: Verilator unrolls it)
-      if (u < units_) {
-        rdy_[u] = stream0;
-        in_ready[u].write(stream0);
-        rdy_q_[u] = stream0;
-      }
-    }
+    reset_units(stream0);
     bool rb_q = false, pulse_q = false;  // what the output signals hold (written only on a change)
     rb_valid.write(false);
     count_en.write(true);
@@ -191,13 +285,13 @@ struct FbWriter : sc_core::sc_module {
     while (true) {
       const FrameCfg& c = cfg_;
       bool pulse = false;
+      uint32_t we = 0;  // the banks given an operation this clock (bit b)
       for (int b = 0; b < FB_BANKS; ++b) {
-        r_we[b] = false;
         if (b_repl[b].read()) ++replaced;  // a depth write of three clocks ago stored its key
       }
       if (phase == CLEAR) {
         ++cycles_clear;
-        for (int b = 0; b < FB_BANKS; ++b) issue(b, true, w, 0);  // read-and-clear, the word unused
+        for (int b = 0; b < FB_BANKS; ++b) issue(uint32_t(b), true, w, 0, we);  // read-and-clear, the word unused
         ++w;
         if (w >= (c.tile_rows >> 1) * (c.ws >> 1)) {
           w = 0;
@@ -208,10 +302,15 @@ struct FbWriter : sc_core::sc_module {
         ++cycles_stream;
         bool any_in = false;
         // take the bundles offered to ready inputs
-        for (int u = 0; u < MAX_UNITS; ++u) {
-          if (u >= units_) break;
-          if (rdy_[u] && in_valid[u].read()) {
-            const WBundle<LANES> x = in_data[u].read();  // (a copy: ICSC finds no record for a member call through a reference to a read)
+        for (int u = 0; u < KMAX; ++u) {
+          bool rdy = false, v = false;
+          if (u < units_) {
+            lane_get(rdy_, u, rdy);
+            lane_read(in_valid, u, v);
+          }
+          if (rdy && v) {
+            WBundle<LANES> x;  // (a copy: ICSC finds no record for a member call through a reference to a read)
+            lane_read(in_data, u, x);
             any_in = true;
             ++act.in;
             if (x.eop) eop_seen |= 1u << u;
@@ -221,10 +320,14 @@ struct FbWriter : sc_core::sc_module {
                   // write combining: a lane to the sample of an earlier lane of the bundle folds
                   // into it (the smaller key; the rule is a minimum)
                   bool merged = false;
+                  uint32_t pend = 0;
+                  lane_get(pend_, u, pend);
                   for (int p = 0; p < LANES; ++p) {
-                    if (p < q && !merged && ((pend_[u] >> p) & 1u) && x.addr(p) == x.addr(q)) {
+                    if (p < q && !merged && ((pend >> p) & 1u) && x.addr(p) == x.addr(q)) {
                       const uint64_t k = fb_pack(x.key(q));
-                      if (k < key_[u][p]) key_[u][p] = k;
+                      uint64_t kp = 0;
+                      lane_get(key_, u * LANES + p, kp);
+                      if (k < kp) lane_set(key_, u * LANES + p, k);
                       merged = true;
                     }
                   }
@@ -233,12 +336,13 @@ struct FbWriter : sc_core::sc_module {
                   } else {
                     uint32_t pb = 0, pw = 0;  // (locals: ICSC takes no reference to a variable-index element)
                     fb_place(x.addr(q) - base, c.ws, c.ws_magic, pb, pw);
-                    bank_[u][q] = pb;
-                    word_[u][q] = pw;
+                    lane_set(bank_, u * LANES + q, pb);
+                    lane_set(word_, u * LANES + q, pw);
                     const uint32_t run = pw >> FB_DIRTY_SHIFT;
-                    dirty_[run >> 6] |= uint64_t(1) << (run & 63u);
-                    key_[u][q] = fb_pack(x.key(q));
-                    pend_[u] |= 1u << q;
+                    dirty_[int(run)] = true;
+                    const uint64_t k = fb_pack(x.key(q));
+                    lane_set(key_, u * LANES + q, k);
+                    lane_set(pend_, u, pend | (1u << q));
                   }
                 } else {
                   ++dropped_tile;
@@ -249,39 +353,49 @@ struct FbWriter : sc_core::sc_module {
         }
         // serve the pending writes, one per bank, starting at unit rr
         uint32_t used = 0, left = 0, pending = 0;
-        for (int u = 0; u < MAX_UNITS; ++u) {
-          if (u >= units_) break;
-          pending |= pend_[u];
+        for (int u = 0; u < KMAX; ++u) {
+          uint32_t pend = 0;
+          if (u < units_) lane_get(pend_, u, pend);
+          pending |= pend;
         }
         const bool any_pend = pending != 0;
-        for (int i = 0; i < MAX_UNITS; ++i) {
-          if (!any_pend) break;
-          if (i >= units_) break;
+        for (int i = 0; i < KMAX; ++i) {
           int u = int(rr) + i;
           if (u >= units_) u -= units_;
-          if (pend_[u] == 0) continue;
-          for (int q = 0; q < LANES; ++q) {
-            if ((pend_[u] >> q) & 1u) {
-              const uint32_t bank = bank_[u][q];
+          uint32_t pend = 0;
+          if (any_pend && i < units_) lane_get(pend_, u, pend);
+          for (int q = 0; q < LANES; ++q) {  // (a unit with nothing pending: pend = 0)
+            if ((pend >> q) & 1u) {
+              uint32_t bank = 0, word = 0;
+              uint64_t key = 0;
+              lane_get(bank_, u * LANES + q, bank);
+              lane_get(word_, u * LANES + q, word);
+              lane_get(key_, u * LANES + q, key);
               if (!((used >> bank) & 1u)) {
-                issue(int(bank), false, word_[u][q], key_[u][q]);
+                issue(bank, false, word, key, we);
                 ++writes;
                 ++act.out;
+#ifndef __SC_TOOL__
                 ++bank_writes[bank];
+#endif
                 used |= 1u << bank;
-                pend_[u] &= ~(1u << q);
+                pend &= ~(1u << q);
               }
             }
           }
-          left |= pend_[u];
+          if (any_pend && i < units_) lane_set(pend_, u, pend);
+          left |= pend;
         }
         if (left) ++conflict_cycles;
         if (!any_in && !any_pend) ++act.idle;
         ++rr;
         if (int(rr) >= units_) rr = 0;
-        for (int u = 0; u < MAX_UNITS; ++u) {
-          if (u >= units_) break;
-          rdy_[u] = pend_[u] == 0 && !((eop_seen >> u) & 1u);
+        for (int u = 0; u < KMAX; ++u) {
+          if (u < units_) {
+            uint32_t pend = 0;
+            lane_get(pend_, u, pend);
+            lane_set(rdy_, u, pend == 0 && !((eop_seen >> u) & 1u));
+          }
         }
         if (eop_seen == all_units && left == 0) {
           phase = READBACK;
@@ -297,17 +411,31 @@ struct FbWriter : sc_core::sc_module {
           ++beats;
         }
         if (b_rd_v[0].read()) {  // the banks answer a beat's reads (all four in step), in issue order
-          for (int b = 0; b < FB_BANKS; ++b) rbq_word_[rbq_fill][b] = b_rd_data[b].read();
+          const uint64_t d0 = b_rd_data[0].read(), d1 = b_rd_data[1].read(), d2 = b_rd_data[2].read(),
+                         d3 = b_rd_data[3].read();
+          if (rbq_fill == 0) {
+            set_words(rbq0_, d0, d1, d2, d3);
+          } else if (rbq_fill == 1) {
+            set_words(rbq1_, d0, d1, d2, d3);
+          } else if (rbq_fill == 2) {
+            set_words(rbq2_, d0, d1, d2, d3);
+          } else {
+            set_words(rbq3_, d0, d1, d2, d3);
+          }
           rbq_fill = rbq_fill + 1 == RB_SLOTS ? 0 : rbq_fill + 1;
           ++rbq_ready;
         }
         if (!rb_v && rbq_ready != 0) {
-          ReadbackBeat beat;
-          beat.addr = rbq_addr_[rbq_out];
-          beat.w0 = rbq_word_[rbq_out][0];  // (scalar fields: I7)
-          beat.w1 = rbq_word_[rbq_out][1];
-          beat.w2 = rbq_word_[rbq_out][2];
-          beat.w3 = rbq_word_[rbq_out][3];
+          ReadbackBeat beat;  // (scalar fields: I7)
+          if (rbq_out == 0) {
+            beat = rbq0_;
+          } else if (rbq_out == 1) {
+            beat = rbq1_;
+          } else if (rbq_out == 2) {
+            beat = rbq2_;
+          } else {
+            beat = rbq3_;
+          }
           rb_data.write(beat);
           rb_v = true;
           rbq_out = rbq_out + 1 == RB_SLOTS ? 0 : rbq_out + 1;
@@ -318,7 +446,7 @@ struct FbWriter : sc_core::sc_module {
         const uint32_t rows = rows_left < c.tile_rows ? rows_left : c.tile_rows;
         const uint32_t n_beats = (rows >> 1) * (c.ws >> 1);
         const uint32_t run = w >> FB_DIRTY_SHIFT;
-        const bool run_dirty = ((dirty_[(run >> 6) & (DIRTY_WORDS - 1)] >> (run & 63u)) & 1u) != 0;
+        const bool run_dirty = dirty_[int(run & (FB_DIRTY_TILES - 1))] != 0;
         if (w < n_beats && !c.read_all && !run_dirty) {
           // an untouched run: still empty, nothing to read or clear; the next run's first word
           w = (w | (FB_DIRTY_WORDS - 1)) + 1;
@@ -327,10 +455,19 @@ struct FbWriter : sc_core::sc_module {
           if (rbq_used < RB_SLOTS) {  // read and clear word w of every bank
             rb_r = uint32_t((uint64_t(w) * c.ws2_magic) >> FB_DIV_SHIFT);  // the row pair: w / (ws / 2)
             rb_c = w - rb_r * (c.ws >> 1);
-            rbq_addr_[rbq_take] = base + (2 * rb_r) * c.ws + 2 * rb_c;
+            const uint32_t a = base + (2 * rb_r) * c.ws + 2 * rb_c;
+            if (rbq_take == 0) {
+              rbq0_.addr = a;
+            } else if (rbq_take == 1) {
+              rbq1_.addr = a;
+            } else if (rbq_take == 2) {
+              rbq2_.addr = a;
+            } else {
+              rbq3_.addr = a;
+            }
             rbq_take = rbq_take + 1 == RB_SLOTS ? 0 : rbq_take + 1;
             ++rbq_used;
-            for (int b = 0; b < FB_BANKS; ++b) issue(b, true, w, 0);
+            for (int b = 0; b < FB_BANKS; ++b) issue(uint32_t(b), true, w, 0, we);
             ++w;
           }
         } else if (rbq_used == 0 && !rb_v) {
@@ -338,7 +475,7 @@ struct FbWriter : sc_core::sc_module {
           w = 0;
           rb_r = 0;
           rb_c = 0;
-          for (uint32_t t = 0; t < DIRTY_WORDS; ++t) dirty_[t] = 0;  // all read back: empty
+          dirty_ = 0;  // all read back: empty
           if (pass < c.passes) {
             base += c.tile_samples;
             row0 += c.tile_rows;
@@ -355,19 +492,25 @@ struct FbWriter : sc_core::sc_module {
       }
       r_phase = phase;
       r_pass = pass;
-      for (int u = 0; u < MAX_UNITS; ++u) {
-        if (u >= units_) break;
-        if (rdy_[u] != rdy_q_[u]) {  // (write_on_change, inline: ICSC takes no reference to a variable-index element)
-          in_ready[u].write(rdy_[u]);
-          rdy_q_[u] = rdy_[u];
+      for (int u = 0; u < KMAX; ++u) {
+        bool rdy = false, rq = false;
+        if (u < units_) {
+          lane_get(rdy_, u, rdy);
+          lane_get(rdy_q_, u, rq);
+        }
+        if (rdy != rq) {  // (write_on_change, inline: ICSC takes no reference to a variable-index element)
+          lane_write(in_ready, u, rdy);
+          lane_set(rdy_q_, u, rdy);
         }
       }
-      for (int b = 0; b < FB_BANKS; ++b) {
-        if (r_we[b] != op_q_[b]) {
-          b_op_v[b].write(r_we[b]);
-          op_q_[b] = r_we[b];
-        }
-      }
+      op_v_follow(b0_op_v, 0, we);
+      op_v_follow(b1_op_v, 1, we);
+      op_v_follow(b2_op_v, 2, we);
+      op_v_follow(b3_op_v, 3, we);
+      op_q_ = we;
+#ifndef __SC_TOOL__
+      for (int b = 0; b < FB_BANKS; ++b) r_we[b] = ((we >> b) & 1u) != 0;
+#endif
       write_on_change(rb_valid, rb_v, rb_q);
       write_on_change(pass_done, pulse, pulse_q);
       wait();

@@ -128,7 +128,7 @@ struct Tb : sc_module {
   sc_signal<uint64_t> op_key{"op_key"}, rd_data{"rd_data"};
 #elif PTP_SYNTH_BLOCK == 9
   // Fig. 3 block 5: the frame-buffer writer on its four banks (K unit inputs)
-  FbWriter<LANES> dut{"dut", UNITS};
+  FbWriter<LANES, UNITS> dut{"dut", UNITS};  // (UNITS = 1: plain unit ports, I7)
   sc_vector<sc_signal<bool>> in_valid{"in_valid", UNITS}, in_ready{"in_ready", UNITS};
   sc_vector<sc_signal<WBundle<LANES>>> in_data{"in_data", UNITS};
   sc_signal<bool> rb_valid{"rb_valid"}, rb_ready{"rb_ready"}, count_en{"count_en"}, pass_done{"pass_done"},
@@ -202,9 +202,9 @@ struct Tb : sc_module {
     dut.cfg(s.cfg);
 #if PTP_SYNTH_BLOCK == 9
     for (int u = 0; u < UNITS; ++u) {
-      dut.in_valid[u](in_valid[u]);
-      dut.in_data[u](in_data[u]);
-      dut.in_ready[u](in_ready[u]);
+      lane_port(dut.in_valid, u)(in_valid[u]);
+      lane_port(dut.in_data, u)(in_data[u]);
+      lane_port(dut.in_ready, u)(in_ready[u]);
     }
     dut.count_en(count_en);
 #else
