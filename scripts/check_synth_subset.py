@@ -319,15 +319,19 @@ ICSC_PENDING = set()
 # I13: most elements of a module's member array (the decoder's 64-triangle history, 576 words, is
 # under it: flip-flops by design, read at two variable indices a clock; a register array, I14)
 MEMBER_ARRAY_MAX = 1024
-# Translated by ICSC, but the RTL not yet read by Yosys: I7 (the top's sc_vector ports between the
-# dispatcher, the units and the writer) is reported there, not failed. The writer's unit ports are
-# plain at KMAX = 1 (UnitPorts) and ReadbackBeat::word[] has scalars since, w0..w3.
-I7_PENDING = {"modules/top.hpp"}
+# Translated by ICSC, but the RTL not yet read by Yosys: I7 reported there, not failed (none since
+# the writer's and the dispatcher's unit ports are plain at KMAX = 1, UnitPorts, and
+# ReadbackBeat::word[] has scalars, w0..w3; Top's sc_vectors are of units and signals, not ports).
+I7_PENDING = set()
 # I14 (and I7's sc_vector ports) reported, not failed, in these module classes: their RTL is
-# translated but not yet read by Yosys (the dispatcher, Top: docs/hw.md's cost table).
-# The decoder's history is register cells since (dec_hist_cell.hpp), the writer's registers
-# scalars, records and a packed vector (fb_writer.hpp).
-I14_PENDING = {"StreamDispatch", "Top"}
+# translated but not yet read by Yosys. None since the decoder's history is register cells
+# (dec_hist_cell.hpp), the writer's registers scalars, records and a packed vector (fb_writer.hpp),
+# the dispatcher's scalars and bit masks (dispatch.hpp), at K = 1; their K > 1 forms below.
+I14_PENDING = set()
+# I14: a per-unit register's K > 1 form (`xk_[KMAX]`, `xk_[NL]` beside the scalar `x_`: unit_get /
+# unit_set, channels.hpp) is reported, not failed: synthesis at K = 1 takes the scalar, and the K > 1
+# designs (dispatch_k2, top_k2) are not read by Yosys (docs/hw.md's cost table).
+UNIT_ARRAY_DIMS = {"KMAX", "NL"}
 # I8 reported, not failed, in these files (none since the stream decoder's datapath lost its chained
 # assignments, issue 14 I11).
 I8_PENDING = set()
@@ -695,10 +699,12 @@ class Checker:
                     w = re.search(r"(\+\+|--)\s*\b%s\s*\[|\b%s\s*(\[[^\]]*\]\s*)+(\+\+|--|[-+*/%%&|^]?=(?!=)|<<=|>>=)"
                                   % (mv, mv), body)
                     if w:
+                        unit_form = all(d.strip() in UNIT_ARRAY_DIMS for d in dims)
                         self.icsc(s, c[3] + 1 + w.start(), "I14", "%s::%s: a register array (written by the process; "
                                   "ICSC copies it whole, `%s_next = %s;`, which Yosys 0.55 rejects): scalars, or the "
-                                  "registers of an sc_vector of modular interfaces (docs/hw.md, I14)"
-                                  % (c[0], mv, mv, mv), pending=c[0] in I14_PENDING)
+                                  "registers of an sc_vector of modular interfaces (docs/hw.md, I14)%s"
+                                  % (c[0], mv, mv, mv, "; the K > 1 form of a per-unit register" if unit_form else ""),
+                                  pending=c[0] in I14_PENDING or unit_form)
 
     def check_process_code(self):
         todo = []
@@ -803,7 +809,7 @@ def check(hw_dir, quiet=False, icsc=False):
         for e in c.errors:
             print(e)
         if c.icsc_findings:
-            print("check_synth_subset: %d ICSC findings reported, not failed (ICSC_PENDING, I7_PENDING: what Yosys does not read yet)" % len(c.icsc_findings))
+            print("check_synth_subset: %d ICSC findings reported, not failed (ICSC_PENDING, I7_PENDING, I14_PENDING, the per-unit registers' K > 1 forms: what Yosys does not read yet)" % len(c.icsc_findings))
         print("check_synth_subset: %s" % ("PASS" if ok else "FAIL (%d violations)" % len(c.errors)))
     return ok, c.errors
 

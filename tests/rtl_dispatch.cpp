@@ -41,7 +41,7 @@ struct ScDispatch {
   sc_core::sc_signal<hw::StreamBeat> in_data;
   sc_core::sc_vector<sc_core::sc_signal<bool>> out_valid, out_ready, chunk_done;
   sc_core::sc_vector<sc_core::sc_signal<hw::StreamBeat>> out_data;
-  hw::StreamDispatch dut;
+  hw::StreamDispatch<K> dut;  // (K = 1: plain unit ports, as synthesised)
   ScDispatch(const std::string& name, sc_core::sc_signal<bool>& clk)
       : out_valid((name + "_out_valid").c_str(), K), out_ready((name + "_out_ready").c_str(), K),
         chunk_done((name + "_chunk_done").c_str(), K), out_data((name + "_out_data").c_str(), K),
@@ -53,10 +53,10 @@ struct ScDispatch {
     dut.in_data(in_data);
     dut.in_ready(in_ready);
     for (int u = 0; u < K; ++u) {
-      dut.out_valid[u](out_valid[u]);
-      dut.out_data[u](out_data[u]);
-      dut.out_ready[u](out_ready[u]);
-      dut.chunk_done[u](chunk_done[u]);
+      hw::lane_port(dut.out_valid, u)(out_valid[u]);
+      hw::lane_port(dut.out_data, u)(out_data[u]);
+      hw::lane_port(dut.out_ready, u)(out_ready[u]);
+      hw::lane_port(dut.chunk_done, u)(chunk_done[u]);
     }
   }
 };
@@ -69,6 +69,12 @@ struct ScSide {
 ScSide& sc_side() { return test::sc_side_of<ScSide>(); }
 ScDispatch<1>& sc_of(ScSide& s, Vdispatch&) { return s.k1; }
 ScDispatch<2>& sc_of(ScSide& s, Vdispatch_k2&) { return s.k2; }
+
+// Unit u's signal of a Verilated port: K = 1's ports are scalars (dispatch.sv), K = 2's unpacked arrays.
+template <class T>
+T& unit(T& p, int) { return p; }
+template <class T, std::size_t N>
+T& unit(T (&p)[N], int u) { return p[u]; }
 
 // One beat as it left the port on one unit's channel.
 struct Out {
@@ -117,8 +123,8 @@ std::vector<Out> run_both(M& m, ScSide& side, const std::vector<hw::StreamBeat>&
   m.in_valid = 0;
   m.pass_done = 0;
   for (int u = 0; u < K; ++u) {
-    m.out_ready[u] = 0;
-    m.chunk_done[u] = 0;
+    unit(m.out_ready, u) = 0;
+    unit(m.chunk_done, u) = 0;
     sc.out_ready[u].write(false);
     sc.chunk_done[u].write(false);
   }
@@ -145,14 +151,14 @@ std::vector<Out> run_both(M& m, ScSide& side, const std::vector<hw::StreamBeat>&
       sc.in_data.write(beats[next]);
     }
     for (int u = 0; u < K; ++u) {
-      m.out_ready[u] = full_rate || rng() % 3 != 0;
-      sc.out_ready[u].write(m.out_ready[u]);
+      unit(m.out_ready, u) = full_rate || rng() % 3 != 0;
+      sc.out_ready[u].write(unit(m.out_ready, u));
       // a decoder finishing a chunk: its chunk_done toggles
       if (!finish[u].empty() && --finish[u].front() <= 0) {
         finish[u].pop_front();
         cd[u] = !cd[u];
       }
-      m.chunk_done[u] = cd[u];
+      unit(m.chunk_done, u) = cd[u];
       sc.chunk_done[u].write(cd[u]);
     }
     const bool pulse = pass_wait == 0;
@@ -166,13 +172,13 @@ std::vector<Out> run_both(M& m, ScSide& side, const std::vector<hw::StreamBeat>&
     bool same = bool(m.in_ready) == sc.in_ready.read();
     for (int u = 0; u < K; ++u) {
       hw::StreamBeat w;
-      w.w0 = m.out_data_w0[u];
-      w.w1 = m.out_data_w1[u];
-      same = same && bool(m.out_valid[u]) == sc.out_valid[u].read() && (!m.out_valid[u] || w == sc.out_data[u].read());
-      if (held[u] && !(m.out_valid[u] && w == last[u])) ++st.protocol_errors;  // a held beat changed or left
-      held[u] = m.out_valid[u] && !m.out_ready[u];
+      w.w0 = unit(m.out_data_w0, u);
+      w.w1 = unit(m.out_data_w1, u);
+      same = same && bool(unit(m.out_valid, u)) == sc.out_valid[u].read() && (!unit(m.out_valid, u) || w == sc.out_data[u].read());
+      if (held[u] && !(unit(m.out_valid, u) && w == last[u])) ++st.protocol_errors;  // a held beat changed or left
+      held[u] = unit(m.out_valid, u) && !unit(m.out_ready, u);
       last[u] = w;
-      if (!(m.out_valid[u] && m.out_ready[u])) continue;
+      if (!(unit(m.out_valid, u) && unit(m.out_ready, u))) continue;
       got.push_back({u, w});
       if (between) ++st.early_beats;
       if (left[u] > 0) {

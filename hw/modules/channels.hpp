@@ -215,7 +215,7 @@ inline void sc_trace(sc_core::sc_trace_file* tf, const FrameCfg& c, const std::s
 //           the word of its first bit to the word of its last (a word shared with the next chunk is
 //           sent in both packets; the last beat is padded with a zero word);
 //   end:    one beat {w[0] = PKT_END, w[1] = 0}.
-// The dispatcher (decoder.hpp) gives each chunk to one unit's decoder and the end to all of them.
+// The dispatcher (dispatch.hpp) gives each chunk to one unit's decoder and the end to all of them.
 constexpr int BEAT_WORDS = 2;
 constexpr uint64_t PKT_CHUNK = 1, PKT_END = 2;
 struct StreamBeat {  // two scalar words, no array (I7: ICSC made w[2] an unpacked array port)
@@ -766,6 +766,20 @@ template <class P, class T>
 inline void lane_read(sc_core::sc_vector<P>& p, int q, T& x) { x = p[q].read(); }
 template <class P>
 inline P& lane_port(sc_core::sc_vector<P>& p, int q) { return p[q]; }
+// A module's per-unit registers (the writer's, the dispatcher's): a scalar `x_` at most one unit
+// (KMAX = 1, what synthesis gets: no register array, I14) and an array `xk_[KMAX]` for more (Top's,
+// K set at elaboration). Both are declared and the process touches only its form's, through
+// unit_get / unit_set, chosen by the array's size: ICSC 1.7.6 takes no array member declared
+// through a type alias (Lanes<T, N> at N > 1: "No array type extracted for given type", an internal
+// fatal error), so the array is declared as one.
+template <class T, std::size_t N>
+inline std::enable_if_t<N == 1> unit_get(const T& s, const T (&a)[N], int u, T& x) { x = s; }
+template <class T, std::size_t N>
+inline std::enable_if_t<(N > 1)> unit_get(const T& s, const T (&a)[N], int u, T& x) { x = a[u]; }
+template <class T, std::size_t N>
+inline std::enable_if_t<N == 1> unit_set(T& s, T (&a)[N], int u, const T& x) { s = x; }
+template <class T, std::size_t N>
+inline std::enable_if_t<(N > 1)> unit_set(T& s, T (&a)[N], int u, const T& x) { a[u] = x; }
 
 // --- frame-buffer read-back (to the host): one word per bank per beat ---------------------------
 constexpr int FB_BANKS = 4;

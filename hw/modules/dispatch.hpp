@@ -7,7 +7,16 @@
 // one chosen on a tie), and the end of the pass to every unit. After the end packet it takes
 // nothing more until the frame buffer's pass_done: the next pass's stream waits at the port (on
 // the bus, that back-pressures the host), so every unit's blocks see one pass at a time.
+//
+// What synthesis gets (issue 14, docs/hw.md findings I7, I14): KMAX, the most units the dispatcher
+// serves, is a template parameter (as the writer's, fb_writer.hpp): with KMAX = 1 (scripts/synth/
+// blocks.cpp, Top<L, B, 1>) the unit ports and the unit's load register are plain members
+// (UnitPorts, unit_get: channels.hpp), with KMAX > 1 sc_vectors and an array as before; the
+// chunk_done levels and the out_valid levels are bit masks (bit u), not arrays ICSC copies whole;
+// no break or continue in the unit loops (Yosys 0.55 reads neither).
 #include <cstdint>
+#include <stdexcept>
+#include <string>
 
 #include <systemc>
 
@@ -15,7 +24,9 @@
 
 namespace ptp::hw {
 
+template <int KMAX = MAX_UNITS>
 struct StreamDispatch : sc_core::sc_module {
+  static_assert(KMAX >= 1 && KMAX <= MAX_UNITS, "1 to MAX_UNITS units");
   sc_core::sc_in<bool> clk;
   sc_core::sc_in<bool> rst;
   sc_core::sc_in<bool> pass_done;  // the frame buffer's next pass: take the replayed stream
@@ -24,23 +35,35 @@ struct StreamDispatch : sc_core::sc_module {
   sc_core::sc_in<StreamBeat> in_data;
   sc_core::sc_out<bool> in_ready;
 
-  sc_core::sc_vector<sc_core::sc_out<bool>> out_valid;  // one beat channel per unit's decoder
-  sc_core::sc_vector<sc_core::sc_out<StreamBeat>> out_data;
-  sc_core::sc_vector<sc_core::sc_in<bool>> out_ready;
-  sc_core::sc_vector<sc_core::sc_in<bool>> chunk_done;
+  // one beat channel per unit's decoder (KMAX = 1: plain ports; bind with lane_port)
+  UnitPorts<sc_core::sc_out<bool>, KMAX> out_valid;
+  UnitPorts<sc_core::sc_out<StreamBeat>, KMAX> out_data;
+  UnitPorts<sc_core::sc_in<bool>, KMAX> out_ready;
+  UnitPorts<sc_core::sc_in<bool>, KMAX> chunk_done;
 
   // status registers
   StageActivity act;          // in/out: beats; idle: clocks with nothing at the port
   uint64_t chunks = 0;        // chunk packets handed out (all passes)
   uint64_t wait_pass = 0;     // clocks the port was held after an end packet, waiting for pass_done
-  uint64_t chunks_to[MAX_UNITS] = {};
+#ifndef __SC_TOOL__
+  uint64_t chunks_to[MAX_UNITS] = {};  // chunks per unit (the simulation's: ICSC drops a counter no port reads)
+#endif
   // registers exposed to the trace
   int r_target = 0;
 
   SC_HAS_PROCESS(StreamDispatch);
   StreamDispatch(sc_core::sc_module_name n, int units)
-      : sc_core::sc_module(n), out_valid("out_valid", units), out_data("out_data", units),
-        out_ready("out_ready", units), chunk_done("chunk_done", units), units_(units) {
+      : sc_core::sc_module(n), out_valid("out_valid"), out_data("out_data"), out_ready("out_ready"),
+        chunk_done("chunk_done"), units_(units) {
+    if (units < 1 || units > KMAX)
+      throw std::invalid_argument("StreamDispatch: " + std::to_string(units) + " units, this dispatcher takes 1 to " +
+                                  std::to_string(KMAX));
+    if constexpr (KMAX > 1) {
+      out_valid.init(units);
+      out_data.init(units);
+      out_ready.init(units);
+      chunk_done.init(units);
+    }
     SC_CTHREAD(run, clk.pos());
     reset_signal_is(rst, true);
   }
@@ -49,9 +72,26 @@ struct StreamDispatch : sc_core::sc_module {
   const int units_;
   StreamBeat fifo0_, fifo1_;  // the input register and its skid entry (by number, not an array:
                               // ICSC remarks on a reference to fifo_[head], I7 on an array register)
-  uint32_t load_[MAX_UNITS] = {};
-  bool done_q_[MAX_UNITS] = {};
-  bool vq_[MAX_UNITS] = {};
+  // chunks handed to unit u and not yet done (KMAX = 1: the scalar, else the array: unit_get, channels.hpp)
+  uint32_t load_ = 0;
+  uint32_t loadk_[KMAX] = {};
+  uint32_t done_q_ = 0;          // the chunk_done levels last seen, bit u
+  uint32_t vq_ = 0;              // what out_valid holds, bit u (written only on a change)
+
+  // The reset section's per-unit registers and ports, by name at KMAX = 1 (as the writer's
+  // reset_units: no assignment through a reference parameter in a reset section, no if constexpr)
+  template <int N = KMAX>
+  std::enable_if_t<N == 1> reset_units() {
+    load_ = 0;
+    out_valid.write(false);
+  }
+  template <int N = KMAX>
+  std::enable_if_t<(N > 1)> reset_units() {
+    for (int u = 0; u < KMAX; ++u) {  // (a static bound: Verilator unrolls it)
+      loadk_[u] = 0;
+      if (u < units_) out_valid[u].write(false);
+    }
+  }
 
  public:
   void run() {
@@ -61,18 +101,19 @@ struct StreamDispatch : sc_core::sc_module {
     act.clear();
     chunks = 0;
     wait_pass = 0;
-    for (int u = 0; u < MAX_UNITS; ++u) {
-      load_[u] = 0;
-      done_q_[u] = false;
-      vq_[u] = false;
-      chunks_to[u] = 0;
-      if (u < units_) out_valid[u].write(false);
-    }
+#ifndef __SC_TOOL__
+    for (int u = 0; u < MAX_UNITS; ++u) chunks_to[u] = 0;
+#endif
+    done_q_ = 0;
+    vq_ = 0;
+    reset_units();
     in_ready.write(true);
     r_target = 0;
     wait();
     while (true) {
-      if (out_v && out_ready[out_u].read()) {
+      bool ordy = false;
+      lane_read(out_ready, out_u, ordy);
+      if (out_v && ordy) {
         out_v = false;
         ++act.out;
       }
@@ -86,12 +127,14 @@ struct StreamDispatch : sc_core::sc_module {
         ++count;
         ++act.in;
       }
-      for (int u = 0; u < MAX_UNITS; ++u) {  // chunks finished by the decoders
-        if (u >= units_) break;
-        const bool d = chunk_done[u].read();
-        if (d != done_q_[u]) {
-          done_q_[u] = d;
-          --load_[u];
+      for (int u = 0; u < KMAX; ++u) {  // chunks finished by the decoders (a toggle of chunk_done)
+        bool d = false;
+        if (u < units_) lane_read(chunk_done, u, d);
+        if (d != (((done_q_ >> u) & 1u) != 0)) {
+          done_q_ ^= 1u << u;
+          uint32_t l = 0;
+          unit_get(load_, loadk_, u, l);
+          unit_set(load_, loadk_, u, l - 1);
         }
       }
       if (pass_done.read()) waiting = false;
@@ -113,21 +156,29 @@ struct StreamDispatch : sc_core::sc_module {
           }
         } else {  // a chunk descriptor: the unit with the fewest chunks outstanding
           int best = rr;
-          for (int i = 0; i < MAX_UNITS; ++i) {
-            if (i >= units_) break;
-            int u = rr + i;
-            if (u >= units_) u -= units_;
-            if (load_[u] < load_[best]) best = u;
+          for (int i = 0; i < KMAX; ++i) {
+            if (i < units_) {
+              int u = rr + i;
+              if (u >= units_) u -= units_;
+              uint32_t lu = 0, lb = 0;
+              unit_get(load_, loadk_, u, lu);
+              unit_get(load_, loadk_, best, lb);
+              if (lu < lb) best = u;
+            }
           }
           target = best;
           rr = best + 1 >= units_ ? 0 : best + 1;
-          ++load_[best];
+          uint32_t lb = 0;
+          unit_get(load_, loadk_, best, lb);
+          unit_set(load_, loadk_, best, lb + 1);
           ++chunks;
+#ifndef __SC_TOOL__
           ++chunks_to[best];
+#endif
           left = uint32_t(b.w1);
           out_u = best;
         }
-        out_data[out_u].write(b);
+        lane_write(out_data, out_u, b);
         out_v = true;
         if (pop) {
           head ^= 1u;
@@ -139,12 +190,11 @@ struct StreamDispatch : sc_core::sc_module {
       r_target = target;
       rdy = count < 2;
       write_on_change(in_ready, rdy, rdy_q);
-      for (int u = 0; u < MAX_UNITS; ++u) {
-        if (u >= units_) break;
-        const bool v = out_v && out_u == u;  // (write_on_change's compare, without a reference to vq_[u])
-        if (v != vq_[u]) {
-          out_valid[u].write(v);
-          vq_[u] = v;
+      for (int u = 0; u < KMAX; ++u) {
+        const bool v = out_v && out_u == u;  // (write_on_change's compare, on bit u of vq_)
+        if (u < units_ && v != (((vq_ >> u) & 1u) != 0)) {
+          lane_write(out_valid, u, v);
+          vq_ ^= 1u << u;
         }
       }
       wait();

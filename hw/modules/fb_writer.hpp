@@ -25,7 +25,8 @@
 // What synthesis gets (issue 14, docs/hw.md findings I7, I14): no array ICSC would write as an
 // unpacked array port or copy whole (`x_next = x;`, which Yosys 0.55 rejects). KMAX, the most units
 // the writer serves, is a template parameter: with KMAX = 1 (scripts/synth/blocks.cpp) the unit
-// ports and per-unit registers are plain members (Lanes<T, KMAX>, UnitPorts<P, KMAX>, channels.hpp),
+// ports and per-unit registers are plain members (UnitPorts<P, KMAX>; unit_get/unit_set on x_ and
+// xk_[KMAX]: channels.hpp),
 // with KMAX > 1 (Top, K set at elaboration) arrays and sc_vectors as before. The banks' operation
 // signals are named per bank (b0_op_v ... b3_op_key), the read-back queue is four records
 // (rbq0_ ... rbq3_), the dirty flags one FB_DIRTY_TILES-bit vector (sc_biguint: a packed vector),
@@ -139,16 +140,18 @@ struct FbWriter : sc_core::sc_module {
 
  private:
   const int units_;
-  // per-unit input registers (unit u's lane q at u * LANES + q; KMAX = LANES = 1: scalars)
-  Lanes<uint32_t, KMAX> pend_;
-  Lanes<uint32_t, KMAX * LANES> bank_;
-  Lanes<uint32_t, KMAX * LANES> word_;
-  Lanes<uint64_t, KMAX * LANES> key_;
-  Lanes<bool, KMAX> rdy_;
+  // per-unit input registers (unit u's lane q at u * LANES + q): the scalar x_ at KMAX = LANES = 1,
+  // else the array xk_ (both declared, the process touches its form's: unit_get, channels.hpp)
+  static constexpr int NL = KMAX * LANES;
+  uint32_t pend_ = 0, pendk_[KMAX] = {};
+  uint32_t bank_ = 0, bankk_[NL] = {};
+  uint32_t word_ = 0, wordk_[NL] = {};
+  uint64_t key_ = 0, keyk_[NL] = {};
+  bool rdy_ = false, rdyk_[KMAX] = {};
   // a write touched this run of words since the last read-back: FB_DIRTY_TILES flags, one packed
   // vector (a member array would be a register array ICSC copies whole, I14)
   sc_dt::sc_biguint<FB_DIRTY_TILES> dirty_;
-  Lanes<bool, KMAX> rdy_q_;
+  bool rdy_q_ = false, rdy_qk_[KMAX] = {};
   uint32_t op_q_ = 0;  // what b0_op_v .. b3_op_v hold, bit b
   // the read-back queue: a slot is taken when its beat's reads are issued (its address), filled when
   // the banks answer (in order; its words), freed when the beat goes out
@@ -207,18 +210,18 @@ struct FbWriter : sc_core::sc_module {
   template <int N = KMAX>
   std::enable_if_t<(N > 1)> reset_units(bool ready) {
     for (int u = 0; u < KMAX; ++u) {  // (a static bound: Verilator unrolls it)
-      pend_[u] = 0;
+      pendk_[u] = 0;
       if (u < units_) {
-        rdy_[u] = ready;
+        rdyk_[u] = ready;
         in_ready[u].write(ready);
-        rdy_q_[u] = ready;
+        rdy_qk_[u] = ready;
       }
     }
   }
 
   void set_ready(bool v) {
     for (int u = 0; u < KMAX; ++u) {  // (no break or continue in a loop: Yosys 0.55 reads neither)
-      if (u < units_) lane_set(rdy_, u, v);
+      if (u < units_) unit_set(rdy_, rdyk_, u, v);
     }
   }
 
@@ -305,7 +308,7 @@ struct FbWriter : sc_core::sc_module {
         for (int u = 0; u < KMAX; ++u) {
           bool rdy = false, v = false;
           if (u < units_) {
-            lane_get(rdy_, u, rdy);
+            unit_get(rdy_, rdyk_, u, rdy);
             lane_read(in_valid, u, v);
           }
           if (rdy && v) {
@@ -321,13 +324,13 @@ struct FbWriter : sc_core::sc_module {
                   // into it (the smaller key; the rule is a minimum)
                   bool merged = false;
                   uint32_t pend = 0;
-                  lane_get(pend_, u, pend);
+                  unit_get(pend_, pendk_, u, pend);
                   for (int p = 0; p < LANES; ++p) {
                     if (p < q && !merged && ((pend >> p) & 1u) && x.addr(p) == x.addr(q)) {
                       const uint64_t k = fb_pack(x.key(q));
                       uint64_t kp = 0;
-                      lane_get(key_, u * LANES + p, kp);
-                      if (k < kp) lane_set(key_, u * LANES + p, k);
+                      unit_get(key_, keyk_, u * LANES + p, kp);
+                      if (k < kp) unit_set(key_, keyk_, u * LANES + p, k);
                       merged = true;
                     }
                   }
@@ -336,13 +339,13 @@ struct FbWriter : sc_core::sc_module {
                   } else {
                     uint32_t pb = 0, pw = 0;  // (locals: ICSC takes no reference to a variable-index element)
                     fb_place(x.addr(q) - base, c.ws, c.ws_magic, pb, pw);
-                    lane_set(bank_, u * LANES + q, pb);
-                    lane_set(word_, u * LANES + q, pw);
+                    unit_set(bank_, bankk_, u * LANES + q, pb);
+                    unit_set(word_, wordk_, u * LANES + q, pw);
                     const uint32_t run = pw >> FB_DIRTY_SHIFT;
                     dirty_[int(run)] = true;
                     const uint64_t k = fb_pack(x.key(q));
-                    lane_set(key_, u * LANES + q, k);
-                    lane_set(pend_, u, pend | (1u << q));
+                    unit_set(key_, keyk_, u * LANES + q, k);
+                    unit_set(pend_, pendk_, u, pend | (1u << q));
                   }
                 } else {
                   ++dropped_tile;
@@ -355,7 +358,7 @@ struct FbWriter : sc_core::sc_module {
         uint32_t used = 0, left = 0, pending = 0;
         for (int u = 0; u < KMAX; ++u) {
           uint32_t pend = 0;
-          if (u < units_) lane_get(pend_, u, pend);
+          if (u < units_) unit_get(pend_, pendk_, u, pend);
           pending |= pend;
         }
         const bool any_pend = pending != 0;
@@ -363,14 +366,14 @@ struct FbWriter : sc_core::sc_module {
           int u = int(rr) + i;
           if (u >= units_) u -= units_;
           uint32_t pend = 0;
-          if (any_pend && i < units_) lane_get(pend_, u, pend);
+          if (any_pend && i < units_) unit_get(pend_, pendk_, u, pend);
           for (int q = 0; q < LANES; ++q) {  // (a unit with nothing pending: pend = 0)
             if ((pend >> q) & 1u) {
               uint32_t bank = 0, word = 0;
               uint64_t key = 0;
-              lane_get(bank_, u * LANES + q, bank);
-              lane_get(word_, u * LANES + q, word);
-              lane_get(key_, u * LANES + q, key);
+              unit_get(bank_, bankk_, u * LANES + q, bank);
+              unit_get(word_, wordk_, u * LANES + q, word);
+              unit_get(key_, keyk_, u * LANES + q, key);
               if (!((used >> bank) & 1u)) {
                 issue(bank, false, word, key, we);
                 ++writes;
@@ -383,7 +386,7 @@ struct FbWriter : sc_core::sc_module {
               }
             }
           }
-          if (any_pend && i < units_) lane_set(pend_, u, pend);
+          if (any_pend && i < units_) unit_set(pend_, pendk_, u, pend);
           left |= pend;
         }
         if (left) ++conflict_cycles;
@@ -393,8 +396,8 @@ struct FbWriter : sc_core::sc_module {
         for (int u = 0; u < KMAX; ++u) {
           if (u < units_) {
             uint32_t pend = 0;
-            lane_get(pend_, u, pend);
-            lane_set(rdy_, u, pend == 0 && !((eop_seen >> u) & 1u));
+            unit_get(pend_, pendk_, u, pend);
+            unit_set(rdy_, rdyk_, u, pend == 0 && !((eop_seen >> u) & 1u));
           }
         }
         if (eop_seen == all_units && left == 0) {
@@ -495,12 +498,12 @@ struct FbWriter : sc_core::sc_module {
       for (int u = 0; u < KMAX; ++u) {
         bool rdy = false, rq = false;
         if (u < units_) {
-          lane_get(rdy_, u, rdy);
-          lane_get(rdy_q_, u, rq);
+          unit_get(rdy_, rdyk_, u, rdy);
+          unit_get(rdy_q_, rdy_qk_, u, rq);
         }
         if (rdy != rq) {  // (write_on_change, inline: ICSC takes no reference to a variable-index element)
           lane_write(in_ready, u, rdy);
-          lane_set(rdy_q_, u, rdy);
+          unit_set(rdy_q_, rdy_qk_, u, rdy);
         }
       }
       op_v_follow(b0_op_v, 0, we);

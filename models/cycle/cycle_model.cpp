@@ -182,7 +182,7 @@ struct Bench : BenchBase {
       probe_bool("top.port", "ready", in_ready);
       probe("top.port", "w0", 64, in_data, [](const hw::StreamBeat& a) { return a.w0; });
       probe("top.port", "w1", 64, in_data, [](const hw::StreamBeat& a) { return a.w1; });
-      hw::StreamDispatch* d = &top.dispatch;
+      hw::StreamDispatch<>* d = &top.dispatch;
       probe_reg("top.dispatch", "r_target", 4, [d]() { return d->r_target; });
     }
     for (int u = 0; u < k; ++u) {

@@ -144,14 +144,14 @@ struct Tb : sc_module {
   sc_signal<DecStatus> status{"status"};
 #elif PTP_SYNTH_BLOCK == 11
   // the whole processor: the dispatcher, K units, the frame-buffer writer (top.hpp)
-  Top<LANES> dut{"dut", UNITS};
+  Top<LANES, ScBlocks<LANES>, UNITS> dut{"dut", UNITS};  // (UNITS = 1: the dispatcher's and writer's unit ports plain, I7)
   sc_signal<bool> in_valid{"in_valid"}, in_ready{"in_ready"}, rb_valid{"rb_valid"}, rb_ready{"rb_ready"},
       pass_done{"pass_done"}, frame_done{"frame_done"};
   sc_signal<StreamBeat> in_data{"in_data"};
   sc_signal<ReadbackBeat> rb_data{"rb_data"};
 #elif PTP_SYNTH_BLOCK == 12
   // the input port's dispatcher (dispatch.hpp), K unit outputs
-  StreamDispatch dut{"dut", UNITS};
+  StreamDispatch<UNITS> dut{"dut", UNITS};  // (UNITS = 1: plain unit ports, I7)
   sc_signal<bool> in_valid{"in_valid"}, in_ready{"in_ready"}, pass_done{"pass_done"};
   sc_signal<StreamBeat> in_data{"in_data"};
   sc_vector<sc_signal<bool>> out_valid{"out_valid", UNITS}, out_ready{"out_ready", UNITS}, chunk_done{"chunk_done", UNITS};
@@ -191,10 +191,10 @@ struct Tb : sc_module {
     dut.in_data(in_data);
     dut.in_ready(in_ready);
     for (int u = 0; u < UNITS; ++u) {
-      dut.out_valid[u](out_valid[u]);
-      dut.out_data[u](out_data[u]);
-      dut.out_ready[u](out_ready[u]);
-      dut.chunk_done[u](chunk_done[u]);
+      lane_port(dut.out_valid, u)(out_valid[u]);
+      lane_port(dut.out_data, u)(out_data[u]);
+      lane_port(dut.out_ready, u)(out_ready[u]);
+      lane_port(dut.chunk_done, u)(chunk_done[u]);
     }
 #elif PTP_SYNTH_BLOCK >= 9
     dut.clk(clk);

@@ -9,6 +9,9 @@
 # COST_COARSE_ONLY="DESIGN..." stops those designs after the coarse pass (`synth -run :fine`: read,
 # elaborated, multipliers and dividers counted), their gate columns "-" (CTest rtl.yosys does so for
 # the Fig. 3 blocks, whose gate-level synthesis takes minutes of CPU each: docs/hw.md).
+# COST_FRONTEND_ONLY="DESIGN..." only reads and elaborates those designs (`read_verilog`, `hierarchy
+# -check`: Yosys reads the file), every column "-" (CTest rtl.yosys does so for Top, whose coarse pass
+# is the blocks' together, minutes of CPU: its row in docs/hw.md is this script's, docs/hw.md).
 # COST_NOSHARE="DESIGN..." runs those designs' coarse pass without Yosys' SAT-based resource sharing
 # (`synth -noshare`: CTest rtl.yosys does so for the splitter, where `share` alone takes minutes of
 # CPU; its multiplier count is then the unshared one, docs/hw.md).
@@ -26,17 +29,20 @@ for f in "${FILES[@]}"; do
   f=$(realpath "$f")
   b=$(basename "$f" .sv)
   d="$OUT/$b"; mkdir -p "$d"
-  coarse_only=0; noshare=""
+  coarse_only=0; noshare=""; frontend_only=0
   case " ${COST_COARSE_ONLY:-} " in *" $b "*) coarse_only=1 ;; esac
+  case " ${COST_FRONTEND_ONLY:-} " in *" $b "*) frontend_only=1 ;; esac
   case " ${COST_NOSHARE:-} " in *" $b "*) noshare=" -noshare" ;; esac
   {
     echo "read_verilog -sv -lib ptp_fb_bank_ram.sv"
     echo "read_verilog -sv -lib ptp_dec_fifo_ram.sv"
     echo "read_verilog -sv $(basename "$f")"
     echo "hierarchy -check -auto-top"
-    echo "synth -run :fine$noshare"
-    echo "tee -q -o coarse.txt stat"
-    if [ $coarse_only -eq 0 ]; then
+    if [ $frontend_only -eq 0 ]; then
+      echo "synth -run :fine$noshare"
+      echo "tee -q -o coarse.txt stat"
+    fi
+    if [ $coarse_only -eq 0 ] && [ $frontend_only -eq 0 ]; then
       echo "synth -run fine:$noshare"
       echo "tee -q -o gates.txt stat"
       echo "tee -q -o cmos.txt stat -tech cmos"
@@ -45,6 +51,10 @@ for f in "${FILES[@]}"; do
   } > "$d/cost.ys"
   if ! (cd "$d" && node "$HERE/yosys.mjs" cost.ys "$f" "$HERE/ptp_fb_bank_ram.sv" "$HERE/ptp_dec_fifo_ram.sv" > yosys.log 2>&1); then
     echo "cost.sh: Yosys failed on $f:" >&2; grep -iE "error|syntax" -A2 "$d/yosys.log" | head -20 >&2; exit 1
+  fi
+  if [ $frontend_only -eq 1 ]; then  # read and elaborated only: no column measured
+    echo "| $b | - | - | - | - | - | - |"
+    continue
   fi
   mul=$(awk '$1 ~ /^\$(mul|macc|macc_v2)$/{s+=$2} END{print s+0}' "$d/coarse.txt")
   div=$(awk '$1~/^\$(div|mod|divfloor|modfloor)$/{s+=$2} END{print s+0}' "$d/coarse.txt")

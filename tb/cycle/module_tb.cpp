@@ -908,7 +908,7 @@ json tb_decoder(uint64_t seed, uint64_t items) {
   const uint64_t long_starts = dc.long_starts, attached_starts = dc.attached_starts;
   const std::vector<hw::StreamBeat> pk = cycle::make_packets(sv, 1);  // a packet per chunk: the dispatcher balances them
   Clocked& c = *new Clocked;  // SystemC objects live until the process ends
-  hw::StreamDispatch& disp = *new hw::StreamDispatch("dispatch", K);
+  hw::StreamDispatch<>& disp = *new hw::StreamDispatch<>("dispatch", K);
   Driver<hw::StreamBeat>& drv = *new Driver<hw::StreamBeat>("drv", seed + 1);
   drv.p_idle = 0.2;
   for (int pass = 0; pass < 2; ++pass) drv.items.insert(drv.items.end(), pk.begin(), pk.end());
