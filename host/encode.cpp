@@ -122,6 +122,17 @@ inline bool in_chunk_history(uint32_t pushed, uint32_t chunk_serial, uint32_t se
   return pushed > chunk_serial && serial - pushed < uint32_t(dp::HIST_TRIS);  // (pushed > 0 follows)
 }
 
+// plan_histogram's count of one strip step: its residual width rw (the last class: rw past
+// N_RES_MAX) and, beside it, whether the plan's history (seen: each vertex's last push as a third
+// vertex; chunk_serial, serial as in in_chunk_history) still holds its new vertex n, which it pushes.
+inline void count_plan_step(uint64_t* hist, uint64_t* reusable, int rw, uint32_t* seen, uint32_t n, uint32_t chunk_serial,
+                            uint32_t& serial) {
+  const int hw = std::min(rw, dp::N_RES_MAX + 1);
+  ++hist[hw];
+  if (in_chunk_history(seen[n], chunk_serial, serial)) ++reusable[hw];
+  seen[n] = ++serial;
+}
+
 // The generalized-strip walk (decoder.hpp): from the triple (x0, x1, x2), swap 0 crosses edge
 // (x2 -> x0), swap 1 crosses (x1 -> x2).
 struct Walker {
@@ -716,10 +727,7 @@ const char* walk_plan_chunk(const GridMesh& gm, const StripPlan& plan, std::size
     const uint32_t y0 = swap == 0 ? x0 : x2, y1 = swap == 0 ? x2 : x1, c = swap == 0 ? x1 : x0;
     if (hist) {
       int64_t d[3];
-      const int rw = std::min(residual(P(y0), P(y1), P(c), P(n), d), dp::N_RES_MAX + 1);
-      ++hist->hist[rw];
-      if (in_chunk_history(seen[n], chunk_serial, serial)) ++hist->reusable[rw];
-      seen[n] = ++serial;
+      count_plan_step(hist->hist, hist->reusable, residual(P(y0), P(y1), P(c), P(n), d), seen, n, chunk_serial, serial);
     }
     if (acc) {  // (y0, y1 are corners boxed already)
       acc->box(P(n));
@@ -1021,10 +1029,8 @@ EncodedStream encode(const GridMesh& gm, const EncodeOptions& opt) {
           {  // (plan_histogram's residual: the triple evolves whether the step is sent or restarts)
             int64_t d[3];
             const uint32_t c = swap == 0 ? x1 : x0;
-            const int rw = std::min(residual(gm.v[y0].data(), gm.v[y1].data(), gm.v[c].data(), gm.v[n].data(), d), dp::N_RES_MAX + 1);
-            ++hist[rw];
-            if (in_chunk_history(seen[n], chunk_serial, serial)) ++rhist[rw];
-            seen[n] = ++serial;
+            count_plan_step(hist, rhist, residual(gm.v[y0].data(), gm.v[y1].data(), gm.v[c].data(), gm.v[n].data(), d), seen.data(),
+                            n, chunk_serial, serial);
           }
           visit(u);
           ++done;
@@ -1253,13 +1259,12 @@ EncodedStream encode_planned(const GridMesh& gm, const StripPlan& plan, const dp
         int rw = 0;
         if (histogram) {
           rw = residual(P(y0), P(y1), P(leaves), P(n), d);
-          const int hw = std::min(rw, dp::N_RES_MAX + 1);
-          ++ph.hist[hw];
           if (own_plan_history) {
-            if (in_chunk_history(plan_seen[n], plan_chunk_serial, plan_serial)) ++ph.reusable[hw];
-            plan_seen[n] = ++plan_serial;
-          } else if (em.in_history(n)) {
-            ++ph.reusable[hw];
+            count_plan_step(ph.hist, ph.reusable, rw, plan_seen.data(), n, plan_chunk_serial, plan_serial);
+          } else {
+            const int hw = std::min(rw, dp::N_RES_MAX + 1);
+            ++ph.hist[hw];
+            if (em.in_history(n)) ++ph.reusable[hw];
           }
         }
         if (skipped && children) {
