@@ -13,6 +13,9 @@
 //   max N - min N <= 1 on both axes (span_one)            (the split measure is eq. 13's Δd_max)
 //   Δd_max < l_vm, or k_max = 0                           (k = 0: no split)
 //   all N_z equal or all N_y equal (not eq. 7)            (no write, no unsplit_fact_passes)
+// A triangle that acts only by one plain write (no corner culled or saturated, both index spans
+// exactly one, k = 0, bounding-box coverage: lean_hit) is written from the arrays without the full
+// path's records (round 9).
 // The vertex pass and the filter run eight at a time in AVX-512 lanes where the CPU has them
 // (run-time dispatch, dp::vertex_simd_enabled; PTP_SIMD=0 takes the scalar forms).
 // Since round 5 the unit is the chunk: the fast model's decoder (chunk_decoder.hpp, checked against
@@ -30,14 +33,16 @@
 namespace ptp::fast {
 
 // A decoded chunk's vertices as arrays, one entry per vertex: what the filter reads, and what
-// a triangle taking the full path is rebuilt from (dp::TripleVertex, r recomputed as stage 1 does).
+// a triangle taking the full path is rebuilt from (dp::TripleVertex). r0, r1, r2: stage 1's r as the
+// vertex pass formed it (for t and a split's child vertices; until round 9 lean_vertex recomputed it).
 struct LeanStrip {
   std::vector<int64_t> l, lf, dz, dy, nz, ny;  // lf: l, or -1 when l < l_near or an index saturated
+  std::vector<int64_t> r0, r1, r2;
   std::size_t cap = 0;
   void fit(std::size_t vertices) {
     if (vertices <= cap) return;
     cap = vertices;
-    for (auto* a : {&l, &lf, &dz, &dy, &nz, &ny}) a->assign(vertices + 16, 0);
+    for (auto* a : {&l, &lf, &dz, &dy, &nz, &ny, &r0, &r1, &r2}) a->assign(vertices + 16, 0);
   }
 };
 
@@ -81,20 +86,61 @@ PTP_HOT void lean_prefetch(const dp::FrameRegs& g, const dp::VertexIndex& a, con
                 min64(a.n_y, min64(b.n_y, c.n_y)), max64(a.n_y, max64(b.n_y, c.n_y)), sink);
 }
 
-// Strip vertex p as dp::load_triple_vertex makes it.
-PTP_HOT void lean_vertex(const dp::FrameRegs& g, const ChunkBuffer& b, const LeanStrip& s, uint32_t p,
-                         dp::TripleVertex& o) {
-  constexpr int64_t ONE = int64_t(1) << dp::R_FRAC;
+// Strip vertex p as dp::load_triple_vertex makes it (r as the vertex pass kept it).
+PTP_HOT void lean_vertex(const ChunkBuffer& b, const LeanStrip& s, uint32_t p, dp::TripleVertex& o) {
   o.v[0] = b.x[p];
   o.v[1] = b.y[p];
   o.v[2] = b.z[p];
-  for (int q = 0; q < 3; ++q) o.s.r[q] = int64_t(o.v[q]) * ONE - g.h[q];
+  o.s.r[0] = s.r0[p];
+  o.s.r[1] = s.r1[p];
+  o.s.r[2] = s.r2[p];
   o.s.l = s.l[p];
   o.s.d_z = s.dz[p];
   o.s.d_y = s.dy[p];
   o.idx.n_z = int32_t(s.nz[p]);
   o.idx.n_y = int32_t(s.ny[p]);
   o.saturated = dp::index_saturated(o.idx);
+}
+
+// A plain hit: an acting triangle with no corner culled or saturated, both index spans exactly one
+// (span_one, and eq. 7 holds), k = 0, bounding-box coverage. dp::process_triangle_split's k = 0 path
+// and emit_triangle for it, from the arrays: the same counters and the same write, without the
+// three TripleVertex records (only V_vm's state is formed, for t) and without the split measure,
+// depth and fact, which the filter's test already decided.
+template <class Sink>
+PTP_HOT void lean_hit(const dp::FrameRegs& g, const ChunkBuffer& b, const LeanStrip& s, const uint32_t* o,
+                      dp::Counters& n, Sink& sink) {
+  using namespace dp;
+  const uint32_t p0 = o[0], p1 = o[1], p2 = o[2];
+  ++n.unsplit_fact_passes;
+  const int32_t va[3] = {b.x[p0], b.y[p0], b.z[p0]}, vb[3] = {b.x[p1], b.y[p1], b.z[p1]},
+                vc[3] = {b.x[p2], b.y[p2], b.z[p2]};
+  const Cross cross = face_cross(va, vb, vc);
+  if (cross.zero()) { ++n.culled_degenerate; return; }
+  const VertexIndex ia{int32_t(s.nz[p0]), int32_t(s.ny[p0])}, ib{int32_t(s.nz[p1]), int32_t(s.ny[p1])},
+                    ic{int32_t(s.nz[p2]), int32_t(s.ny[p2])};
+  const VertexIndex ray = ray_of(ia, ib, ic);
+  uint32_t addr;
+  if (!fb_address(g, ray, addr)) { ++n.off_screen; return; }
+  // V_vm: nearest_vertex's rule (the smallest l, ties to the earlier corner)
+  uint32_t m = p0;
+  int64_t lm = s.l[p0];
+  if (s.l[p1] < lm) { m = p1; lm = s.l[p1]; }
+  if (s.l[p2] < lm) m = p2;
+  VertexState vm;
+  vm.r[0] = s.r0[m];
+  vm.r[1] = s.r1[m];
+  vm.r[2] = s.r2[m];
+  vm.l = s.l[m];
+  vm.d_z = s.dz[m];
+  vm.d_y = s.dy[m];
+  bool sat;
+  const uint32_t t = t_param(vm, g.t_shift, sat);
+  if (sat) ++n.t_saturations;
+  ++n.hits;
+  ++n.normals_coded;
+  if constexpr (HasProbe<Sink>::value) sink.probe(vm);
+  sink(addr, fb_key(t, normal_code_clz(cross)));
 }
 
 // The scalar vertex pass: dp::load_triple_vertex per vertex, into the arrays.
@@ -105,6 +151,9 @@ inline void lean_vertices_scalar(const dp::FrameRegs& g, const ChunkBuffer& b, u
     t.v[1] = b.y[i];
     t.v[2] = b.z[i];
     dp::load_triple_vertex(g, t);
+    s.r0[i] = t.s.r[0];
+    s.r1[i] = t.s.r[1];
+    s.r2[i] = t.s.r[2];
     s.l[i] = t.s.l;
     s.dz[i] = t.s.d_z;
     s.dy[i] = t.s.d_y;
@@ -114,8 +163,10 @@ inline void lean_vertices_scalar(const dp::FrameRegs& g, const ChunkBuffer& b, u
   }
 }
 
-// Whether triangle (a, b, c) takes the full path (the filter above, scalar).
-PTP_HOT bool lean_acts(const LeanStrip& s, uint32_t a, uint32_t b, uint32_t c, int64_t l_near, bool k0) {
+// What triangle (a, b, c) takes (the filter above, scalar): 0 nothing, 1 the full path, 3 lean_hit
+// (simple: bounding-box coverage).
+PTP_HOT uint32_t lean_class(const LeanStrip& s, uint32_t a, uint32_t b, uint32_t c, int64_t l_near, bool k0,
+                            bool simple) {
   using dp::max64;
   using dp::min64;
   const int64_t lvm = min64(s.lf[a], min64(s.lf[b], s.lf[c]));
@@ -123,18 +174,19 @@ PTP_HOT bool lean_acts(const LeanStrip& s, uint32_t a, uint32_t b, uint32_t c, i
   const int64_t y0 = min64(s.ny[a], min64(s.ny[b], s.ny[c])), y1 = max64(s.ny[a], max64(s.ny[b], s.ny[c]));
   const int64_t dz = max64(s.dz[a], max64(s.dz[b], s.dz[c])) - min64(s.dz[a], min64(s.dz[b], s.dz[c]));
   const int64_t dy = max64(s.dy[a], max64(s.dy[b], s.dy[c])) - min64(s.dy[a], min64(s.dy[b], s.dy[c]));
-  const bool quiet = (lvm >= l_near) & (lvm >= 0) & (z1 - z0 <= 1) & (y1 - y0 <= 1) &
-                     ((z1 == z0) | (y1 == y0)) & (k0 | (max64(dz, dy) < lvm));
-  return !quiet;
+  const bool sound = (lvm >= l_near) & (lvm >= 0) & (k0 | (max64(dz, dy) < lvm));
+  const bool quiet = sound & (z1 - z0 <= 1) & (y1 - y0 <= 1) & ((z1 == z0) | (y1 == y0));
+  const bool hit = simple & sound & (z1 - z0 == 1) & (y1 - y0 == 1);
+  return uint32_t(!quiet) | uint32_t(hit) << 1;
 }
 
 #ifdef PTP_VERTEX_AVX512
 // The vector vertex pass for vertices [0, 8) of the arrays (dp::load_vertices_x8's arithmetic).
-PTP_AVX512 inline void lean_vertices_x8(const dp::FrameRegs& g, const int32_t* x, const int32_t* y, const int32_t* z,
-                                        int n, int64_t* l_, int64_t* lf_, int64_t* dz_, int64_t* dy_, int64_t* nz_,
-                                        int64_t* ny_) {
+PTP_AVX512 inline void lean_vertices_x8(const dp::FrameRegs& g, const ChunkBuffer& b, uint32_t i0, int n, LeanStrip& s) {
   using namespace dp;
-  const Avx512Vertices v = avx512_vertices(g, x, y, z);
+  const Avx512Vertices v = avx512_vertices(g, b.x.data() + i0, b.y.data() + i0, b.z.data() + i0);
+  int64_t *l_ = s.l.data() + i0, *lf_ = s.lf.data() + i0, *dz_ = s.dz.data() + i0, *dy_ = s.dy.data() + i0,
+          *nz_ = s.nz.data() + i0, *ny_ = s.ny.data() + i0;
   const __m512i l = v.l, d_z = v.d_z, d_y = v.d_y;
   __m512i n_z = v.n_z, n_y = v.n_y;
   __mmask8 fix = v.fix;
@@ -165,6 +217,9 @@ PTP_AVX512 inline void lean_vertices_x8(const dp::FrameRegs& g, const int32_t* x
   const __m512i sat = _mm512_set1_epi64(INDEX_SAT);
   const __mmask8 odd = near | _mm512_cmpge_epi64_mask(_mm512_abs_epi64(n_z), sat) |
                        _mm512_cmpge_epi64_mask(_mm512_abs_epi64(n_y), sat);
+  _mm512_storeu_si512(s.r0.data() + i0, v.r0);
+  _mm512_storeu_si512(s.r1.data() + i0, v.r1);
+  _mm512_storeu_si512(s.r2.data() + i0, v.r2);
   _mm512_storeu_si512(l_, l);
   _mm512_storeu_si512(lf_, _mm512_mask_mov_epi64(l, odd, _mm512_set1_epi64(-1)));
   _mm512_storeu_si512(dz_, d_z);
@@ -179,7 +234,9 @@ PTP_AVX512 inline void lean_vertices_x8(const dp::FrameRegs& g, const int32_t* x
 PTP_AVX512 inline __m512i lean_min3(__m512i a, __m512i b, __m512i c) { return _mm512_min_epi64(a, _mm512_min_epi64(b, c)); }
 PTP_AVX512 inline __m512i lean_max3(__m512i a, __m512i b, __m512i c) { return _mm512_max_epi64(a, _mm512_max_epi64(b, c)); }
 // tri: 24 readable corners (a tail group is padded by its caller with a live triangle's corners).
-PTP_AVX512 inline uint32_t lean_filter_x8(const LeanStrip& s, const uint32_t* tri, int n, int64_t l_near, bool k0) {
+// Bit 8 + i: triangle i is a plain hit (lean_hit; only when simple, i.e. bounding-box coverage).
+PTP_AVX512 inline uint32_t lean_filter_x8(const LeanStrip& s, const uint32_t* tri, int n, int64_t l_near, bool k0,
+                                          bool simple) {
   // corners e = 0..23 from two 16-corner loads, [0, 16) and [8, 24): e < 16 is lane e of the
   // first, e >= 16 lane e - 8 of the second (selector e + 8)
   const __m512i lo16 = _mm512_loadu_si512(tri);
@@ -236,12 +293,14 @@ PTP_AVX512 inline uint32_t lean_filter_x8(const LeanStrip& s, const uint32_t* tr
   const __m512i ddy = _mm512_sub_epi64(lean_max3(dya, dyb, dyc), lean_min3(dya, dyb, dyc));
   const __m512i zr = _mm512_sub_epi64(z1, z0), yr = _mm512_sub_epi64(y1, y0);
   const __m512i one = _mm512_set1_epi64(1);
-  __mmask8 quiet = _mm512_cmpge_epi64_mask(lvm, _mm512_set1_epi64(l_near < 0 ? 0 : l_near)) &
-                   _mm512_cmple_epi64_mask(zr, one) & _mm512_cmple_epi64_mask(yr, one) &
-                   (_mm512_cmpeq_epi64_mask(zr, _mm512_setzero_si512()) |
-                    _mm512_cmpeq_epi64_mask(yr, _mm512_setzero_si512()));
-  if (!k0) quiet &= _mm512_cmplt_epi64_mask(_mm512_max_epi64(ddz, ddy), lvm);
-  return uint32_t(__mmask8(~quiet & live));
+  const __mmask8 sound = _mm512_cmpge_epi64_mask(lvm, _mm512_set1_epi64(l_near < 0 ? 0 : l_near)) &
+                         (k0 ? __mmask8(0xff) : _mm512_cmplt_epi64_mask(_mm512_max_epi64(ddz, ddy), lvm));
+  const __mmask8 z1r = _mm512_cmpeq_epi64_mask(zr, one), y1r = _mm512_cmpeq_epi64_mask(yr, one);
+  const __mmask8 quiet = sound & _mm512_cmple_epi64_mask(zr, one) & _mm512_cmple_epi64_mask(yr, one) &
+                         (_mm512_cmpeq_epi64_mask(zr, _mm512_setzero_si512()) |
+                          _mm512_cmpeq_epi64_mask(yr, _mm512_setzero_si512()));
+  const __mmask8 hit = simple ? __mmask8(sound & z1r & y1r & live) : __mmask8(0);
+  return uint32_t(__mmask8(~quiet & live)) | uint32_t(hit) << 8;
 }
 #endif
 
@@ -266,8 +325,9 @@ inline void process_encoded_lean(const dp::FrameRegs& g, const dp::StreamFormat&
   // (at 1024x768 N_sub 1, 6 MiB, the prefetches cost more than they save: docs/benchmarks.md round 7)
   const bool big_fb = uint64_t(g.half_w) * uint64_t(g.half_h) * 4 * sizeof(uint64_t) > (uint64_t(16) << 20);
   // Where most triangles act (N_sub 16: nearly all split) the filter is pure cost: after a chunk
-  // in which more than half acted, the next DENSE_RUN chunks take dp::process_encoded's records
-  // and loop unfiltered, then the filter is tried again.
+  // in which more than half took the full path (a plain hit, lean_hit, costs about what a quiet
+  // triangle does, so it is not counted), the next DENSE_RUN chunks take dp::process_encoded's
+  // records and loop unfiltered, then the filter is tried again.
   constexpr int DENSE_RUN = 3;
   if (scratch.dense > 0) {
     --scratch.dense;
@@ -284,22 +344,21 @@ inline void process_encoded_lean(const dp::FrameRegs& g, const dp::StreamFormat&
     }
     return;
   }
+  // the triangles that took the full path (a plain hit is about as cheap as a quiet triangle)
   uint32_t acted = 0;
+  const bool simple = !g.coverage_exact;
   dp::TripleVertex ta, tb, tc;
   const auto act = [&](uint32_t i) {
     ++acted;
     const uint32_t* o = tri + 3 * std::size_t(i);
-    lean_vertex(g, c, s, o[0], ta);
-    lean_vertex(g, c, s, o[1], tb);
-    lean_vertex(g, c, s, o[2], tc);
+    lean_vertex(c, s, o[0], ta);
+    lean_vertex(c, s, o[1], tb);
+    lean_vertex(c, s, o[2], tc);
     process_tri_lanes(g, ta, tb, tc, scratch.grid, scratch.split, n, sink, simd);
   };
 #ifdef PTP_VERTEX_AVX512
   if (simd) {
-    for (uint32_t i = 0; i < nv; i += 8)
-      lean_vertices_x8(g, c.x.data() + i, c.y.data() + i, c.z.data() + i, int(nv - i < 8 ? nv - i : 8),
-                       s.l.data() + i, s.lf.data() + i, s.dz.data() + i, s.dy.data() + i, s.nz.data() + i,
-                       s.ny.data() + i);
+    for (uint32_t i = 0; i < nv; i += 8) lean_vertices_x8(g, c, i, int(nv - i < 8 ? nv - i : 8), s);
     // group i's triangles that act; their frame-buffer lines are fetched while group i - 8 acts
     const auto group = [&](uint32_t i) {
       const int m = int(nt - i < 8 ? nt - i : 8);
@@ -309,8 +368,8 @@ inline void process_encoded_lean(const dp::FrameRegs& g, const dp::StreamFormat&
         for (int e = 0; e < 24; ++e) pad[e] = e < 3 * m ? o[e] : o[e % 3];
         o = pad;
       }
-      const uint32_t bits = lean_filter_x8(s, o, m, g.l_near, k0);
-      for (uint32_t b = big_fb ? bits : 0; b; b &= b - 1) {
+      const uint32_t bits = lean_filter_x8(s, o, m, g.l_near, k0, simple);
+      for (uint32_t b = big_fb ? bits & 0xffu : 0; b; b &= b - 1) {
         const uint32_t* p = tri + 3 * std::size_t(i + uint32_t(__builtin_ctz(b)));
         using dp::max64;
         using dp::min64;
@@ -322,7 +381,12 @@ inline void process_encoded_lean(const dp::FrameRegs& g, const dp::StreamFormat&
     uint32_t bits = nt ? group(0) : 0;
     for (uint32_t i = 0; i < nt; i += 8) {
       const uint32_t next = i + 8 < nt ? group(i + 8) : 0;
-      for (; bits; bits &= bits - 1) act(i + uint32_t(__builtin_ctz(bits)));
+      const uint32_t hit = bits >> 8;
+      for (uint32_t b = bits & 0xffu; b; b &= b - 1) {
+        const uint32_t e = uint32_t(__builtin_ctz(b));
+        if ((hit >> e) & 1) lean_hit(g, c, s, tri + 3 * std::size_t(i + e), n, sink);
+        else act(i + e);
+      }
       bits = next;
     }
     if (2 * acted > nt) scratch.dense = DENSE_RUN;
@@ -332,7 +396,9 @@ inline void process_encoded_lean(const dp::FrameRegs& g, const dp::StreamFormat&
   lean_vertices_scalar(g, c, nv, s);
   for (uint32_t i = 0; i < nt; ++i) {
     const uint32_t* o = tri + 3 * std::size_t(i);
-    if (lean_acts(s, o[0], o[1], o[2], g.l_near, k0)) act(i);
+    const uint32_t k = lean_class(s, o[0], o[1], o[2], g.l_near, k0, simple);
+    if (k == 3) lean_hit(g, c, s, o, n, sink);
+    else if (k) act(i);
   }
   if (2 * acted > nt) scratch.dense = DENSE_RUN;
 }
