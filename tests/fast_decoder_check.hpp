@@ -17,7 +17,6 @@ namespace ptp::test {
 // Returns the triangles compared (all of the stream's).
 inline uint64_t check_fast_decoder(const dp::StreamView& v) {
   fast::ChunkBuffer c;
-  dp::TriHistory fh;
   const fast::StepTable tab(v.fmt);
   dp::StripBuffer b;
   dp::TriHistory h;
@@ -25,7 +24,7 @@ inline uint64_t check_fast_decoder(const dp::StreamView& v) {
   for (uint64_t k = 0; k < v.n_chunks; ++k) {
     dp::BitReader fbr{v.words, v.chunks[k].bit};
     dp::BitReader br = fbr;
-    fast::decode_chunk(v.fmt, tab, fbr, v.chunks[k].strips, c, fh);
+    fast::decode_chunk(v.fmt, tab, fbr, v.chunks[k].strips, c);
     h.clear();
     bool same = true;
     uint32_t v0 = 0, t0 = 0;

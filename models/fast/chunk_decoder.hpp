@@ -17,8 +17,9 @@
 //     prediction are both formed and one is selected, without a branch;
 //   - the window reads two words without a branch (the payload's padding word makes the second
 //     always readable for a position inside the payload, decoder.hpp's BitReader).
-// A strip start is read by dp::read_strip_start itself, on a TriHistory holding the (at most two)
-// history triangles the start names.
+// A strip start (one per 20-30 triangles) is read by chunk_strip_start: read_strip_start's fields
+// from windows, an attached start's history triangles from the chunk's lists (since round 9; before,
+// dp::read_strip_start itself on a TriHistory the start's one or two triangles were copied into).
 #include <cstdint>
 #include <vector>
 
@@ -90,39 +91,75 @@ PTP_HOT int32_t chunk_residual(uint64_t v, unsigned start, unsigned wd, unsigned
   return int32_t(int64_t(v << (64 - start - (q + 1) * wd)) >> (64 - wd));
 }
 
-// Chunk triangle T - 1 - k (history triangle k; clamped to the chunk's first for a corrupt
-// stream, which validate_stream refuses) into entry slot of h.
-PTP_HOT void chunk_history_entry(const ChunkBuffer& c, uint32_t k, dp::TriHistory& h) {
-  const int64_t src = int64_t(c.nt) - 1 - int64_t(k);
-  const uint32_t* o = c.tri.data() + 3 * std::size_t(src < 0 ? 0 : src);
-  const uint32_t slot = h.slot(k);
-  for (int j = 0; j < 3; ++j) {
-    h.t[slot][j][0] = c.x[o[j]];
-    h.t[slot][j][1] = c.y[o[j]];
-    h.t[slot][j][2] = c.z[o[j]];
+// Chunk triangle T - 1 - k of a chunk of T triangles: history triangle k (clamped to the chunk's
+// first for a corrupt stream, which validate_stream refuses).
+PTP_HOT std::size_t chunk_history_tri(uint32_t nt, uint32_t k) {
+  const int64_t src = int64_t(nt) - 1 - int64_t(k);
+  return std::size_t(src < 0 ? 0 : src);
+}
+
+// A strip start from bit pos (moved past it) into x (the start triangle, winding order); returns
+// the steps that follow. dp::read_strip_start's fields and arithmetic (decoder.hpp, docs/stream.md)
+// read from 64-bit windows without a branch on a field's width, an attached start's vertex code
+// through the step table (its code word follows the rotation field as a step's follows its swap
+// bit), and the history triangles it names taken from the chunk's own lists, as the steps' reuses
+// are (no TriHistory, no copies of their coordinates).
+PTP_HOT uint32_t chunk_strip_start(const dp::StreamFormat& f, const StepTable& tab, const uint64_t* w, uint64_t& pos,
+                                   const ChunkBuffer& c, int32_t x[3][3]) {
+  using namespace dp;
+  const uint64_t v = chunk_window(w, pos);
+  const unsigned lb = (v & 1) ? STRIP_LEN_BITS : STRIP_LEN_SHORT_BITS;
+  const uint32_t steps = uint32_t(v >> 1) & ((1u << lb) - 1u);
+  const uint32_t mode = uint32_t(v >> (1 + lb)) & ((1u << START_MODE_BITS) - 1u);
+  uint64_t p = pos + 1 + lb + START_MODE_BITS;
+  const int32_t* P[3] = {c.x.data(), c.y.data(), c.z.data()};
+  if (mode == START_ATTACHED) {
+    // | hist:6 | edge:2 | rot:2 | the vertex code | (59 bits at most: one window)
+    const uint64_t u = chunk_window(w, p);
+    const uint32_t k = uint32_t(u) & uint32_t(HIST_TRIS - 1);
+    const uint32_t e = uint32_t(u >> HIST_BITS) & 3u, r = uint32_t(u >> (HIST_BITS + START_EDGE_BITS)) & 3u;
+    constexpr unsigned AT = HIST_BITS + START_EDGE_BITS + START_ROT_BITS - 1;  // the table's "swap" bit
+    const uint64_t cv = u >> AT;
+    const uint32_t te = tab.e[cv & 31];
+    const unsigned start = (te >> 8) & 0xff, wd = (te >> 16) & 0xff;
+    const bool reuse = (te >> 24) != 0;
+    p += AT + (te & 0xff);
+    // history triangle k's edge (p, q) = (h[e], h[e + 1 mod 3]), o the third (e = 3 read as 2)
+    const uint32_t* ht = c.tri.data() + 3 * chunk_history_tri(c.nt, k);
+    const int ec = e > 2 ? 2 : int(e), rc = r > 2 ? 2 : int(r);
+    const uint32_t ip = ht[ec], iq = ht[ec == 2 ? 0 : ec + 1], io = ht[ec == 0 ? 2 : ec - 1];
+    const uint32_t rv = c.tri[3 * chunk_history_tri(c.nt, uint32_t(cv >> start) & uint32_t(HIST_TRIS - 1)) + REUSE_SLOT];
+    int32_t t[3][3];  // (q, p, n)
+    for (int q = 0; q < 3; ++q) {
+      t[0][q] = P[q][iq];
+      t[1][q] = P[q][ip];
+      t[2][q] = reuse ? P[q][rv] : step_predict(P[q][iq], P[q][ip], P[q][io], chunk_residual(cv, start, wd, unsigned(q)));
+    }
+    for (int j = 0; j < 3; ++j) {  // rotated by rot: x[j] = t[(j + rot) mod 3]
+      const int src = j + rc >= 3 ? j + rc - 3 : j + rc;
+      for (int q = 0; q < 3; ++q) x[j][q] = t[src][q];
+    }
+  } else {  // compact: V1 absolute, V2 - V1, V3 - V1; long (and the invalid mode 3): all absolute
+    const bool long_start = mode != START_COMPACT;
+    const unsigned nv = unsigned(f.n_v), wb = long_start ? nv : unsigned(f.n_off);
+    const uint64_t mv = (uint64_t(1) << nv) - 1, mb = (uint64_t(1) << wb) - 1;
+    for (int q = 0; q < 3; ++q, p += nv) x[0][q] = f.base[q] + int32_t(chunk_window(w, p) & mv);
+    for (int j = 1; j < 3; ++j)
+      for (int q = 0; q < 3; ++q, p += wb) {
+        const uint64_t a = chunk_window(w, p) & mb;
+        x[j][q] = long_start ? f.base[q] + int32_t(a) : x[0][q] + sign_extend(a, f.n_off);
+      }
   }
+  pos = p;
+  return steps;
 }
 
 // One strip from bit pos (moved past it) appended to c; returns its steps.
 PTP_HOT uint32_t chunk_strip(const dp::StreamFormat& f, const StepTable& tab, const uint64_t* w, uint64_t& pos,
-                             ChunkBuffer& c, dp::TriHistory& h) {
+                             ChunkBuffer& c) {
   using namespace dp;
-  // An attached start names history triangle k (its edge) and, for a reuse, triangle c.hist: put
-  // those two into h, where dp::read_strip_start reads them.
-  const uint64_t hv = peek_bits(w, pos, STRIP_HEADER_MAX_BITS);
-  const int len_bits = (hv & 1) ? STRIP_LEN_BITS : STRIP_LEN_SHORT_BITS;
-  if (((hv >> (1 + len_bits)) & 3) == START_ATTACHED) {
-    const uint64_t at = pos + uint64_t(1 + len_bits + START_MODE_BITS);
-    const uint32_t k = uint32_t(peek_bits(w, at, HIST_BITS));
-    VCode vc;
-    read_vcode(peek_bits(w, at + HIST_BITS + START_EDGE_BITS + START_ROT_BITS, vcode_max_bits(f)), f, vc);
-    h.head = 0;
-    chunk_history_entry(c, k, h);
-    if (vc.k == VCODE_REUSE) chunk_history_entry(c, vc.hist, h);
-  }
   int32_t s0[3][3];
-  StartFields sf;
-  const uint32_t steps = read_strip_start(w, pos, f, h, s0, sf);
+  const uint32_t steps = chunk_strip_start(f, tab, w, pos, c, s0);
   c.fit(std::size_t(c.nv) + 3 + steps, std::size_t(c.nt) + 1 + steps);
   int32_t* px = c.x.data();
   int32_t* py = c.y.data();
@@ -179,10 +216,10 @@ PTP_HOT uint32_t chunk_strip(const dp::StreamFormat& f, const StepTable& tab, co
 
 // The chunk of `strips` strips from the reader's position (moved past them) into c.
 inline void decode_chunk(const dp::StreamFormat& f, const StepTable& tab, dp::BitReader& br, uint64_t strips,
-                         ChunkBuffer& c, dp::TriHistory& h) {
+                         ChunkBuffer& c) {
   c.nv = 0;
   c.nt = 0;
-  for (uint64_t s = 0; s < strips; ++s) chunk_strip(f, tab, br.w, br.pos, c, h);
+  for (uint64_t s = 0; s < strips; ++s) chunk_strip(f, tab, br.w, br.pos, c);
 }
 
 }  // namespace ptp::fast

@@ -314,7 +314,7 @@ inline void process_encoded_lean(const dp::FrameRegs& g, const dp::StreamFormat&
                                  bool simd = dp::vertex_simd_enabled()) {
   ChunkBuffer& c = scratch.chunk;
   LeanStrip& s = scratch.lean;
-  decode_chunk(f, scratch.steps.get(f), br, strips, c, scratch.split.hist);
+  decode_chunk(f, scratch.steps.get(f), br, strips, c);
   const uint32_t nv = c.nv, nt = c.nt;
   s.fit(nv);
   n.triangles_in += nt;
