@@ -6,7 +6,6 @@
 #include <cmath>
 #include <string>
 #include <unordered_map>
-#include <unordered_set>
 #include <utility>
 
 #include <glm/geometric.hpp>
@@ -117,36 +116,49 @@ void pn_edge_midpoint(const glm::dvec3& a, const glm::dvec3& b, const glm::dvec3
   n = nl > 0 ? n / nl : glm::dvec3(0.0);
 }
 
-namespace {
-// Creases: non-manifold edges and edges whose two faces meet at more than crease_deg.
-// An edge of three or more faces, or of two whose unit normals (the first two in triangle order)
-// meet at more than crease_deg. Found by sorting the (edge, triangle) pairs, not a hash map of
-// every edge (a node allocated per edge: 5 % of a moving bunny frame's instructions, its local split).
-std::unordered_set<uint64_t> crease_edges(const Mesh& m, double crease_deg) {
-  const double cos_lim = std::cos(crease_deg * M_PI / 180.0);
-  const std::size_t nt = m.triangles.size();
-  std::vector<glm::dvec3> fn(nt);
-  std::vector<std::pair<uint64_t, uint32_t>> ek(3 * nt);
-  for (std::size_t i = 0; i < nt; ++i) {
-    const auto& t = m.triangles[i];
-    glm::dvec3 f = glm::cross(m.positions[t[1]] - m.positions[t[0]], m.positions[t[2]] - m.positions[t[0]]);
-    const double l = glm::length(f);
-    fn[i] = l > 0 ? f / l : glm::dvec3(0.0);
-    for (int k = 0; k < 3; ++k) ek[3 * i + std::size_t(k)] = {edge_key(t[k], t[(k + 1) % 3]), uint32_t(i)};
-  }
-  std::sort(ek.begin(), ek.end());  // by edge, then triangle: each run's first two are the first two faces
-  std::unordered_set<uint64_t> sharp;
-  for (std::size_t a = 0, b; a < ek.size(); a = b) {
-    for (b = a + 1; b < ek.size() && ek[b].first == ek[a].first;) ++b;
-    if (b - a > 2 || (b - a == 2 && glm::dot(fn[ek[a].second], fn[ek[a + 1].second]) < cos_lim)) sharp.insert(ek[a].first);
-  }
-  return sharp;
-}
-}  // namespace
-
+// Creases: an edge of three or more faces, or of two whose unit normals (the first two in
+// triangle order) meet at more than crease_deg; its two ends are crease vertices. The (edge,
+// triangle) incidences are bucketed by the edge's lower vertex, in triangle order (a counting
+// pass, no sort of all 3 n pairs: that sort was 3.7 % of a moving bunny frame's instructions, its
+// local split), and each bucket (a few incidences: the vertex's edges to higher vertices) is put
+// in (upper vertex, triangle) order by insertion: the runs of one edge, and their order, are the
+// ones a sort of every (edge, triangle) pair gives.
 std::vector<char> crease_vertices(const Mesh& m, double crease_deg) {
-  std::vector<char> on(m.positions.size(), 0);
-  for (uint64_t e : crease_edges(m, crease_deg)) on[uint32_t(e >> 32)] = on[uint32_t(e)] = 1;
+  const double cos_lim = std::cos(crease_deg * M_PI / 180.0);
+  const std::size_t nt = m.triangles.size(), nv = m.positions.size();
+  std::vector<char> on(nv, 0);
+  std::vector<uint32_t> begin(nv + 1, 0);
+  for (const auto& t : m.triangles)
+    for (int k = 0; k < 3; ++k) ++begin[std::size_t(std::min(t[k], t[(k + 1) % 3])) + 1];
+  for (std::size_t v = 0; v < nv; ++v) begin[v + 1] += begin[v];
+  std::vector<std::array<uint32_t, 2>> inc(begin[nv]);  // (upper vertex, triangle)
+  {
+    std::vector<uint32_t> fill(begin.begin(), begin.end() - 1);
+    for (std::size_t i = 0; i < nt; ++i) {
+      const auto& t = m.triangles[i];
+      for (int k = 0; k < 3; ++k) {
+        const uint32_t a = t[k], b = t[(k + 1) % 3];
+        inc[fill[std::min(a, b)]++] = {std::max(a, b), uint32_t(i)};
+      }
+    }
+  }
+  auto unit_normal = [&](uint32_t i) {
+    const auto& t = m.triangles[i];
+    const glm::dvec3 f = glm::cross(m.positions[t[1]] - m.positions[t[0]], m.positions[t[2]] - m.positions[t[0]]);
+    const double l = glm::length(f);
+    return l > 0 ? f / l : glm::dvec3(0.0);
+  };
+  for (std::size_t v = 0; v < nv; ++v) {
+    std::array<uint32_t, 2>* const e0 = inc.data() + begin[v];
+    std::array<uint32_t, 2>* const e1 = inc.data() + begin[v + 1];
+    for (std::array<uint32_t, 2>* p = e0 + 1; p < e1; ++p)  // stable by upper vertex: triangles stay in order
+      for (std::array<uint32_t, 2>* q = p; q > e0 && (*q)[0] < (*(q - 1))[0]; --q) std::swap(*q, *(q - 1));
+    for (std::array<uint32_t, 2>*a = e0, *b; a < e1; a = b) {
+      for (b = a + 1; b < e1 && (*b)[0] == (*a)[0];) ++b;
+      if (b - a > 2 || (b - a == 2 && glm::dot(unit_normal((*a)[1]), unit_normal((*(a + 1))[1])) < cos_lim))
+        on[v] = on[(*a)[0]] = 1;
+    }
+  }
   return on;
 }
 

@@ -822,6 +822,76 @@ TEST_CASE("refine the Stanford bunny (boundary and orientation preserved)", "[me
         long(bunny.positions.size()) - long(e0.edges) + long(bunny.triangles.size()));
 }
 
+// crease_vertices against its definition, written out with a map from each undirected edge to its
+// faces in triangle order: an edge of three or more faces, or of two whose unit normals meet at more
+// than the crease angle, puts both its ends on a crease (a triangle repeating a vertex counts once
+// per edge slot, as the refinement sees it).
+namespace {
+std::vector<char> crease_vertices_by_map(const Mesh& m, double crease_deg) {
+  std::map<std::pair<uint32_t, uint32_t>, std::vector<uint32_t>> faces;
+  for (std::size_t i = 0; i < m.triangles.size(); ++i)
+    for (int k = 0; k < 3; ++k) {
+      const uint32_t a = m.triangles[i][k], b = m.triangles[i][(k + 1) % 3];
+      faces[{std::min(a, b), std::max(a, b)}].push_back(uint32_t(i));
+    }
+  auto unit = [&](uint32_t i) {
+    const glm::dvec3 n = normal_of(m, m.triangles[i]);
+    const double l = glm::length(n);
+    return l > 0 ? n / l : glm::dvec3(0.0);
+  };
+  std::vector<char> on(m.positions.size(), 0);
+  for (const auto& [e, f] : faces)
+    if (f.size() > 2 || (f.size() == 2 && glm::dot(unit(f[0]), unit(f[1])) < std::cos(crease_deg * M_PI / 180.0)))
+      on[e.first] = on[e.second] = 1;
+  return on;
+}
+}  // namespace
+
+TEST_CASE("crease_vertices: non-manifold edges, sharp and degenerate faces, as the definition says", "[mesh][refine]") {
+  Mesh fin;  // boundaries, a non-manifold edge (three triangles on 1-2), a fold, a degenerate face
+  fin.positions = {{0, 0, 0}, {3, 0, 0}, {0, 4, 0.5}, {3, 4, 0}, {1.5, -0.2, 0}, {1.5, 2, 2}, {-1, -1, 0.3}, {9, 9, 9}};
+  fin.triangles = {{0, 1, 2}, {1, 3, 2}, {0, 4, 1}, {1, 2, 5}, {0, 4, 6}, {3, 3, 2}};
+  const std::vector<char> on = ptp::host::crease_vertices(fin, 60.0);
+  CHECK(on == crease_vertices_by_map(fin, 60.0));
+  CHECK(on[1] == 1);  // the non-manifold edge 1-2
+  CHECK(on[2] == 1);
+  CHECK(on[7] == 0);  // unreferenced
+  // A flat grid folded along one line: only the fold's vertices (and none at 30 deg, all at 60 deg).
+  for (const double fold_deg : {30.0, 60.0, 90.0}) {
+    Mesh g;
+    const int n = 6;
+    for (int y = 0; y <= n; ++y)
+      for (int x = 0; x <= n; ++x) {
+        const double u = x <= n / 2 ? x : n / 2 + (x - n / 2) * std::cos(fold_deg * M_PI / 180.0);
+        const double h = x <= n / 2 ? 0.0 : (x - n / 2) * std::sin(fold_deg * M_PI / 180.0);
+        g.positions.push_back({u, double(y), h});
+      }
+    for (int y = 0; y < n; ++y)
+      for (int x = 0; x < n; ++x) {
+        const uint32_t a = uint32_t(y * (n + 1) + x), b = a + 1, c = a + uint32_t(n + 1), d = c + 1;
+        g.triangles.push_back({a, b, d});
+        g.triangles.push_back({a, d, c});
+      }
+    const std::vector<char> c = ptp::host::crease_vertices(g, 45.0);
+    CHECK(c == crease_vertices_by_map(g, 45.0));
+    std::size_t count = 0;
+    for (std::size_t v = 0; v < c.size(); ++v) {
+      count += c[v];
+      if (c[v]) CHECK(int(v % (n + 1)) == n / 2);
+    }
+    CHECK(count == (fold_deg > 45.0 ? std::size_t(n + 1) : 0));
+  }
+  // The bunny at two crease angles, and a random soup (repeated edges, degenerate triangles).
+  const Mesh bunny = ptp::host::load_mesh((shared_meshes() / "stanford_bunny.obj").string());
+  for (const double deg : {20.0, 60.0}) CHECK(ptp::host::crease_vertices(bunny, deg) == crease_vertices_by_map(bunny, deg));
+  std::mt19937 rng(12);
+  Mesh soup;
+  for (int v = 0; v < 40; ++v)
+    soup.positions.push_back({double(rng() % 100) / 10, double(rng() % 100) / 10, double(rng() % 100) / 10});
+  for (int t = 0; t < 300; ++t) soup.triangles.push_back({uint32_t(rng() % 40), uint32_t(rng() % 40), uint32_t(rng() % 40)});
+  CHECK(ptp::host::crease_vertices(soup, 60.0) == crease_vertices_by_map(soup, 60.0));
+}
+
 // Hidden benchmark (run with the tag "[perf]"): bunny refined to ~3 M triangles.
 TEST_CASE("benchmark: bunny to ~3M triangles, refine", "[.][perf]") {
   REQUIRE(fs::is_directory(shared_meshes()));
