@@ -624,27 +624,47 @@ void units_of(glm::dvec3* v, std::size_t n) {
 struct BoundsAcc {
   ChunkBounds b;
   bool any = false;
+  // The box so far (lanes 0-2; lane 3 unused). With SSE2 one compare and select per bound for the
+  // three coordinates: the per-coordinate min/max loop on the struct's arrays was 8 % of a moving
+  // frame's instructions (a vertex per triangle).
+#if defined(__SSE2__)
+  __m128i vlo, vhi;
+#else
   int32_t lo[3], hi[3];
+#endif
   std::vector<glm::dvec3> normals;  // unit normals, or (raw) cross products made unit in finish
   bool raw = false;
   glm::dvec3 sum{0.0};
   void reset() {
     b = ChunkBounds{};
     any = false;
+#if defined(__SSE2__)
+    vlo = _mm_set1_epi32(INT32_MAX);
+    vhi = _mm_set1_epi32(INT32_MIN);
+#else
     for (int q = 0; q < 3; ++q) {
       lo[q] = INT32_MAX;
       hi[q] = INT32_MIN;
     }
+#endif
     normals.clear();
     raw = false;
     sum = glm::dvec3(0.0);
   }
   BoundsAcc() { reset(); }
   void box(const int32_t* v) {
+#if defined(__SSE2__)
+    // (x, y) in one 8-byte load, z beside it: never a read past the vertex's 12 bytes
+    const __m128i p = _mm_unpacklo_epi64(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(v)), _mm_cvtsi32_si128(v[2]));
+    const __m128i below = _mm_cmpgt_epi32(vlo, p), above = _mm_cmpgt_epi32(p, vhi);  // (signed, as int32_t)
+    vlo = _mm_or_si128(_mm_and_si128(below, p), _mm_andnot_si128(below, vlo));
+    vhi = _mm_or_si128(_mm_and_si128(above, p), _mm_andnot_si128(above, vhi));
+#else
     for (int q = 0; q < 3; ++q) {
       lo[q] = std::min(lo[q], v[q]);
       hi[q] = std::max(hi[q], v[q]);
     }
+#endif
     any = true;
   }
   void normal(const glm::dvec3& n) { normals.push_back(n); }  // a unit face normal (or zero)
@@ -667,11 +687,17 @@ struct BoundsAcc {
         sum += n;
       }
     normals.resize(kept);
-    if (any)
+    if (any) {
+#if defined(__SSE2__)
+      int32_t lo[4], hi[4];
+      _mm_storeu_si128(reinterpret_cast<__m128i*>(lo), vlo);
+      _mm_storeu_si128(reinterpret_cast<__m128i*>(hi), vhi);
+#endif
       for (int q = 0; q < 3; ++q) {
         b.lo[q] = lo[q];
         b.hi[q] = hi[q];
       }
+    }
     b.bits = bits;
     const double l = glm::length(sum);
     if (normals.empty() || !(l > 1e-9)) return b;  // no cone: never culled by facing
