@@ -41,6 +41,7 @@ struct ScDispatch {
   sc_core::sc_signal<hw::StreamBeat> in_data;
   sc_core::sc_vector<sc_core::sc_signal<bool>> out_valid, out_ready, chunk_done;
   sc_core::sc_vector<sc_core::sc_signal<hw::StreamBeat>> out_data;
+  sc_core::sc_signal<hw::DispatchCounts> counts;
   hw::StreamDispatch<K> dut;  // (K = 1: plain unit ports, as synthesised)
   ScDispatch(const std::string& name, sc_core::sc_signal<bool>& clk)
       : out_valid((name + "_out_valid").c_str(), K), out_ready((name + "_out_ready").c_str(), K),
@@ -52,6 +53,7 @@ struct ScDispatch {
     dut.in_valid(in_valid);
     dut.in_data(in_data);
     dut.in_ready(in_ready);
+    dut.counts(counts);
     for (int u = 0; u < K; ++u) {
       hw::lane_port(dut.out_valid, u)(out_valid[u]);
       hw::lane_port(dut.out_data, u)(out_data[u]);
@@ -75,6 +77,19 @@ template <class T>
 T& unit(T& p, int) { return p; }
 template <class T, std::size_t N>
 T& unit(T (&p)[N], int u) { return p[u]; }
+
+// The RTL's status registers (its `counts` port).
+template <class M>
+hw::DispatchCounts rtl_counts(const M& m) {
+  hw::DispatchCounts k;
+  k.in = m.counts_in;
+  k.out = m.counts_out;
+  k.stall = m.counts_stall;
+  k.idle = m.counts_idle;
+  k.chunks = m.counts_chunks;
+  k.wait_pass = m.counts_wait_pass;
+  return k;
+}
 
 // One beat as it left the port on one unit's channel.
 struct Out {
@@ -169,7 +184,7 @@ std::vector<Out> run_both(M& m, ScSide& side, const std::vector<hw::StreamBeat>&
     m.clk = 0;
     m.eval();
     test::sc_settle();
-    bool same = bool(m.in_ready) == sc.in_ready.read();
+    bool same = bool(m.in_ready) == sc.in_ready.read() && rtl_counts(m) == sc.counts.read();
     for (int u = 0; u < K; ++u) {
       hw::StreamBeat w;
       w.w0 = unit(m.out_data_w0, u);
@@ -264,6 +279,14 @@ void run_cases(M& m, const char* name, std::mt19937_64& rng) {
     CHECK(st.early_beats == 0);
     CHECK(st.pass_pulses == uint64_t(passes));
     for (int u = 0; u < K; ++u) CHECK(chunks[std::size_t(u)] > 0);  // every unit got work
+    // the RTL's status registers (its counts port) against the packets: every chunk handed out
+    // once, every beat that left the port an output transfer, every beat taken an input transfer
+    const hw::DispatchCounts k = rtl_counts(m);
+    uint64_t all_chunks = 0;
+    for (int u = 0; u < K; ++u) all_chunks += chunks[std::size_t(u)];
+    CHECK(k.chunks == all_chunks);
+    CHECK(k.out == got.size());
+    CHECK(k.in == beats.size());
     std::printf("rtl.dispatch: %s, %s: %zu beats (%d passes of 300 chunks), %llu clocks, chunks per unit",
                 name, full_rate ? "full rate" : "gaps and stalls", beats.size(), passes,
                 (unsigned long long)st.clocks);

@@ -41,6 +41,7 @@ struct ScSide {
   sc_core::sc_signal<bool> in_valid{"in_valid"}, in_ready{"in_ready"};
   sc_core::sc_signal<hw::WBundle<1>> in_data{"in_data"};
   sc_core::sc_signal<hw::ReadbackBeat> rb_data{"rb_data"};
+  sc_core::sc_signal<hw::FbCounts> counts{"counts"}, k_counts{"k_counts"};
   hw::FbWriter<1, 1> dut{"dut", 1};  // (one unit, as synthesised: plain unit ports)
   // the same writer in the cycle model's form (KMAX = MAX_UNITS: sc_vector unit ports and per-unit
   // register arrays, here with one unit) on the same inputs: its outputs must equal dut's
@@ -62,6 +63,7 @@ struct ScSide {
     dut_k.count_en(k_count_en);
     dut_k.pass_done(k_pass_done);
     dut_k.frame_done(k_frame_done);
+    dut_k.counts(k_counts);
     dut.clk(clk);
     dut.rst(rst);
     dut.cfg(cfg);
@@ -74,6 +76,7 @@ struct ScSide {
     dut.count_en(count_en);
     dut.pass_done(pass_done);
     dut.frame_done(frame_done);
+    dut.counts(counts);
   }
   void settle() { test::sc_settle(); }
   void edge() { test::sc_edge(clk); }
@@ -81,7 +84,8 @@ struct ScSide {
   bool forms_agree() const {
     return in_ready.read() == k_in_ready[0].read() && rb_valid.read() == k_rb_valid.read() &&
            (!rb_valid.read() || rb_data.read() == k_rb_data.read()) && count_en.read() == k_count_en.read() &&
-           pass_done.read() == k_pass_done.read() && frame_done.read() == k_frame_done.read();
+           pass_done.read() == k_pass_done.read() && frame_done.read() == k_frame_done.read() &&
+           counts.read() == k_counts.read();
   }
 };
 ScSide& sc_side() { return test::sc_side_of<ScSide>(); }
@@ -108,6 +112,26 @@ hw::ReadbackBeat rtl_beat(const Vfb_writer& m) {
   b.w2 = m.rb_data_w2;
   b.w3 = m.rb_data_w3;
   return b;
+}
+
+// The RTL's status registers (its `counts` port).
+hw::FbCounts rtl_counts(const Vfb_writer& m) {
+  hw::FbCounts k;
+  k.writes = m.counts_writes;
+  k.replaced = m.counts_replaced;
+  k.dropped_tile = m.counts_dropped_tile;
+  k.combined = m.counts_combined;
+  k.conflict_cycles = m.counts_conflict_cycles;
+  k.cycles_clear = m.counts_cycles_clear;
+  k.cycles_stream = m.counts_cycles_stream;
+  k.cycles_readback = m.counts_cycles_readback;
+  k.beats = m.counts_beats;
+  k.tiles_skipped = m.counts_tiles_skipped;
+  k.in = m.counts_in;
+  k.idle = m.counts_idle;
+  k.phase = m.counts_phase;
+  k.pass = m.counts_pass;
+  return k;
 }
 
 struct RunStats {
@@ -151,7 +175,8 @@ void run_both(Vfb_writer& m, ScSide& sc, const hw::FrameCfg& cfg, const std::vec
     const hw::ReadbackBeat b = rtl_beat(m);
     const bool same = bool(m.in_ready) == sc.in_ready.read() && bool(m.rb_valid) == sc.rb_valid.read() &&
                       (!m.rb_valid || b == sc.rb_data.read()) && bool(m.count_en) == sc.count_en.read() &&
-                      bool(m.pass_done) == sc.pass_done.read() && bool(m.frame_done) == sc.frame_done.read();
+                      bool(m.pass_done) == sc.pass_done.read() && bool(m.frame_done) == sc.frame_done.read() &&
+                      rtl_counts(m) == sc.counts.read();
     st.mismatched_clocks += !same;
     st.forms_differ += !sc.forms_agree();
     const bool in_xfer = m.in_valid && m.in_ready;
@@ -246,7 +271,17 @@ TEST_CASE("rtl: hw/rtl/fb_writer.sv keeps the min-key rule over tiled passes as 
         // every write taken once a pass, each kept or dropped by the pass's tile
         CHECK(sc.dut.writes + sc.dut.combined + sc.dut.dropped_tile == offered * cfg.passes);
         CHECK(sc.dut.dropped_tile == offered * (cfg.passes - 1));
-        // the cycle model's form counted the same (its status registers; the RTL has none)
+        // the RTL's status registers (its counts port, equal to the SystemC module's in every clock
+        // above) against this run: every write taken once a pass, the read-back beats, the clocks
+        const hw::FbCounts k = rtl_counts(m);
+        CHECK(k.writes + k.combined + k.dropped_tile == offered * cfg.passes);
+        CHECK(k.beats == st.beats);
+        CHECK(k.in == st.writes_in);
+        CHECK(k.pass == cfg.passes);
+        CHECK(k.phase == uint32_t(hw::FbWriter<1, 1>::DONE));
+        CHECK(k.writes == sc.dut.writes);
+        CHECK(k.replaced == sc.dut.replaced);
+        // the cycle model's form counted the same
         CHECK(sc.dut_k.writes == sc.dut.writes);
         CHECK(sc.dut_k.replaced == sc.dut.replaced);
         CHECK(sc.dut_k.combined == sc.dut.combined);

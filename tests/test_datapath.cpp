@@ -290,21 +290,36 @@ TEST_CASE("the frame-buffer rule is a minimum: nearest t wins, ties by normal co
   CHECK(fb_key_normal(fb_key(77, 99)) == 99u);
 }
 
-TEST_CASE("bit_length: the six-step priority encoder against the count of leading zeros", "[datapath][normal]") {
+TEST_CASE("bit_length: the six-step priority encoder (ICSC's form) and the count of leading zeros (the C++ build's) agree",
+          "[datapath][normal]") {
+  // an independent count: the bits of x one at a time
+  auto naive = [](uint64_t x) {
+    int n = 0;
+    while (x != 0) {
+      x >>= 1;
+      ++n;
+    }
+    return n;
+  };
   CHECK(bit_length(0) == 0);
+  CHECK(bit_length_steps(0) == 0);
   std::mt19937_64 rng(17);
   for (int b = 0; b < 64; ++b) {
     const uint64_t top = uint64_t(1) << b;
     CHECK(bit_length(top) == b + 1);
+    CHECK(bit_length_steps(top) == b + 1);
     CHECK(bit_length(top | (top - 1)) == b + 1);  // all ones below
+    CHECK(bit_length_steps(top | (top - 1)) == b + 1);
     for (int i = 0; i < 200; ++i) {
       const uint64_t x = top | (rng() & (top - 1));
-      REQUIRE(bit_length(x) == 64 - __builtin_clzll(x));
+      REQUIRE(bit_length_steps(x) == naive(x));
+      REQUIRE(bit_length(x) == bit_length_steps(x));
     }
   }
 }
 
-TEST_CASE("normal_code_clz: the software models' normal code equals the datapath's", "[datapath][normal]") {
+TEST_CASE("normal_code: the code of every crafted and random cross product against a bit-by-bit reference",
+          "[datapath][normal]") {
   // crafted cross products: every magnitude 2^b - 1, 2^b, 2^b + 1 (b = 0..50: the shift on both
   // sides of NORMAL_BITS - 1) in every component and sign, with small and equal neighbours
   std::vector<Cross> crosses;
@@ -328,10 +343,27 @@ TEST_CASE("normal_code_clz: the software models' normal code equals the datapath
         for (int32_t& x : p) x = int32_t(int64_t(rng() % (uint64_t(2) << scale)) - (int64_t(1) << scale));
       crosses.push_back(face_cross(v[0], v[1], v[2]));
     }
+  // the reference: the largest magnitude shifted into [2^(B-2), 2^(B-1)) by a shift found one bit at a
+  // time, each component shifted alike, sign kept, packed in B-bit two's complement (x, y, z)
+  auto reference = [](const Cross& c) {
+    int64_t m = 0;
+    for (const int64_t v : c.n) m = std::max(m, v < 0 ? -v : v);
+    if (m == 0) return uint32_t(0);
+    int bits = 0;
+    for (uint64_t x = uint64_t(m); x != 0; x >>= 1) ++bits;
+    const int shift = bits - (NORMAL_BITS - 1);
+    uint32_t code = 0;
+    for (const int64_t v : c.n) {
+      const int64_t a = v < 0 ? -v : v;
+      const int64_t mag = shift >= 0 ? (a >> shift) : (a << -shift);
+      code = (code << NORMAL_BITS) | (uint32_t(v < 0 ? -mag : mag) & ((1u << NORMAL_BITS) - 1));
+    }
+    return code;
+  };
   int nonzero = 0;
   for (const Cross& c : crosses) {
     INFO(c.n[0] << " " << c.n[1] << " " << c.n[2]);
-    REQUIRE(normal_code_clz(c) == normal_code(c));
+    REQUIRE(normal_code(c) == reference(c));
     nonzero += normal_code(c) != 0;
   }
   CHECK(nonzero > int(crosses.size()) * 9 / 10);

@@ -485,9 +485,12 @@ inline uint32_t t_param(const VertexState& s, int t_shift, bool* saturated) { re
 // N = (b - a) x (c - a) on the grid vertices; block-normalised by a shift; packed. Returns 0 for a
 // degenerate (zero-area) triangle, which is culled. (face_cross is the multiplier half, computed
 // for every triangle; normal_code the shifter half, needed only for a write.)
-// The number of significant bits of x (0 for 0): a priority encoder, written as its six
-// compare-and-shift steps (ICSC has no __builtin_clzll: it crashed on it, docs/hw.md).
-inline int bit_length(uint64_t x) {
+// The number of significant bits of x (0 for 0): a priority encoder. bit_length_steps writes it as
+// its six compare-and-shift steps, the form ICSC translates (it has no __builtin_clzll: it crashed on
+// it, docs/hw.md); bit_length is that form under ICSC (__SC_TOOL__, which its svc_target defines) and
+// one count of leading zeros for the C++ compilers (bsr, or lzcnt with -march=native; the six steps
+// compile to a six-branch loop). test_datapath.cpp's "bit_length" case checks both forms equal.
+inline int bit_length_steps(uint64_t x) {
   int n = 0;
   for (int i = 5; i >= 0; --i) {
     const int s = 1 << i;  // 32, 16, 8, 4, 2, 1
@@ -497,6 +500,13 @@ inline int bit_length(uint64_t x) {
     }
   }
   return n + (x != 0 ? 1 : 0);
+}
+inline int bit_length(uint64_t x) {
+#ifdef __SC_TOOL__
+  return bit_length_steps(x);
+#else
+  return x == 0 ? 0 : 64 - __builtin_clzll(x);
+#endif
 }
 
 inline uint32_t pack_normal_component(int64_t c) { return uint32_t(c) & ((1u << NORMAL_BITS) - 1); }

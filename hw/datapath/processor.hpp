@@ -98,27 +98,13 @@ struct SplitScratch {
 // The normal code is formed from the cross product on the first write of a triangle (it is the
 // same for all its children). A sink with a member probe(const VertexState&) is told V_vm of each
 // write before it (models/exact's δ_P uses it).
-// normal_code_clz is dp::normal_code (datapath.hpp) with the priority encoder bit_length, six
-// compare-and-shift steps there (the form ICSC takes, each a data-dependent branch once compiled),
-// as one count of leading zeros: the same code for every cross product (test_datapath.cpp's
-// "normal_code_clz" case compares them), the software models' form (LazyNormal).
-inline uint32_t normal_code_clz(const Cross& cr) {
-  const int64_t a0 = abs64(cr.n[0]), a1 = abs64(cr.n[1]), a2 = abs64(cr.n[2]);
-  const uint64_t um = uint64_t(max64(a0, max64(a1, a2)));
-  if (um == 0) return 0;
-  const int shift = (64 - __builtin_clzll(um)) - (NORMAL_BITS - 1);
-  uint32_t code = 0;
-  for (int q = 0; q < 3; ++q) {
-    const int64_t mag = shift >= 0 ? (abs64(cr.n[q]) >> shift) : (abs64(cr.n[q]) << -shift);
-    code = (code << NORMAL_BITS) | pack_normal_component(cr.n[q] < 0 ? -mag : mag);
-  }
-  return code;
-}
+// LazyNormal: the normal code, formed on a triangle's first write (dp::normal_code; its priority
+// encoder, bit_length, is one count of leading zeros in the C++ build: datapath.hpp).
 struct LazyNormal {
   const Cross& cross;
   uint32_t code = 0;
   uint32_t get() {
-    if (!code) code = normal_code_clz(cross);
+    if (!code) code = normal_code(cross);
     return code;
   }
 };

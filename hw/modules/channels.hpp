@@ -11,6 +11,7 @@
 // sc_signal<T> needs ==, << and sc_trace for each, defined below.
 #include <cstdint>
 #include <ostream>
+#include <stdexcept>
 #include <string>
 #include <type_traits>
 
@@ -766,6 +767,13 @@ template <class P, class T>
 inline void lane_read(sc_core::sc_vector<P>& p, int q, T& x) { x = p[q].read(); }
 template <class P>
 inline P& lane_port(sc_core::sc_vector<P>& p, int q) { return p[q]; }
+// The unit count K a block serving at most KMAX units (the dispatcher, the writer) is built for:
+// 1 to KMAX, or std::invalid_argument naming the block (its constructor's check, at elaboration).
+inline void check_units(const char* block, const char* what, int units, int kmax) {
+  if (units < 1 || units > kmax)
+    throw std::invalid_argument(std::string(block) + ": " + std::to_string(units) + " units, this " + what +
+                                " takes 1 to " + std::to_string(kmax));
+}
 // A module's per-unit registers (the writer's, the dispatcher's): a scalar `x_` at most one unit
 // (KMAX = 1, what synthesis gets: no register array, I14) and an array `xk_[KMAX]` for more (Top's,
 // K set at elaboration). Both are declared and the process touches only its form's, through

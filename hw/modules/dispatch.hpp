@@ -15,7 +15,7 @@
 // chunk_done levels and the out_valid levels are bit masks (bit u), not arrays ICSC copies whole;
 // no break or continue in the unit loops (Yosys 0.55 reads neither).
 #include <cstdint>
-#include <stdexcept>
+#include <ostream>
 #include <string>
 
 #include <systemc>
@@ -23,6 +23,23 @@
 #include "hw/modules/channels.hpp"
 
 namespace ptp::hw {
+
+// The dispatcher's status registers as one flat record (the `counts` port, written every clock: a
+// synthesizer keeps a register only when a port reads it; the host reads these, --model rtl).
+struct DispatchCounts {
+  uint64_t in = 0, out = 0, stall = 0, idle = 0;  // act
+  uint64_t chunks = 0, wait_pass = 0;
+};
+inline bool operator==(const DispatchCounts& a, const DispatchCounts& b) {
+  return a.in == b.in && a.out == b.out && a.stall == b.stall && a.idle == b.idle && a.chunks == b.chunks &&
+         a.wait_pass == b.wait_pass;
+}
+inline std::ostream& operator<<(std::ostream& o, const DispatchCounts& x) {
+  return o << "DispatchCounts{" << x.out << " " << x.chunks << "}";
+}
+inline void sc_trace(sc_core::sc_trace_file* tf, const DispatchCounts& x, const std::string& n) {
+  sc_core::sc_trace(tf, x.chunks, n + ".chunks");
+}
 
 template <int KMAX = MAX_UNITS>
 struct StreamDispatch : sc_core::sc_module {
@@ -40,6 +57,7 @@ struct StreamDispatch : sc_core::sc_module {
   UnitPorts<sc_core::sc_out<StreamBeat>, KMAX> out_data;
   UnitPorts<sc_core::sc_in<bool>, KMAX> out_ready;
   UnitPorts<sc_core::sc_in<bool>, KMAX> chunk_done;
+  sc_core::sc_out<DispatchCounts> counts;  // the status registers below, as the host reads them
 
   // status registers
   StageActivity act;          // in/out: beats; idle: clocks with nothing at the port
@@ -55,9 +73,7 @@ struct StreamDispatch : sc_core::sc_module {
   StreamDispatch(sc_core::sc_module_name n, int units)
       : sc_core::sc_module(n), out_valid("out_valid"), out_data("out_data"), out_ready("out_ready"),
         chunk_done("chunk_done"), units_(units) {
-    if (units < 1 || units > KMAX)
-      throw std::invalid_argument("StreamDispatch: " + std::to_string(units) + " units, this dispatcher takes 1 to " +
-                                  std::to_string(KMAX));
+    check_units("StreamDispatch", "dispatcher", units, KMAX);
     if constexpr (KMAX > 1) {
       out_valid.init(units);
       out_data.init(units);
@@ -109,6 +125,8 @@ struct StreamDispatch : sc_core::sc_module {
     reset_units();
     in_ready.write(true);
     r_target = 0;
+    DispatchCounts k0;  // (all zero; not from the registers just reset: ICSC's I12)
+    counts.write(k0);
     wait();
     while (true) {
       bool ordy = false;
@@ -197,6 +215,14 @@ struct StreamDispatch : sc_core::sc_module {
           vq_ ^= 1u << u;
         }
       }
+      DispatchCounts k;
+      k.in = act.in;
+      k.out = act.out;
+      k.stall = act.stall;
+      k.idle = act.idle;
+      k.chunks = chunks;
+      k.wait_pass = wait_pass;
+      counts.write(k);
       wait();
     }
   }

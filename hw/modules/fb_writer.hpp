@@ -31,7 +31,7 @@
 // signals are named per bank (b0_op_v ... b3_op_key), the read-back queue is four records
 // (rbq0_ ... rbq3_), the dirty flags one FB_DIRTY_TILES-bit vector (sc_biguint: a packed vector),
 // op_q_ a bit mask; the trace registers r_we, r_word, r_data are the simulation's.
-#include <stdexcept>
+#include <ostream>
 #include <string>
 
 #include <systemc>
@@ -41,6 +41,30 @@
 #include "hw/modules/fb_ram.hpp"
 
 namespace ptp::hw {
+
+// The writer's status registers as one flat record (the `counts` port, written every clock): a
+// synthesizer keeps a register only when a port reads it, and the host reads these (the RTL in
+// --model rtl, models/rtl). in and idle are act.in and act.idle (act.out is writes; the writer has no
+// stall), phase and pass the trace's r_phase and r_pass.
+struct FbCounts {
+  uint64_t writes = 0, replaced = 0, dropped_tile = 0, combined = 0, conflict_cycles = 0;
+  uint64_t cycles_clear = 0, cycles_stream = 0, cycles_readback = 0, beats = 0, tiles_skipped = 0;
+  uint64_t in = 0, idle = 0;
+  uint32_t phase = 0, pass = 0;
+};
+inline bool operator==(const FbCounts& a, const FbCounts& b) {
+  return a.writes == b.writes && a.replaced == b.replaced && a.dropped_tile == b.dropped_tile &&
+         a.combined == b.combined && a.conflict_cycles == b.conflict_cycles && a.cycles_clear == b.cycles_clear &&
+         a.cycles_stream == b.cycles_stream && a.cycles_readback == b.cycles_readback && a.beats == b.beats &&
+         a.tiles_skipped == b.tiles_skipped && a.in == b.in && a.idle == b.idle && a.phase == b.phase &&
+         a.pass == b.pass;
+}
+inline std::ostream& operator<<(std::ostream& o, const FbCounts& x) {
+  return o << "FbCounts{" << x.writes << " " << x.phase << "}";
+}
+inline void sc_trace(sc_core::sc_trace_file* tf, const FbCounts& x, const std::string& n) {
+  sc_core::sc_trace(tf, x.writes, n + ".writes");
+}
 
 template <int LANES, int KMAX = MAX_UNITS>
 struct FbWriter : sc_core::sc_module {
@@ -60,6 +84,7 @@ struct FbWriter : sc_core::sc_module {
   sc_core::sc_out<bool> count_en;    // high during the first pass: the units count only then
   sc_core::sc_out<bool> pass_done;   // one-clock pulse: replay the stream for the next tile
   sc_core::sc_out<bool> frame_done;
+  sc_core::sc_out<FbCounts> counts;  // the status registers below, as the host reads them
 
   enum Phase { CLEAR = 0, STREAM = 1, READBACK = 2, DONE = 3 };
   static constexpr uint32_t RB_SLOTS = 4;  // read-back beats in the banks' pipelines or queued (3 + 1: one a clock)
@@ -106,9 +131,7 @@ struct FbWriter : sc_core::sc_module {
       : sc_core::sc_module(n), in_valid("in_valid"), in_data("in_data"), in_ready("in_ready"),
         bank("bank", FB_BANKS), b_rd_v("b_rd_v", FB_BANKS), b_repl("b_repl", FB_BANKS),
         b_rd_data("b_rd_data", FB_BANKS), units_(units) {
-    if (units < 1 || units > KMAX)
-      throw std::invalid_argument("FbWriter: " + std::to_string(units) + " units, this writer takes 1 to " +
-                                  std::to_string(KMAX));
+    check_units("FbWriter", "writer", units, KMAX);
     if constexpr (KMAX > 1) {
       in_valid.init(units);
       in_data.init(units);
@@ -284,6 +307,9 @@ struct FbWriter : sc_core::sc_module {
     frame_done.write(false);
     r_phase = stream0 ? STREAM : CLEAR;
     r_pass = 0;
+    FbCounts k0;  // (all zero but the phase; not from the registers just reset: ICSC's I12)
+    k0.phase = uint32_t(stream0 ? STREAM : CLEAR);
+    counts.write(k0);
     wait();
     while (true) {
       const FrameCfg& c = cfg_;
@@ -516,6 +542,22 @@ struct FbWriter : sc_core::sc_module {
 #endif
       write_on_change(rb_valid, rb_v, rb_q);
       write_on_change(pass_done, pulse, pulse_q);
+      FbCounts k;
+      k.writes = writes;
+      k.replaced = replaced;
+      k.dropped_tile = dropped_tile;
+      k.combined = combined;
+      k.conflict_cycles = conflict_cycles;
+      k.cycles_clear = cycles_clear;
+      k.cycles_stream = cycles_stream;
+      k.cycles_readback = cycles_readback;
+      k.beats = beats;
+      k.tiles_skipped = tiles_skipped;
+      k.in = act.in;
+      k.idle = act.idle;
+      k.phase = uint32_t(phase);
+      k.pass = pass;
+      counts.write(k);
       wait();
     }
   }

@@ -24,10 +24,15 @@
 
 namespace ptp::hw {
 
-// The blocks a unit is built of: these SystemC modules, or another set with the same ports and
-// status registers (models/rtl/rtl_blocks.hpp: the Verilated hw/rtl/*.sv, `--model rtl`).
+// The blocks a unit and the top are built of: these SystemC modules, or another set with the same
+// ports and status registers (models/rtl/rtl_blocks.hpp: the Verilated hw/rtl/*.sv, `--model rtl`).
+// Dispatch and Writer are the top's, for at most KMAX units.
 template <int LANES>
 struct ScBlocks {
+  template <int KMAX>
+  using Dispatch = StreamDispatch<KMAX>;
+  template <int KMAX>
+  using Writer = FbWriter<LANES, KMAX>;
   using Decoder = StreamDecoder;
   using Vertex = VertexUnit;
   using Index = IndexUnit;
@@ -171,11 +176,13 @@ struct Top : sc_core::sc_module {
   sc_core::sc_out<bool> pass_done;
   sc_core::sc_out<bool> frame_done;
 
-  StreamDispatch<KMAX> dispatch;
+  typename B::template Dispatch<KMAX> dispatch;
   sc_core::sc_vector<Unit<LANES, B>> units;
-  FbWriter<LANES, KMAX> fb;
+  typename B::template Writer<KMAX> fb;
 
   link<bool> count_en;
+  link<DispatchCounts> d_counts;  // the dispatcher's and the writer's status registers
+  link<FbCounts> fb_counts;
   sc_core::sc_vector<link<bool>> b_valid, b_ready, b_done;
   sc_core::sc_vector<link<StreamBeat>> b_data;
   sc_core::sc_vector<link<bool>> w_valid, w_ready;
@@ -183,6 +190,7 @@ struct Top : sc_core::sc_module {
 
   Top(sc_core::sc_module_name n, int k)
       : sc_core::sc_module(n), dispatch("dispatch", k), units("u", k), fb("fb", k), count_en("count_en"),
+        d_counts("d_counts"), fb_counts("fb_counts"),
         b_valid("b_valid", k), b_ready("b_ready", k), b_done("b_done", k),
         b_data("b_data", k), w_valid("w_valid", k), w_ready("w_ready", k), w_data("w_data", k) {
     dispatch.clk(clk);
@@ -191,6 +199,7 @@ struct Top : sc_core::sc_module {
     dispatch.in_valid(in_valid);
     dispatch.in_data(in_data);
     dispatch.in_ready(in_ready);
+    dispatch.counts(d_counts);
     for (int u = 0; u < k; ++u) {
       Unit<LANES, B>& x = units[u];
       x.clk(clk);
@@ -221,6 +230,7 @@ struct Top : sc_core::sc_module {
     fb.count_en(count_en);
     fb.pass_done(pass_done);
     fb.frame_done(frame_done);
+    fb.counts(fb_counts);
   }
 };
 

@@ -140,7 +140,7 @@ PTP_HOT void lean_hit(const dp::FrameRegs& g, const ChunkBuffer& b, const LeanSt
   ++n.hits;
   ++n.normals_coded;
   if constexpr (HasProbe<Sink>::value) sink.probe(vm);
-  sink(addr, fb_key(t, normal_code_clz(cross)));
+  sink(addr, fb_key(t, normal_code(cross)));
 }
 
 // The scalar vertex pass: dp::load_triple_vertex per vertex, into the arrays.

@@ -33,7 +33,9 @@
 
 #include "hw/modules/channels.hpp"
 #include "hw/modules/decoder.hpp"
+#include "hw/modules/dispatch.hpp"
 #include "hw/modules/fact_unit.hpp"
+#include "hw/modules/fb_writer.hpp"
 #include "hw/modules/splitter.hpp"
 
 namespace ptp::rtl {
@@ -178,6 +180,10 @@ struct FactUnit : StagePorts {
 
 // The blocks of a unit in --model rtl (hw/modules/top.hpp's ScBlocks for the SystemC ones).
 struct Blocks {
+  template <int KMAX>
+  using Dispatch = hw::StreamDispatch<KMAX>;
+  template <int KMAX>
+  using Writer = hw::FbWriter<1, KMAX>;
   using Decoder = rtl::Decoder;
   using Vertex = VertexUnit;
   using Index = IndexUnit;

@@ -134,6 +134,7 @@ struct Tb : sc_module {
   sc_signal<bool> rb_valid{"rb_valid"}, rb_ready{"rb_ready"}, count_en{"count_en"}, pass_done{"pass_done"},
       frame_done{"frame_done"};
   sc_signal<ReadbackBeat> rb_data{"rb_data"};
+  sc_signal<FbCounts> counts{"counts"};
 #elif PTP_SYNTH_BLOCK == 10
   // the stream decoder of one unit (decoder.hpp)
   StreamDecoder dut{"dut"};
@@ -156,6 +157,7 @@ struct Tb : sc_module {
   sc_signal<StreamBeat> in_data{"in_data"};
   sc_vector<sc_signal<bool>> out_valid{"out_valid", UNITS}, out_ready{"out_ready", UNITS}, chunk_done{"chunk_done", UNITS};
   sc_vector<sc_signal<StreamBeat>> out_data{"out_data", UNITS};
+  sc_signal<DispatchCounts> counts{"counts"};
 #else
 #error "PTP_SYNTH_BLOCK: 1 vertex, 2 index, 3 splitter, 4 tn, 5 fact, 6 ray_index, 7 ray_index_pipe, 8 fb_bank, 9 fb_writer, 10 decoder, 11 top, 12 dispatch"
 #endif
@@ -196,6 +198,7 @@ struct Tb : sc_module {
       lane_port(dut.out_ready, u)(out_ready[u]);
       lane_port(dut.chunk_done, u)(chunk_done[u]);
     }
+    dut.counts(counts);
 #elif PTP_SYNTH_BLOCK >= 9
     dut.clk(clk);
     dut.rst(s.rst);
@@ -207,6 +210,7 @@ struct Tb : sc_module {
       lane_port(dut.in_ready, u)(in_ready[u]);
     }
     dut.count_en(count_en);
+    dut.counts(counts);
 #else
     dut.in_valid(in_valid);
     dut.in_data(in_data);

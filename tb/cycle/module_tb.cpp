@@ -811,6 +811,7 @@ json tb_fb(uint64_t seed, uint64_t items) {
   cycle::ReadbackSink& sink = *new cycle::ReadbackSink("sink");
   dut.clk(c.clk); dut.rst(c.rst); dut.cfg(c.cfg);
   dut.rb_valid(rbv); dut.rb_data(rbd); dut.rb_ready(rbr); dut.count_en(c.count_en); dut.pass_done(pd); dut.frame_done(fd);
+  dut.counts(*new sc_signal<hw::FbCounts>("fb_counts"));
   sink.clk(c.clk); sink.rst(c.rst); sink.rb_valid(rbv); sink.rb_data(rbd); sink.rb_ready(rbr); sink.frame_done(fd);
   sink.stall_every_other = true;
   // a 24 x 16 frame at S = 4: 96 x 64 samples in passes of 18 rows (4 passes, the last of 10 rows)
@@ -918,6 +919,7 @@ json tb_decoder(uint64_t seed, uint64_t items) {
   sc_signal<bool>& pd = *new sc_signal<bool>("pd");
   drv.clk(c.clk); drv.rst(c.rst); drv.valid(iv); drv.data(id); drv.ready(ir);
   disp.clk(c.clk); disp.rst(c.rst); disp.pass_done(pd); disp.in_valid(iv); disp.in_data(id); disp.in_ready(ir);
+  disp.counts(*new sc_signal<hw::DispatchCounts>("disp_counts"));
   std::vector<hw::StreamDecoder*> dec;
   std::vector<Monitor<hw::SrcVertex>*> mon;
   for (int u = 0; u < K; ++u) {
