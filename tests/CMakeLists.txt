@@ -230,6 +230,7 @@ if(verilator_FOUND)
     string(JOIN "|" joined --lanes 1 --width 160 --height 120 ${ARGN})
     add_test(NAME same_fb.${name}
              COMMAND ${CMAKE_COMMAND} -DBIN=${PTP_BIN} "-DMODEL=cycle|rtl" -DCLOCKED=1 -DNAME=${name} -DARGS=${joined}
+                     "-DRTL_BLOCKS=dispatch|decoder|vertex|index|splitter|tn|fact|fb"
                      -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_same_fb.cmake
              WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
   endfunction()
@@ -240,6 +241,8 @@ if(verilator_FOUND)
     ptp_same_rtl(rtl_teapot_nsub${n} --mesh ${meshes}/utah_teapot.obj --supersample ${n})
   endforeach()
   ptp_same_rtl(rtl_exact_nsub4 --supersample 4 --coverage exact)  # (the remainders the fact unit's exact test reads)
+  # the dispatcher's and the writer's RTL serve one unit: --model rtl refuses more, naming why
+  ptp_cli_fails(rtl_units "frame-buffer writer serve one unit" render --model rtl --units 2 --width 64 --height 48)
   # the stream decoder (StreamDecoder on its FIFO macro's behavioural model) on real encoded streams,
   # against the software decoder and, clock for clock, the SystemC module: its own process (one
   # SystemC elaboration), so ptp_rtl_tests stays SystemC-free

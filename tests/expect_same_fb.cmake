@@ -1,7 +1,8 @@
 # Renders with --model fast and with each model of MODEL (a |-separated list; ARGS: a |-separated
 # list of common options) and passes when all print the same fb_sha256 and the same triangle
 # counters. With CLOCKED=1 the models of MODEL (clocked ones: cycle, rtl) must also agree with the
-# first of them on the clock counts and every stage's transfers, stalls and idle clocks.
+# first of them on the clock counts and every stage's transfers, stalls and idle clocks. With
+# RTL_BLOCKS (a |-separated list) --model rtl's summary must name exactly these blocks as RTL.
 string(REPLACE "|" ";" args "${ARGS}")
 string(REPLACE "|" ";" models "${MODEL}")
 set(keys fb_sha256 triangles_in triangles_processed hits samples_written off_screen exact_rejected triangles_split)
@@ -19,6 +20,13 @@ foreach(m fast ${models})
   execute_process(COMMAND ${BIN} render --model ${m} --png ${NAME}_${m}.png ${args} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
   if(NOT rc EQUAL 0)
     message(FATAL_ERROR "--model ${m} failed (${rc}): ${err}")
+  endif()
+  if(m STREQUAL "rtl" AND DEFINED RTL_BLOCKS)
+    string(REPLACE "|" " " want_blocks "${RTL_BLOCKS}")
+    string(REGEX MATCH "\nrtl_blocks: [^\n]*" line "\n${out}")
+    if(NOT line STREQUAL "\nrtl_blocks: ${want_blocks}")
+      message(FATAL_ERROR "--model rtl: the summary's rtl_blocks is '${line}', not '${want_blocks}'")
+    endif()
   endif()
   set(mkeys ${keys})
   if(NOT m STREQUAL "fast")

@@ -182,7 +182,7 @@ struct Bench : BenchBase {
       probe_bool("top.port", "ready", in_ready);
       probe("top.port", "w0", 64, in_data, [](const hw::StreamBeat& a) { return a.w0; });
       probe("top.port", "w1", 64, in_data, [](const hw::StreamBeat& a) { return a.w1; });
-      hw::StreamDispatch<>* d = &top.dispatch;
+      auto* d = &top.dispatch;
       probe_reg("top.dispatch", "r_target", 4, [d]() { return d->r_target; });
     }
     for (int u = 0; u < k; ++u) {
@@ -270,18 +270,20 @@ struct Bench : BenchBase {
     }
     {
       const std::string s = "top.fb";
-      hw::FbWriter<L>* f = &top.fb;
+      auto* f = &top.fb;
       for (int u = 0; u < k; ++u) {
         probe_bool(s, "in" + std::to_string(u) + "_valid", top.w_valid[u]);
         probe_bool(s, "in" + std::to_string(u) + "_ready", top.w_ready[u]);
       }
       probe_reg(s, "r_phase", 2, [f]() { return f->r_phase; });
       probe_reg(s, "r_pass", 16, [f]() { return f->r_pass; });
-      for (int b = 0; b < hw::FB_BANKS; ++b) {
-        const std::string bn = "bank" + std::to_string(b) + "_";
-        probe_reg(s, bn + "we", 1, [f, b]() { return f->r_we[b]; });
-        probe_reg(s, bn + "word", hw::FB_BANK_WORD_BITS, [f, b]() { return f->r_word[b]; });
-        probe_reg(s, bn + "data", hw::FB_WORD_BITS, [f, b]() { return f->r_data[b]; });
+      if constexpr (!std::is_same_v<B, rtl::Blocks>) {  // (the SystemC writer's trace registers: not the RTL's ports)
+        for (int b = 0; b < hw::FB_BANKS; ++b) {
+          const std::string bn = "bank" + std::to_string(b) + "_";
+          probe_reg(s, bn + "we", 1, [f, b]() { return f->r_we[b]; });
+          probe_reg(s, bn + "word", hw::FB_BANK_WORD_BITS, [f, b]() { return f->r_word[b]; });
+          probe_reg(s, bn + "data", hw::FB_WORD_BITS, [f, b]() { return f->r_data[b]; });
+        }
       }
       probe_bool(s, "count_en", top.count_en);
       probe_bool(s, "pass_done", pass_done);
@@ -409,7 +411,7 @@ struct Bench : BenchBase {
     r.passes = c.passes;
     r.tile_samples = tile;
     r.fb_ram_bits = hw::FB_RAM_BITS;
-    const hw::FbWriter<L>& f = top.fb;
+    const auto& f = top.fb;
     r.cycles_clear = f.cycles_clear;
     r.cycles_stream = f.cycles_stream;
     r.cycles_readback = f.cycles_readback;
@@ -473,6 +475,9 @@ BenchBase* make_bench(const Options& opt) {
   if (opt.rtl) {
     if (!rtl::available()) throw Error(rtl::unavailable_reason());
     if (opt.lanes != 1) throw Error("--model rtl: the RTL has one splitter lane (got --lanes " + std::to_string(opt.lanes) + ")");
+    if (opt.units != 1)
+      throw Error("--model rtl: the RTL's dispatcher and frame-buffer writer serve one unit (got --units " +
+                  std::to_string(opt.units) + ")");
     return new Bench<1, rtl::Blocks>(opt.units, opt.clock_mhz);
   }
   switch (opt.lanes) {

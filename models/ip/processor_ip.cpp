@@ -24,6 +24,9 @@ std::unique_ptr<cycle::CoreBase> make_core(const Config& c) {
   if (c.rtl) {
     if (!rtl::available()) throw Error(rtl::unavailable_reason());
     if (c.lanes != 1) throw Error("--model rtl: the RTL has one splitter lane (got " + std::to_string(c.lanes) + ")");
+    if (c.units != 1)
+      throw Error("--model rtl: the RTL's dispatcher and frame-buffer writer serve one unit (got " +
+                  std::to_string(c.units) + ")");
     return std::make_unique<cycle::Core<1, rtl::Blocks>>(c.units, c.clock_mhz);
   }
   switch (c.lanes) {

@@ -2,7 +2,9 @@
 // verilated.h takes the SystemC kernel's time if SystemC's headers came before it.
 #ifdef PTP_HAVE_VERILATOR
 #include "Vdecoder.h"
+#include "Vdispatch.h"
 #include "Vfact_unit.h"
+#include "Vfb_writer.h"
 #include "Vindex_unit.h"
 #include "Vsplitter.h"
 #include "Vtn_unit.h"
@@ -15,7 +17,9 @@
 
 namespace ptp::rtl {
 
-std::vector<std::string> block_names() { return {"decoder", "vertex", "index", "splitter", "tn", "fact"}; }
+std::vector<std::string> block_names() {
+  return {"dispatch", "decoder", "vertex", "index", "splitter", "tn", "fact", "fb"};
+}
 
 std::string unavailable_reason() {
   return "--model rtl: this build has no Verilator (it was not found when the build was configured; "
@@ -39,6 +43,35 @@ Decoder::Decoder(sc_core::sc_module_name n) : sc_core::sc_module(n) {
   dont_initialize();
 }
 
+// The dispatcher's and the writer's RTL serve one unit (dispatch.sv, fb_writer.sv: KMAX = 1).
+static void one_unit(const char* block, int units) {
+  if (units != 1)
+    throw Error(std::string("--model rtl: the ") + block + "'s RTL serves one unit (hw/rtl/ has it for K = 1), not " +
+                std::to_string(units) + " (--units 1)");
+}
+
+StreamDispatch::StreamDispatch(sc_core::sc_module_name n, int units) : sc_core::sc_module(n) {
+  if (!available()) throw Error(unavailable_reason());
+  one_unit("dispatcher", units);
+#ifdef PTP_HAVE_VERILATOR
+  m_ = std::make_unique<Model>();
+#endif
+  SC_METHOD(tick);
+  sensitive << clk.pos();
+  dont_initialize();
+}
+
+FbWriter::FbWriter(sc_core::sc_module_name n, int units) : sc_core::sc_module(n) {
+  if (!available()) throw Error(unavailable_reason());
+  one_unit("frame-buffer writer", units);
+#ifdef PTP_HAVE_VERILATOR
+  m_ = std::make_unique<Model>();
+#endif
+  SC_METHOD(tick);
+  sensitive << clk.pos();
+  dont_initialize();
+}
+
 #ifndef PTP_HAVE_VERILATOR
 
 bool available() { return false; }
@@ -46,6 +79,12 @@ bool available() { return false; }
 struct Decoder::Model {};
 Decoder::~Decoder() = default;
 void Decoder::tick() {}
+struct StreamDispatch::Model {};
+StreamDispatch::~StreamDispatch() = default;
+void StreamDispatch::tick() {}
+struct FbWriter::Model {};
+FbWriter::~FbWriter() = default;
+void FbWriter::tick() {}
 struct VertexUnit::Model {};
 struct IndexUnit::Model {};
 struct Splitter::Model {};
@@ -98,6 +137,10 @@ namespace {
   X(split_vertices) X(max_depth)
 #define PTP_FACT_COUNTS(X) \
   X(culled_degenerate) X(off_screen) X(hits) X(t_saturations) X(exact_rejected) X(index_saturations)
+#define PTP_DISPATCH_COUNTS(X) X(in) X(out) X(stall) X(idle) X(chunks) X(wait_pass)
+#define PTP_FB_COUNTS(X)                                                                                       \
+  X(writes) X(replaced) X(dropped_tile) X(combined) X(conflict_cycles) X(cycles_clear) X(cycles_stream)        \
+  X(cycles_readback) X(beats) X(tiles_skipped) X(in) X(idle) X(phase) X(pass)
 
 // A field to a port and back (Verilator's ports are unsigned words of the port's width: the
 // two's-complement bits of a signed field).
@@ -357,6 +400,125 @@ void FactUnit::tick() {
 #define X(f) f = k.f;
   PTP_FACT_COUNTS(X)
 #undef X
+  counts.write(k);
+}
+
+// ---- the input port's dispatcher ----------------------------------------------------------------
+struct StreamDispatch::Model {
+  Vdispatch v;
+  hw::DispatchCounts k;  // the RTL's counts as last seen (the counters move by their change)
+  bool q[2] = {false, false};  // in_ready, out_valid as the signals hold them
+};
+StreamDispatch::~StreamDispatch() = default;
+void StreamDispatch::tick() {
+  Vdispatch& v = m_->v;
+  const bool r = rst.read(), iv = in_valid.read();
+  v.rst = r;
+  v.pass_done = pass_done.read();
+  v.in_valid = iv;
+  if (iv) {
+    const hw::StreamBeat b = in_data.read();
+    put(v.in_data_w0, b.w0);
+    put(v.in_data_w1, b.w1);
+  }
+  v.out_ready = out_ready.read();
+  v.chunk_done = chunk_done.read();
+  v.clk = 0;
+  v.eval();
+  v.clk = 1;
+  v.eval();
+  hw::DispatchCounts k;
+#define X(f) get(k.f, v.counts_##f);
+  PTP_DISPATCH_COUNTS(X)
+#undef X
+  if (r) {
+    act.clear();
+    chunks = 0;
+    wait_pass = 0;
+  } else {
+    act.in += k.in - m_->k.in;
+    act.out += k.out - m_->k.out;
+    act.stall += k.stall - m_->k.stall;
+    act.idle += k.idle - m_->k.idle;
+    chunks += k.chunks - m_->k.chunks;
+    wait_pass += k.wait_pass - m_->k.wait_pass;
+  }
+  m_->k = k;
+  const bool ir = v.in_ready, ov = v.out_valid;
+  if (ir != m_->q[0]) in_ready.write(m_->q[0] = ir);
+  if (ov != m_->q[1]) out_valid.write(m_->q[1] = ov);
+  if (ov) {
+    hw::StreamBeat b;
+    get(b.w0, v.out_data_w0);
+    get(b.w1, v.out_data_w1);
+    out_data.write(b);
+  }
+  counts.write(k);
+}
+
+// ---- the frame-buffer writer -------------------------------------------------------------------
+struct FbWriter::Model {
+  Vfb_writer v;
+  hw::FrameCfg cfg;  // what the model's cfg ports hold
+  hw::FbCounts k;    // the RTL's counts as last seen (the counters move by their change)
+  bool q[5] = {false, false, false, false, false};  // in_ready, rb_valid, count_en, pass_done, frame_done
+};
+FbWriter::~FbWriter() = default;
+void FbWriter::tick() {
+  Vfb_writer& v = m_->v;
+  const bool r = rst.read(), iv = in_valid.read();
+  const hw::FrameCfg c = cfg.read();
+  if (!(c == m_->cfg)) {
+    set_cfg(v, c);
+    m_->cfg = c;
+  }
+  v.rst = r;
+  v.in_valid = iv;
+  if (iv) {
+    const hw::WBundle<1> w = in_data.read();
+    put(v.in_data_mask, w.mask);
+    put(v.in_data_eop, w.eop);
+    put(v.in_data_addr0, w.addr0);
+    put(v.in_data_key0, w.key0);
+  }
+  v.rb_ready = rb_ready.read();
+  v.clk = 0;
+  v.eval();
+  v.clk = 1;
+  v.eval();
+  hw::FbCounts k;
+#define X(f) get(k.f, v.counts_##f);
+  PTP_FB_COUNTS(X)
+#undef X
+  if (r) {
+    writes = replaced = dropped_tile = combined = conflict_cycles = 0;
+    cycles_clear = cycles_stream = cycles_readback = beats = tiles_skipped = 0;
+    act.clear();
+  } else {
+#define X(f) f += k.f - m_->k.f;
+    X(writes) X(replaced) X(dropped_tile) X(combined) X(conflict_cycles) X(cycles_clear) X(cycles_stream)
+    X(cycles_readback) X(beats) X(tiles_skipped)
+#undef X
+    act.in += k.in - m_->k.in;
+    act.out += k.writes - m_->k.writes;  // (a write is the writer's output transfer, as hw::FbWriter counts it)
+    act.idle += k.idle - m_->k.idle;
+  }
+  m_->k = k;
+  r_phase = int(k.phase);
+  r_pass = k.pass;
+  const bool o[5] = {bool(v.in_ready), bool(v.rb_valid), bool(v.count_en), bool(v.pass_done), bool(v.frame_done)};
+  sc_core::sc_out<bool>* p[5] = {&in_ready, &rb_valid, &count_en, &pass_done, &frame_done};
+  for (int i = 0; i < 5; ++i)
+    if (o[i] != m_->q[i]) p[i]->write(m_->q[i] = o[i]);
+  if (o[1]) {
+    hw::ReadbackBeat b;
+    get(b.addr, v.rb_data_addr);
+    get(b.w0, v.rb_data_w0);
+    get(b.w1, v.rb_data_w1);
+    get(b.w2, v.rb_data_w2);
+    get(b.w3, v.rb_data_w3);
+    rb_data.write(b);
+  }
   counts.write(k);
 }
 

@@ -3,8 +3,8 @@
 // have RTL in hw/rtl/ (ICSC's SystemVerilog of these very modules) replaced by that RTL, compiled
 // by Verilator (--cc) and clocked from the SystemC clock. Each class here has the ports and the
 // status registers of the SystemC block it replaces (hw/modules/stage.hpp's handshake, the
-// block's data ports), so hw::Unit<1, Blocks> wires it in their place; the dispatcher and the
-// frame-buffer writer stay SystemC.
+// block's data ports), so hw::Unit<1, Blocks> and hw::Top<1, Blocks> wire it in their place: the
+// stream dispatcher and the frame-buffer writer too (their RTL serves one unit: K = 1).
 //
 // A block's clock: an SC_METHOD on the rising edge reads its input signals (their values before
 // the edge, as a clocked thread does), gives them to the Verilated model, clocks it once and
@@ -17,8 +17,10 @@
 // transfers, act.stall the clocks a valid output was not taken, act.idle the clocks the block
 // was empty (its skid buffer free, in_ready high) with nothing arriving and its output free;
 // VertexUnit::vertices the strip vertices (not end-of-pass marks) taken while count_en is high.
-// The splitter's and the fact unit's counters are ports of the blocks (hw::SplitCounts,
-// hw::FactCounts): the RTL's own registers. The splitter's port also shows its busy register (a
+// The splitter's, the fact unit's, the dispatcher's and the writer's counters are ports of the
+// blocks (hw::SplitCounts, hw::FactCounts, hw::DispatchCounts, hw::FbCounts): the RTL's own registers
+// (the dispatcher's and the writer's added to the wrapper's counters as they move, so the clocks the
+// cycle model's idle stop skips, added to the counters directly, stay counted). The splitter's port also shows its busy register (a
 // split in progress), which its idle clocks exclude and its child_cycles count (the clocks after a
 // split's first with the output free while busy, as hw::Splitter counts them).
 //
@@ -178,12 +180,75 @@ struct FactUnit : StagePorts {
   void tick() override;
 };
 
-// The blocks of a unit in --model rtl (hw/modules/top.hpp's ScBlocks for the SystemC ones).
+// The input port's dispatcher for one unit (hw/rtl/dispatch.sv, hw::StreamDispatch<1>); its status
+// registers are the RTL's `counts` outputs. r_target (the trace's) is 0: one unit.
+struct StreamDispatch : sc_core::sc_module {
+  sc_core::sc_in<bool> clk;
+  sc_core::sc_in<bool> rst;
+  sc_core::sc_in<bool> pass_done;
+  sc_core::sc_in<bool> in_valid;
+  sc_core::sc_in<hw::StreamBeat> in_data;
+  sc_core::sc_out<bool> in_ready;
+  sc_core::sc_out<bool> out_valid;  // (one unit: plain ports, as hw::StreamDispatch<1>'s)
+  sc_core::sc_out<hw::StreamBeat> out_data;
+  sc_core::sc_in<bool> out_ready;
+  sc_core::sc_in<bool> chunk_done;
+  sc_core::sc_out<hw::DispatchCounts> counts;
+  hw::StageActivity act;
+  uint64_t chunks = 0, wait_pass = 0;
+  int r_target = 0;
+
+  SC_HAS_PROCESS(StreamDispatch);
+  StreamDispatch(sc_core::sc_module_name n, int units);
+  ~StreamDispatch() override;
+  struct Model;
+
+ private:
+  std::unique_ptr<Model> m_;
+  void tick();
+};
+
+// Fig. 3 block 5, the frame-buffer writer for one unit of one lane, on its four banks
+// (hw/rtl/fb_writer.sv on the bank macros' behavioural model, scripts/synth/ptp_fb_bank_ram.sv;
+// hw::FbWriter<1, 1>); its status registers are the RTL's `counts` outputs. The trace's bank
+// registers (r_we, r_word, r_data) are the SystemC writer's only: the VCD of --model rtl leaves them out.
+struct FbWriter : sc_core::sc_module {
+  sc_core::sc_in<bool> clk;
+  sc_core::sc_in<bool> rst;
+  sc_core::sc_in<hw::FrameCfg> cfg;
+  sc_core::sc_in<bool> in_valid;  // (one unit: plain ports, as hw::FbWriter<1, 1>'s)
+  sc_core::sc_in<hw::WBundle<1>> in_data;
+  sc_core::sc_out<bool> in_ready;
+  sc_core::sc_out<bool> rb_valid;
+  sc_core::sc_out<hw::ReadbackBeat> rb_data;
+  sc_core::sc_in<bool> rb_ready;
+  sc_core::sc_out<bool> count_en;
+  sc_core::sc_out<bool> pass_done;
+  sc_core::sc_out<bool> frame_done;
+  sc_core::sc_out<hw::FbCounts> counts;
+  uint64_t writes = 0, replaced = 0, dropped_tile = 0, combined = 0, conflict_cycles = 0;
+  uint64_t cycles_clear = 0, cycles_stream = 0, cycles_readback = 0, beats = 0, tiles_skipped = 0;
+  hw::StageActivity act;
+  int r_phase = 0;  // (hw::FbWriter::CLEAR)
+  uint32_t r_pass = 0;
+
+  SC_HAS_PROCESS(FbWriter);
+  FbWriter(sc_core::sc_module_name n, int units);
+  ~FbWriter() override;
+  struct Model;
+
+ private:
+  std::unique_ptr<Model> m_;
+  void tick();
+};
+
+// The blocks of a unit and the top in --model rtl (hw/modules/top.hpp's ScBlocks for the SystemC
+// ones): every block as RTL; the dispatcher and the writer for one unit whatever KMAX.
 struct Blocks {
   template <int KMAX>
-  using Dispatch = hw::StreamDispatch<KMAX>;
+  using Dispatch = rtl::StreamDispatch;
   template <int KMAX>
-  using Writer = hw::FbWriter<1, KMAX>;
+  using Writer = rtl::FbWriter;
   using Decoder = rtl::Decoder;
   using Vertex = VertexUnit;
   using Index = IndexUnit;
