@@ -106,6 +106,7 @@ uint64_t twos(int64_t d, int n) { return uint64_t(d) & ((uint64_t(1) << n) - 1);
 // Inlined: out of line it was 8.6 % of a re-evaluated frame, mostly the call around three subtractions.
 inline __attribute__((always_inline)) int residual(const int32_t* a, const int32_t* b, const int32_t* c, const int32_t* n, int64_t d[3]) {
   uint64_t mag = 0;
+#pragma GCC unroll 3
   for (int q = 0; q < 3; ++q) {
     d[q] = int64_t(n[q]) - (int64_t(a[q]) + b[q] - c[q]);
     mag |= uint64_t(d[q] ^ (d[q] >> 63));
@@ -190,6 +191,7 @@ struct VcodeTable {
       v |= uint64_t(h) << code;
     } else {
       const int rw = res_w[k];
+#pragma GCC unroll 3
       for (int q = 0; q < 3; ++q) v |= twos(d[q], rw) << (code + q * rw);
     }
     bw.put(v, bits[k] + lead_bits);

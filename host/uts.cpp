@@ -36,8 +36,4 @@ UtsParams make_uts_params(double d_min, double gamma, int m, double size, double
   return u;
 }
 
-glm::dvec3 grid_to_world(const ObjectTransform& xf, const int32_t* v) {
-  return xf.origin + xf.delta_l * (xf.rot * glm::dvec3(v[0], v[1], v[2]));
-}
-
 }  // namespace ptp::host

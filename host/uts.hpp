@@ -28,7 +28,10 @@ double dmin_eq15(double size, const CameraSpec& cam);
 // Fills l_max, delta_l, n_vertex, n_offset, n_t_estimate from d_min, gamma, m, size, area.
 UtsParams make_uts_params(double d_min, double gamma, int m, double size, double area);
 
-// World position of a grid vertex.
-glm::dvec3 grid_to_world(const ObjectTransform& xf, const int32_t* v);
+// World position of a grid vertex. (Inline: quantize_mesh measures every vertex's error with it,
+// and the call was 3 % of a moving frame's instructions.)
+inline glm::dvec3 grid_to_world(const ObjectTransform& xf, const int32_t* v) {
+  return xf.origin + xf.delta_l * (xf.rot * glm::dvec3(v[0], v[1], v[2]));
+}
 
 }  // namespace ptp::host

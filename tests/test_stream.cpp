@@ -478,3 +478,26 @@ TEST_CASE("the UTS dump (--dump-uts) holds the exact rendered triangles", "[stre
   CHECK(best < 1e-6);
   std::remove(path.c_str());
 }
+
+TEST_CASE("quantize_mesh rounds every coordinate to the nearest grid point, ties to even (std::nearbyint)", "[stream]") {
+  // Vertices at exact half steps (the ties), just beside them, at negative zero and far out, about
+  // an origin the bounds put at 0: each grid coordinate must be std::nearbyint of position / delta_l.
+  host::Mesh m;
+  const double dl = 0.5;
+  const double xs[] = {0.0, -0.0, 0.25, -0.25, 0.75, -0.75, 1.25, -1.25, 0.2500000000000001, 0.7499999999999999,
+                       1234567.25, -1234567.25, 2097151.75, -2097151.75, 3.3, -3.3, 0.1, -0.1};
+  for (double x : xs) m.positions.push_back({x, -x, 0.5 * x});
+  m.positions.push_back({2097152.0, -2097152.0, 0.0});  // the bounds symmetric about 0
+  m.positions.push_back({-2097152.0, 2097152.0, 0.0});
+  const host::GridMesh gm = host::quantize_mesh(m, dl);
+  REQUIRE(gm.xf.origin == glm::dvec3(0.0));
+  for (std::size_t i = 0; i < m.positions.size(); ++i)
+    for (int c = 0; c < 3; ++c) {
+      INFO("vertex " << i << " coordinate " << c << ": " << m.positions[i][c]);
+      CHECK(gm.v[i][c] == int32_t(std::nearbyint(m.positions[i][c] / dl)));
+    }
+  CHECK(gm.v[2][0] == 0);   // 0.5: a tie, to even
+  CHECK(gm.v[4][0] == 2);   // 1.5
+  CHECK(gm.v[6][0] == 2);   // 2.5
+  CHECK(gm.v[7][0] == -2);  // -2.5
+}
