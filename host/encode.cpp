@@ -31,7 +31,7 @@ GridMesh quantize_mesh(const Mesh& mesh, double delta_l) {
   gm.v.resize(nv);
   // Both cores round and measure (each vertex its own error); the sum of squares is then taken in
   // vertex order, so the rms is the same whatever the cores.
-  std::vector<double> err(nv);
+  UninitVector<double> err(nv);  // (every entry written below before it is read)
   const unsigned slices = slice_count(nv, 0);
   std::vector<double> slice_max(slices, 0.0), slice_radius(slices, 0.0);
   std::vector<std::size_t> slice_bad(slices, nv);  // the first vertex that does not fit
@@ -138,7 +138,7 @@ inline void count_plan_step(uint64_t* hist, uint64_t* reusable, int rw, uint32_t
 // (x2 -> x0), swap 1 crosses (x1 -> x2).
 struct Walker {
   const std::vector<std::array<uint32_t, 3>>& T;
-  const std::vector<uint32_t>& nbr;
+  const uint32_t* nbr;  // 3 per triangle (triangle_neighbours)
   // Neighbour of triangle t across its directed edge (a -> b), and that neighbour's third vertex.
   uint32_t across(uint32_t t, uint32_t a, uint32_t b) const {
     for (int k = 0; k < 3; ++k)
@@ -450,7 +450,7 @@ namespace {
 struct BoundsAcc;
 const char* walk_plan_chunk(const GridMesh& gm, const StripPlan& plan, std::size_t i, std::size_t end, std::size_t k,
                             PlanHistogram* hist, uint32_t* seen, uint32_t& serial, BoundsAcc* acc,
-                            const std::vector<glm::dvec3>* face_normals);
+                            const FaceNormals* face_normals);
 }  // namespace
 
 PlanHistogram plan_histogram(const GridMesh& gm, const StripPlan& plan) {
@@ -521,7 +521,7 @@ void append_stream(EncodedStream& a, const EncodedStream& b) {
 }
 
 EncodedStream encode_plan(const GridMesh& gm, const StripPlan& plan, const dp::StreamFormat& fmt,
-                          const std::vector<char>* skip, unsigned threads, const std::vector<glm::dvec3>* face_normals,
+                          const std::vector<char>* skip, unsigned threads, const FaceNormals* face_normals,
                           const SplitChildren* children, PlanHistogram* plan_hist, const ChunkFilter* filter) {
   const std::size_t nc = plan.chunk_end.size();
   const std::size_t half_tris = nc ? plan.chunk_tri_end[nc - 1] / 2 : 0;
@@ -564,7 +564,7 @@ PlanHistogram& PlanHistogram::operator+=(const PlanHistogram& o) {
 
 EncodedStream encode_plan_guessed(const GridMesh& gm, const StripPlan& plan, int n_off, const dp::StreamFormat& guess,
                                   const std::vector<char>* skip, unsigned threads,
-                                  const std::vector<glm::dvec3>* face_normals, const SplitChildren* children,
+                                  const FaceNormals* face_normals, const SplitChildren* children,
                                   bool* reencoded, const ChunkFilter* filter) {
   dp::StreamFormat f = stream_format(gm, n_off);  // base and n_v: plan_format's
   dp::StreamFormat g = f;
@@ -724,7 +724,7 @@ struct BoundsAcc {
 // what is wrong with the plan, or nullptr.
 const char* walk_plan_chunk(const GridMesh& gm, const StripPlan& plan, std::size_t i, std::size_t end, std::size_t k,
                             PlanHistogram* hist, uint32_t* seen, uint32_t& serial, BoundsAcc* acc,
-                            const std::vector<glm::dvec3>* face_normals) {
+                            const FaceNormals* face_normals) {
   const uint32_t nv = uint32_t(gm.v.size()), chunk_serial = serial;
   auto P = [&](uint32_t v) { return gm.v[v].data(); };
   auto normal = [&](uint32_t a, uint32_t b, uint32_t c) {
@@ -773,13 +773,12 @@ constexpr std::size_t kPatchAhead = 6;  // queue places grow_patches fetches ahe
 
 // Connected patches of at most `cap` triangles whose face normals lie within the cone of the
 // seed's; the next seed is taken next to the previous patch so patches tile the surface in order.
-// patch_of: each triangle's patch.
-std::vector<std::vector<uint32_t>> grow_patches(const GridMesh& gm, const std::vector<uint32_t>& nbr, uint32_t cap,
-                                                double cone_deg, uint32_t min_tris, const std::vector<glm::dvec3>& nf,
-                                                std::vector<uint32_t>& patch_of) {
+// patch_of: each triangle's patch (NONE in every entry on entry).
+std::vector<std::vector<uint32_t>> grow_patches(const GridMesh& gm, const uint32_t* nbr, uint32_t cap,
+                                                double cone_deg, uint32_t min_tris, const FaceNormals& nf,
+                                                UninitVector<uint32_t>& patch_of) {
   const std::size_t nt = gm.tri.size();
   const double cos_cone = std::cos(cone_deg * M_PI / 180.0);
-  patch_of.assign(nt, NONE);
   std::vector<std::vector<uint32_t>> patches;
   std::vector<uint32_t> frontier;  // unassigned neighbours of finished patches: the next seeds
   std::size_t scan = 0;
@@ -885,7 +884,7 @@ EncodedStream encode(const GridMesh& gm, const EncodeOptions& opt) {
     topo.positions.resize(gm.v.size());
     own_nbr = triangle_neighbours(topo);
   }
-  const std::vector<uint32_t>& nbr = own_nbr.empty() && opt.neighbours ? *opt.neighbours : own_nbr;
+  const uint32_t* const nbr = own_nbr.empty() && opt.neighbours ? opt.neighbours->data() : own_nbr.data();
   const auto& T = gm.tri;
   const std::size_t nt = T.size();
   Walker wk{T, nbr};
@@ -893,7 +892,7 @@ EncodedStream encode(const GridMesh& gm, const EncodeOptions& opt) {
   // Closed, and the sign of the enclosed volume (whether the winding points outwards): one serial
   // sum in triangle order, so it runs on a second thread beside the serial patch growth below.
   auto closed_and_orientation = [&] {
-    closed = nt > 0 && std::find(nbr.begin(), nbr.end(), NONE) == nbr.end();
+    closed = nt > 0 && std::find(nbr, nbr + 3 * nt, NONE) == nbr + 3 * nt;
     if (!closed) return;
     double vol = 0.0;
     for (const auto& t : T) {
@@ -905,13 +904,16 @@ EncodedStream encode(const GridMesh& gm, const EncodeOptions& opt) {
   };
 
   // Chunks: normal-coherent patches; the strip walk stays inside the current patch.
-  // (the unit face normals serve the patches and then the chunks' normal cones)
-  std::vector<glm::dvec3> nf(nt);
+  // (the unit face normals serve the patches and then the chunks' normal cones). The per-triangle
+  // buffers here are UninitVector, first written on both cores (nf, patch_of: 28 B per triangle
+  // that one core had zeroed first).
+  FaceNormals nf(nt);
+  UninitVector<uint32_t> patch_of(nt);
   parallel_for(nt, 0, [&](std::size_t lo, std::size_t hi) {
     for (std::size_t t = lo; t < hi; ++t) nf[t] = face_cross(gm.v[T[t][0]].data(), gm.v[T[t][1]].data(), gm.v[T[t][2]].data());
     units_of(nf.data() + lo, hi - lo);
+    std::fill(patch_of.begin() + std::ptrdiff_t(lo), patch_of.begin() + std::ptrdiff_t(hi), NONE);
   });
-  std::vector<uint32_t> patch_of;
   std::vector<std::vector<uint32_t>> patches;
   if (nt >= 65536) {
     std::thread side(closed_and_orientation);
@@ -921,14 +923,15 @@ EncodedStream encode(const GridMesh& gm, const EncodeOptions& opt) {
     closed_and_orientation();
     patches = grow_patches(gm, nbr, opt.chunk_triangles, opt.cone_deg, opt.chunk_min_triangles, nf, patch_of);
   }
-  std::vector<char> visited(nt, 0);
-  std::vector<uint8_t> degree(nt, 0);
+  UninitVector<char> visited(nt);
+  UninitVector<uint8_t> degree(nt);
   auto same = [&](uint32_t t, uint32_t u) { return u != NONE && patch_of[u] == patch_of[t]; };
   parallel_for(nt, 0, [&](std::size_t lo, std::size_t hi) {
     for (std::size_t t = lo; t < hi; ++t) {
       uint8_t d = 0;
       for (int k = 0; k < 3; ++k) d += same(uint32_t(t), nbr[3 * t + k]);
       degree[t] = d;
+      visited[t] = 0;
     }
   });
 
@@ -1181,7 +1184,7 @@ struct ChildWriter {
 
 EncodedStream encode_planned(const GridMesh& gm, const StripPlan& plan, const dp::StreamFormat& fmt,
                              const std::vector<char>* skip, std::size_t chunk_begin, std::size_t chunk_end,
-                             const std::vector<glm::dvec3>* face_normals, const SplitChildren* children,
+                             const FaceNormals* face_normals, const SplitChildren* children,
                              PlanHistogram* plan_hist, const ChunkFilter* filter) {
   if (chunk_end == 0) chunk_end = plan.chunk_end.size();
   if (face_normals && face_normals->size() != gm.tri.size()) face_normals = nullptr;

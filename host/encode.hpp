@@ -9,6 +9,7 @@
 
 #include "host/camera.hpp"
 #include "host/mesh.hpp"
+#include "host/parallel.hpp"
 #include "hw/datapath/decoder.hpp"
 
 namespace ptp::host {
@@ -26,6 +27,11 @@ struct GridMesh {
 // Quantises about the mesh's bounding-box centre with grid step delta_l. Throws ptp::Error when a
 // coordinate does not fit the 24-bit vertex format.
 GridMesh quantize_mesh(const Mesh& mesh, double delta_l);
+
+// The unit face normals of a mesh's triangles, one per triangle (encode's chunking computes them
+// and hands them to encode_planned): UninitVector, so the loop that computes them on both cores
+// touches their fresh pages first instead of one core writing zeros (24 B per UTS triangle).
+using FaceNormals = UninitVector<glm::dvec3>;
 
 struct EncodeStats {
   uint64_t strips = 0;
@@ -68,7 +74,7 @@ struct EncodeOptions {
   StripPlan* plan = nullptr;  // when given, encode() records its strip walk there
   // When given (3 per triangle), triangle_neighbours of gm's triangles, known already (the edge
   // refinement carries it through: refine_to_edge_length's `neighbours`); else encode() builds it.
-  const std::vector<uint32_t>* neighbours = nullptr;
+  const Adjacency* neighbours = nullptr;
   // When given, the stream's format (base, n_v) instead of one from gm's bounds: for a part of a
   // surface whose stream is joined to another's (every vertex must lie inside it).
   const dp::StreamFormat* format = nullptr;
@@ -185,14 +191,14 @@ struct SplitChildren {
 // stream is the unfiltered one less those chunks, and plan_hist still counts every chunk.
 EncodedStream encode_planned(const GridMesh& gm, const StripPlan& plan, const dp::StreamFormat& fmt,
                              const std::vector<char>* skip = nullptr, std::size_t chunk_begin = 0,
-                             std::size_t chunk_end = 0, const std::vector<glm::dvec3>* face_normals = nullptr,
+                             std::size_t chunk_end = 0, const FaceNormals* face_normals = nullptr,
                              const SplitChildren* children = nullptr, PlanHistogram* plan_hist = nullptr,
                              const ChunkFilter* filter = nullptr);
 // encode_planned over all the plan's chunks, the two halves (by triangles) on two threads when
 // threads > 1, joined by append_stream: the same stream as one call.
 EncodedStream encode_plan(const GridMesh& gm, const StripPlan& plan, const dp::StreamFormat& fmt,
                           const std::vector<char>* skip, unsigned threads,
-                          const std::vector<glm::dvec3>* face_normals = nullptr, const SplitChildren* children = nullptr,
+                          const FaceNormals* face_normals = nullptr, const SplitChildren* children = nullptr,
                           PlanHistogram* plan_hist = nullptr, const ChunkFilter* filter = nullptr);
 // The stream encode_plan(gm, plan, plan_format(gm, plan, n_off), skip, threads, face_normals,
 // children) gives, bit for bit, in one walk when `guess`'s residual widths and reuse code are the
@@ -201,7 +207,7 @@ EncodedStream encode_plan(const GridMesh& gm, const StripPlan& plan, const dp::S
 // plan encoded again only when that differs from the guess (*reencoded says whether it did).
 EncodedStream encode_plan_guessed(const GridMesh& gm, const StripPlan& plan, int n_off, const dp::StreamFormat& guess,
                                   const std::vector<char>* skip, unsigned threads,
-                                  const std::vector<glm::dvec3>* face_normals = nullptr,
+                                  const FaceNormals* face_normals = nullptr,
                                   const SplitChildren* children = nullptr, bool* reencoded = nullptr,
                                   const ChunkFilter* filter = nullptr);
 // Appends stream b (same format: the same grid vertices) after a's payload: b's chunks move by

@@ -12,6 +12,8 @@
 
 #include <glm/vec3.hpp>
 
+#include "host/parallel.hpp"
+
 namespace ptp::host {
 
 struct Mesh {
@@ -36,6 +38,10 @@ std::vector<glm::dvec3> vertex_normals(const Mesh& m);
 // triangles wind it oppositely (consistently oriented); UINT32_MAX otherwise (boundary,
 // non-manifold, inconsistent winding, degenerate).
 std::vector<uint32_t> triangle_neighbours(const Mesh& m);
+// The same adjacency as the edge refinement carries it to the encoder (refine_to_edge_length's
+// `neighbours`, EncodeOptions::neighbours): UninitVector, so its 12 B per UTS triangle are first
+// written by the loop that fills them on both cores, not zeroed on one core first.
+using Adjacency = UninitVector<uint32_t>;
 
 // Small helpers of the host's mesh code (host/mesh.cpp, host/mesh_load.cpp, host/uts_refine.cpp).
 namespace mesh_detail {

@@ -71,7 +71,7 @@ PreparedScene prepare_scene(const SceneOptions& opt, const CameraSpec& cam) {
   if (!(opt.gamma >= 0.0) || !(opt.gamma < M_PI)) throw Error("gamma must lie in (0, pi) radians (got " + std::to_string(opt.gamma) + ")");
   PreparedScene sc;
   Mesh mesh;
-  std::vector<uint32_t> neighbours;  // the edge refinement's adjacency of the UTS, for the encoder
+  Adjacency neighbours;  // the edge refinement's adjacency of the UTS, for the encoder
   if (opt.mesh.empty()) {
     sc.name = "default (trefoil-knot tube)";
     // Size and area of the analytic surface from a fine sampling (no refinement needed for that).

@@ -39,7 +39,7 @@ struct UtsBuildOptions {
   RefineTrace* trace = nullptr;  // edge refinement only: records how each vertex was made
   // Edge refinement only: the result's triangle_neighbours, carried through the refinement (left
   // empty when it is not: the grid, or an input refine_to_edge_length cannot carry it through).
-  std::vector<uint32_t>* neighbours = nullptr;
+  Adjacency* neighbours = nullptr;
   std::function<void(const char*)> on_stage;  // told as each stage begins (progress), may be empty
 };
 

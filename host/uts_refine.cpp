@@ -230,7 +230,7 @@ bool adjacency_carries(const std::vector<std::array<uint32_t, 3>>& T) {
 }  // namespace
 
 void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles, const RefineOptions& opt,
-                           RefineTrace* trace, std::vector<uint32_t>* neighbours, std::vector<uint32_t>* root_end,
+                           RefineTrace* trace, Adjacency* neighbours, std::vector<uint32_t>* root_end,
                            double* longest) {
   if (trace) {
     *trace = RefineTrace{};
@@ -720,7 +720,9 @@ void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles, con
   levels.clear();
   level_marks.clear();
   if (track) {  // the references of the final triangles, as places in out
-    neighbours->assign(3 * out.size(), UINT32_MAX);
+    // (every final triangle is one node of one level, so the loops below write each of its three
+    // entries once, UINT32_MAX where it has no neighbour: no fill on one core first)
+    neighbours->resize(3 * out.size());
     uint32_t* N = neighbours->data();
     for (std::size_t q = 0; q < level_nbr.size(); ++q) {
       const UninitVector<uint32_t>& L = level_nbr[q];
@@ -731,8 +733,7 @@ void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles, con
           if (o == kNoRef) continue;
           for (std::size_t k = 0; k < 3; ++k) {
             const uint32_t R = L[3 * i + k];
-            if (R == kNoRef) continue;
-            N[3 * std::size_t(o) + k] = out_index[R >> 2];
+            N[3 * std::size_t(o) + k] = R == kNoRef ? UINT32_MAX : out_index[R >> 2];
           }
         }
       });

@@ -57,7 +57,7 @@ std::vector<char> crease_vertices(const Mesh& m, double crease_deg);
 // when they left it unsplit: the same value without another walk over the refined mesh).
 void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles = 200000000,
                            const RefineOptions& opt = {}, RefineTrace* trace = nullptr,
-                           std::vector<uint32_t>* neighbours = nullptr, std::vector<uint32_t>* root_end = nullptr,
+                           Adjacency* neighbours = nullptr, std::vector<uint32_t>* root_end = nullptr,
                            double* longest = nullptr);
 
 // The split point of edge (a, b) on its PN-triangle cubic curve (Vlachos et al. 2001) from the end

@@ -733,7 +733,7 @@ TEST_CASE("refine: the adjacency carried through the refinement is triangle_neig
           "[mesh][refine][adjacency]") {
   // Independent expectation: triangle_neighbours rebuilt from the refined triangles' vertex fans.
   auto check = [](Mesh m, double l_max, ptp::host::RefineOptions opt, bool carried) {
-    std::vector<uint32_t> nbr = {7};
+    ptp::host::Adjacency nbr = {7};
     ptp::host::refine_to_edge_length(m, l_max, 200000000, opt, nullptr, &nbr);
     INFO("triangles " << m.triangles.size());
     if (!carried) {
@@ -776,7 +776,7 @@ TEST_CASE("refine: edges split through the carried adjacency as through the edge
   auto check = [](const Mesh& in, double l_max, ptp::host::RefineOptions opt) {
     Mesh a = in, b = in;
     ptp::host::RefineTrace ta, tb;
-    std::vector<uint32_t> nbr;
+    ptp::host::Adjacency nbr;
     ptp::host::refine_to_edge_length(a, l_max, 200000000, opt, &ta, &nbr);
     ptp::host::refine_to_edge_length(b, l_max, 200000000, opt, &tb, nullptr);
     INFO("triangles " << a.triangles.size());
