@@ -473,11 +473,7 @@ BenchBase* g_bench = nullptr;  // never destroyed: SystemC objects outlive main'
 
 BenchBase* make_bench(const Options& opt) {
   if (opt.rtl) {
-    if (!rtl::available()) throw Error(rtl::unavailable_reason());
-    if (opt.lanes != 1) throw Error("--model rtl: the RTL has one splitter lane (got --lanes " + std::to_string(opt.lanes) + ")");
-    if (opt.units != 1)
-      throw Error("--model rtl: the RTL's dispatcher and frame-buffer writer serve one unit (got --units " +
-                  std::to_string(opt.units) + ")");
+    rtl::check_config(opt.lanes, opt.units);
     return new Bench<1, rtl::Blocks>(opt.units, opt.clock_mhz);
   }
   switch (opt.lanes) {

@@ -122,11 +122,12 @@ PTP_HOT void lean_hit(const dp::FrameRegs& g, const ChunkBuffer& b, const LeanSt
   const VertexIndex ray = ray_of(ia, ib, ic);
   uint32_t addr;
   if (!fb_address(g, ray, addr)) { ++n.off_screen; return; }
-  // V_vm: nearest_vertex's rule (the smallest l, ties to the earlier corner)
-  uint32_t m = p0;
-  int64_t lm = s.l[p0];
-  if (s.l[p1] < lm) { m = p1; lm = s.l[p1]; }
-  if (s.l[p2] < lm) m = p2;
+  // V_vm: nearest_vertex on the corners' l (the only field it reads; eqs. 9, 10)
+  VertexState la, lb, lc;
+  la.l = s.l[p0];
+  lb.l = s.l[p1];
+  lc.l = s.l[p2];
+  const uint32_t m = o[nearest_vertex(la, lb, lc)];
   VertexState vm;
   vm.r[0] = s.r0[m];
   vm.r[1] = s.r1[m];

@@ -22,11 +22,7 @@ std::unique_ptr<cycle::CoreBase> make_core(const Config& c) {
                 std::to_string(c.units) + ")");
   if (!(c.clock_mhz > 0.0) || c.clock_mhz > 1e5) throw Error("ptp::ip::Processor: clock_mhz must be in (0, 100000]");
   if (c.rtl) {
-    if (!rtl::available()) throw Error(rtl::unavailable_reason());
-    if (c.lanes != 1) throw Error("--model rtl: the RTL has one splitter lane (got " + std::to_string(c.lanes) + ")");
-    if (c.units != 1)
-      throw Error("--model rtl: the RTL's dispatcher and frame-buffer writer serve one unit (got " +
-                  std::to_string(c.units) + ")");
+    rtl::check_config(c.lanes, c.units);
     return std::make_unique<cycle::Core<1, rtl::Blocks>>(c.units, c.clock_mhz);
   }
   switch (c.lanes) {

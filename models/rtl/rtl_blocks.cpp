@@ -26,6 +26,14 @@ std::string unavailable_reason() {
          "scripts/install-deps.sh installs it, then configure the build again)";
 }
 
+void check_config(int lanes, int units) {
+  if (!available()) throw Error(unavailable_reason());
+  if (lanes != 1) throw Error("--model rtl: the RTL has one splitter lane (got --lanes " + std::to_string(lanes) + ")");
+  if (units != 1)
+    throw Error("--model rtl: the RTL's dispatcher and frame-buffer writer serve one unit (got --units " +
+                std::to_string(units) + ")");
+}
+
 StagePorts::StagePorts(sc_core::sc_module_name n) : sc_core::sc_module(n) {
   if (!available()) throw Error(unavailable_reason());
   SC_METHOD(tick);

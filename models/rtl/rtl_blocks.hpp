@@ -48,6 +48,10 @@ bool available();
 std::vector<std::string> block_names();
 // Why --model rtl cannot run (available() false), as the error says it.
 std::string unavailable_reason();
+// Whether a processor of `lanes` splitter lanes and `units` units can run as this RTL (Verilator
+// in the build, one lane, one unit): throws Error naming what is not, before anything is elaborated.
+// The one check of --model rtl's settings (cycle::make_bench, ip's make_core).
+void check_config(int lanes, int units);
 
 // The handshake ports of a stage block (hw::Stage's) and its activity registers.
 struct StagePorts : sc_core::sc_module {
