@@ -10,11 +10,7 @@
 # Usage: scripts/prepare_speed.sh [build/ptp] [../shared/meshes] [outdir]
 # MESHES="a.obj b.ply" picks meshes (default: bunny, teapot, sibenik).
 set -euo pipefail
-here="$(cd "$(dirname "$0")/.." && pwd)"
-ptp="${1:-$here/build/ptp}"
-meshes="${2:-$here/../shared/meshes}"
-out="${3:-$(mktemp -d)}"
-mkdir -p "$out"
+source "$(dirname "$0")/mesh_args.sh" "$@"
 list="${MESHES:-stanford_bunny.obj utah_teapot.obj sibenik.ply}"
 for f in $list; do
   src="$meshes/$f"

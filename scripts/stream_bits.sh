@@ -8,11 +8,7 @@
 # MESHES="a.obj b.ply" picks meshes (default: every shared mesh); SIZES="1024x768 320x240";
 # METHOD=grid measures the near-equilateral UTS instead of the default edge refinement.
 set -euo pipefail
-here="$(cd "$(dirname "$0")/.." && pwd)"
-ptp="${1:-$here/build/ptp}"
-meshes="${2:-$here/../shared/meshes}"
-out="${3:-$(mktemp -d)}"
-mkdir -p "$out"
+source "$(dirname "$0")/mesh_args.sh" "$@"
 method="${METHOD:-refine}"
 list="${MESHES:-$(cd "$meshes" && ls *.obj *.ply *.gz)}"
 for f in $list; do

@@ -12,11 +12,7 @@
 # METHOD=refine measures the edge refinement (the default of ptp prepare) instead of the grid.
 # Usage: scripts/uts_figures.sh [build/ptp] [../shared/meshes] [outdir]
 set -euo pipefail
-here="$(cd "$(dirname "$0")/.." && pwd)"
-ptp="${1:-$here/build/ptp}"
-meshes="${2:-$here/../shared/meshes}"
-out="${3:-$(mktemp -d)}"
-mkdir -p "$out"
+source "$(dirname "$0")/mesh_args.sh" "$@"
 extra=(--uts-method "${METHOD:-grid}")
 [[ -n "${DISTANCE:-}" ]] && extra+=(--distance-samples "$DISTANCE")
 run() {  # run NAME SRC ARGS...: prepare, with wall and peak RSS from /usr/bin/time
