@@ -12,12 +12,12 @@
 #                  pipelined into P register stages, hw/modules/ray_index_pipe.hpp); default
 #                  fb_bank (one frame-buffer bank: the RAM macro, a black box, and its port,
 #                  hw/modules/fb_bank_ram.hpp), fb_writer (Fig. 3 block 5 on its four banks, K =
-#                  PTP_SYNTH_UNITS inputs, default 1), decoder (one unit's stream decoder on its FIFO
+#                  PTP_SYNTH_UNITS inputs, default 1), fb_writer_k2 (the same with K = 2), decoder (one unit's stream decoder on its FIFO
 #                  macro, hw/modules/dec_fifo_ram.hpp), dispatch (the input port's dispatcher, K =
 #                  PTP_SYNTH_UNITS outputs), dispatch_k2 (the same with K = 2), top (the whole processor: dispatcher, K = PTP_SYNTH_UNITS
 #                  units, writer), top_k2 (the same with K = 2); default $PTP_SYNTH_BLOCKS, else the ones hw/rtl/ keeps
 #                  (vertex_unit index_unit splitter tn_unit fact_unit ray_index ray_index_pipe4 ray_index_pipe16 fb_bank
-#                  fb_writer decoder dispatch dispatch_k2 top top_k2)
+#                  fb_writer fb_writer_k2 decoder dispatch dispatch_k2 top top_k2)
 #
 # Each hw/rtl/<block>.sv starts with a header naming the ICSC version and source revision, the LLVM
 # it was built against, and the hash of the hw/ sources (scripts/synth/hw_hash.sh) it came from;
@@ -38,10 +38,10 @@ while [ $# -gt 0 ]; do
     *) BLOCKS+=("$1"); shift ;;
   esac
 done
-ALL_BLOCKS=(${PTP_SYNTH_BLOCKS:-vertex_unit index_unit splitter tn_unit fact_unit ray_index ray_index_pipe4 ray_index_pipe16 fb_bank fb_writer decoder dispatch dispatch_k2 top top_k2})
+ALL_BLOCKS=(${PTP_SYNTH_BLOCKS:-vertex_unit index_unit splitter tn_unit fact_unit ray_index ray_index_pipe4 ray_index_pipe16 fb_bank fb_writer fb_writer_k2 decoder dispatch dispatch_k2 top top_k2})
 [ ${#BLOCKS[@]} -gt 0 ] || BLOCKS=("${ALL_BLOCKS[@]}")
 for b in "${BLOCKS[@]}"; do
-  case " vertex_unit index_unit splitter tn_unit fact_unit ray_index ray_index_pipe4 ray_index_pipe6 ray_index_pipe16 fb_bank fb_writer decoder dispatch dispatch_k2 top top_k2 " in *" $b "*) ;; *) echo "synth.sh: unknown block '$b'" >&2; exit 2 ;; esac
+  case " vertex_unit index_unit splitter tn_unit fact_unit ray_index ray_index_pipe4 ray_index_pipe6 ray_index_pipe16 fb_bank fb_writer fb_writer_k2 decoder dispatch dispatch_k2 top top_k2 " in *" $b "*) ;; *) echo "synth.sh: unknown block '$b'" >&2; exit 2 ;; esac
 done
 if [ ! -f "$IHOME/ptp-env.sh" ]; then
   [ -n "$SRC" ] || { echo "synth.sh: no ICSC in $IHOME (no ptp-env.sh): give --icsc-src DIR to build it" >&2; exit 2; }
