@@ -241,8 +241,14 @@ if(verilator_FOUND)
     ptp_same_rtl(rtl_teapot_nsub${n} --mesh ${meshes}/utah_teapot.obj --supersample ${n})
   endforeach()
   ptp_same_rtl(rtl_exact_nsub4 --supersample 4 --coverage exact)  # (the remainders the fact unit's exact test reads)
-  # the dispatcher's and the writer's RTL serve one unit: --model rtl refuses more, naming why
-  ptp_cli_fails(rtl_units "frame-buffer writer serve one unit" render --model rtl --units 2 --width 64 --height 48)
+  # two units: the K = 2 dispatcher and writer (hw/rtl/dispatch_k2.sv, fb_writer_k2.sv) against the
+  # cycle model with --units 2 (the dispatcher's choice of unit shows in every stage's counts)
+  foreach(n 1 4)
+    ptp_same_rtl(rtl_k2_default_nsub${n} --units 2 --supersample ${n})
+  endforeach()
+  ptp_same_rtl(rtl_k2_bunny_nsub4 --units 2 --mesh ${meshes}/stanford_bunny.obj --supersample 4)
+  # the dispatcher's and the writer's RTL serve one or two units: --model rtl refuses more, naming why
+  ptp_cli_fails(rtl_units "frame-buffer writer serve one or two units" render --model rtl --units 3 --width 64 --height 48)
   # the stream decoder (StreamDecoder on its FIFO macro's behavioural model) on real encoded streams,
   # against the software decoder and, clock for clock, the SystemC module: its own process (one
   # SystemC elaboration), so ptp_rtl_tests stays SystemC-free

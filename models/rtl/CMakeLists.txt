@@ -23,11 +23,16 @@ if(verilator_FOUND)
            VERILATOR_ARGS -Wno-WIDTH)
   verilate(ptp_rtl_obj SOURCES ${PROJECT_SOURCE_DIR}/hw/rtl/fact_unit.sv TOP_MODULE FactUnit PREFIX Vfact_unit
            VERILATOR_ARGS -Wno-WIDTH)
-  # the input port's dispatcher and the frame-buffer writer (on its four bank macros' behavioural model), K = 1
+  # the input port's dispatcher and the frame-buffer writer (on its four bank macros' behavioural model),
+  # K = 1 and K = 2 (--units 2)
   verilate(ptp_rtl_obj SOURCES ${PROJECT_SOURCE_DIR}/hw/rtl/dispatch.sv TOP_MODULE StreamDispatch PREFIX Vdispatch
+           VERILATOR_ARGS -Wno-WIDTH)
+  verilate(ptp_rtl_obj SOURCES ${PROJECT_SOURCE_DIR}/hw/rtl/dispatch_k2.sv TOP_MODULE StreamDispatch PREFIX Vdispatch_k2
            VERILATOR_ARGS -Wno-WIDTH)
   verilate(ptp_rtl_obj SOURCES ${PROJECT_SOURCE_DIR}/hw/rtl/fb_writer.sv ${PROJECT_SOURCE_DIR}/scripts/synth/ptp_fb_bank_ram.sv
            TOP_MODULE FbWriter PREFIX Vfb_writer VERILATOR_ARGS -Wno-WIDTH)
+  verilate(ptp_rtl_obj SOURCES ${PROJECT_SOURCE_DIR}/hw/rtl/fb_writer_k2.sv ${PROJECT_SOURCE_DIR}/scripts/synth/ptp_fb_bank_ram.sv
+           TOP_MODULE FbWriter PREFIX Vfb_writer_k2 VERILATOR_ARGS -Wno-WIDTH)
 else()
   message(STATUS "Verilator not found: --model rtl is built without the RTL and refuses to run")
 endif()

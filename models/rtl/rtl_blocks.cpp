@@ -3,8 +3,10 @@
 #ifdef PTP_HAVE_VERILATOR
 #include "Vdecoder.h"
 #include "Vdispatch.h"
+#include "Vdispatch_k2.h"
 #include "Vfact_unit.h"
 #include "Vfb_writer.h"
+#include "Vfb_writer_k2.h"
 #include "Vindex_unit.h"
 #include "Vsplitter.h"
 #include "Vtn_unit.h"
@@ -29,9 +31,9 @@ std::string unavailable_reason() {
 void check_config(int lanes, int units) {
   if (!available()) throw Error(unavailable_reason());
   if (lanes != 1) throw Error("--model rtl: the RTL has one splitter lane (got --lanes " + std::to_string(lanes) + ")");
-  if (units != 1)
-    throw Error("--model rtl: the RTL's dispatcher and frame-buffer writer serve one unit (got --units " +
-                std::to_string(units) + ")");
+  if (units < 1 || units > MAX_RTL_UNITS)
+    throw Error("--model rtl: the RTL's dispatcher and frame-buffer writer serve one or two units (hw/rtl/ has "
+                "them for K = 1 and 2; got --units " + std::to_string(units) + ")");
 }
 
 StagePorts::StagePorts(sc_core::sc_module_name n) : sc_core::sc_module(n) {
@@ -51,29 +53,33 @@ Decoder::Decoder(sc_core::sc_module_name n) : sc_core::sc_module(n) {
   dont_initialize();
 }
 
-// The dispatcher's and the writer's RTL serve one unit (dispatch.sv, fb_writer.sv: KMAX = 1).
-static void one_unit(const char* block, int units) {
-  if (units != 1)
-    throw Error(std::string("--model rtl: the ") + block + "'s RTL serves one unit (hw/rtl/ has it for K = 1), not " +
-                std::to_string(units) + " (--units 1)");
+// The dispatcher's and the writer's RTL serve one unit or two (dispatch.sv, fb_writer.sv: K = 1;
+// dispatch_k2.sv, fb_writer_k2.sv: K = 2).
+static int rtl_units(const char* block, int units) {
+  if (units < 1 || units > MAX_RTL_UNITS)
+    throw Error(std::string("--model rtl: the ") + block + "'s RTL serves one or two units (hw/rtl/ has it for K = 1 and 2), not " +
+                std::to_string(units));
+  return units;
 }
 
-StreamDispatch::StreamDispatch(sc_core::sc_module_name n, int units) : sc_core::sc_module(n) {
+StreamDispatch::StreamDispatch(sc_core::sc_module_name n, int units)
+    : sc_core::sc_module(n), out_valid("out_valid", units), out_data("out_data", units), out_ready("out_ready", units),
+      chunk_done("chunk_done", units), units_(rtl_units("dispatcher", units)) {
   if (!available()) throw Error(unavailable_reason());
-  one_unit("dispatcher", units);
 #ifdef PTP_HAVE_VERILATOR
-  m_ = std::make_unique<Model>();
+  m_ = std::make_unique<Model>(units);
 #endif
   SC_METHOD(tick);
   sensitive << clk.pos();
   dont_initialize();
 }
 
-FbWriter::FbWriter(sc_core::sc_module_name n, int units) : sc_core::sc_module(n) {
+FbWriter::FbWriter(sc_core::sc_module_name n, int units)
+    : sc_core::sc_module(n), in_valid("in_valid", units), in_data("in_data", units), in_ready("in_ready", units),
+      units_(rtl_units("frame-buffer writer", units)) {
   if (!available()) throw Error(unavailable_reason());
-  one_unit("frame-buffer writer", units);
 #ifdef PTP_HAVE_VERILATOR
-  m_ = std::make_unique<Model>();
+  m_ = std::make_unique<Model>(units);
 #endif
   SC_METHOD(tick);
   sensitive << clk.pos();
@@ -412,14 +418,38 @@ void FactUnit::tick() {
 }
 
 // ---- the input port's dispatcher ----------------------------------------------------------------
+// A unit's port of a Verilated model: K = 1 a plain port, K = 2 an element of an unpacked array port
+// (ICSC writes an sc_vector port so; Verilator's model has it as a C array).
+template <class T>
+T& unit_port(T& p, int) {
+  return p;
+}
+template <class T, std::size_t N>
+T& unit_port(T (&p)[N], int u) {
+  return p[u];
+}
+
 struct StreamDispatch::Model {
-  Vdispatch v;
+  std::unique_ptr<Vdispatch> v1;     // K = 1
+  std::unique_ptr<Vdispatch_k2> v2;  // K = 2
   hw::DispatchCounts k;  // the RTL's counts as last seen (the counters move by their change)
-  bool q[2] = {false, false};  // in_ready, out_valid as the signals hold them
+  bool ir_q = false;     // in_ready as the signal holds it
+  bool ov_q[MAX_RTL_UNITS] = {};  // out_valid of each unit as the signals hold them
+  int target = 0;        // r_target: followed from the beats offered (hw::StreamDispatch's rule)
+  uint32_t left = 0;     // words of the current chunk still to be offered
+  explicit Model(int units) {
+    if (units == 1) v1 = std::make_unique<Vdispatch>();
+    else v2 = std::make_unique<Vdispatch_k2>();
+  }
 };
 StreamDispatch::~StreamDispatch() = default;
 void StreamDispatch::tick() {
-  Vdispatch& v = m_->v;
+  if (m_->v1) clock(*m_->v1);
+  else clock(*m_->v2);
+}
+template <class V>
+void StreamDispatch::clock(V& v) {
+  Model& m = *m_;
   const bool r = rst.read(), iv = in_valid.read();
   v.rst = r;
   v.pass_done = pass_done.read();
@@ -429,8 +459,15 @@ void StreamDispatch::tick() {
     put(v.in_data_w0, b.w0);
     put(v.in_data_w1, b.w1);
   }
-  v.out_ready = out_ready.read();
-  v.chunk_done = chunk_done.read();
+  bool taken = false;  // the beat on offer before this edge is taken at it
+  for (int u = 0; u < units_; ++u) {
+    const bool ordy = out_ready[u].read();
+    unit_port(v.out_ready, u) = ordy;
+    unit_port(v.chunk_done, u) = chunk_done[u].read();
+    if (m.ov_q[u] && ordy) taken = true;
+  }
+  bool offered = false;
+  for (int u = 0; u < units_; ++u) offered = offered || m.ov_q[u];
   v.clk = 0;
   v.eval();
   v.clk = 1;
@@ -443,51 +480,78 @@ void StreamDispatch::tick() {
     act.clear();
     chunks = 0;
     wait_pass = 0;
+    m.target = 0;
+    m.left = 0;
   } else {
-    act.in += k.in - m_->k.in;
-    act.out += k.out - m_->k.out;
-    act.stall += k.stall - m_->k.stall;
-    act.idle += k.idle - m_->k.idle;
-    chunks += k.chunks - m_->k.chunks;
-    wait_pass += k.wait_pass - m_->k.wait_pass;
+    act.in += k.in - m.k.in;
+    act.out += k.out - m.k.out;
+    act.stall += k.stall - m.k.stall;
+    act.idle += k.idle - m.k.idle;
+    chunks += k.chunks - m.k.chunks;
+    wait_pass += k.wait_pass - m.k.wait_pass;
   }
-  m_->k = k;
-  const bool ir = v.in_ready, ov = v.out_valid;
-  if (ir != m_->q[0]) in_ready.write(m_->q[0] = ir);
-  if (ov != m_->q[1]) out_valid.write(m_->q[1] = ov);
-  if (ov) {
+  m.k = k;
+  const bool ir = v.in_ready;
+  if (ir != m.ir_q) in_ready.write(m.ir_q = ir);
+  for (int u = 0; u < units_; ++u) {
+    const bool ov = unit_port(v.out_valid, u);
+    if (ov != m.ov_q[u]) out_valid[u].write(m.ov_q[u] = ov);
+    if (!ov) continue;
     hw::StreamBeat b;
-    get(b.w0, v.out_data_w0);
-    get(b.w1, v.out_data_w1);
-    out_data.write(b);
+    get(b.w0, unit_port(v.out_data_w0, u));
+    get(b.w1, unit_port(v.out_data_w1, u));
+    out_data[u].write(b);
+    if (!r && (!offered || taken)) {  // a beat offered at this edge: a word, an end packet or a descriptor
+      if (m.left > 0) {
+        --m.left;
+      } else if ((b.w0 & 3u) != hw::PKT_END) {
+        m.target = u;
+        m.left = uint32_t(b.w1);
+      }
+    }
   }
+  r_target = m.target;
   counts.write(k);
 }
 
 // ---- the frame-buffer writer -------------------------------------------------------------------
 struct FbWriter::Model {
-  Vfb_writer v;
+  std::unique_ptr<Vfb_writer> v1;     // K = 1
+  std::unique_ptr<Vfb_writer_k2> v2;  // K = 2
   hw::FrameCfg cfg;  // what the model's cfg ports hold
   hw::FbCounts k;    // the RTL's counts as last seen (the counters move by their change)
-  bool q[5] = {false, false, false, false, false};  // in_ready, rb_valid, count_en, pass_done, frame_done
+  bool q[4] = {false, false, false, false};  // rb_valid, count_en, pass_done, frame_done
+  bool ir_q[MAX_RTL_UNITS] = {};             // in_ready of each unit
+  explicit Model(int units) {
+    if (units == 1) v1 = std::make_unique<Vfb_writer>();
+    else v2 = std::make_unique<Vfb_writer_k2>();
+  }
 };
 FbWriter::~FbWriter() = default;
 void FbWriter::tick() {
-  Vfb_writer& v = m_->v;
-  const bool r = rst.read(), iv = in_valid.read();
+  if (m_->v1) clock(*m_->v1);
+  else clock(*m_->v2);
+}
+template <class V>
+void FbWriter::clock(V& v) {
+  Model& m = *m_;
+  const bool r = rst.read();
   const hw::FrameCfg c = cfg.read();
-  if (!(c == m_->cfg)) {
+  if (!(c == m.cfg)) {
     set_cfg(v, c);
-    m_->cfg = c;
+    m.cfg = c;
   }
   v.rst = r;
-  v.in_valid = iv;
-  if (iv) {
-    const hw::WBundle<1> w = in_data.read();
-    put(v.in_data_mask, w.mask);
-    put(v.in_data_eop, w.eop);
-    put(v.in_data_addr0, w.addr0);
-    put(v.in_data_key0, w.key0);
+  for (int u = 0; u < units_; ++u) {
+    const bool iv = in_valid[u].read();
+    unit_port(v.in_valid, u) = iv;
+    if (iv) {
+      const hw::WBundle<1> w = in_data[u].read();
+      put(unit_port(v.in_data_mask, u), w.mask);
+      put(unit_port(v.in_data_eop, u), w.eop);
+      put(unit_port(v.in_data_addr0, u), w.addr0);
+      put(unit_port(v.in_data_key0, u), w.key0);
+    }
   }
   v.rb_ready = rb_ready.read();
   v.clk = 0;
@@ -503,22 +567,26 @@ void FbWriter::tick() {
     cycles_clear = cycles_stream = cycles_readback = beats = tiles_skipped = 0;
     act.clear();
   } else {
-#define X(f) f += k.f - m_->k.f;
+#define X(f) f += k.f - m.k.f;
     X(writes) X(replaced) X(dropped_tile) X(combined) X(conflict_cycles) X(cycles_clear) X(cycles_stream)
     X(cycles_readback) X(beats) X(tiles_skipped)
 #undef X
-    act.in += k.in - m_->k.in;
-    act.out += k.writes - m_->k.writes;  // (a write is the writer's output transfer, as hw::FbWriter counts it)
-    act.idle += k.idle - m_->k.idle;
+    act.in += k.in - m.k.in;
+    act.out += k.writes - m.k.writes;  // (a write is the writer's output transfer, as hw::FbWriter counts it)
+    act.idle += k.idle - m.k.idle;
   }
-  m_->k = k;
+  m.k = k;
   r_phase = int(k.phase);
   r_pass = k.pass;
-  const bool o[5] = {bool(v.in_ready), bool(v.rb_valid), bool(v.count_en), bool(v.pass_done), bool(v.frame_done)};
-  sc_core::sc_out<bool>* p[5] = {&in_ready, &rb_valid, &count_en, &pass_done, &frame_done};
-  for (int i = 0; i < 5; ++i)
-    if (o[i] != m_->q[i]) p[i]->write(m_->q[i] = o[i]);
-  if (o[1]) {
+  for (int u = 0; u < units_; ++u) {
+    const bool ir = unit_port(v.in_ready, u);
+    if (ir != m.ir_q[u]) in_ready[u].write(m.ir_q[u] = ir);
+  }
+  const bool o[4] = {bool(v.rb_valid), bool(v.count_en), bool(v.pass_done), bool(v.frame_done)};
+  sc_core::sc_out<bool>* p[4] = {&rb_valid, &count_en, &pass_done, &frame_done};
+  for (int i = 0; i < 4; ++i)
+    if (o[i] != m.q[i]) p[i]->write(m.q[i] = o[i]);
+  if (o[0]) {
     hw::ReadbackBeat b;
     get(b.addr, v.rb_data_addr);
     get(b.w0, v.rb_data_w0);

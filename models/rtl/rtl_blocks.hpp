@@ -4,7 +4,7 @@
 // by Verilator (--cc) and clocked from the SystemC clock. Each class here has the ports and the
 // status registers of the SystemC block it replaces (hw/modules/stage.hpp's handshake, the
 // block's data ports), so hw::Unit<1, Blocks> and hw::Top<1, Blocks> wire it in their place: the
-// stream dispatcher and the frame-buffer writer too (their RTL serves one unit: K = 1).
+// stream dispatcher and the frame-buffer writer too (their RTL serves one unit or two: K = 1, 2).
 //
 // A block's clock: an SC_METHOD on the rising edge reads its input signals (their values before
 // the edge, as a clocked thread does), gives them to the Verilated model, clocks it once and
@@ -49,9 +49,12 @@ std::vector<std::string> block_names();
 // Why --model rtl cannot run (available() false), as the error says it.
 std::string unavailable_reason();
 // Whether a processor of `lanes` splitter lanes and `units` units can run as this RTL (Verilator
-// in the build, one lane, one unit): throws Error naming what is not, before anything is elaborated.
+// in the build, one lane, one or two units): throws Error naming what is not, before anything is
+// elaborated.
 // The one check of --model rtl's settings (cycle::make_bench, ip's make_core).
 void check_config(int lanes, int units);
+// The most units the RTL's dispatcher and writer serve (hw/rtl/dispatch_k2.sv, fb_writer_k2.sv).
+constexpr int MAX_RTL_UNITS = 2;
 
 // The handshake ports of a stage block (hw::Stage's) and its activity registers.
 struct StagePorts : sc_core::sc_module {
@@ -184,8 +187,11 @@ struct FactUnit : StagePorts {
   void tick() override;
 };
 
-// The input port's dispatcher for one unit (hw/rtl/dispatch.sv, hw::StreamDispatch<1>); its status
-// registers are the RTL's `counts` outputs. r_target (the trace's) is 0: one unit.
+// The input port's dispatcher for one or two units (hw/rtl/dispatch.sv, K = 1, and dispatch_k2.sv,
+// K = 2: hw::StreamDispatch<1>, <2>); its status registers are the RTL's `counts` outputs. The unit
+// ports are vectors of `units` ports (bound with lane_port, as hw::StreamDispatch<KMAX>'s).
+// r_target (the trace's) is followed at the ports: the unit a chunk descriptor went to, set in the
+// clock it is offered, as hw::StreamDispatch sets it.
 struct StreamDispatch : sc_core::sc_module {
   sc_core::sc_in<bool> clk;
   sc_core::sc_in<bool> rst;
@@ -193,10 +199,10 @@ struct StreamDispatch : sc_core::sc_module {
   sc_core::sc_in<bool> in_valid;
   sc_core::sc_in<hw::StreamBeat> in_data;
   sc_core::sc_out<bool> in_ready;
-  sc_core::sc_out<bool> out_valid;  // (one unit: plain ports, as hw::StreamDispatch<1>'s)
-  sc_core::sc_out<hw::StreamBeat> out_data;
-  sc_core::sc_in<bool> out_ready;
-  sc_core::sc_in<bool> chunk_done;
+  sc_core::sc_vector<sc_core::sc_out<bool>> out_valid;
+  sc_core::sc_vector<sc_core::sc_out<hw::StreamBeat>> out_data;
+  sc_core::sc_vector<sc_core::sc_in<bool>> out_ready;
+  sc_core::sc_vector<sc_core::sc_in<bool>> chunk_done;
   sc_core::sc_out<hw::DispatchCounts> counts;
   hw::StageActivity act;
   uint64_t chunks = 0, wait_pass = 0;
@@ -208,21 +214,25 @@ struct StreamDispatch : sc_core::sc_module {
   struct Model;
 
  private:
+  const int units_;
   std::unique_ptr<Model> m_;
   void tick();
+  template <class V>
+  void clock(V& v);
 };
 
-// Fig. 3 block 5, the frame-buffer writer for one unit of one lane, on its four banks
-// (hw/rtl/fb_writer.sv on the bank macros' behavioural model, scripts/synth/ptp_fb_bank_ram.sv;
-// hw::FbWriter<1, 1>); its status registers are the RTL's `counts` outputs. The trace's bank
-// registers (r_we, r_word, r_data) are the SystemC writer's only: the VCD of --model rtl leaves them out.
+// Fig. 3 block 5, the frame-buffer writer for one or two units of one lane, on its four banks
+// (hw/rtl/fb_writer.sv, K = 1, and fb_writer_k2.sv, K = 2, on the bank macros' behavioural model,
+// scripts/synth/ptp_fb_bank_ram.sv; hw::FbWriter<1, 1>, <1, 2>); its status registers are the RTL's
+// `counts` outputs. The unit ports are vectors of `units` ports. The trace's bank registers (r_we,
+// r_word, r_data) are the SystemC writer's only: the VCD of --model rtl leaves them out.
 struct FbWriter : sc_core::sc_module {
   sc_core::sc_in<bool> clk;
   sc_core::sc_in<bool> rst;
   sc_core::sc_in<hw::FrameCfg> cfg;
-  sc_core::sc_in<bool> in_valid;  // (one unit: plain ports, as hw::FbWriter<1, 1>'s)
-  sc_core::sc_in<hw::WBundle<1>> in_data;
-  sc_core::sc_out<bool> in_ready;
+  sc_core::sc_vector<sc_core::sc_in<bool>> in_valid;
+  sc_core::sc_vector<sc_core::sc_in<hw::WBundle<1>>> in_data;
+  sc_core::sc_vector<sc_core::sc_out<bool>> in_ready;
   sc_core::sc_out<bool> rb_valid;
   sc_core::sc_out<hw::ReadbackBeat> rb_data;
   sc_core::sc_in<bool> rb_ready;
@@ -242,12 +252,16 @@ struct FbWriter : sc_core::sc_module {
   struct Model;
 
  private:
+  const int units_;
   std::unique_ptr<Model> m_;
   void tick();
+  template <class V>
+  void clock(V& v);
 };
 
 // The blocks of a unit and the top in --model rtl (hw/modules/top.hpp's ScBlocks for the SystemC
-// ones): every block as RTL; the dispatcher and the writer for one unit whatever KMAX.
+// ones): every block as RTL; the dispatcher and the writer for the K units of the Top (1 or 2: the
+// RTL of hw/rtl/) whatever KMAX.
 struct Blocks {
   template <int KMAX>
   using Dispatch = rtl::StreamDispatch;

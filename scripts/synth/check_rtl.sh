@@ -30,7 +30,7 @@ echo "check_rtl.sh: ${#files[@]} files match the hw/ sources ($want)"
 # R_FRAC` for a 64-bit ONE), which SystemVerilog extends by its rules (same value); every other
 # warning stays fatal (docs/hw.md).
 NO_MULTIDRIVEN=" decoder top top_k2 "
-NO_WIDTH=" fb_writer vertex_unit splitter tn_unit fact_unit decoder dispatch dispatch_k2 top top_k2 "  # (splitter, tn_unit: when their RTL is in hw/rtl/)
+NO_WIDTH=" fb_writer fb_writer_k2 vertex_unit splitter tn_unit fact_unit decoder dispatch dispatch_k2 top top_k2 "  # (splitter, tn_unit: when their RTL is in hw/rtl/)
 if command -v verilator >/dev/null; then
   for f in "${files[@]}"; do
     b=$(basename "$f" .sv)
