@@ -89,7 +89,7 @@ DefaultScene make_knot_grid(int nu, int nv) {
   if (nu < 3 || nv < 3) throw Error("knot grid needs at least 3x3 vertices");
   DefaultScene sc;
   const double two_pi = 2.0 * M_PI;
-  std::vector<glm::dvec3> p(std::size_t(nu) * nv);
+  Positions p(std::size_t(nu) * nv);  // (every point written below)
   for (int j = 0; j < nv; ++j)
     for (int i = 0; i < nu; ++i) p[std::size_t(j) * nu + i] = knot_point(two_pi * i / nu, two_pi * j / nv);
   sc.nu = nu;

@@ -137,7 +137,7 @@ inline void count_plan_step(uint64_t* hist, uint64_t* reusable, int rw, uint32_t
 // The generalized-strip walk (decoder.hpp): from the triple (x0, x1, x2), swap 0 crosses edge
 // (x2 -> x0), swap 1 crosses (x1 -> x2).
 struct Walker {
-  const std::vector<std::array<uint32_t, 3>>& T;
+  const Triangles& T;
   const uint32_t* nbr;  // 3 per triangle (triangle_neighbours)
   // Neighbour of triangle t across its directed edge (a -> b), and that neighbour's third vertex.
   uint32_t across(uint32_t t, uint32_t a, uint32_t b) const {

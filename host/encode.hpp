@@ -15,9 +15,10 @@
 namespace ptp::host {
 
 // The mesh on the object grid: integer vertices, triangles in the mesh's winding.
+// (Both arrays UninitVector, as Mesh's: quantize_mesh writes every vertex on both cores.)
 struct GridMesh {
-  std::vector<std::array<int32_t, 3>> v;
-  std::vector<std::array<uint32_t, 3>> tri;
+  GridVertices v;
+  Triangles tri;
   ObjectTransform xf;                // grid → world
   double quant_max_error = 0.0;      // max vertex displacement, world units
   double quant_rms_error = 0.0;
@@ -170,7 +171,7 @@ void choose_residual_widths(const uint64_t hist[dp::N_RES_MAX + 2], const uint64
 // vertex numbers); roots in increasing order.
 struct SplitChildren {
   std::vector<uint32_t> roots, end;
-  std::vector<std::array<uint32_t, 3>> tri;
+  Triangles tri;
 };
 
 // The same walk as `plan` over gm's (moved) vertices, in format fmt: strips restart where a

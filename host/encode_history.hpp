@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "host/mesh.hpp"
 #include "hw/datapath/decoder.hpp"
 
 namespace ptp::host {
@@ -38,7 +39,7 @@ struct AttachGeometry {
 // filed in that bucket and older than the one before it.
 class HistoryIndex {
  public:
-  explicit HistoryIndex(const std::vector<std::array<int32_t, 3>>& v) : v_(v) { clear(); }
+  explicit HistoryIndex(const GridVertices& v) : v_(v) { clear(); }
   // A new chunk: the history is empty.
   void clear();
   // The ring hist (vertex numbers; the next triangle goes to slot head) after `count` pushes since
@@ -67,7 +68,7 @@ class HistoryIndex {
     return u == w || (v_[u][0] == v_[w][0] && v_[u][1] == v_[w][1] && v_[u][2] == v_[w][2]);
   }
   static int bucket(uint32_t key) { return int(key >> (32 - BUCKET_BITS)); }
-  const std::vector<std::array<int32_t, 3>>& v_;
+  const GridVertices& v_;
   int16_t head_[BUCKETS];  // the newest entry filed in the bucket (-1: none since the clear)
   int16_t next_[ENTRIES];  // the bucket's head when the entry was filed
   uint32_t key_[ENTRIES] = {};

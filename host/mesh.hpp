@@ -16,9 +16,18 @@
 
 namespace ptp::host {
 
+// The mesh's two arrays are UninitVector (host/parallel.hpp): resize(n) and Positions(n) leave the
+// new elements unwritten, so the stages that fill them on both cores touch their fresh pages
+// first instead of one core writing zeros (the UTS's 24 B per vertex and 12 B per triangle).
+// Every element must be written before it is read.
+using Positions = UninitVector<glm::dvec3>;
+using Triangles = UninitVector<std::array<uint32_t, 3>>;  // indices into positions
+// The quantised mesh's grid coordinates (GridMesh::v, host/encode.hpp), the same kind of array.
+using GridVertices = UninitVector<std::array<int32_t, 3>>;
+
 struct Mesh {
-  std::vector<glm::dvec3> positions;
-  std::vector<std::array<uint32_t, 3>> triangles;  // indices into positions
+  Positions positions;
+  Triangles triangles;
 };
 
 // Axis-aligned bounds and area.

@@ -156,7 +156,7 @@ PreparedScene prepare_scene(const SceneOptions& opt, const CameraSpec& cam) {
   if (opt.on_stage) opt.on_stage("quantise");
   // The triangles move into the grid mesh unless the mesh is kept (quantize_mesh copies them: 12 B
   // per UTS triangle of fresh memory, written on one core).
-  std::vector<std::array<uint32_t, 3>> tris;
+  Triangles tris;
   if (!opt.keep_mesh) tris.swap(mesh.triangles);
   GridMesh gm = quantize_mesh(mesh, sc.uts.delta_l);
   if (!opt.keep_mesh) gm.tri = std::move(tris);
@@ -177,7 +177,7 @@ PreparedScene prepare_scene(const SceneOptions& opt, const CameraSpec& cam) {
   return sc;
 }
 
-void deform_points(std::vector<glm::dvec3>& points, const Bounds& b, const Deformation& d) {
+void deform_points(Positions& points, const Bounds& b, const Deformation& d) {
   if (!(d.amplitude > 0)) return;
   const Wave w(b, d);
   parallel_for(points.size(), 0, [&](std::size_t lo, std::size_t hi) {  // every frame of a moving surface

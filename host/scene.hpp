@@ -80,7 +80,7 @@ struct PreparedScene {
 PreparedScene prepare_scene(const SceneOptions& opt, const CameraSpec& cam);
 
 // Applies the travelling wave of `d` to points of an object whose undeformed bounds are `b`.
-void deform_points(std::vector<glm::dvec3>& points, const Bounds& b, const Deformation& d);
+void deform_points(Positions& points, const Bounds& b, const Deformation& d);
 
 // World bounds and area of the placed (and deformed) object before refinement, without preparing it.
 struct ObjectExtent {

@@ -26,12 +26,12 @@ double since(Clock::time_point& t) {
 
 }  // namespace
 
-std::vector<glm::dvec3> replay_refinement(const Mesh& input, const RefineTrace& tr, unsigned threads) {
+Positions replay_refinement(const Mesh& input, const RefineTrace& tr, unsigned threads) {
   if (input.positions.size() != tr.input_vertices)
     throw Error("re-evaluation: the moved surface has " + std::to_string(input.positions.size()) +
                 " vertices, the refinement was traced on " + std::to_string(tr.input_vertices));
   const std::size_t nin = tr.input_vertices, total = nin + tr.parents.size();
-  std::vector<glm::dvec3> P(total);
+  Positions P(total);  // (the input copied, every traced vertex written)
   std::copy(input.positions.begin(), input.positions.end(), P.begin());
   std::vector<glm::dvec3> N;
   if (tr.normal_based) {
@@ -80,14 +80,14 @@ std::size_t DynamicScene::record_bytes() const {
 PreparedScene DynamicScene::frame(double phase, ReevalReport* report, unsigned threads, const FrameCull* cull) const {
   if (!std::isfinite(phase)) throw Error("deformation phase must be finite");
   const Clock::time_point t_start = Clock::now();
-  std::vector<glm::dvec3> moved = rec_.input.positions;
+  Positions moved = rec_.input.positions;
   Deformation d = opt_.deform;
   d.phase = phase;
   deform_points(moved, rec_.wave_bounds, d);
   return evaluate(std::move(moved), &d, t_start, report, threads, cull);
 }
 
-PreparedScene DynamicScene::frame_positions(std::vector<glm::dvec3> input, ReevalReport* report,
+PreparedScene DynamicScene::frame_positions(Positions input, ReevalReport* report,
                                             unsigned threads, const FrameCull* cull) const {
   const Clock::time_point t_start = Clock::now();
   if (input.size() != rec_.input.positions.size())
@@ -99,7 +99,7 @@ PreparedScene DynamicScene::frame_positions(std::vector<glm::dvec3> input, Reeva
   return evaluate(std::move(input), nullptr, t_start, report, threads, cull);
 }
 
-PreparedScene DynamicScene::evaluate(std::vector<glm::dvec3> moved, const Deformation* wave,
+PreparedScene DynamicScene::evaluate(Positions moved, const Deformation* wave,
                                      std::chrono::steady_clock::time_point t_start, ReevalReport* report,
                                      unsigned threads, const FrameCull* cull) const {
   if (!reevaluable_)
@@ -148,7 +148,7 @@ PreparedScene DynamicScene::evaluate(std::vector<glm::dvec3> moved, const Deform
   rep.check_seconds = since(t);
   // 4. only what stretched: split locally (the children are written in their parents' places)
   SplitChildren split;
-  std::vector<std::array<uint32_t, 3>>& children = split.tri;
+  Triangles& children = split.tri;
   if (rep.stretched_triangles) {
     for (std::size_t i = 0; i < T.size(); ++i)
       if (bad[i]) {

@@ -26,10 +26,10 @@ struct DynamicRecord {
   Mesh input;                 // the placed input before the deformation (the generated scene: its UTS)
   Bounds wave_bounds;         // the undeformed bounds the deformation is defined on
   bool generated = false;     // the default scene: the input is the UTS itself
-  std::vector<glm::dvec3> probe;  // the default scene: its fine sampling (what its bounds come from)
+  Positions probe;  // the default scene: its fine sampling (what its bounds come from)
   bool refined = false;       // mesh files: the UTS came from edge refinement (trace is valid)
   RefineTrace trace;
-  std::vector<std::array<uint32_t, 3>> uts_triangles;  // the UTS connectivity
+  Triangles uts_triangles;  // the UTS connectivity
   StripPlan plan;
 };
 
@@ -63,7 +63,7 @@ struct FrameCull {
 // The vertices refine_to_edge_length would make from `input` (same connectivity as when `trace`
 // was recorded, vertices moved): input's positions followed by every traced split point.
 // Bit-identical to refining `input` again when the same edges are split.
-std::vector<glm::dvec3> replay_refinement(const Mesh& input, const RefineTrace& trace, unsigned threads = 0);
+Positions replay_refinement(const Mesh& input, const RefineTrace& trace, unsigned threads = 0);
 
 class DynamicScene {
  public:
@@ -80,13 +80,13 @@ class DynamicScene {
   // The surface with its input vertices at `input` (placed, world; the same connectivity and
   // vertex order as the prepared input, one position per vertex): a sequence of vertex positions
   // over one connectivity. Throws ptp::Error on a wrong count or a non-finite position.
-  PreparedScene frame_positions(std::vector<glm::dvec3> input, ReevalReport* report = nullptr,
+  PreparedScene frame_positions(Positions input, ReevalReport* report = nullptr,
                                 unsigned threads = 0, const FrameCull* cull = nullptr) const;
-  const std::vector<glm::dvec3>& input_positions() const { return rec_.input.positions; }
+  const Positions& input_positions() const { return rec_.input.positions; }
   std::size_t record_bytes() const;
 
  private:
-  PreparedScene evaluate(std::vector<glm::dvec3> moved, const Deformation* wave, std::chrono::steady_clock::time_point t0,
+  PreparedScene evaluate(Positions moved, const Deformation* wave, std::chrono::steady_clock::time_point t0,
                          ReevalReport* report, unsigned threads, const FrameCull* cull) const;
   SceneOptions opt_;
   DynamicRecord rec_;

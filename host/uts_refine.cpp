@@ -216,7 +216,7 @@ struct ChildEdgeTable {
 // such triangles would both get the same inner edges when split, which triangle_neighbours sees
 // as non-manifold). Everything else (boundaries, non-manifold or inconsistently wound edges)
 // keeps its kind in the halves of a split edge.
-bool adjacency_carries(const std::vector<std::array<uint32_t, 3>>& T) {
+bool adjacency_carries(const Triangles& T) {
   std::vector<std::array<uint32_t, 3>> s(T.size());
   for (std::size_t i = 0; i < T.size(); ++i) {
     std::array<uint32_t, 3> t = T[i];
@@ -257,7 +257,7 @@ void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles, con
                      std::to_string(max_triangles));
 
   const double l2 = l_max * l_max;
-  std::vector<glm::dvec3> pos = m.positions;
+  Positions pos = m.positions;
   UninitVector<glm::dvec3> nrm;                // vertex normals (normal_based only)
   // Vertices on a crease have no single trustworthy normal (each side's faces want their own):
   // edges touching them split flat, and so do the vertices those splits create, so the faces
@@ -690,7 +690,7 @@ void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles, con
   UninitVector<char>().swap(on_crease);
   // The forest, depth first: a marked triangle of level p is replaced by its children, the next
   // 1 + (marked edges) triangles of level p + 1.
-  std::vector<std::array<uint32_t, 3>> out;
+  Triangles out;
   out.reserve(settled + levels.back().size());
   std::vector<std::size_t> cursor(levels.size(), 0);
   UninitVector<uint32_t> out_index;  // per node: its place in out (final ones; kNoRef: split)
@@ -699,7 +699,7 @@ void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles, con
     const std::vector<UninitVector<std::array<uint32_t, 3>>>& levels;
     const std::vector<UninitVector<uint8_t>>& marks;
     std::vector<std::size_t>& cursor;
-    std::vector<std::array<uint32_t, 3>>& out;
+    Triangles& out;
     const std::vector<uint32_t>& level_base;
     UninitVector<uint32_t>& out_index;
     void emit(std::size_t p, std::size_t i) {

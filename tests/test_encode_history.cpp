@@ -87,7 +87,7 @@ TEST_CASE("encode history: the edge index finds what a scan by coordinates finds
   // 40 vertex numbers on 12 grid points: most have coordinate twins
   std::vector<std::array<int32_t, 3>> pts(12);
   for (auto& p : pts) p = {int32_t(rng() % 5), int32_t(rng() % 5), int32_t(rng() % 3)};
-  std::vector<std::array<int32_t, 3>> v(40);
+  host::GridVertices v(40);  // (every entry written below)
   for (auto& p : v) p = pts[rng() % pts.size()];
   auto same = [&](uint32_t a, uint32_t b) { return v[a] == v[b]; };
   host::HistoryIndex index(v);

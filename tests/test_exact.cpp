@@ -53,7 +53,7 @@ host::Mesh icosphere(int levels, double radius, const glm::dvec3& centre) {
   }
   host::Mesh mesh;
   for (auto& v : p) mesh.positions.push_back(centre + radius * v);
-  mesh.triangles = std::move(f);
+  mesh.triangles.assign(f.begin(), f.end());
   return mesh;
 }
 

@@ -74,7 +74,7 @@ TEST_CASE("grid split on PN patches: watertight and near the sphere", "[uts_grid
   const host::Mesh ico = icosphere(2);  // 80 faces on the unit sphere
   host::CoarseMesh c;
   c.mesh = ico;
-  c.normals = ico.positions;  // the sphere's normals
+  c.normals.assign(ico.positions.begin(), ico.positions.end());  // the sphere's normals
   const host::Mesh g = host::grid_split(c, 4, 2);
   CHECK(g.triangles.size() == 16 * ico.triangles.size());
   CHECK(closed_and_oriented(g));
@@ -242,7 +242,7 @@ TEST_CASE("grid split zigzags: watertight on a sphere with mixed segments per ed
   const host::Mesh ico = icosphere(2);
   host::CoarseMesh c;
   c.mesh = ico;
-  c.normals = ico.positions;
+  c.normals.assign(ico.positions.begin(), ico.positions.end());
   const auto n_of = [](uint32_t a, uint32_t b) { return 1 + int((a * 7919u + b * 104729u) % 9u); };
   std::size_t zz = 0;
   const host::Mesh g = host::grid_split_edges(c, n_of, 2, nullptr, 10.0, &zz);
@@ -267,7 +267,7 @@ TEST_CASE("flip_long_edges: a long edge goes to the quad's short diagonal, never
   f.positions = {{-1, 0, 0}, {0.9, -0.4, 0}, {0.5, 0, 0}, {0.9, 0.4, 0}};
   f.triangles = {{0, 1, 2}, {2, 3, 0}};
   CHECK(host::flip_long_edges(f, 1.2) == 0);
-  CHECK(f.triangles == std::vector<std::array<uint32_t, 3>>{{0, 1, 2}, {2, 3, 0}});
+  CHECK(f.triangles == host::Triangles{{0, 1, 2}, {2, 3, 0}});
 }
 
 TEST_CASE("build_uts: near-equilateral, every edge <= L_max, close to eq. (19)", "[uts_grid]") {

@@ -180,7 +180,7 @@ TEST_CASE("a sequence of vertex positions over one connectivity: a rigid move re
   const double c = std::cos(M_PI / 6), s = std::sin(M_PI / 6);
   const glm::dvec3 shift(0.3, -0.1, 0.2);
   auto move = [&](const glm::dvec3& p) { return glm::dvec3(c * p.x + s * p.z, p.y, -s * p.x + c * p.z) + shift; };
-  std::vector<glm::dvec3> pos = dyn.input_positions();
+  host::Positions pos = dyn.input_positions();
   for (auto& p : pos) p = move(p);
   host::ReevalReport rep;
   const host::PreparedScene moved = dyn.frame_positions(pos, &rep);

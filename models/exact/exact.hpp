@@ -32,8 +32,8 @@ namespace ptp::exact {
 // ---- geometry -----------------------------------------------------------------------------------
 struct Geometry {
   std::string name;                              // "uts", "classic", "truth"
-  std::vector<glm::dvec3> positions;             // world
-  std::vector<std::array<uint32_t, 3>> triangles;
+  host::Positions positions;                     // world
+  host::Triangles triangles;
   std::vector<glm::dvec3> normals;               // per vertex (unit); empty: flat (face normals)
   double refine_edge = 0.0;                      // truth: the edge length it was refined to (world)
   double refine_factor = 0.0;                    // truth: L_max / refine_edge
