@@ -689,34 +689,75 @@ void refine_to_edge_length(Mesh& m, double l_max, std::size_t max_triangles, con
   UninitVector<glm::dvec3>().swap(nrm);
   UninitVector<char>().swap(on_crease);
   // The forest, depth first: a marked triangle of level p is replaced by its children, the next
-  // 1 + (marked edges) triangles of level p + 1.
-  Triangles out;
-  out.reserve(settled + levels.back().size());
-  std::vector<std::size_t> cursor(levels.size(), 0);
+  // 1 + (marked edges) triangles of level p + 1. The walk runs on both cores, each slice from its
+  // own roots: where a slice starts in every level and in `out` is counted first, by one scan of
+  // the marks (a node's children are those of the nodes before it, in order), at candidate cuts
+  // every roots/cuts roots, and the slices cut at the candidates that share `out` most evenly.
+  const std::size_t n_levels = levels.size(), roots = levels[0].size();
+  const std::size_t n_out = settled + levels.back().size();
+  Triangles out(n_out);  // (the walk writes every one)
   UninitVector<uint32_t> out_index;  // per node: its place in out (final ones; kNoRef: split)
   if (track) out_index.resize(std::size_t(level_base.back()) + levels.back().size());  // (the walk visits every node)
+  const std::size_t cuts = std::min<std::size_t>(roots, 1024);
+  std::vector<std::size_t> cut_cursor((cuts + 1) * n_levels), cut_out(cuts + 1);
+  {
+    std::vector<std::size_t> scan(n_levels, 0), kids(n_levels, 0);
+    std::size_t finals = 0;
+    for (std::size_t k = 0; k <= cuts; ++k) {
+      std::size_t target = roots * k / cuts;
+      for (std::size_t p = 0; p < n_levels; ++p) {
+        const uint8_t* mk = level_marks[p].data();
+        std::size_t i = scan[p], ch = kids[p];
+        for (; i < target; ++i) {
+          const unsigned m3 = mk[i] & 7u;
+          finals += m3 == 0;
+          ch += m3 ? 1 + (m3 & 1) + ((m3 >> 1) & 1) + (m3 >> 2) : 0;
+        }
+        scan[p] = i;
+        kids[p] = ch;
+        cut_cursor[k * n_levels + p] = target;
+        target = ch;
+      }
+      cut_out[k] = finals;
+    }
+  }
+  if (cut_out[cuts] != n_out) throw ptp::Error("refine_to_edge_length: the forest's final triangles do not add up");
+  const unsigned walkers = slice_count(n_out, 0, 1 << 16);
+  std::vector<std::size_t> cut_of(walkers + 1, cuts);
+  for (unsigned s = 0; s < walkers; ++s) {  // the first candidate with at least s/walkers of out before it
+    const std::size_t want = n_out * s / walkers;
+    cut_of[s] = std::size_t(std::lower_bound(cut_out.begin(), cut_out.end(), want) - cut_out.begin());
+  }
   struct Walk {
     const std::vector<UninitVector<std::array<uint32_t, 3>>>& levels;
     const std::vector<UninitVector<uint8_t>>& marks;
-    std::vector<std::size_t>& cursor;
-    Triangles& out;
+    std::vector<std::size_t> cursor;
+    std::array<uint32_t, 3>* out;
+    std::size_t o;
     const std::vector<uint32_t>& level_base;
-    UninitVector<uint32_t>& out_index;
+    uint32_t* out_index;  // null: not tracked
     void emit(std::size_t p, std::size_t i) {
       const uint8_t mk = marks[p][i];
-      if (!out_index.empty()) out_index[level_base[p] + i] = mk ? kNoRef : uint32_t(out.size());
+      if (out_index) out_index[level_base[p] + i] = mk ? kNoRef : uint32_t(o);
       if (!mk) {
-        out.push_back(levels[p][i]);
+        out[o++] = levels[p][i];
         return;
       }
       const int n = 1 + (mk & 1) + ((mk >> 1) & 1) + ((mk >> 2) & 1);
       for (int c = 0; c < n; ++c) emit(p + 1, cursor[p + 1]++);
     }
-  } walk{levels, level_marks, cursor, out, level_base, out_index};
-  for (std::size_t i = 0; i < levels[0].size(); ++i) {
-    walk.emit(0, i);
-    if (root_end) (*root_end)[i] = uint32_t(out.size());
-  }
+  };
+  parallel_slices(walkers, walkers, [&](unsigned s, std::size_t, std::size_t) {
+    const std::size_t k0 = cut_of[s], k1 = cut_of[s + 1];
+    Walk walk{levels, level_marks,
+              std::vector<std::size_t>(cut_cursor.begin() + std::ptrdiff_t(k0 * n_levels),
+                                       cut_cursor.begin() + std::ptrdiff_t((k0 + 1) * n_levels)),
+              out.data(), cut_out[k0], level_base, track ? out_index.data() : nullptr};
+    for (std::size_t i = roots * k0 / cuts, e = roots * k1 / cuts; i < e; ++i) {
+      walk.emit(0, i);
+      if (root_end) (*root_end)[i] = uint32_t(walk.o);
+    }
+  });
   levels.clear();
   level_marks.clear();
   if (track) {  // the references of the final triangles, as places in out
