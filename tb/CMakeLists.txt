@@ -6,7 +6,7 @@ add_library(ptp_tb STATIC
 target_include_directories(ptp_tb PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(ptp_tb PUBLIC ptp_host ptp_models ptp_cycle nlohmann_json::nlohmann_json PNG::PNG)
 
-add_executable(ptp main.cpp)
+add_executable(ptp main.cpp huge_pages.cpp)  # huge_pages.cpp: large buffers on transparent huge pages
 target_link_libraries(ptp PRIVATE ptp_tb CLI11::CLI11)
 # build/ptp: where the README's commands find it
 set_target_properties(ptp PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})

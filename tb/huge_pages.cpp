@@ -1,0 +1,43 @@
+// The ptp binary's operator new: every allocation of 2 MiB or more is advised onto transparent
+// huge pages (madvise MADV_HUGEPAGE; docs/stream.md "Its speed"). Such buffers are mapped afresh
+// (tb/main.cpp's M_MMAP_THRESHOLD), and a fresh 4 KiB page costs a fault: `ptp prepare` of the
+// bunny at 1024x768 touched 465k of them, a third of its CPU seconds in the kernel, and the
+// 4 KiB pages' TLB misses cost as much again in user time. With the advice it takes 28-32k faults
+// and half the CPU seconds, at the same peak RSS. Where the system's THP mode is `never` the
+// advice is ignored; under `always` it changes nothing. Memory is still malloc's: delete frees it.
+#include <cstdint>
+#include <cstdlib>
+#include <new>
+
+#ifdef __linux__
+#include <sys/mman.h>
+#endif
+
+namespace {
+
+void* allocate(std::size_t n) {
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+  constexpr std::size_t huge = std::size_t(2) << 20;
+  if (n >= huge && n <= SIZE_MAX - huge) {
+    // Aligned to 2 MiB and rounded up to whole huge pages, so that no part of the block is left
+    // on 4 KiB pages (the pages past n are touched only when the last huge page is).
+    const std::size_t len = (n + huge - 1) & ~(huge - 1);
+    void* p = nullptr;
+    if (posix_memalign(&p, huge, len) != 0) throw std::bad_alloc();
+    madvise(p, len, MADV_HUGEPAGE);  // (advice: a failure costs nothing)
+    return p;
+  }
+#endif
+  void* p = std::malloc(n ? n : 1);
+  if (!p) throw std::bad_alloc();
+  return p;
+}
+
+}  // namespace
+
+void* operator new(std::size_t n) { return allocate(n); }
+void* operator new[](std::size_t n) { return allocate(n); }
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
