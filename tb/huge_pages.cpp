@@ -2,9 +2,10 @@
 // huge pages (madvise MADV_HUGEPAGE; docs/stream.md "Its speed"). Such buffers are mapped afresh
 // (tb/main.cpp's M_MMAP_THRESHOLD), and a fresh 4 KiB page costs a fault: `ptp prepare` of the
 // bunny at 1024x768 touched 465k of them, a third of its CPU seconds in the kernel, and the
-// 4 KiB pages' TLB misses cost as much again in user time. With the advice it takes 28-32k faults
-// and half the CPU seconds, at the same peak RSS. Where the system's THP mode is `never` the
-// advice is ignored; under `always` it changes nothing. Memory is still malloc's: delete frees it.
+// 4 KiB pages' TLB misses cost as much again in user time. With the advice it takes 31k faults
+// and half the CPU seconds, at the same peak RSS (each block's tail past its last whole huge page
+// stays on 4 KiB pages). Where the system's THP mode is `never` the advice is ignored; under
+// `always` it changes nothing. Memory is still malloc's: delete frees it.
 #include <cstdint>
 #include <cstdlib>
 #include <new>
@@ -19,12 +20,12 @@ void* allocate(std::size_t n) {
 #if defined(__linux__) && defined(MADV_HUGEPAGE)
   constexpr std::size_t huge = std::size_t(2) << 20;
   if (n >= huge && n <= SIZE_MAX - huge) {
-    // Aligned to 2 MiB and rounded up to whole huge pages, so that no part of the block is left
-    // on 4 KiB pages (the pages past n are touched only when the last huge page is).
-    const std::size_t len = (n + huge - 1) & ~(huge - 1);
+    // Aligned to 2 MiB, so that every whole 2 MiB extent of the block can be a huge page; the
+    // tail past the last one stays on 4 KiB pages (a whole huge page there would cost up to 2 MiB
+    // of resident memory per buffer that the buffer does not use).
     void* p = nullptr;
-    if (posix_memalign(&p, huge, len) != 0) throw std::bad_alloc();
-    madvise(p, len, MADV_HUGEPAGE);  // (advice: a failure costs nothing)
+    if (posix_memalign(&p, huge, n) != 0) throw std::bad_alloc();
+    madvise(p, n & ~(huge - 1), MADV_HUGEPAGE);  // (advice: a failure costs nothing)
     return p;
   }
 #endif
