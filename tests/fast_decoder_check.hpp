@@ -16,7 +16,7 @@ namespace ptp::test {
 
 // Returns the triangles compared (all of the stream's).
 inline uint64_t check_fast_decoder(const dp::StreamView& v) {
-  fast::ChunkBuffer c;
+  fast::ChunkBuffer c, g;
   const fast::StepTable tab(v.fmt);
   dp::StripBuffer b;
   dp::TriHistory h;
@@ -24,7 +24,10 @@ inline uint64_t check_fast_decoder(const dp::StreamView& v) {
   for (uint64_t k = 0; k < v.n_chunks; ++k) {
     dp::BitReader fbr{v.words, v.chunks[k].bit};
     dp::BitReader br = fbr;
-    fast::decode_chunk(v.fmt, tab, fbr, v.chunks[k].strips, c);
+    // both forms of the fast decoder: generic, and BMI2 where the CPU has it (they must agree)
+    dp::BitReader gbr = fbr;
+    fast::decode_chunk(v.fmt, tab, gbr, v.chunks[k].strips, g, false);
+    fast::decode_chunk(v.fmt, tab, fbr, v.chunks[k].strips, c, fast::decoder_bmi2_enabled());
     h.clear();
     bool same = true;
     uint32_t v0 = 0, t0 = 0;
@@ -41,6 +44,9 @@ inline uint64_t check_fast_decoder(const dp::StreamView& v) {
       t0 += 1 + steps;
     }
     same &= c.nv == v0 && c.nt == t0 && fbr.pos == br.pos && t0 == v.chunks[k].triangles;
+    same &= g.nv == c.nv && g.nt == c.nt && gbr.pos == fbr.pos;
+    for (uint32_t i = 0; same && i < c.nv; ++i) same &= g.x[i] == c.x[i] && g.y[i] == c.y[i] && g.z[i] == c.z[i];
+    for (uint32_t i = 0; same && i < 3 * c.nt; ++i) same &= g.tri[i] == c.tri[i];
     compared += c.nt;
     if (!same && bad_chunks++ == 0) first_bad = k;
   }

@@ -11,16 +11,20 @@
 //     triangle T - 1 - k of the chunk, so a step stores its vertex and its three corner numbers
 //     and nothing else (dp::decode_strip also pushes the triangle's nine coordinates);
 //   - a per-stream table (StepTable) gives, from the step's low five bits (swap and the code
-//     word), the step's length, where its residuals start and their width, so the serial chain
-//     from one step to the next is a window load, one table load and an add;
-//   - the three residuals and the triple's nine coordinates stay in registers; the reuse and the
-//     prediction are both formed and one is selected, without a branch;
-//   - the window reads two words without a branch (the payload's padding word makes the second
-//     always readable for a position inside the payload, decoder.hpp's BitReader).
+//     word), the step's length, where its residuals start and their width;
+//   - since round 10 the steps are a kernel of their own (chunk_steps): the next step's five bits
+//     are taken from the current step's window shifted by its length (a step is at most 50 bits,
+//     the window 57), so the serial chain from one step to the next is the table's length load
+//     and a shift, and the window itself is one unaligned load (chunk_window57) off that chain;
+//     only the newest vertex's coordinates are carried (the prediction reads the two older
+//     corners back from the arrays); a BMI2 form (shifts by any register) is chosen at run time;
+//   - the window reads never touch memory past the payload's padding word (decoder.hpp's BitReader).
 // A strip start (one per 20-30 triangles) is read by chunk_strip_start: read_strip_start's fields
 // from windows, an attached start's history triangles from the chunk's lists (since round 9; before,
 // dp::read_strip_start itself on a TriHistory the start's one or two triangles were copied into).
 #include <cstdint>
+#include <cstdlib>
+#include <cstring>
 #include <vector>
 
 #include "hw/datapath/decoder.hpp"
@@ -48,8 +52,14 @@ struct ChunkBuffer {
 // Per stream: by the step's first five bits (swap, then up to four bits of the code word),
 // the step's length | where its residuals (or the reuse's history index) start << 8 | the
 // residual width << 16 (1 for a reuse: formed and not used) | reuse << 24.
+// For chunk_steps (round 10): len, the step's length alone (the serial chain's one load), and sh,
+// the entry's shifts: component q's residual is int64(v << s_q) >> r with s_q = 64 - start -
+// (q + 1) width in byte q and r = 64 - width in byte 3, start (where a reuse's history index lies)
+// in byte 4, reuse in byte 6 (each count is below 64, which is all a shift reads of it).
 struct StepTable {
   uint32_t e[32];
+  uint64_t sh[32];
+  uint8_t len[32];
   explicit StepTable(const dp::StreamFormat& f) {
     for (uint32_t v = 0; v < 32; ++v) {
       const int i = dp::code_word(v >> 1);
@@ -57,7 +67,12 @@ struct StepTable {
       const int start = 1 + dp::code_word_bits(i);
       const bool reuse = k == dp::VCODE_REUSE;
       const int width = reuse ? 1 : f.res_w[k];
-      e[v] = uint32_t(1 + dp::vcode_bits(f, k)) | uint32_t(start) << 8 | uint32_t(width) << 16 | uint32_t(reuse) << 24;
+      const int len = 1 + dp::vcode_bits(f, k);
+      e[v] = uint32_t(len) | uint32_t(start) << 8 | uint32_t(width) << 16 | uint32_t(reuse) << 24;
+      sh[v] = 0;
+      for (int q = 0; q < 3; ++q) sh[v] |= uint64_t(64 - start - (q + 1) * width) << (8 * q);
+      this->len[v] = uint8_t(len);
+      sh[v] |= uint64_t(64 - width) << 24 | uint64_t(start) << 32 | uint64_t(reuse) << 48;
     }
   }
 };
@@ -84,6 +99,17 @@ PTP_HOT uint64_t chunk_window(const uint64_t* w, uint64_t pos) {
   const uint64_t i = pos >> 6;
   const unsigned s = unsigned(pos & 63);
   return (w[i] >> s) | ((w[i + 1] << 1) << (63 - s));
+}
+
+// At least the 57 stream bits from pos (little-endian: stream bit b is bit b mod 8 of byte b / 8), by
+// one unaligned load of the eight bytes from pos / 8: a shorter chain from a bit position to its
+// window than chunk_window's two word loads and shifts. The bytes read lie in words pos / 64 and
+// pos / 64 + 1, which the padding word keeps readable for any pos up to the payload's end.
+static_assert(__BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__, "chunk_window57 reads the words as bytes");
+PTP_HOT uint64_t chunk_window57(const unsigned char* bytes, uint64_t pos) {
+  uint64_t v;
+  std::memcpy(&v, bytes + (pos >> 3), sizeof v);
+  return v >> (pos & 7);
 }
 
 // Component field q of width wd from bit start of v, sign-extended (start + 3 wd <= 50).
@@ -154,72 +180,154 @@ PTP_HOT uint32_t chunk_strip_start(const dp::StreamFormat& f, const StepTable& t
   return steps;
 }
 
-// One strip from bit pos (moved past it) appended to c; returns its steps.
-PTP_HOT uint32_t chunk_strip(const dp::StreamFormat& f, const StepTable& tab, const uint64_t* w, uint64_t& pos,
-                             ChunkBuffer& c) {
+// The steps of one strip after its start triangle (vertices fresh - 3, fresh - 2, fresh - 1, the
+// coordinates s0), a kernel of its own (round 10). In chunk_strip GCC kept the bit position in
+// BitReader::pos and stored it every step, reloaded the table and the array pointers from the
+// stack (a store into tri might alias the StepTable for all it knew) and spilled the triple's nine
+// coordinates: about 100 instructions a step, and a serial chain from one step's bit position to
+// the next of two word loads, five shifts and ors, the table load and an add. Here the next step's
+// table index is this step's window shifted by this step's length (the chain: the length's load
+// and a shift; the window of the next step, one unaligned load, leaves the chain), the outputs are
+// restrict-qualified, the position is a local, and only the newest vertex's coordinates (x2, y2,
+// z2) are carried: the
+// prediction a + b - c of decoder.hpp's Step is, for the two cases of the swap bit,
+//   swap 0: (t0, t2, n), t1 leaves:  n = P[t0] + x2 - P[t1] + d
+//   swap 1: (t2, t1, n), t0 leaves:  n = x2 + P[t1] - P[t0] + d
+// i.e. x2 + d + (P[t0] - P[t1]) negated when swap is 1, formed without a branch from the two older
+// corners, which were stored at least a step before (the same integers mod 2^32 as step_predict).
+// A reuse's vertex is loaded unconditionally (a valid vertex of the chunk even when not a reuse)
+// and selected. The residuals' shifts come from the table (StepTable::sh). Returns the bit
+// position after the last step.
+PTP_HOT uint64_t chunk_steps_body(const StepTable* __restrict tab,
+                                  const uint64_t* __restrict w, uint64_t pos,
+                             uint32_t steps, int32_t* __restrict px, int32_t* __restrict py,
+                             int32_t* __restrict pz, uint32_t* __restrict tri, uint32_t nt, uint32_t fresh,
+                             const int32_t s0[3][3]) {
   using namespace dp;
-  int32_t s0[3][3];
-  const uint32_t steps = chunk_strip_start(f, tab, w, pos, c, s0);
-  c.fit(std::size_t(c.nv) + 3 + steps, std::size_t(c.nt) + 1 + steps);
-  int32_t* px = c.x.data();
-  int32_t* py = c.y.data();
-  int32_t* pz = c.z.data();
-  uint32_t* tri = c.tri.data();
-  uint32_t t0 = c.nv, t1 = c.nv + 1, t2 = c.nv + 2;
-  int32_t x0 = s0[0][0], y0 = s0[0][1], z0 = s0[0][2];
-  int32_t x1 = s0[1][0], y1 = s0[1][1], z1 = s0[1][2];
-  int32_t x2 = s0[2][0], y2 = s0[2][1], z2 = s0[2][2];
-  for (int j = 0; j < 3; ++j) {
-    px[t0 + j] = s0[j][0];
-    py[t0 + j] = s0[j][1];
-    pz[t0 + j] = s0[j][2];
-    tri[3 * std::size_t(c.nt) + j] = t0 + uint32_t(j);
-  }
-  uint32_t nt = c.nt + 1, fresh = c.nv + 3;
-  for (uint32_t i = 0; i < steps; ++i, ++fresh, ++nt) {
-    const uint64_t v = chunk_window(w, pos);
-    const uint32_t e = tab.e[v & 31];
-    pos += e & 0xff;
-    const unsigned start = (e >> 8) & 0xff, wd = (e >> 16) & 0xff;
-    const bool reuse = (e >> 24) != 0;
-    const bool swap = (v & 1) != 0;
+  uint32_t t0 = fresh - 3, t1 = fresh - 2;
+  uint32_t x2 = uint32_t(s0[2][0]), y2 = uint32_t(s0[2][1]), z2 = uint32_t(s0[2][2]);
+  const uint32_t end = nt + steps;
+  const uint32_t dv = fresh - nt;  // fresh = nt + dv through the strip
+  const unsigned char* bytes = reinterpret_cast<const unsigned char*>(w);
+  uint64_t v = chunk_window57(bytes, pos);
+  unsigned k = unsigned(v & 31);
+  for (; nt != end; ++nt) {
+    const uint32_t fr = nt + dv, t2 = fr - 1;
+    const uint64_t h = tab->sh[k];  // (one base register for both arrays)
+    const unsigned len = tab->len[k];
+    pos += len;
+    k = unsigned(v >> len) & 31;  // the next step's first five bits, still in this window (len <= 50)
+    const bool reuse = ((h >> 48) & 1) != 0;
+    const uint32_t m = 0u - uint32_t(v & 1);  // all ones when swap
     // the reuse's vertex: slot 2 of history triangle hk, i.e. corner 2 of chunk triangle nt - 1 - hk
-    const int64_t hk = int64_t((v >> start) & (HIST_TRIS - 1));
+    const int64_t hk = int64_t((v >> ((h >> 32) & 63)) & (HIST_TRIS - 1));
     const int64_t src = int64_t(nt) - 1 - hk;
-    const uint32_t rv = tri[3 * std::size_t(src < 0 ? 0 : src) + 2];
-    // swap 0: (x0, x2, n), x1 leaves; swap 1: (x2, x1, n), x0 leaves (decoder.hpp's Step)
-    const uint32_t a = swap ? t2 : t0, b = swap ? t1 : t2;
-    const int32_t ax = swap ? x2 : x0, ay = swap ? y2 : y0, az = swap ? z2 : z0;
-    const int32_t bx = swap ? x1 : x2, by = swap ? y1 : y2, bz = swap ? z1 : z2;
-    const int32_t cx = swap ? x0 : x1, cy = swap ? y0 : y1, cz = swap ? z0 : z1;
-    const int32_t nx = reuse ? px[rv] : step_predict(ax, bx, cx, chunk_residual(v, start, wd, 0));
-    const int32_t ny = reuse ? py[rv] : step_predict(ay, by, cy, chunk_residual(v, start, wd, 1));
-    const int32_t nz = reuse ? pz[rv] : step_predict(az, bz, cz, chunk_residual(v, start, wd, 2));
-    px[fresh] = nx;
-    py[fresh] = ny;
-    pz[fresh] = nz;
+    const uint32_t rv = tri[3 * std::size_t(src < 0 ? 0 : src) + REUSE_SLOT];
+    const unsigned r = unsigned(h >> 24) & 63;
+    const uint32_t rx = uint32_t(int64_t(v << (h & 63)) >> r);
+    const uint32_t ry = uint32_t(int64_t(v << ((h >> 8) & 63)) >> r);
+    const uint32_t rz = uint32_t(int64_t(v << ((h >> 16) & 63)) >> r);
+    const uint32_t ex = uint32_t(px[t0]) - uint32_t(px[t1]), ey = uint32_t(py[t0]) - uint32_t(py[t1]),
+                   ez = uint32_t(pz[t0]) - uint32_t(pz[t1]);
+    const uint32_t nx = reuse ? uint32_t(px[rv]) : x2 + rx + ((ex ^ m) - m);
+    const uint32_t ny = reuse ? uint32_t(py[rv]) : y2 + ry + ((ey ^ m) - m);
+    const uint32_t nz = reuse ? uint32_t(pz[rv]) : z2 + rz + ((ez ^ m) - m);
+    px[fr] = int32_t(nx);
+    py[fr] = int32_t(ny);
+    pz[fr] = int32_t(nz);
+    const uint32_t a = m ? t2 : t0, b = m ? t1 : t2;
     uint32_t* o = tri + 3 * std::size_t(nt);
     o[0] = a;
     o[1] = b;
-    o[2] = fresh;
+    o[2] = fr;
     t0 = a;
     t1 = b;
-    t2 = fresh;
-    x0 = ax, y0 = ay, z0 = az;
-    x1 = bx, y1 = by, z1 = bz;
     x2 = nx, y2 = ny, z2 = nz;
+    v = chunk_window57(bytes, pos);
   }
-  c.nv = fresh;
-  c.nt = nt;
+  return pos;
+}
+
+// The kernel as a function of its own (not inlined into the chunk loop, whose strip start's live
+// values made GCC spill the kernel's registers), in the generic and the BMI2 form.
+#define PTP_CHUNK_STEPS_ARGS                                                                          \
+  const StepTable *__restrict tab, const uint64_t *__restrict w, uint64_t pos, uint32_t steps,         \
+      int32_t *__restrict px, int32_t *__restrict py, int32_t *__restrict pz, uint32_t *__restrict tri, \
+      uint32_t nt, uint32_t fresh, const int32_t s0[3][3]
+__attribute__((noinline)) inline uint64_t chunk_steps(PTP_CHUNK_STEPS_ARGS) {
+  return chunk_steps_body(tab, w, pos, steps, px, py, pz, tri, nt, fresh, s0);
+}
+#if defined(__x86_64__) && defined(__GNUC__)
+#define PTP_DECODER_BMI2 1
+__attribute__((noinline, target("bmi2"))) inline uint64_t chunk_steps_bmi2(PTP_CHUNK_STEPS_ARGS) {
+  return chunk_steps_body(tab, w, pos, steps, px, py, pz, tri, nt, fresh, s0);
+}
+#endif
+#undef PTP_CHUNK_STEPS_ARGS
+
+// One strip from bit pos (moved past it) appended to c; returns its steps.
+template <bool BMI2>
+PTP_HOT uint32_t chunk_strip(const dp::StreamFormat& f, const StepTable& tab, const uint64_t* w, uint64_t& pos,
+                             ChunkBuffer& c) {
+  int32_t s0[3][3];
+  uint64_t p = pos;
+  const uint32_t steps = chunk_strip_start(f, tab, w, p, c, s0);
+  c.fit(std::size_t(c.nv) + 3 + steps, std::size_t(c.nt) + 1 + steps);
+  const uint32_t t0 = c.nv;
+  for (int j = 0; j < 3; ++j) {
+    c.x[t0 + j] = s0[j][0];
+    c.y[t0 + j] = s0[j][1];
+    c.z[t0 + j] = s0[j][2];
+    c.tri[3 * std::size_t(c.nt) + j] = t0 + uint32_t(j);
+  }
+#ifdef PTP_DECODER_BMI2
+  if (BMI2)
+    pos = chunk_steps_bmi2(&tab, w, p, steps, c.x.data(), c.y.data(), c.z.data(), c.tri.data(), c.nt + 1, c.nv + 3, s0);
+  else
+#endif
+    pos = chunk_steps(&tab, w, p, steps, c.x.data(), c.y.data(), c.z.data(), c.tri.data(), c.nt + 1, c.nv + 3, s0);
+  c.nv += 3 + steps;
+  c.nt += 1 + steps;
   return steps;
 }
 
 // The chunk of `strips` strips from the reader's position (moved past them) into c.
-inline void decode_chunk(const dp::StreamFormat& f, const StepTable& tab, dp::BitReader& br, uint64_t strips,
-                         ChunkBuffer& c) {
+template <bool BMI2>
+PTP_HOT void decode_chunk_body(const dp::StreamFormat& f, const StepTable& tab, dp::BitReader& br, uint64_t strips,
+                               ChunkBuffer& c) {
   c.nv = 0;
   c.nt = 0;
-  for (uint64_t s = 0; s < strips; ++s) chunk_strip(f, tab, br.w, br.pos, c);
+  uint64_t pos = br.pos;
+  for (uint64_t s = 0; s < strips; ++s) chunk_strip<BMI2>(f, tab, br.w, pos, c);
+  br.pos = pos;
+}
+// The same code compiled for BMI2 (shlx, shrx, sarx: a shift by any register, without the count in
+// cl, which the step's five variable shifts otherwise queue on), chosen at run time (round 10).
+#ifdef PTP_DECODER_BMI2
+__attribute__((target("bmi2"))) inline void decode_chunk_bmi2(const dp::StreamFormat& f, const StepTable& tab,
+                                                              dp::BitReader& br, uint64_t strips, ChunkBuffer& c) {
+  decode_chunk_body<true>(f, tab, br, strips, c);
+}
+inline bool decoder_bmi2_enabled() {
+  static const bool on = [] {
+    const char* e = std::getenv("PTP_SIMD");
+    if (e && std::strcmp(e, "0") == 0) return false;
+    __builtin_cpu_init();
+    return __builtin_cpu_supports("bmi2") != 0;
+  }();
+  return on;
+}
+#else
+inline bool decoder_bmi2_enabled() { return false; }
+#endif
+// bmi2: the BMI2 form where the CPU has it (PTP_SIMD=0 takes the generic form, as for the vertex pass).
+inline void decode_chunk(const dp::StreamFormat& f, const StepTable& tab, dp::BitReader& br, uint64_t strips,
+                         ChunkBuffer& c, bool bmi2 = decoder_bmi2_enabled()) {
+#ifdef PTP_DECODER_BMI2
+  if (bmi2) return decode_chunk_bmi2(f, tab, br, strips, c);
+#endif
+  (void)bmi2;
+  decode_chunk_body<false>(f, tab, br, strips, c);
 }
 
 }  // namespace ptp::fast
