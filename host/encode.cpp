@@ -244,20 +244,32 @@ struct Emit {
     return true;
   }
 
-  void start(uint32_t a, uint32_t b, uint32_t c) {
+  // The candidates of the last start (the index's, or those it was given), for StartTraces.
+  const HistoryIndex::Candidate* last_cand = nullptr;
+  int last_nc = 0;
+  // given, n_given: the candidates the index would find for this start (recorded: StartTraces), or
+  // n_given < 0 to ask the index.
+  void start(uint32_t a, uint32_t b, uint32_t c, const HistoryIndex::Candidate* given = nullptr, int n_given = -1) {
     steps = 0;
     // Attached: the newest history triangle with an edge the start runs the other way, with the
     // narrowest residual of the vertex across (the index gives every such triangle, edge and
     // rotation in the order of a scan of the history, newest first; a scan stopped after the first
     // triangle giving class 0).
     const uint32_t x[3] = {a, b, c};
-    index.sync(hist, hist_head, hist_count);
-    const int nc = index.find(x, hist, hist_head, cand.data());
+    int nc = n_given;
+    const HistoryIndex::Candidate* cd = given;
+    if (n_given < 0) {  // (the index is synced lazily: a start given its candidates leaves it behind)
+      index.sync(hist, hist_head, hist_count);
+      nc = index.find(x, hist, hist_head, cand.data());
+      cd = cand.data();
+    }
+    last_cand = cd;
+    last_nc = nc;
     int best = -1, best_cls = dp::RES_CLASSES, best_bits = 1 << 20;
     int64_t best_d[3] = {0, 0, 0};
     for (int i = 0; i < nc; ++i) {
-      const HistoryIndex::Candidate& h = cand[std::size_t(i)];
-      if (best_cls == 0 && h.k != cand[std::size_t(best)].k) break;
+      const HistoryIndex::Candidate& h = cd[i];
+      if (best_cls == 0 && h.k != cd[best].k) break;
       int64_t d[3];
       const int k_cls = vt.cls[residual(P(h.a), P(h.b), P(h.o), P(x[(h.j + 2) % 3]), d)];
       const int bits = vt.res_bits[k_cls];
@@ -267,13 +279,13 @@ struct Emit {
       best = i;
       for (int q = 0; q < 3; ++q) best_d[q] = d[q];
     }
-    const int best_k = best >= 0 ? int(cand[std::size_t(best)].k) : -1;
+    const int best_k = best >= 0 ? int(cd[best].k) : -1;
     bool compact = true;
     for (int q = 0; q < 3; ++q)
       compact = compact && fits(int64_t(P(b)[q]) - P(a)[q], f.n_off) && fits(int64_t(P(c)[q]) - P(a)[q], f.n_off);
     const int plain_bits = compact ? dp::start_bits_compact(f) : dp::start_bits_long(f);
     uint32_t rk = 0, rj = 0;
-    if (best_k >= 0 && reusable(x[(cand[std::size_t(best)].j + 2) % 3], rk, rj) &&
+    if (best_k >= 0 && reusable(x[(cd[best].j + 2) % 3], rk, rj) &&
         vt.bits[dp::VCODE_REUSE] < best_bits) {
       best_cls = dp::VCODE_REUSE;
       best_bits = vt.bits[dp::VCODE_REUSE];
@@ -281,8 +293,8 @@ struct Emit {
     if (best_k >= 0 && best_bits < (1 << 20) && dp::start_bits_attached(f, best_cls) < plain_bits) {
       mode = dp::START_ATTACHED;
       body.put(uint64_t(best_k), dp::HIST_BITS);
-      body.put(cand[std::size_t(best)].e, dp::START_EDGE_BITS);
-      body.put(cand[std::size_t(best)].r, dp::START_ROT_BITS);
+      body.put(cd[best].e, dp::START_EDGE_BITS);
+      body.put(cd[best].r, dp::START_ROT_BITS);
       vt.put(body, best_cls, best_d, rk);
       ++es.stats.attached_starts;
     } else {
@@ -520,29 +532,78 @@ void append_stream(EncodedStream& a, const EncodedStream& b) {
   a.dropped.walked_sent += b.dropped.walked_sent;
 }
 
+std::vector<char> coordinate_twins(const GridMesh& gm) {
+  // One pass through an open-addressed table of the grid points (the vertex numbers + 1 in a
+  // power-of-two table at most half full): a vertex meeting its own grid point marks both.
+  std::vector<char> twin;
+  const std::size_t n = gm.v.size();
+  if (n < 2) return twin;
+  std::size_t size = 16;
+  while (size < 2 * n) size <<= 1;
+  std::vector<uint32_t> table(size, 0);
+  const std::size_t mask = size - 1;
+  for (std::size_t v = 0; v < n; ++v) {
+    const int32_t* p = gm.v[v].data();
+    const uint32_t h = (uint32_t(p[0]) * 0x9E3779B1u ^ uint32_t(p[1]) * 0x85EBCA77u ^ uint32_t(p[2]) * 0xC2B2AE3Du);
+    for (std::size_t s = (h * 0x27D4EB2Fu) & mask;; s = (s + 1) & mask) {
+      const uint32_t e = table[s];
+      if (e == 0) {
+        table[s] = uint32_t(v) + 1;
+        break;
+      }
+      if (gm.v[e - 1] == gm.v[v]) {
+        if (twin.empty()) twin.assign(n, 0);
+        twin[e - 1] = twin[v] = 1;
+        break;  // (the first of the grid point is marked; so is every later one)
+      }
+    }
+  }
+  return twin;
+}
+
+std::size_t StartTraces::bytes() const {
+  std::size_t b = chunk.size() * sizeof(ChunkStarts);
+  for (const ChunkStarts& c : chunk)
+    b += (c.op.size() + c.cand_end.size()) * 4 + c.cand.size() * sizeof(HistoryIndex::Candidate);
+  return b;
+}
+
+namespace {
+EncodedStream encode_chunks(const GridMesh& gm, const StripPlan& plan, const dp::StreamFormat& fmt,
+                            const std::vector<char>* skip, std::size_t chunk_begin, std::size_t chunk_end,
+                            const FaceNormals* face_normals, const SplitChildren* children, PlanHistogram* plan_hist,
+                            const ChunkFilter* filter, const StartTraces* starts, const std::vector<char>* twins,
+                            StartTraces* record);
+}  // namespace
+
 EncodedStream encode_plan(const GridMesh& gm, const StripPlan& plan, const dp::StreamFormat& fmt,
                           const std::vector<char>* skip, unsigned threads, const FaceNormals* face_normals,
-                          const SplitChildren* children, PlanHistogram* plan_hist, const ChunkFilter* filter) {
+                          const SplitChildren* children, PlanHistogram* plan_hist, const ChunkFilter* filter,
+                          const StartTraces* starts, StartTraces* record) {
   const std::size_t nc = plan.chunk_end.size();
   const std::size_t half_tris = nc ? plan.chunk_tri_end[nc - 1] / 2 : 0;
   const std::size_t mid = std::size_t(std::lower_bound(plan.chunk_tri_end.begin(), plan.chunk_tri_end.end(), half_tris) -
                                       plan.chunk_tri_end.begin());
+  if (starts && starts->chunk.size() != nc) starts = nullptr;
+  const std::vector<char> twins = starts || record ? coordinate_twins(gm) : std::vector<char>();
+  if (record && (skip || children || filter)) record = nullptr;
+  if (record) record->chunk.assign(nc, ChunkStarts{});
   if (threads <= 1 || mid == 0 || mid >= nc)
-    return encode_planned(gm, plan, fmt, skip, 0, 0, face_normals, children, plan_hist, filter);
+    return encode_chunks(gm, plan, fmt, skip, 0, nc, face_normals, children, plan_hist, filter, starts, &twins, record);
   EncodedStream second;
   PlanHistogram second_hist;
   std::exception_ptr err;
   std::thread worker([&] {
     try {
-      second = encode_planned(gm, plan, fmt, skip, mid, nc, face_normals, children, plan_hist ? &second_hist : nullptr,
-                              filter);
+      second = encode_chunks(gm, plan, fmt, skip, mid, nc, face_normals, children, plan_hist ? &second_hist : nullptr,
+                             filter, starts, &twins, record);
     } catch (...) {
       err = std::current_exception();
     }
   });
   EncodedStream es;
   try {
-    es = encode_planned(gm, plan, fmt, skip, 0, mid, face_normals, children, plan_hist, filter);
+    es = encode_chunks(gm, plan, fmt, skip, 0, mid, face_normals, children, plan_hist, filter, starts, &twins, record);
   } catch (...) {
     worker.join();
     throw;
@@ -565,18 +626,18 @@ PlanHistogram& PlanHistogram::operator+=(const PlanHistogram& o) {
 EncodedStream encode_plan_guessed(const GridMesh& gm, const StripPlan& plan, int n_off, const dp::StreamFormat& guess,
                                   const std::vector<char>* skip, unsigned threads,
                                   const FaceNormals* face_normals, const SplitChildren* children,
-                                  bool* reencoded, const ChunkFilter* filter) {
+                                  bool* reencoded, const ChunkFilter* filter, const StartTraces* starts) {
   dp::StreamFormat f = stream_format(gm, n_off);  // base and n_v: plan_format's
   dp::StreamFormat g = f;
   for (int k = 0; k < dp::RES_CLASSES; ++k) g.res_w[k] = guess.res_w[k];
   g.reuse_code = guess.reuse_code;
   if (!dp::residual_widths_valid(g)) g = f;  // (a default guess: encoded again below)
   PlanHistogram h;
-  EncodedStream es = encode_plan(gm, plan, g, skip, threads, face_normals, children, &h, filter);
+  EncodedStream es = encode_plan(gm, plan, g, skip, threads, face_normals, children, &h, filter, starts);
   choose_residual_widths(h.hist, h.reusable, f);
   const bool same = f.reuse_code == g.reuse_code && std::equal(f.res_w, f.res_w + dp::RES_CLASSES, g.res_w);
   if (reencoded) *reencoded = !same;
-  if (!same) es = encode_plan(gm, plan, f, skip, threads, face_normals, children, nullptr, filter);
+  if (!same) es = encode_plan(gm, plan, f, skip, threads, face_normals, children, nullptr, filter, starts);
   return es;
 }
 
@@ -1096,10 +1157,28 @@ EncodedStream encode(const GridMesh& gm, const EncodeOptions& opt) {
     f = *opt.format;
     f.n_off = n_off;
   }
-  return encode_plan(gm, plan, f, nullptr, 2, &nf);
+  return encode_plan(gm, plan, f, nullptr, 2, &nf, nullptr, nullptr, nullptr, nullptr, opt.plan ? opt.starts : nullptr);
 }
 
 namespace {
+// Whether a vertex of the chunk's plan ops [i, end) is a coordinate twin (coordinate_twins).
+bool chunk_has_twin(const StripPlan& plan, std::size_t i, std::size_t end, const std::vector<char>& twin) {
+  const std::size_t nv = twin.size();
+  auto is = [&](uint32_t v) { return v < nv && twin[v]; };
+  while (i < end) {
+    const uint32_t w = plan.ops[i];
+    if (w & StripPlan::START) {
+      if (is(w & ~StripPlan::START) || (i + 1 < end && is(plan.ops[i + 1])) || (i + 2 < end && is(plan.ops[i + 2])))
+        return true;
+      i += 3;
+    } else {
+      if (is(w & ((1u << 30) - 1))) return true;
+      ++i;
+    }
+  }
+  return false;
+}
+
 // Writes a skipped triangle's children in its place (encode_planned with SplitChildren): the strip
 // steps into a child across an edge of the triangle written last where one lies there, walks on
 // through the children so, and starts anew (attached where the history allows) where none does.
@@ -1185,7 +1264,22 @@ struct ChildWriter {
 EncodedStream encode_planned(const GridMesh& gm, const StripPlan& plan, const dp::StreamFormat& fmt,
                              const std::vector<char>* skip, std::size_t chunk_begin, std::size_t chunk_end,
                              const FaceNormals* face_normals, const SplitChildren* children,
-                             PlanHistogram* plan_hist, const ChunkFilter* filter) {
+                             PlanHistogram* plan_hist, const ChunkFilter* filter, const StartTraces* starts,
+                             StartTraces* record) {
+  if (starts && starts->chunk.size() != plan.chunk_end.size()) starts = nullptr;
+  if (record && (skip || children || filter)) record = nullptr;
+  if (record && record->chunk.size() != plan.chunk_end.size()) record->chunk.assign(plan.chunk_end.size(), ChunkStarts{});
+  const std::vector<char> twins = starts || record ? coordinate_twins(gm) : std::vector<char>();
+  return encode_chunks(gm, plan, fmt, skip, chunk_begin, chunk_end, face_normals, children, plan_hist, filter, starts,
+                       &twins, record);
+}
+
+namespace {
+EncodedStream encode_chunks(const GridMesh& gm, const StripPlan& plan, const dp::StreamFormat& fmt,
+                            const std::vector<char>* skip, std::size_t chunk_begin, std::size_t chunk_end,
+                            const FaceNormals* face_normals, const SplitChildren* children, PlanHistogram* plan_hist,
+                            const ChunkFilter* filter, const StartTraces* starts, const std::vector<char>* twins,
+                            StartTraces* record) {
   if (chunk_end == 0) chunk_end = plan.chunk_end.size();
   if (face_normals && face_normals->size() != gm.tri.size()) face_normals = nullptr;
   if (chunk_begin > chunk_end || chunk_end > plan.chunk_end.size() || plan.chunk_tri_end.size() != plan.chunk_end.size())
@@ -1252,6 +1346,28 @@ EncodedStream encode_planned(const GridMesh& gm, const StripPlan& plan, const dp
       }
     }
     const EncodeStats stats_before = es.stats;  // (a chunk the test drops after encoding is taken out)
+    // The chunk's recorded strip starts (StartTraces), re-used while the starts fall on their ops
+    // (and no triangle is skipped): the same candidates the index would find, without it.
+    const ChunkStarts* cs = starts && starts->chunk[c].valid ? &starts->chunk[c] : nullptr;
+    ChunkStarts* rec = record ? &record->chunk[c] : nullptr;
+    const bool twinned = (cs || rec) && !twins->empty() && chunk_has_twin(plan, i, end, *twins);
+    if (twinned) cs = nullptr;
+    std::size_t next_start = 0;
+    auto start_at = [&](std::size_t op, uint32_t a, uint32_t b, uint32_t t) {
+      if (cs && next_start < cs->op.size() && cs->op[next_start] == op) {
+        const uint32_t c0 = next_start ? cs->cand_end[next_start - 1] : 0;
+        em.start(a, b, t, cs->cand.data() + c0, int(cs->cand_end[next_start] - c0));
+        ++next_start;
+      } else {
+        cs = nullptr;
+        em.start(a, b, t);
+      }
+      if (rec) {
+        rec->op.push_back(uint32_t(op));
+        rec->cand.insert(rec->cand.end(), em.last_cand, em.last_cand + em.last_nc);
+        rec->cand_end.push_back(uint32_t(rec->cand.size()));
+      }
+    };
     const bool bounding = !walked, histogram = plan_hist && !walked;
     bool in_strip = false;
     bool boxed = false;  // (x0, x1, x2) are in acc's box already
@@ -1261,6 +1377,7 @@ EncodedStream encode_planned(const GridMesh& gm, const StripPlan& plan, const dp
     while (i < end) {
       const uint32_t w = plan.ops[i];
       const bool skipped = skip && (*skip)[plan.tri[k]];
+      if (skipped) cs = nullptr;  // (from here the strips are not the recorded ones)
       if (w & StripPlan::START) {
         if (i + 3 > end) throw Error("strip plan: a start runs past its chunk");
         x0 = w & ~StripPlan::START;
@@ -1272,7 +1389,7 @@ EncodedStream encode_planned(const GridMesh& gm, const StripPlan& plan, const dp
         in_strip = !skipped;
         detached = skipped && children;
         if (detached) cw.write(plan.tri[k], in_strip, e0, e1, e2);
-        if (!skipped) em.start(x0, x1, x2);
+        if (!skipped) start_at(i, x0, x1, x2);
         if (!skipped && bounding) {
           acc.box(P(x0));
           acc.box(P(x1));
@@ -1317,7 +1434,7 @@ EncodedStream encode_planned(const GridMesh& gm, const StripPlan& plan, const dp
           in_strip = true;
         } else if (!em.step(swap, y0, y1, leaves, n, histogram ? d : nullptr, rw)) {
           em.end_strip();
-          em.start(y0, y1, n);
+          start_at(i, y0, y1, n);
         }
         if (!skipped && bounding) {  // y0, y1 are two of (x0, x1, x2)
           if (!boxed) {
@@ -1338,6 +1455,7 @@ EncodedStream encode_planned(const GridMesh& gm, const StripPlan& plan, const dp
       ++k;
     }
     if (in_strip) em.end_strip();
+    if (rec) rec->valid = !twinned;
     const std::size_t before = es.chunks.size();
     const uint64_t chunk_bit = em.chunk_bit;
     em.close_chunk();
@@ -1361,6 +1479,7 @@ EncodedStream encode_planned(const GridMesh& gm, const StripPlan& plan, const dp
     es.bounds[c].bits = (c + 1 < es.chunks.size() ? es.chunks[c + 1].bit : es.stats.bits) - es.chunks[c].bit;
   return es;
 }
+}  // namespace
 
 bool ChunkBounds::operator==(const ChunkBounds& o) const {
   return std::memcmp(lo, o.lo, sizeof lo) == 0 && std::memcmp(hi, o.hi, sizeof hi) == 0 &&

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "host/camera.hpp"
+#include "host/encode_history.hpp"
 #include "host/mesh.hpp"
 #include "host/parallel.hpp"
 #include "hw/datapath/decoder.hpp"
@@ -65,6 +66,7 @@ struct ChunkBounds {
 // manifold edges while every face normal stays within `cone_deg` of the seed's, up to
 // `chunk_triangles` triangles. Strips never cross a chunk boundary.
 struct StripPlan;
+struct StartTraces;
 struct EncodeOptions {
   int n_off = 6;
   uint32_t chunk_triangles = 4096;
@@ -73,6 +75,7 @@ struct EncodeOptions {
   // whole absolute strip start each).
   uint32_t chunk_min_triangles = 256;
   StripPlan* plan = nullptr;  // when given, encode() records its strip walk there
+  StartTraces* starts = nullptr;  // when given (with plan), encode() records its strip starts' candidates there
   // When given (3 per triangle), triangle_neighbours of gm's triangles, known already (the edge
   // refinement carries it through: refine_to_edge_length's `neighbours`); else encode() builds it.
   const Adjacency* neighbours = nullptr;
@@ -166,6 +169,29 @@ void choose_residual_widths(const uint64_t hist[dp::N_RES_MAX + 2], dp::StreamFo
 void choose_residual_widths(const uint64_t hist[dp::N_RES_MAX + 2], const uint64_t reusable[dp::N_RES_MAX + 2],
                             dp::StreamFormat& f);
 
+// What the encoder found for the strip starts of a plan's chunks, so that a later encoding of the
+// same plan over moved vertices need not search the history again (a moving surface's frames,
+// host/uts_reeval.hpp): per chunk, each start it wrote in order (the plan op it was written at:
+// a plan start, or a step that restarted its strip) and the attached-start candidates the history
+// index gave it (HistoryIndex::find). Without skipped triangles the triangles pushed before a start
+// follow from where the strips started, so while a frame's starts fall on the recorded ops, each
+// start's history is the recorded one and so are its candidates — by vertex number; by coordinates
+// only when no two distinct vertices of the chunk share a grid point (coordinate twins), so a chunk
+// is recorded only without twins and re-used only in a frame without twins among its vertices.
+// From the first start elsewhere, or the first skipped triangle, the chunk searches as before.
+struct ChunkStarts {
+  std::vector<uint32_t> op;        // plan op (index into StripPlan::ops) of each start
+  std::vector<uint32_t> cand_end;  // the candidates of start s: cand[s ? cand_end[s - 1] : 0 .. cand_end[s])
+  std::vector<HistoryIndex::Candidate> cand;
+  bool valid = false;              // recorded whole, without coordinate twins
+};
+struct StartTraces {
+  std::vector<ChunkStarts> chunk;  // one per plan chunk
+  std::size_t bytes() const;
+};
+// The vertices of gm that share their grid point with another vertex (1), or empty when none does.
+std::vector<char> coordinate_twins(const GridMesh& gm);
+
 // The triangles that take the place of skipped ones (a moving frame's local split,
 // host/uts_reeval.hpp): the children of roots[i] are tri[i ? end[i - 1] : 0 .. end[i]) (gm's
 // vertex numbers); roots in increasing order.
@@ -194,13 +220,18 @@ EncodedStream encode_planned(const GridMesh& gm, const StripPlan& plan, const dp
                              const std::vector<char>* skip = nullptr, std::size_t chunk_begin = 0,
                              std::size_t chunk_end = 0, const FaceNormals* face_normals = nullptr,
                              const SplitChildren* children = nullptr, PlanHistogram* plan_hist = nullptr,
-                             const ChunkFilter* filter = nullptr);
+                             const ChunkFilter* filter = nullptr, const StartTraces* starts = nullptr,
+                             StartTraces* record = nullptr);
+// starts: when given, the strip starts recorded for this plan (StartTraces), re-used where they
+// hold: the same stream as without. record: when given (and neither skip, children nor filter),
+// the strip starts of this encoding are recorded there (record->chunk sized to the plan's chunks).
 // encode_planned over all the plan's chunks, the two halves (by triangles) on two threads when
 // threads > 1, joined by append_stream: the same stream as one call.
 EncodedStream encode_plan(const GridMesh& gm, const StripPlan& plan, const dp::StreamFormat& fmt,
                           const std::vector<char>* skip, unsigned threads,
                           const FaceNormals* face_normals = nullptr, const SplitChildren* children = nullptr,
-                          PlanHistogram* plan_hist = nullptr, const ChunkFilter* filter = nullptr);
+                          PlanHistogram* plan_hist = nullptr, const ChunkFilter* filter = nullptr,
+                          const StartTraces* starts = nullptr, StartTraces* record = nullptr);
 // The stream encode_plan(gm, plan, plan_format(gm, plan, n_off), skip, threads, face_normals,
 // children) gives, bit for bit, in one walk when `guess`'s residual widths and reuse code are the
 // ones plan_format chooses (a moving frame's usually are the previous frame's): the plan's
@@ -210,7 +241,7 @@ EncodedStream encode_plan_guessed(const GridMesh& gm, const StripPlan& plan, int
                                   const std::vector<char>* skip, unsigned threads,
                                   const FaceNormals* face_normals = nullptr,
                                   const SplitChildren* children = nullptr, bool* reencoded = nullptr,
-                                  const ChunkFilter* filter = nullptr);
+                                  const ChunkFilter* filter = nullptr, const StartTraces* starts = nullptr);
 // Appends stream b (same format: the same grid vertices) after a's payload: b's chunks move by
 // a's length in bits.
 void append_stream(EncodedStream& a, const EncodedStream& b);

@@ -169,7 +169,10 @@ PreparedScene prepare_scene(const SceneOptions& opt, const CameraSpec& cam) {
   eo.n_off = n_off;
   eo.chunk_triangles = opt.chunk_triangles;
   eo.cone_deg = opt.chunk_cone_deg;
-  if (opt.record) eo.plan = &opt.record->plan;
+  if (opt.record) {
+    eo.plan = &opt.record->plan;
+    eo.starts = &opt.record->starts;
+  }
   if (!neighbours.empty()) eo.neighbours = &neighbours;
   if (opt.on_stage) opt.on_stage("encode");
   sc.stream = encode(gm, eo);

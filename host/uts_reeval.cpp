@@ -74,7 +74,7 @@ DynamicScene::DynamicScene(const SceneOptions& opt, const CameraSpec& cam) : opt
 
 std::size_t DynamicScene::record_bytes() const {
   return rec_.input.positions.size() * sizeof(glm::dvec3) + rec_.input.triangles.size() * 12 +
-         rec_.trace.parents.size() * 9 + rec_.uts_triangles.size() * 12 + rec_.plan.bytes();
+         rec_.trace.parents.size() * 9 + rec_.uts_triangles.size() * 12 + rec_.plan.bytes() + rec_.starts.bytes();
 }
 
 PreparedScene DynamicScene::frame(double phase, ReevalReport* report, unsigned threads, const FrameCull* cull) const {
@@ -221,7 +221,7 @@ PreparedScene DynamicScene::evaluate(Positions moved, const Deformation* wave,
       }
     }
     sc.stream = encode_plan_guessed(gm, rec_.plan, n_off, base_.stream.fmt, skip, threads, nullptr, in_place,
-                                    &rep.format_reencoded, cc ? &keep : nullptr);
+                                    &rep.format_reencoded, cc ? &keep : nullptr, &rec_.starts);
     rep.chunks_unencoded = sc.stream.dropped.total_chunks();
     rep.triangles_unencoded = sc.stream.dropped.total_triangles();
     rep.chunks_rewound = sc.stream.dropped.rewound;
@@ -235,7 +235,7 @@ PreparedScene DynamicScene::evaluate(Positions moved, const Deformation* wave,
   sc.prep_seconds = rep.seconds;
   if (cull && cull->whole && rep.chunks_unencoded)  // (not the frame's host work: after its clocks)
     sc.whole = std::make_shared<const EncodedStream>(
-        encode_plan(gm, rec_.plan, sc.stream.fmt, skip, threads, nullptr, in_place));
+        encode_plan(gm, rec_.plan, sc.stream.fmt, skip, threads, nullptr, in_place, nullptr, nullptr, &rec_.starts));
   if (report) *report = rep;
   return sc;
 }

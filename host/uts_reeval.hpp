@@ -5,7 +5,8 @@
 // parents, flat or on the edge's PN curve from the moved vertex normals, as the refinement made it
 // (host/uts_refine.hpp RefineTrace) — eq. (1) is checked for every edge and only the triangles that
 // stretched past L_max are split (locally, counted), then quantised and encoded along the same
-// strips (host/encode.hpp encode_planned).
+// strips (host/encode.hpp encode_planned), with the prepared stream's strip starts where they hold
+// (StartTraces: no search of the history for them).
 #include <array>
 #include <chrono>
 #include <cstddef>
@@ -31,6 +32,7 @@ struct DynamicRecord {
   RefineTrace trace;
   Triangles uts_triangles;  // the UTS connectivity
   StripPlan plan;
+  StartTraces starts;  // the prepared stream's strip starts and their candidates (re-used by each frame)
 };
 
 // Per frame: what re-evaluation did and what it cost (wall seconds, this machine; cpu_seconds: the

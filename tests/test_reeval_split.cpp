@@ -284,3 +284,83 @@ TEST_CASE("a moving frame's culled chunks are not encoded: the rest bit for bit"
       CHECK(guessed.words == first_words);
     }
 }
+
+TEST_CASE("a moving frame re-uses the prepared strip starts: the same stream bit for bit", "[reeval][stream]") {
+  // The prepared encoding records each chunk's strip starts and the history index's candidates
+  // for them (StartTraces); a later encoding of the plan over moved vertices takes them while its
+  // starts fall where they were. Against the same encoding without them: unmoved, moved a little
+  // (the same restarts), moved far at a few vertices (restarts where there were none, and none
+  // where there were), with split triangles, and with two vertices on one grid point.
+  const int n = 24;
+  host::GridMesh gm = sheet(n);
+  host::StripPlan plan;
+  host::StartTraces starts;
+  host::EncodeOptions eo = planned_in_chunks(&plan);
+  eo.starts = &starts;
+  const host::EncodedStream prepared = host::encode(gm, eo);
+  REQUIRE(starts.chunk.size() == plan.chunk_end.size());
+  std::size_t recorded = 0, cands = 0;
+  for (const host::ChunkStarts& c : starts.chunk) {
+    CHECK(c.valid);
+    REQUIRE(c.cand_end.size() == c.op.size());
+    recorded += c.op.size();
+    cands += c.cand.size();
+    for (std::size_t s = 0; s < c.op.size(); ++s) {  // each at a plan start or a step
+      REQUIRE(c.op[s] < plan.ops.size());
+      if (s) CHECK(c.op[s] > c.op[s - 1]);
+    }
+  }
+  CHECK(recorded == prepared.stats.strips);  // every start written, one per strip
+  CHECK(cands > 0);                          // (attached starts had candidates)
+  const std::size_t nv0 = gm.v.size();
+  auto moved = [&](uint32_t seed, int32_t amp, std::size_t far_every) {
+    host::GridMesh m = gm;
+    uint32_t r = seed;
+    for (std::size_t v = 0; v < nv0; ++v) {
+      r = r * 1664525u + 1013904223u;
+      m.v[v][2] += int32_t(r >> 28) % (amp + 1);
+      if (far_every && v % far_every == 3) m.v[v][2] += 4000;
+    }
+    return m;
+  };
+  for (int kase = 0; kase < 5; ++kase) {
+    INFO("case " << kase);
+    host::GridMesh m = kase == 0 ? gm : kase == 1 ? moved(7, 1, 0) : moved(11, 3, 37);
+    std::vector<char> skip;
+    host::SplitChildren ch;
+    if (kase == 3) split_quads(m, 9, skip, ch);
+    if (kase == 4) m.v[40] = m.v[41];  // coordinate twins (neighbours on the sheet)
+    if (kase == 4) CHECK(host::coordinate_twins(m)[40] == 1);
+    if (kase != 4) CHECK(host::coordinate_twins(m).empty());
+    const std::vector<char>* sk = kase == 3 ? &skip : nullptr;
+    const host::SplitChildren* c = kase == 3 ? &ch : nullptr;
+    dp::StreamFormat fmt = host::plan_format(m, plan, eo.n_off);
+    // (the prepared residual widths, as a moving frame guesses them: the far moves do not fit)
+    std::copy(prepared.fmt.res_w, prepared.fmt.res_w + dp::RES_CLASSES, fmt.res_w);
+    fmt.reuse_code = prepared.fmt.reuse_code;
+    for (unsigned threads : {1u, 2u}) {
+      INFO("threads " << threads);
+      const host::EncodedStream want = host::encode_plan(m, plan, fmt, sk, threads, nullptr, c);
+      const host::EncodedStream got = host::encode_plan(m, plan, fmt, sk, threads, nullptr, c, nullptr, nullptr, &starts);
+      if (kase == 2) CHECK(want.stats.restarts_offset > 0);
+      REQUIRE(got.stats.bits == want.stats.bits);
+      CHECK(got.words == want.words);
+      REQUIRE(got.chunks.size() == want.chunks.size());
+      for (std::size_t q = 0; q < got.chunks.size(); ++q) {
+        CHECK(got.chunks[q].bit == want.chunks[q].bit);
+        CHECK(got.bounds[q] == want.bounds[q]);
+      }
+      CHECK(got.stats.attached_starts == want.stats.attached_starts);
+    }
+  }
+  // A recording with twins leaves their chunk out.
+  host::GridMesh tw = gm;
+  tw.v[40] = tw.v[41];
+  host::StartTraces twinned;
+  (void)host::encode_plan(tw, plan, host::plan_format(tw, plan, eo.n_off), nullptr, 1, nullptr, nullptr, nullptr, nullptr,
+                          nullptr, &twinned);
+  std::size_t invalid = 0;
+  for (const host::ChunkStarts& c : twinned.chunk) invalid += !c.valid;
+  CHECK(invalid >= 1);
+  CHECK(invalid < twinned.chunk.size());
+}
