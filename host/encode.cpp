@@ -316,8 +316,9 @@ struct Emit {
   // Tries to append a step to the new triangle (a, b, n), c the vertex that leaves; false if the
   // residual fits no class (or the strip is full).
   // pre_d, pre_w: the step's residual and its width when the caller has them already.
-  bool step(uint32_t swap, uint32_t a, uint32_t b, uint32_t c, uint32_t n, const int64_t* pre_d = nullptr,
-            int pre_w = 0) {
+  // Inlined into its callers (out of line, its prologue and epilogue were 14 % of its instructions).
+  __attribute__((always_inline)) bool step(uint32_t swap, uint32_t a, uint32_t b, uint32_t c, uint32_t n,
+                                           const int64_t* pre_d = nullptr, int pre_w = 0) {
     if (steps == dp::STRIP_MAX_STEPS) { ++es.stats.restarts_length; return false; }
     int64_t own[3];
     const int64_t* d = pre_d ? pre_d : own;
