@@ -328,9 +328,10 @@ I7_PENDING = set()
 # (dec_hist_cell.hpp), the writer's registers scalars, records and a packed vector (fb_writer.hpp),
 # the dispatcher's scalars and bit masks (dispatch.hpp), at K = 1; their K > 1 forms below.
 I14_PENDING = set()
-# I14: a per-unit register's K > 1 form (`xk_[KMAX]`, `xk_[NL]` beside the scalar `x_`: unit_get /
-# unit_set, channels.hpp) is reported, not failed: synthesis at K = 1 takes the scalar, and the K > 1
-# designs (dispatch_k2, top_k2) are not read by Yosys (docs/hw.md's cost table).
+# I14: a per-unit register's K > 2 form (`xk_[KMAX]`, `xk_[NL]` beside the scalars `x_`, `x1_`:
+# unit_get / unit_set, channels.hpp) is reported, not failed: synthesis at K = 1 takes the scalar, at
+# K = 2 (dispatch_k2, fb_writer_k2, top_k2) the two scalars, and no design has K > 2 (the cycle
+# model's Top, K set at elaboration, is not synthesised).
 UNIT_ARRAY_DIMS = {"KMAX", "NL"}
 # I8 reported, not failed, in these files (none since the stream decoder's datapath lost its chained
 # assignments, issue 14 I11).
@@ -703,7 +704,7 @@ class Checker:
                         self.icsc(s, c[3] + 1 + w.start(), "I14", "%s::%s: a register array (written by the process; "
                                   "ICSC copies it whole, `%s_next = %s;`, which Yosys 0.55 rejects): scalars, or the "
                                   "registers of an sc_vector of modular interfaces (docs/hw.md, I14)%s"
-                                  % (c[0], mv, mv, mv, "; the K > 1 form of a per-unit register" if unit_form else ""),
+                                  % (c[0], mv, mv, mv, "; the K > 2 form of a per-unit register" if unit_form else ""),
                                   pending=c[0] in I14_PENDING or unit_form)
 
     def check_process_code(self):
@@ -809,7 +810,7 @@ def check(hw_dir, quiet=False, icsc=False):
         for e in c.errors:
             print(e)
         if c.icsc_findings:
-            print("check_synth_subset: %d ICSC findings reported, not failed (ICSC_PENDING, I7_PENDING, I14_PENDING, the per-unit registers' K > 1 forms: what Yosys does not read yet)" % len(c.icsc_findings))
+            print("check_synth_subset: %d ICSC findings reported, not failed (ICSC_PENDING, I7_PENDING, I14_PENDING, the per-unit registers' K > 2 forms: no design synthesises them)" % len(c.icsc_findings))
         print("check_synth_subset: %s" % ("PASS" if ok else "FAIL (%d violations)" % len(c.errors)))
     return ok, c.errors
 

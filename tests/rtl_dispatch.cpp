@@ -55,10 +55,10 @@ struct ScDispatch {
     dut.in_ready(in_ready);
     dut.counts(counts);
     for (int u = 0; u < K; ++u) {
-      hw::lane_port(dut.out_valid, u)(out_valid[u]);
-      hw::lane_port(dut.out_data, u)(out_data[u]);
-      hw::lane_port(dut.out_ready, u)(out_ready[u]);
-      hw::lane_port(dut.chunk_done, u)(chunk_done[u]);
+      dut.out_valid_at(u)(out_valid[u]);
+      dut.out_data_at(u)(out_data[u]);
+      dut.out_ready_at(u)(out_ready[u]);
+      dut.chunk_done_at(u)(chunk_done[u]);
     }
   }
 };

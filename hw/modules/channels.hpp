@@ -757,7 +757,9 @@ inline P& lane_port(P& p, int q) { return p; }  // (elaboration: binding)
 template <class P, std::size_t N>
 inline P& lane_port(P (&p)[N], int q) { return p[q]; }
 // A module's per-unit ports (the frame-buffer writer's unit inputs): K set at elaboration, an
-// sc_vector; at most one unit (what synthesis gets, KMAX = 1), a plain port (I7). The lane_
+// sc_vector; at most one unit (what synthesis gets, KMAX = 1), a plain port (I7); two units (KMAX =
+// 2, the K = 2 designs) the modules declare two named ports instead (DispatchPorts<2>,
+// FbWriterPorts<L, 2>: an sc_vector port is an unpacked array port to ICSC, I7). The lane_
 // functions read, write and bind unit u of either form.
 template <class P, int N>
 using UnitPorts = std::conditional_t<N == 1, P, sc_core::sc_vector<P>>;
@@ -788,6 +790,32 @@ template <class T, std::size_t N>
 inline std::enable_if_t<N == 1> unit_set(T& s, T (&a)[N], int u, const T& x) { s = x; }
 template <class T, std::size_t N>
 inline std::enable_if_t<(N > 1)> unit_set(T& s, T (&a)[N], int u, const T& x) { a[u] = x; }
+// KMAX = 2 (what synthesis gets for two units): two scalars, s for unit 0 and s1 for unit 1; more, the
+// array (a register array ICSC copies whole, which Yosys 0.55 does not read: I14)
+template <class T, std::size_t N>
+inline std::enable_if_t<N == 1> unit_get(const T& s, const T& s1, const T (&a)[N], int u, T& x) { x = s; }
+template <class T, std::size_t N>
+inline std::enable_if_t<N == 2> unit_get(const T& s, const T& s1, const T (&a)[N], int u, T& x) {
+  if (u == 0) {
+    x = s;
+  } else {
+    x = s1;
+  }
+}
+template <class T, std::size_t N>
+inline std::enable_if_t<(N > 2)> unit_get(const T& s, const T& s1, const T (&a)[N], int u, T& x) { x = a[u]; }
+template <class T, std::size_t N>
+inline std::enable_if_t<N == 1> unit_set(T& s, T& s1, T (&a)[N], int u, const T& x) { s = x; }
+template <class T, std::size_t N>
+inline std::enable_if_t<N == 2> unit_set(T& s, T& s1, T (&a)[N], int u, const T& x) {
+  if (u == 0) {
+    s = x;
+  } else {
+    s1 = x;
+  }
+}
+template <class T, std::size_t N>
+inline std::enable_if_t<(N > 2)> unit_set(T& s, T& s1, T (&a)[N], int u, const T& x) { a[u] = x; }
 
 // --- frame-buffer read-back (to the host): one word per bank per beat ---------------------------
 constexpr int FB_BANKS = 4;

@@ -11,7 +11,9 @@
 // What synthesis gets (issue 14, docs/hw.md findings I7, I14): KMAX, the most units the dispatcher
 // serves, is a template parameter (as the writer's, fb_writer.hpp): with KMAX = 1 (scripts/synth/
 // blocks.cpp, Top<L, B, 1>) the unit ports and the unit's load register are plain members
-// (UnitPorts, unit_get: channels.hpp), with KMAX > 1 sc_vectors and an array as before; the
+// (UnitPorts, unit_get: channels.hpp), with KMAX = 2 (dispatch_k2, top_k2) two of each, named
+// (unit 1's with a 1: out_valid1, load1_; DispatchPorts<2>), with KMAX > 2 (the cycle model's Top)
+// sc_vectors and an array as before; the
 // chunk_done levels and the out_valid levels are bit masks (bit u), not arrays ICSC copies whole;
 // no break or continue in the unit loops (Yosys 0.55 reads neither).
 #include <cstdint>
@@ -41,8 +43,81 @@ inline void sc_trace(sc_core::sc_trace_file* tf, const DispatchCounts& x, const 
   sc_core::sc_trace(tf, x.chunks, n + ".chunks");
 }
 
+// The dispatcher's unit ports: KMAX = 1 plain ports, KMAX > 2 sc_vectors (UnitPorts), KMAX = 2 two
+// named ports each (unit 0's the plain name, unit 1's with a 1): an sc_vector port is an unpacked
+// array port to ICSC, which Yosys 0.55 does not read (I7). The process reaches unit u's through
+// these functions (u a constant or a register: an if on it at KMAX = 2).
+template <int KMAX>
+struct DispatchPorts : sc_core::sc_module {
+  UnitPorts<sc_core::sc_out<bool>, KMAX> out_valid;
+  UnitPorts<sc_core::sc_out<StreamBeat>, KMAX> out_data;
+  UnitPorts<sc_core::sc_in<bool>, KMAX> out_ready;
+  UnitPorts<sc_core::sc_in<bool>, KMAX> chunk_done;
+  DispatchPorts(sc_core::sc_module_name n, int units)
+      : sc_core::sc_module(n), out_valid("out_valid"), out_data("out_data"), out_ready("out_ready"),
+        chunk_done("chunk_done") {
+    if constexpr (KMAX > 1) {
+      out_valid.init(units);
+      out_data.init(units);
+      out_ready.init(units);
+      chunk_done.init(units);
+    }
+  }
+  sc_core::sc_out<bool>& out_valid_at(int u) { return lane_port(out_valid, u); }
+  sc_core::sc_out<StreamBeat>& out_data_at(int u) { return lane_port(out_data, u); }
+  sc_core::sc_in<bool>& out_ready_at(int u) { return lane_port(out_ready, u); }
+  sc_core::sc_in<bool>& chunk_done_at(int u) { return lane_port(chunk_done, u); }
+  void read_ready(int u, bool& x) { lane_read(out_ready, u, x); }
+  void read_done(int u, bool& x) { lane_read(chunk_done, u, x); }
+  void write_valid(int u, bool x) { lane_write(out_valid, u, x); }
+  void write_data(int u, const StreamBeat& x) { lane_write(out_data, u, x); }
+};
+template <>
+struct DispatchPorts<2> : sc_core::sc_module {
+  sc_core::sc_out<bool> out_valid, out_valid1;
+  sc_core::sc_out<StreamBeat> out_data, out_data1;
+  sc_core::sc_in<bool> out_ready, out_ready1;
+  sc_core::sc_in<bool> chunk_done, chunk_done1;
+  DispatchPorts(sc_core::sc_module_name n, int units)
+      : sc_core::sc_module(n), out_valid("out_valid"), out_valid1("out_valid1"), out_data("out_data"),
+        out_data1("out_data1"), out_ready("out_ready"), out_ready1("out_ready1"), chunk_done("chunk_done"),
+        chunk_done1("chunk_done1") {}
+  sc_core::sc_out<bool>& out_valid_at(int u) { return u == 0 ? out_valid : out_valid1; }
+  sc_core::sc_out<StreamBeat>& out_data_at(int u) { return u == 0 ? out_data : out_data1; }
+  sc_core::sc_in<bool>& out_ready_at(int u) { return u == 0 ? out_ready : out_ready1; }
+  sc_core::sc_in<bool>& chunk_done_at(int u) { return u == 0 ? chunk_done : chunk_done1; }
+  void read_ready(int u, bool& x) {
+    if (u == 0) {
+      x = out_ready.read();
+    } else {
+      x = out_ready1.read();
+    }
+  }
+  void read_done(int u, bool& x) {
+    if (u == 0) {
+      x = chunk_done.read();
+    } else {
+      x = chunk_done1.read();
+    }
+  }
+  void write_valid(int u, bool x) {
+    if (u == 0) {
+      out_valid.write(x);
+    } else {
+      out_valid1.write(x);
+    }
+  }
+  void write_data(int u, const StreamBeat& x) {
+    if (u == 0) {
+      out_data.write(x);
+    } else {
+      out_data1.write(x);
+    }
+  }
+};
+
 template <int KMAX = MAX_UNITS>
-struct StreamDispatch : sc_core::sc_module {
+struct StreamDispatch : DispatchPorts<KMAX> {
   static_assert(KMAX >= 1 && KMAX <= MAX_UNITS, "1 to MAX_UNITS units");
   sc_core::sc_in<bool> clk;
   sc_core::sc_in<bool> rst;
@@ -52,11 +127,6 @@ struct StreamDispatch : sc_core::sc_module {
   sc_core::sc_in<StreamBeat> in_data;
   sc_core::sc_out<bool> in_ready;
 
-  // one beat channel per unit's decoder (KMAX = 1: plain ports; bind with lane_port)
-  UnitPorts<sc_core::sc_out<bool>, KMAX> out_valid;
-  UnitPorts<sc_core::sc_out<StreamBeat>, KMAX> out_data;
-  UnitPorts<sc_core::sc_in<bool>, KMAX> out_ready;
-  UnitPorts<sc_core::sc_in<bool>, KMAX> chunk_done;
   sc_core::sc_out<DispatchCounts> counts;  // the status registers below, as the host reads them
 
   // status registers
@@ -70,42 +140,42 @@ struct StreamDispatch : sc_core::sc_module {
   int r_target = 0;
 
   SC_HAS_PROCESS(StreamDispatch);
-  StreamDispatch(sc_core::sc_module_name n, int units)
-      : sc_core::sc_module(n), out_valid("out_valid"), out_data("out_data"), out_ready("out_ready"),
-        chunk_done("chunk_done"), units_(units) {
+  StreamDispatch(sc_core::sc_module_name n, int units) : DispatchPorts<KMAX>(n, units), units_(units) {
     check_units("StreamDispatch", "dispatcher", units, KMAX);
-    if constexpr (KMAX > 1) {
-      out_valid.init(units);
-      out_data.init(units);
-      out_ready.init(units);
-      chunk_done.init(units);
-    }
     SC_CTHREAD(run, clk.pos());
-    reset_signal_is(rst, true);
+    this->reset_signal_is(rst, true);
   }
 
  private:
   const int units_;
   StreamBeat fifo0_, fifo1_;  // the input register and its skid entry (by number, not an array:
                               // ICSC remarks on a reference to fifo_[head], I7 on an array register)
-  // chunks handed to unit u and not yet done (KMAX = 1: the scalar, else the array: unit_get, channels.hpp)
-  uint32_t load_ = 0;
+  // chunks handed to unit u and not yet done (KMAX = 1: the scalar, 2: two scalars, else the array:
+  // unit_get, channels.hpp)
+  uint32_t load_ = 0, load1_ = 0;
   uint32_t loadk_[KMAX] = {};
   uint32_t done_q_ = 0;          // the chunk_done levels last seen, bit u
   uint32_t vq_ = 0;              // what out_valid holds, bit u (written only on a change)
 
-  // The reset section's per-unit registers and ports, by name at KMAX = 1 (as the writer's
+  // The reset section's per-unit registers and ports, by name at KMAX = 1 and 2 (as the writer's
   // reset_units: no assignment through a reference parameter in a reset section, no if constexpr)
   template <int N = KMAX>
   std::enable_if_t<N == 1> reset_units() {
     load_ = 0;
-    out_valid.write(false);
+    this->out_valid.write(false);
   }
   template <int N = KMAX>
-  std::enable_if_t<(N > 1)> reset_units() {
+  std::enable_if_t<N == 2> reset_units() {
+    load_ = 0;
+    load1_ = 0;
+    this->out_valid.write(false);
+    this->out_valid1.write(false);
+  }
+  template <int N = KMAX>
+  std::enable_if_t<(N > 2)> reset_units() {
     for (int u = 0; u < KMAX; ++u) {  // (a static bound: Verilator unrolls it)
       loadk_[u] = 0;
-      if (u < units_) out_valid[u].write(false);
+      if (u < units_) this->out_valid[u].write(false);
     }
   }
 
@@ -127,10 +197,10 @@ struct StreamDispatch : sc_core::sc_module {
     r_target = 0;
     DispatchCounts k0;  // (all zero; not from the registers just reset: ICSC's I12)
     counts.write(k0);
-    wait();
+    this->wait();
     while (true) {
       bool ordy = false;
-      lane_read(out_ready, out_u, ordy);
+      this->read_ready(out_u, ordy);
       if (out_v && ordy) {
         out_v = false;
         ++act.out;
@@ -147,12 +217,12 @@ struct StreamDispatch : sc_core::sc_module {
       }
       for (int u = 0; u < KMAX; ++u) {  // chunks finished by the decoders (a toggle of chunk_done)
         bool d = false;
-        if (u < units_) lane_read(chunk_done, u, d);
+        if (u < units_) this->read_done(u, d);
         if (d != (((done_q_ >> u) & 1u) != 0)) {
           done_q_ ^= 1u << u;
           uint32_t l = 0;
-          unit_get(load_, loadk_, u, l);
-          unit_set(load_, loadk_, u, l - 1);
+          unit_get(load_, load1_, loadk_, u, l);
+          unit_set(load_, load1_, loadk_, u, l - 1);
         }
       }
       if (pass_done.read()) waiting = false;
@@ -179,16 +249,16 @@ struct StreamDispatch : sc_core::sc_module {
               int u = rr + i;
               if (u >= units_) u -= units_;
               uint32_t lu = 0, lb = 0;
-              unit_get(load_, loadk_, u, lu);
-              unit_get(load_, loadk_, best, lb);
+              unit_get(load_, load1_, loadk_, u, lu);
+              unit_get(load_, load1_, loadk_, best, lb);
               if (lu < lb) best = u;
             }
           }
           target = best;
           rr = best + 1 >= units_ ? 0 : best + 1;
           uint32_t lb = 0;
-          unit_get(load_, loadk_, best, lb);
-          unit_set(load_, loadk_, best, lb + 1);
+          unit_get(load_, load1_, loadk_, best, lb);
+          unit_set(load_, load1_, loadk_, best, lb + 1);
           ++chunks;
 #ifndef __SC_TOOL__
           ++chunks_to[best];
@@ -196,7 +266,7 @@ struct StreamDispatch : sc_core::sc_module {
           left = uint32_t(b.w1);
           out_u = best;
         }
-        lane_write(out_data, out_u, b);
+        this->write_data(out_u, b);
         out_v = true;
         if (pop) {
           head ^= 1u;
@@ -211,7 +281,7 @@ struct StreamDispatch : sc_core::sc_module {
       for (int u = 0; u < KMAX; ++u) {
         const bool v = out_v && out_u == u;  // (write_on_change's compare, on bit u of vq_)
         if (u < units_ && v != (((vq_ >> u) & 1u) != 0)) {
-          lane_write(out_valid, u, v);
+          this->write_valid(u, v);
           vq_ ^= 1u << u;
         }
       }
@@ -223,7 +293,7 @@ struct StreamDispatch : sc_core::sc_module {
       k.chunks = chunks;
       k.wait_pass = wait_pass;
       counts.write(k);
-      wait();
+      this->wait();
     }
   }
 };

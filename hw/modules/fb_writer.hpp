@@ -26,8 +26,9 @@
 // unpacked array port or copy whole (`x_next = x;`, which Yosys 0.55 rejects). KMAX, the most units
 // the writer serves, is a template parameter: with KMAX = 1 (scripts/synth/blocks.cpp) the unit
 // ports and per-unit registers are plain members (UnitPorts<P, KMAX>; unit_get/unit_set on x_ and
-// xk_[KMAX]: channels.hpp),
-// with KMAX > 1 (Top, K set at elaboration) arrays and sc_vectors as before. The banks' operation
+// xk_[KMAX]: channels.hpp), with KMAX = 2 (fb_writer_k2, top_k2) two of each, named (unit 1's with a
+// 1: in_valid1, pend1_; FbWriterPorts<LANES, 2>), with KMAX > 2 (Top in the cycle model, K set at
+// elaboration) arrays and sc_vectors as before. The banks' operation
 // signals are named per bank (b0_op_v ... b3_op_key), the read-back queue is four records
 // (rbq0_ ... rbq3_), the dirty flags one FB_DIRTY_TILES-bit vector (sc_biguint: a packed vector),
 // op_q_ a bit mask; the trace registers r_we, r_word, r_data are the simulation's.
@@ -66,16 +67,70 @@ inline void sc_trace(sc_core::sc_trace_file* tf, const FbCounts& x, const std::s
   sc_core::sc_trace(tf, x.writes, n + ".writes");
 }
 
+// The writer's unit inputs: KMAX = 1 plain ports, KMAX > 2 sc_vectors (UnitPorts), KMAX = 2 two
+// named ports each (unit 0's the plain name, unit 1's with a 1), as the dispatcher's (dispatch.hpp:
+// an sc_vector port is an unpacked array port to ICSC, which Yosys 0.55 does not read, I7). The
+// process reaches unit u's through these functions; elaboration binds in_valid_at(u) ...
+template <int LANES, int KMAX>
+struct FbWriterPorts : sc_core::sc_module {
+  UnitPorts<sc_core::sc_in<bool>, KMAX> in_valid;  // (KMAX = 1: plain ports)
+  UnitPorts<sc_core::sc_in<WBundle<LANES>>, KMAX> in_data;
+  UnitPorts<sc_core::sc_out<bool>, KMAX> in_ready;
+  FbWriterPorts(sc_core::sc_module_name n, int units)
+      : sc_core::sc_module(n), in_valid("in_valid"), in_data("in_data"), in_ready("in_ready") {
+    if constexpr (KMAX > 1) {
+      in_valid.init(units);
+      in_data.init(units);
+      in_ready.init(units);
+    }
+  }
+  sc_core::sc_in<bool>& in_valid_at(int u) { return lane_port(in_valid, u); }
+  sc_core::sc_in<WBundle<LANES>>& in_data_at(int u) { return lane_port(in_data, u); }
+  sc_core::sc_out<bool>& in_ready_at(int u) { return lane_port(in_ready, u); }
+  void read_valid(int u, bool& x) { lane_read(in_valid, u, x); }
+  void read_data(int u, WBundle<LANES>& x) { lane_read(in_data, u, x); }
+  void write_ready(int u, bool x) { lane_write(in_ready, u, x); }
+};
+template <int LANES>
+struct FbWriterPorts<LANES, 2> : sc_core::sc_module {
+  sc_core::sc_in<bool> in_valid, in_valid1;
+  sc_core::sc_in<WBundle<LANES>> in_data, in_data1;
+  sc_core::sc_out<bool> in_ready, in_ready1;
+  FbWriterPorts(sc_core::sc_module_name n, int units)
+      : sc_core::sc_module(n), in_valid("in_valid"), in_valid1("in_valid1"), in_data("in_data"),
+        in_data1("in_data1"), in_ready("in_ready"), in_ready1("in_ready1") {}
+  sc_core::sc_in<bool>& in_valid_at(int u) { return u == 0 ? in_valid : in_valid1; }
+  sc_core::sc_in<WBundle<LANES>>& in_data_at(int u) { return u == 0 ? in_data : in_data1; }
+  sc_core::sc_out<bool>& in_ready_at(int u) { return u == 0 ? in_ready : in_ready1; }
+  void read_valid(int u, bool& x) {
+    if (u == 0) {
+      x = in_valid.read();
+    } else {
+      x = in_valid1.read();
+    }
+  }
+  void read_data(int u, WBundle<LANES>& x) {
+    if (u == 0) {
+      x = in_data.read();
+    } else {
+      x = in_data1.read();
+    }
+  }
+  void write_ready(int u, bool x) {
+    if (u == 0) {
+      in_ready.write(x);
+    } else {
+      in_ready1.write(x);
+    }
+  }
+};
+
 template <int LANES, int KMAX = MAX_UNITS>
-struct FbWriter : sc_core::sc_module {
+struct FbWriter : FbWriterPorts<LANES, KMAX> {
   static_assert(KMAX >= 1 && KMAX <= MAX_UNITS, "1 to MAX_UNITS units");
   sc_core::sc_in<bool> clk;
   sc_core::sc_in<bool> rst;
   sc_core::sc_in<FrameCfg> cfg;
-
-  UnitPorts<sc_core::sc_in<bool>, KMAX> in_valid;  // (KMAX = 1: plain ports; bind with lane_port)
-  UnitPorts<sc_core::sc_in<WBundle<LANES>>, KMAX> in_data;
-  UnitPorts<sc_core::sc_out<bool>, KMAX> in_ready;
 
   sc_core::sc_out<bool> rb_valid;  // read-back to the host
   sc_core::sc_out<ReadbackBeat> rb_data;
@@ -128,15 +183,9 @@ struct FbWriter : sc_core::sc_module {
 
   SC_HAS_PROCESS(FbWriter);
   FbWriter(sc_core::sc_module_name n, int units)
-      : sc_core::sc_module(n), in_valid("in_valid"), in_data("in_data"), in_ready("in_ready"),
-        bank("bank", FB_BANKS), b_rd_v("b_rd_v", FB_BANKS), b_repl("b_repl", FB_BANKS),
+      : FbWriterPorts<LANES, KMAX>(n, units), bank("bank", FB_BANKS), b_rd_v("b_rd_v", FB_BANKS), b_repl("b_repl", FB_BANKS),
         b_rd_data("b_rd_data", FB_BANKS), units_(units) {
     check_units("FbWriter", "writer", units, KMAX);
-    if constexpr (KMAX > 1) {
-      in_valid.init(units);
-      in_data.init(units);
-      in_ready.init(units);
-    }
     sc_core::sc_signal<bool>* op_v[FB_BANKS] = {&b0_op_v, &b1_op_v, &b2_op_v, &b3_op_v};
     sc_core::sc_signal<bool>* op_clear[FB_BANKS] = {&b0_op_clear, &b1_op_clear, &b2_op_clear, &b3_op_clear};
     sc_core::sc_signal<uint32_t>* op_word[FB_BANKS] = {&b0_op_word, &b1_op_word, &b2_op_word, &b3_op_word};
@@ -153,7 +202,7 @@ struct FbWriter : sc_core::sc_module {
       bank[b].rd_data(b_rd_data[b]);
     }
     SC_CTHREAD(run, clk.pos());
-    reset_signal_is(rst, true);
+    this->reset_signal_is(rst, true);
   }
 
 #ifndef __SC_TOOL__
@@ -166,15 +215,16 @@ struct FbWriter : sc_core::sc_module {
   // per-unit input registers (unit u's lane q at u * LANES + q): the scalar x_ at KMAX = LANES = 1,
   // else the array xk_ (both declared, the process touches its form's: unit_get, channels.hpp)
   static constexpr int NL = KMAX * LANES;
-  uint32_t pend_ = 0, pendk_[KMAX] = {};
-  uint32_t bank_ = 0, bankk_[NL] = {};
-  uint32_t word_ = 0, wordk_[NL] = {};
-  uint64_t key_ = 0, keyk_[NL] = {};
-  bool rdy_ = false, rdyk_[KMAX] = {};
+  // (and x1_ beside x_ at two: unit 1's, or lane 1's; unit_get, channels.hpp)
+  uint32_t pend_ = 0, pend1_ = 0, pendk_[KMAX] = {};
+  uint32_t bank_ = 0, bank1_ = 0, bankk_[NL] = {};
+  uint32_t word_ = 0, word1_ = 0, wordk_[NL] = {};
+  uint64_t key_ = 0, key1_ = 0, keyk_[NL] = {};
+  bool rdy_ = false, rdy1_ = false, rdyk_[KMAX] = {};
   // a write touched this run of words since the last read-back: FB_DIRTY_TILES flags, one packed
   // vector (a member array would be a register array ICSC copies whole, I14)
   sc_dt::sc_biguint<FB_DIRTY_TILES> dirty_;
-  bool rdy_q_ = false, rdy_qk_[KMAX] = {};
+  bool rdy_q_ = false, rdy_q1_ = false, rdy_qk_[KMAX] = {};
   uint32_t op_q_ = 0;  // what b0_op_v .. b3_op_v hold, bit b
   // the read-back queue: a slot is taken when its beat's reads are issued (its address), filled when
   // the banks answer (in order; its words), freed when the beat goes out
@@ -228,15 +278,26 @@ struct FbWriter : sc_core::sc_module {
     pend_ = 0;
     rdy_ = ready;
     rdy_q_ = ready;
-    in_ready.write(ready);
+    this->in_ready.write(ready);
   }
   template <int N = KMAX>
-  std::enable_if_t<(N > 1)> reset_units(bool ready) {
+  std::enable_if_t<N == 2> reset_units(bool ready) {  // (two units, the synthesised K = 2 form)
+    pend_ = 0;
+    pend1_ = 0;
+    rdy_ = ready;
+    rdy1_ = ready;
+    rdy_q_ = ready;
+    rdy_q1_ = ready;
+    this->in_ready.write(ready);
+    this->in_ready1.write(ready);
+  }
+  template <int N = KMAX>
+  std::enable_if_t<(N > 2)> reset_units(bool ready) {
     for (int u = 0; u < KMAX; ++u) {  // (a static bound: Verilator unrolls it)
       pendk_[u] = 0;
       if (u < units_) {
         rdyk_[u] = ready;
-        in_ready[u].write(ready);
+        this->in_ready[u].write(ready);
         rdy_qk_[u] = ready;
       }
     }
@@ -244,7 +305,7 @@ struct FbWriter : sc_core::sc_module {
 
   void set_ready(bool v) {
     for (int u = 0; u < KMAX; ++u) {  // (no break or continue in a loop: Yosys 0.55 reads neither)
-      if (u < units_) unit_set(rdy_, rdyk_, u, v);
+      if (u < units_) unit_set(rdy_, rdy1_, rdyk_, u, v);
     }
   }
 
@@ -310,7 +371,7 @@ struct FbWriter : sc_core::sc_module {
     FbCounts k0;  // (all zero but the phase; not from the registers just reset: ICSC's I12)
     k0.phase = uint32_t(stream0 ? STREAM : CLEAR);
     counts.write(k0);
-    wait();
+    this->wait();
     while (true) {
       const FrameCfg& c = cfg_;
       bool pulse = false;
@@ -334,12 +395,12 @@ struct FbWriter : sc_core::sc_module {
         for (int u = 0; u < KMAX; ++u) {
           bool rdy = false, v = false;
           if (u < units_) {
-            unit_get(rdy_, rdyk_, u, rdy);
-            lane_read(in_valid, u, v);
+            unit_get(rdy_, rdy1_, rdyk_, u, rdy);
+            this->read_valid(u, v);
           }
           if (rdy && v) {
             WBundle<LANES> x;  // (a copy: ICSC finds no record for a member call through a reference to a read)
-            lane_read(in_data, u, x);
+            this->read_data(u, x);
             any_in = true;
             ++act.in;
             if (x.eop) eop_seen |= 1u << u;
@@ -350,13 +411,13 @@ struct FbWriter : sc_core::sc_module {
                   // into it (the smaller key; the rule is a minimum)
                   bool merged = false;
                   uint32_t pend = 0;
-                  unit_get(pend_, pendk_, u, pend);
+                  unit_get(pend_, pend1_, pendk_, u, pend);
                   for (int p = 0; p < LANES; ++p) {
                     if (p < q && !merged && ((pend >> p) & 1u) && x.addr(p) == x.addr(q)) {
                       const uint64_t k = fb_pack(x.key(q));
                       uint64_t kp = 0;
-                      unit_get(key_, keyk_, u * LANES + p, kp);
-                      if (k < kp) unit_set(key_, keyk_, u * LANES + p, k);
+                      unit_get(key_, key1_, keyk_, u * LANES + p, kp);
+                      if (k < kp) unit_set(key_, key1_, keyk_, u * LANES + p, k);
                       merged = true;
                     }
                   }
@@ -365,13 +426,13 @@ struct FbWriter : sc_core::sc_module {
                   } else {
                     uint32_t pb = 0, pw = 0;  // (locals: ICSC takes no reference to a variable-index element)
                     fb_place(x.addr(q) - base, c.ws, c.ws_magic, pb, pw);
-                    unit_set(bank_, bankk_, u * LANES + q, pb);
-                    unit_set(word_, wordk_, u * LANES + q, pw);
+                    unit_set(bank_, bank1_, bankk_, u * LANES + q, pb);
+                    unit_set(word_, word1_, wordk_, u * LANES + q, pw);
                     const uint32_t run = pw >> FB_DIRTY_SHIFT;
                     dirty_[int(run)] = true;
                     const uint64_t k = fb_pack(x.key(q));
-                    unit_set(key_, keyk_, u * LANES + q, k);
-                    unit_set(pend_, pendk_, u, pend | (1u << q));
+                    unit_set(key_, key1_, keyk_, u * LANES + q, k);
+                    unit_set(pend_, pend1_, pendk_, u, pend | (1u << q));
                   }
                 } else {
                   ++dropped_tile;
@@ -384,7 +445,7 @@ struct FbWriter : sc_core::sc_module {
         uint32_t used = 0, left = 0, pending = 0;
         for (int u = 0; u < KMAX; ++u) {
           uint32_t pend = 0;
-          if (u < units_) unit_get(pend_, pendk_, u, pend);
+          if (u < units_) unit_get(pend_, pend1_, pendk_, u, pend);
           pending |= pend;
         }
         const bool any_pend = pending != 0;
@@ -392,14 +453,14 @@ struct FbWriter : sc_core::sc_module {
           int u = int(rr) + i;
           if (u >= units_) u -= units_;
           uint32_t pend = 0;
-          if (any_pend && i < units_) unit_get(pend_, pendk_, u, pend);
+          if (any_pend && i < units_) unit_get(pend_, pend1_, pendk_, u, pend);
           for (int q = 0; q < LANES; ++q) {  // (a unit with nothing pending: pend = 0)
             if ((pend >> q) & 1u) {
               uint32_t bank = 0, word = 0;
               uint64_t key = 0;
-              unit_get(bank_, bankk_, u * LANES + q, bank);
-              unit_get(word_, wordk_, u * LANES + q, word);
-              unit_get(key_, keyk_, u * LANES + q, key);
+              unit_get(bank_, bank1_, bankk_, u * LANES + q, bank);
+              unit_get(word_, word1_, wordk_, u * LANES + q, word);
+              unit_get(key_, key1_, keyk_, u * LANES + q, key);
               if (!((used >> bank) & 1u)) {
                 issue(bank, false, word, key, we);
                 ++writes;
@@ -412,7 +473,7 @@ struct FbWriter : sc_core::sc_module {
               }
             }
           }
-          if (any_pend && i < units_) unit_set(pend_, pendk_, u, pend);
+          if (any_pend && i < units_) unit_set(pend_, pend1_, pendk_, u, pend);
           left |= pend;
         }
         if (left) ++conflict_cycles;
@@ -422,8 +483,8 @@ struct FbWriter : sc_core::sc_module {
         for (int u = 0; u < KMAX; ++u) {
           if (u < units_) {
             uint32_t pend = 0;
-            unit_get(pend_, pendk_, u, pend);
-            unit_set(rdy_, rdyk_, u, pend == 0 && !((eop_seen >> u) & 1u));
+            unit_get(pend_, pend1_, pendk_, u, pend);
+            unit_set(rdy_, rdy1_, rdyk_, u, pend == 0 && !((eop_seen >> u) & 1u));
           }
         }
         if (eop_seen == all_units && left == 0) {
@@ -524,12 +585,12 @@ struct FbWriter : sc_core::sc_module {
       for (int u = 0; u < KMAX; ++u) {
         bool rdy = false, rq = false;
         if (u < units_) {
-          unit_get(rdy_, rdyk_, u, rdy);
-          unit_get(rdy_q_, rdy_qk_, u, rq);
+          unit_get(rdy_, rdy1_, rdyk_, u, rdy);
+          unit_get(rdy_q_, rdy_q1_, rdy_qk_, u, rq);
         }
         if (rdy != rq) {  // (write_on_change, inline: ICSC takes no reference to a variable-index element)
-          lane_write(in_ready, u, rdy);
-          unit_set(rdy_q_, rdy_qk_, u, rdy);
+          this->write_ready(u, rdy);
+          unit_set(rdy_q_, rdy_q1_, rdy_qk_, u, rdy);
         }
       }
       op_v_follow(b0_op_v, 0, we);
@@ -558,7 +619,7 @@ struct FbWriter : sc_core::sc_module {
       k.phase = uint32_t(phase);
       k.pass = pass;
       counts.write(k);
-      wait();
+      this->wait();
     }
   }
 };

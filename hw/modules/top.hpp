@@ -159,7 +159,8 @@ struct Unit : sc_core::sc_module {
 };
 
 // KMAX, the most units K (set at elaboration) the top takes: the dispatcher's and the writer's
-// (KMAX = 1, what synthesis gets of a one-unit top: their unit ports plain, I7; dispatch.hpp, fb_writer.hpp).
+// (KMAX = 1, what synthesis gets of a one-unit top: their unit ports plain, I7; KMAX = 2 two named
+// ports each; dispatch.hpp, fb_writer.hpp), bound through their out_valid_at(u), in_valid_at(u), ...
 template <int LANES, class B = ScBlocks<LANES>, int KMAX = MAX_UNITS>
 struct Top : sc_core::sc_module {
   sc_core::sc_in<bool> clk;
@@ -210,16 +211,16 @@ struct Top : sc_core::sc_module {
       x.in_data(b_data[u]);
       x.in_ready(b_ready[u]);
       x.chunk_done(b_done[u]);
-      lane_port(dispatch.out_valid, u)(b_valid[u]);
-      lane_port(dispatch.out_data, u)(b_data[u]);
-      lane_port(dispatch.out_ready, u)(b_ready[u]);
-      lane_port(dispatch.chunk_done, u)(b_done[u]);
+      dispatch.out_valid_at(u)(b_valid[u]);
+      dispatch.out_data_at(u)(b_data[u]);
+      dispatch.out_ready_at(u)(b_ready[u]);
+      dispatch.chunk_done_at(u)(b_done[u]);
       x.out_valid(w_valid[u]);
       x.out_data(w_data[u]);
       x.out_ready(w_ready[u]);
-      lane_port(fb.in_valid, u)(w_valid[u]);
-      lane_port(fb.in_data, u)(w_data[u]);
-      lane_port(fb.in_ready, u)(w_ready[u]);
+      fb.in_valid_at(u)(w_valid[u]);
+      fb.in_data_at(u)(w_data[u]);
+      fb.in_ready_at(u)(w_ready[u]);
     }
     fb.clk(clk);
     fb.rst(rst);

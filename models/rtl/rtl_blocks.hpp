@@ -189,7 +189,7 @@ struct FactUnit : StagePorts {
 
 // The input port's dispatcher for one or two units (hw/rtl/dispatch.sv, K = 1, and dispatch_k2.sv,
 // K = 2: hw::StreamDispatch<1>, <2>); its status registers are the RTL's `counts` outputs. The unit
-// ports are vectors of `units` ports (bound with lane_port, as hw::StreamDispatch<KMAX>'s).
+// ports are vectors of `units` ports (bound through out_valid_at(u) ..., as hw::StreamDispatch<KMAX>'s).
 // r_target (the trace's) is followed at the ports: the unit a chunk descriptor went to, set in the
 // clock it is offered, as hw::StreamDispatch sets it.
 struct StreamDispatch : sc_core::sc_module {
@@ -207,6 +207,12 @@ struct StreamDispatch : sc_core::sc_module {
   hw::StageActivity act;
   uint64_t chunks = 0, wait_pass = 0;
   int r_target = 0;
+
+  // unit u's ports, as hw::StreamDispatch's (Top binds them so)
+  sc_core::sc_out<bool>& out_valid_at(int u) { return out_valid[u]; }
+  sc_core::sc_out<hw::StreamBeat>& out_data_at(int u) { return out_data[u]; }
+  sc_core::sc_in<bool>& out_ready_at(int u) { return out_ready[u]; }
+  sc_core::sc_in<bool>& chunk_done_at(int u) { return chunk_done[u]; }
 
   SC_HAS_PROCESS(StreamDispatch);
   StreamDispatch(sc_core::sc_module_name n, int units);
@@ -245,6 +251,11 @@ struct FbWriter : sc_core::sc_module {
   hw::StageActivity act;
   int r_phase = 0;  // (hw::FbWriter::CLEAR)
   uint32_t r_pass = 0;
+
+  // unit u's inputs, as hw::FbWriter's (Top binds them so)
+  sc_core::sc_in<bool>& in_valid_at(int u) { return in_valid[u]; }
+  sc_core::sc_in<hw::WBundle<1>>& in_data_at(int u) { return in_data[u]; }
+  sc_core::sc_out<bool>& in_ready_at(int u) { return in_ready[u]; }
 
   SC_HAS_PROCESS(FbWriter);
   FbWriter(sc_core::sc_module_name n, int units);

@@ -193,10 +193,10 @@ struct Tb : sc_module {
     dut.in_data(in_data);
     dut.in_ready(in_ready);
     for (int u = 0; u < UNITS; ++u) {
-      lane_port(dut.out_valid, u)(out_valid[u]);
-      lane_port(dut.out_data, u)(out_data[u]);
-      lane_port(dut.out_ready, u)(out_ready[u]);
-      lane_port(dut.chunk_done, u)(chunk_done[u]);
+      dut.out_valid_at(u)(out_valid[u]);
+      dut.out_data_at(u)(out_data[u]);
+      dut.out_ready_at(u)(out_ready[u]);
+      dut.chunk_done_at(u)(chunk_done[u]);
     }
     dut.counts(counts);
 #elif PTP_SYNTH_BLOCK >= 9
@@ -205,9 +205,9 @@ struct Tb : sc_module {
     dut.cfg(s.cfg);
 #if PTP_SYNTH_BLOCK == 9
     for (int u = 0; u < UNITS; ++u) {
-      lane_port(dut.in_valid, u)(in_valid[u]);
-      lane_port(dut.in_data, u)(in_data[u]);
-      lane_port(dut.in_ready, u)(in_ready[u]);
+      dut.in_valid_at(u)(in_valid[u]);
+      dut.in_data_at(u)(in_data[u]);
+      dut.in_ready_at(u)(in_ready[u]);
     }
     dut.count_en(count_en);
     dut.counts(counts);
