@@ -72,11 +72,24 @@ ScSide& sc_side() { return test::sc_side_of<ScSide>(); }
 ScDispatch<1>& sc_of(ScSide& s, Vdispatch&) { return s.k1; }
 ScDispatch<2>& sc_of(ScSide& s, Vdispatch_k2&) { return s.k2; }
 
-// Unit u's signal of a Verilated port: K = 1's ports are scalars (dispatch.sv), K = 2's unpacked arrays.
-template <class T>
-T& unit(T& p, int) { return p; }
-template <class T, std::size_t N>
-T& unit(T (&p)[N], int u) { return p[u]; }
+// Unit u's signal of a Verilated port: K = 1's ports are scalars (dispatch.sv), K = 2's two named
+// ports (dispatch_k2.sv: unit 1's with a 1 after the port's name, out_valid1, out_data1_w0).
+#define PTP_UNIT_PORT1(f) \
+  auto& f##_of(Vdispatch& m, int) { return m.f; }
+#define PTP_UNIT_PORT2(f, f1) \
+  auto& f##_of(Vdispatch_k2& m, int u) { return u == 0 ? m.f : m.f1; }
+PTP_UNIT_PORT1(out_valid)
+PTP_UNIT_PORT1(out_ready)
+PTP_UNIT_PORT1(chunk_done)
+PTP_UNIT_PORT1(out_data_w0)
+PTP_UNIT_PORT1(out_data_w1)
+PTP_UNIT_PORT2(out_valid, out_valid1)
+PTP_UNIT_PORT2(out_ready, out_ready1)
+PTP_UNIT_PORT2(chunk_done, chunk_done1)
+PTP_UNIT_PORT2(out_data_w0, out_data1_w0)
+PTP_UNIT_PORT2(out_data_w1, out_data1_w1)
+#undef PTP_UNIT_PORT1
+#undef PTP_UNIT_PORT2
 
 // The RTL's status registers (its `counts` port).
 template <class M>
@@ -138,8 +151,8 @@ std::vector<Out> run_both(M& m, ScSide& side, const std::vector<hw::StreamBeat>&
   m.in_valid = 0;
   m.pass_done = 0;
   for (int u = 0; u < K; ++u) {
-    unit(m.out_ready, u) = 0;
-    unit(m.chunk_done, u) = 0;
+    out_ready_of(m, u) = 0;
+    chunk_done_of(m, u) = 0;
     sc.out_ready[u].write(false);
     sc.chunk_done[u].write(false);
   }
@@ -166,14 +179,14 @@ std::vector<Out> run_both(M& m, ScSide& side, const std::vector<hw::StreamBeat>&
       sc.in_data.write(beats[next]);
     }
     for (int u = 0; u < K; ++u) {
-      unit(m.out_ready, u) = full_rate || rng() % 3 != 0;
-      sc.out_ready[u].write(unit(m.out_ready, u));
+      out_ready_of(m, u) = full_rate || rng() % 3 != 0;
+      sc.out_ready[u].write(out_ready_of(m, u));
       // a decoder finishing a chunk: its chunk_done toggles
       if (!finish[u].empty() && --finish[u].front() <= 0) {
         finish[u].pop_front();
         cd[u] = !cd[u];
       }
-      unit(m.chunk_done, u) = cd[u];
+      chunk_done_of(m, u) = cd[u];
       sc.chunk_done[u].write(cd[u]);
     }
     const bool pulse = pass_wait == 0;
@@ -187,13 +200,13 @@ std::vector<Out> run_both(M& m, ScSide& side, const std::vector<hw::StreamBeat>&
     bool same = bool(m.in_ready) == sc.in_ready.read() && rtl_counts(m) == sc.counts.read();
     for (int u = 0; u < K; ++u) {
       hw::StreamBeat w;
-      w.w0 = unit(m.out_data_w0, u);
-      w.w1 = unit(m.out_data_w1, u);
-      same = same && bool(unit(m.out_valid, u)) == sc.out_valid[u].read() && (!unit(m.out_valid, u) || w == sc.out_data[u].read());
-      if (held[u] && !(unit(m.out_valid, u) && w == last[u])) ++st.protocol_errors;  // a held beat changed or left
-      held[u] = unit(m.out_valid, u) && !unit(m.out_ready, u);
+      w.w0 = out_data_w0_of(m, u);
+      w.w1 = out_data_w1_of(m, u);
+      same = same && bool(out_valid_of(m, u)) == sc.out_valid[u].read() && (!out_valid_of(m, u) || w == sc.out_data[u].read());
+      if (held[u] && !(out_valid_of(m, u) && w == last[u])) ++st.protocol_errors;  // a held beat changed or left
+      held[u] = out_valid_of(m, u) && !out_ready_of(m, u);
       last[u] = w;
-      if (!(unit(m.out_valid, u) && unit(m.out_ready, u))) continue;
+      if (!(out_valid_of(m, u) && out_ready_of(m, u))) continue;
       got.push_back({u, w});
       if (between) ++st.early_beats;
       if (left[u] > 0) {

@@ -418,16 +418,38 @@ void FactUnit::tick() {
 }
 
 // ---- the input port's dispatcher ----------------------------------------------------------------
-// A unit's port of a Verilated model: K = 1 a plain port, K = 2 an element of an unpacked array port
-// (ICSC writes an sc_vector port so; Verilator's model has it as a C array).
-template <class T>
-T& unit_port(T& p, int) {
-  return p;
-}
-template <class T, std::size_t N>
-T& unit_port(T (&p)[N], int u) {
-  return p[u];
-}
+// A unit's port of a Verilated model: K = 1 (dispatch.sv, fb_writer.sv) the plain port; K = 2
+// (dispatch_k2.sv, fb_writer_k2.sv) unit 0's has the plain name and unit 1's a 1 after the port's
+// name (`out_valid1`, `out_data1_w0`: hw::DispatchPorts<2>, hw::FbWriterPorts<1, 2>, whose named
+// ports Yosys 0.55 reads, where an sc_vector's were unpacked array ports, I7).
+#define PTP_UNIT_PORT1(V, f) \
+  inline auto& f##_of(V& v, int) { return v.f; }
+#define PTP_UNIT_PORT2(V, f, f1) \
+  inline auto& f##_of(V& v, int u) { return u == 0 ? v.f : v.f1; }
+PTP_UNIT_PORT1(Vdispatch, out_valid)
+PTP_UNIT_PORT1(Vdispatch, out_ready)
+PTP_UNIT_PORT1(Vdispatch, chunk_done)
+PTP_UNIT_PORT1(Vdispatch, out_data_w0)
+PTP_UNIT_PORT1(Vdispatch, out_data_w1)
+PTP_UNIT_PORT2(Vdispatch_k2, out_valid, out_valid1)
+PTP_UNIT_PORT2(Vdispatch_k2, out_ready, out_ready1)
+PTP_UNIT_PORT2(Vdispatch_k2, chunk_done, chunk_done1)
+PTP_UNIT_PORT2(Vdispatch_k2, out_data_w0, out_data1_w0)
+PTP_UNIT_PORT2(Vdispatch_k2, out_data_w1, out_data1_w1)
+PTP_UNIT_PORT1(Vfb_writer, in_valid)
+PTP_UNIT_PORT1(Vfb_writer, in_ready)
+PTP_UNIT_PORT1(Vfb_writer, in_data_mask)
+PTP_UNIT_PORT1(Vfb_writer, in_data_eop)
+PTP_UNIT_PORT1(Vfb_writer, in_data_addr0)
+PTP_UNIT_PORT1(Vfb_writer, in_data_key0)
+PTP_UNIT_PORT2(Vfb_writer_k2, in_valid, in_valid1)
+PTP_UNIT_PORT2(Vfb_writer_k2, in_ready, in_ready1)
+PTP_UNIT_PORT2(Vfb_writer_k2, in_data_mask, in_data1_mask)
+PTP_UNIT_PORT2(Vfb_writer_k2, in_data_eop, in_data1_eop)
+PTP_UNIT_PORT2(Vfb_writer_k2, in_data_addr0, in_data1_addr0)
+PTP_UNIT_PORT2(Vfb_writer_k2, in_data_key0, in_data1_key0)
+#undef PTP_UNIT_PORT1
+#undef PTP_UNIT_PORT2
 
 struct StreamDispatch::Model {
   std::unique_ptr<Vdispatch> v1;     // K = 1
@@ -462,8 +484,8 @@ void StreamDispatch::clock(V& v) {
   bool taken = false;  // the beat on offer before this edge is taken at it
   for (int u = 0; u < units_; ++u) {
     const bool ordy = out_ready[u].read();
-    unit_port(v.out_ready, u) = ordy;
-    unit_port(v.chunk_done, u) = chunk_done[u].read();
+    out_ready_of(v, u) = ordy;
+    chunk_done_of(v, u) = chunk_done[u].read();
     if (m.ov_q[u] && ordy) taken = true;
   }
   bool offered = false;
@@ -494,12 +516,12 @@ void StreamDispatch::clock(V& v) {
   const bool ir = v.in_ready;
   if (ir != m.ir_q) in_ready.write(m.ir_q = ir);
   for (int u = 0; u < units_; ++u) {
-    const bool ov = unit_port(v.out_valid, u);
+    const bool ov = out_valid_of(v, u);
     if (ov != m.ov_q[u]) out_valid[u].write(m.ov_q[u] = ov);
     if (!ov) continue;
     hw::StreamBeat b;
-    get(b.w0, unit_port(v.out_data_w0, u));
-    get(b.w1, unit_port(v.out_data_w1, u));
+    get(b.w0, out_data_w0_of(v, u));
+    get(b.w1, out_data_w1_of(v, u));
     out_data[u].write(b);
     if (!r && (!offered || taken)) {  // a beat offered at this edge: a word, an end packet or a descriptor
       if (m.left > 0) {
@@ -544,13 +566,13 @@ void FbWriter::clock(V& v) {
   v.rst = r;
   for (int u = 0; u < units_; ++u) {
     const bool iv = in_valid[u].read();
-    unit_port(v.in_valid, u) = iv;
+    in_valid_of(v, u) = iv;
     if (iv) {
       const hw::WBundle<1> w = in_data[u].read();
-      put(unit_port(v.in_data_mask, u), w.mask);
-      put(unit_port(v.in_data_eop, u), w.eop);
-      put(unit_port(v.in_data_addr0, u), w.addr0);
-      put(unit_port(v.in_data_key0, u), w.key0);
+      put(in_data_mask_of(v, u), w.mask);
+      put(in_data_eop_of(v, u), w.eop);
+      put(in_data_addr0_of(v, u), w.addr0);
+      put(in_data_key0_of(v, u), w.key0);
     }
   }
   v.rb_ready = rb_ready.read();
@@ -579,7 +601,7 @@ void FbWriter::clock(V& v) {
   r_phase = int(k.phase);
   r_pass = k.pass;
   for (int u = 0; u < units_; ++u) {
-    const bool ir = unit_port(v.in_ready, u);
+    const bool ir = in_ready_of(v, u);
     if (ir != m.ir_q[u]) in_ready[u].write(m.ir_q[u] = ir);
   }
   const bool o[4] = {bool(v.rb_valid), bool(v.count_en), bool(v.pass_done), bool(v.frame_done)};

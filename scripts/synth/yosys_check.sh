@@ -5,9 +5,9 @@
 # docs/hw.md's cost table (the line `| \`DESIGN\` | ...`): coarse multipliers and dividers exactly,
 # gate cells, flip-flop bits, transistors and logic depth within TOL_PCT percent (default 2; Yosys
 # is pinned, so a change means the RTL changed). A design without a row fails: measure it and add it.
-# A design whose row says `| \`DESIGN\` | not read by Yosys 0.55: WHY |` (dispatch_k2, top_k2: unpacked
-# array ports and whole-array register assignments) must still be rejected by Yosys;
-# once Yosys reads it the check fails, asking for its measured row.
+# A design whose row says `| \`DESIGN\` | not read by Yosys 0.55: WHY |` (none since the K = 2
+# dispatcher and writer have named unit ports and scalar per-unit registers, 14g) must still be
+# rejected by Yosys; once Yosys reads it the check fails, asking for its measured row.
 # Exit 77 (CTest SKIP_RETURN_CODE) only when Yosys or nodejs is absent.
 # Usage: scripts/synth/yosys_check.sh [REPO_ROOT]     (YOSYS_NPM_DIR: default ~/.cache/ptp-yosys)
 set -euo pipefail
@@ -42,10 +42,10 @@ t0=$(date +%s)
 # The Fig. 3 blocks, the stream decoder and the frame-buffer writer: read, elaborated and their multipliers and dividers
 # counted (the coarse pass); their gate-level rows in docs/hw.md are scripts/synth/cost.sh's (minutes of CPU a block,
 # which would take the suite past its 15 minutes), not re-measured here.
-export COST_COARSE_ONLY=${COST_COARSE_ONLY-vertex_unit index_unit splitter tn_unit fact_unit decoder fb_writer}
-# Top: read and elaborated only (its coarse pass is the blocks' together, minutes of CPU); its row in
+export COST_COARSE_ONLY=${COST_COARSE_ONLY-vertex_unit index_unit splitter tn_unit fact_unit decoder fb_writer fb_writer_k2}
+# Top (K = 1 and 2): read and elaborated only (its coarse pass is the blocks' together, minutes of CPU); its row in
 # docs/hw.md is cost.sh's, measured outside CTest.
-export COST_FRONTEND_ONLY=${COST_FRONTEND_ONLY-top}
+export COST_FRONTEND_ONLY=${COST_FRONTEND_ONLY-top top_k2}
 # The splitter's coarse pass without the SAT-based resource sharing (`share` took minutes of CPU on
 # it: docs/hw.md), so its multipliers and dividers are counted unshared.
 export COST_NOSHARE=${COST_NOSHARE-splitter}
