@@ -533,35 +533,6 @@ void append_stream(EncodedStream& a, const EncodedStream& b) {
   a.dropped.walked_sent += b.dropped.walked_sent;
 }
 
-std::vector<char> coordinate_twins(const GridMesh& gm) {
-  // One pass through an open-addressed table of the grid points (the vertex numbers + 1 in a
-  // power-of-two table at most half full): a vertex meeting its own grid point marks both.
-  std::vector<char> twin;
-  const std::size_t n = gm.v.size();
-  if (n < 2) return twin;
-  std::size_t size = 16;
-  while (size < 2 * n) size <<= 1;
-  std::vector<uint32_t> table(size, 0);
-  const std::size_t mask = size - 1;
-  for (std::size_t v = 0; v < n; ++v) {
-    const int32_t* p = gm.v[v].data();
-    const uint32_t h = (uint32_t(p[0]) * 0x9E3779B1u ^ uint32_t(p[1]) * 0x85EBCA77u ^ uint32_t(p[2]) * 0xC2B2AE3Du);
-    for (std::size_t s = (h * 0x27D4EB2Fu) & mask;; s = (s + 1) & mask) {
-      const uint32_t e = table[s];
-      if (e == 0) {
-        table[s] = uint32_t(v) + 1;
-        break;
-      }
-      if (gm.v[e - 1] == gm.v[v]) {
-        if (twin.empty()) twin.assign(n, 0);
-        twin[e - 1] = twin[v] = 1;
-        break;  // (the first of the grid point is marked; so is every later one)
-      }
-    }
-  }
-  return twin;
-}
-
 std::size_t StartTraces::bytes() const {
   std::size_t b = chunk.size() * sizeof(ChunkStarts);
   for (const ChunkStarts& c : chunk)
@@ -573,8 +544,7 @@ namespace {
 EncodedStream encode_chunks(const GridMesh& gm, const StripPlan& plan, const dp::StreamFormat& fmt,
                             const std::vector<char>* skip, std::size_t chunk_begin, std::size_t chunk_end,
                             const FaceNormals* face_normals, const SplitChildren* children, PlanHistogram* plan_hist,
-                            const ChunkFilter* filter, const StartTraces* starts, const std::vector<char>* twins,
-                            StartTraces* record);
+                            const ChunkFilter* filter, const StartTraces* starts, StartTraces* record);
 }  // namespace
 
 EncodedStream encode_plan(const GridMesh& gm, const StripPlan& plan, const dp::StreamFormat& fmt,
@@ -586,25 +556,24 @@ EncodedStream encode_plan(const GridMesh& gm, const StripPlan& plan, const dp::S
   const std::size_t mid = std::size_t(std::lower_bound(plan.chunk_tri_end.begin(), plan.chunk_tri_end.end(), half_tris) -
                                       plan.chunk_tri_end.begin());
   if (starts && starts->chunk.size() != nc) starts = nullptr;
-  const std::vector<char> twins = starts || record ? coordinate_twins(gm) : std::vector<char>();
   if (record && (skip || children || filter)) record = nullptr;
   if (record) record->chunk.assign(nc, ChunkStarts{});
   if (threads <= 1 || mid == 0 || mid >= nc)
-    return encode_chunks(gm, plan, fmt, skip, 0, nc, face_normals, children, plan_hist, filter, starts, &twins, record);
+    return encode_chunks(gm, plan, fmt, skip, 0, nc, face_normals, children, plan_hist, filter, starts, record);
   EncodedStream second;
   PlanHistogram second_hist;
   std::exception_ptr err;
   std::thread worker([&] {
     try {
       second = encode_chunks(gm, plan, fmt, skip, mid, nc, face_normals, children, plan_hist ? &second_hist : nullptr,
-                             filter, starts, &twins, record);
+                             filter, starts, record);
     } catch (...) {
       err = std::current_exception();
     }
   });
   EncodedStream es;
   try {
-    es = encode_chunks(gm, plan, fmt, skip, 0, mid, face_normals, children, plan_hist, filter, starts, &twins, record);
+    es = encode_chunks(gm, plan, fmt, skip, 0, mid, face_normals, children, plan_hist, filter, starts, record);
   } catch (...) {
     worker.join();
     throw;
@@ -1162,23 +1131,57 @@ EncodedStream encode(const GridMesh& gm, const EncodeOptions& opt) {
 }
 
 namespace {
-// Whether a vertex of the chunk's plan ops [i, end) is a coordinate twin (coordinate_twins).
-bool chunk_has_twin(const StripPlan& plan, std::size_t i, std::size_t end, const std::vector<char>& twin) {
-  const std::size_t nv = twin.size();
-  auto is = [&](uint32_t v) { return v < nv && twin[v]; };
-  while (i < end) {
-    const uint32_t w = plan.ops[i];
-    if (w & StripPlan::START) {
-      if (is(w & ~StripPlan::START) || (i + 1 < end && is(plan.ops[i + 1])) || (i + 2 < end && is(plan.ops[i + 2])))
-        return true;
-      i += 3;
-    } else {
-      if (is(w & ((1u << 30) - 1))) return true;
-      ++i;
+// Whether two distinct vertices of a chunk's plan ops [i, end) share a grid point (coordinate
+// twins, for StartTraces): the chunk's vertices through a small open-addressed table (entries
+// stamped with the chunk's generation, so nothing is cleared between chunks), near the vertices
+// the encoder reads next. (A pass over every vertex of the frame through one table of the whole
+// grid cost as many instructions, and its table missed the cache at 640x480.)
+struct ChunkTwins {
+  std::vector<uint64_t> table;  // generation << 32 | vertex
+  uint32_t gen = 0;
+  bool operator()(const GridMesh& gm, const StripPlan& plan, std::size_t i, std::size_t end) {
+    std::size_t size = 64;
+    while (size < 2 * (end - i)) size <<= 1;  // (at least as many ops as distinct vertices)
+    if (table.size() < size || ++gen == 0) {
+      table.assign(std::max(size, table.size()), 0);
+      gen = 1;
     }
+    const std::size_t mask = size - 1;
+    const uint64_t stamp = uint64_t(gen) << 32;
+    auto twin = [&](uint32_t v) {
+      const int32_t* p = gm.v[v].data();
+      uint64_t k = (uint64_t(uint32_t(p[0])) * 0x9E3779B97F4A7C15ull + uint64_t(uint32_t(p[1]))) * 0xBF58476D1CE4E5B9ull +
+                   uint64_t(uint32_t(p[2]));
+      k ^= k >> 29;
+      for (std::size_t s = std::size_t(k) & mask;; s = (s + 1) & mask) {
+        const uint64_t e = table[s];
+        if ((e >> 32) != gen) {
+          table[s] = stamp | v;
+          return false;
+        }
+        const uint32_t u = uint32_t(e);
+        if (u == v) return false;
+        const int32_t* q = gm.v[u].data();
+        if (q[0] == p[0] && q[1] == p[1] && q[2] == p[2]) return true;
+      }
+    };
+    const uint32_t nv = uint32_t(gm.v.size());
+    while (i < end) {
+      const uint32_t w = plan.ops[i];
+      if (w & StripPlan::START) {
+        if (i + 3 > end) return true;  // (malformed: the walk throws)
+        for (uint32_t v : {w & ~StripPlan::START, plan.ops[i + 1], plan.ops[i + 2]})
+          if (v >= nv || twin(v)) return true;
+        i += 3;
+      } else {
+        const uint32_t v = w & ((1u << 30) - 1);
+        if (v >= nv || twin(v)) return true;
+        ++i;
+      }
+    }
+    return false;
   }
-  return false;
-}
+};
 
 // Writes a skipped triangle's children in its place (encode_planned with SplitChildren): the strip
 // steps into a child across an edge of the triangle written last where one lies there, walks on
@@ -1270,17 +1273,15 @@ EncodedStream encode_planned(const GridMesh& gm, const StripPlan& plan, const dp
   if (starts && starts->chunk.size() != plan.chunk_end.size()) starts = nullptr;
   if (record && (skip || children || filter)) record = nullptr;
   if (record && record->chunk.size() != plan.chunk_end.size()) record->chunk.assign(plan.chunk_end.size(), ChunkStarts{});
-  const std::vector<char> twins = starts || record ? coordinate_twins(gm) : std::vector<char>();
   return encode_chunks(gm, plan, fmt, skip, chunk_begin, chunk_end, face_normals, children, plan_hist, filter, starts,
-                       &twins, record);
+                       record);
 }
 
 namespace {
 EncodedStream encode_chunks(const GridMesh& gm, const StripPlan& plan, const dp::StreamFormat& fmt,
                             const std::vector<char>* skip, std::size_t chunk_begin, std::size_t chunk_end,
                             const FaceNormals* face_normals, const SplitChildren* children, PlanHistogram* plan_hist,
-                            const ChunkFilter* filter, const StartTraces* starts, const std::vector<char>* twins,
-                            StartTraces* record) {
+                            const ChunkFilter* filter, const StartTraces* starts, StartTraces* record) {
   if (chunk_end == 0) chunk_end = plan.chunk_end.size();
   if (face_normals && face_normals->size() != gm.tri.size()) face_normals = nullptr;
   if (chunk_begin > chunk_end || chunk_end > plan.chunk_end.size() || plan.chunk_tri_end.size() != plan.chunk_end.size())
@@ -1299,6 +1300,7 @@ EncodedStream encode_chunks(const GridMesh& gm, const StripPlan& plan, const dp:
   const std::size_t tris = (chunk_end ? plan.chunk_tri_end[chunk_end - 1] : 0) - k;
   es.words.assign(std::max<std::size_t>(1024, tris / 3), 0);
   Emit em{gm, es.fmt, BitWriter{es.words}, es};
+  ChunkTwins twins;
   const uint32_t nv = uint32_t(gm.v.size());
   BoundsAcc acc;
   static const SplitChildren no_children;
@@ -1351,7 +1353,7 @@ EncodedStream encode_chunks(const GridMesh& gm, const StripPlan& plan, const dp:
     // (and no triangle is skipped): the same candidates the index would find, without it.
     const ChunkStarts* cs = starts && starts->chunk[c].valid ? &starts->chunk[c] : nullptr;
     ChunkStarts* rec = record ? &record->chunk[c] : nullptr;
-    const bool twinned = (cs || rec) && !twins->empty() && chunk_has_twin(plan, i, end, *twins);
+    const bool twinned = (cs || rec) && twins(gm, plan, i, end);
     if (twinned) cs = nullptr;
     std::size_t next_start = 0;
     auto start_at = [&](std::size_t op, uint32_t a, uint32_t b, uint32_t t) {

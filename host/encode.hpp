@@ -189,8 +189,6 @@ struct StartTraces {
   std::vector<ChunkStarts> chunk;  // one per plan chunk
   std::size_t bytes() const;
 };
-// The vertices of gm that share their grid point with another vertex (1), or empty when none does.
-std::vector<char> coordinate_twins(const GridMesh& gm);
 
 // The triangles that take the place of skipped ones (a moving frame's local split,
 // host/uts_reeval.hpp): the children of roots[i] are tri[i ? end[i - 1] : 0 .. end[i]) (gm's

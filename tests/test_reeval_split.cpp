@@ -330,8 +330,6 @@ TEST_CASE("a moving frame re-uses the prepared strip starts: the same stream bit
     host::SplitChildren ch;
     if (kase == 3) split_quads(m, 9, skip, ch);
     if (kase == 4) m.v[40] = m.v[41];  // coordinate twins (neighbours on the sheet)
-    if (kase == 4) CHECK(host::coordinate_twins(m)[40] == 1);
-    if (kase != 4) CHECK(host::coordinate_twins(m).empty());
     const std::vector<char>* sk = kase == 3 ? &skip : nullptr;
     const host::SplitChildren* c = kase == 3 ? &ch : nullptr;
     dp::StreamFormat fmt = host::plan_format(m, plan, eo.n_off);
