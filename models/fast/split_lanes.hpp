@@ -66,8 +66,12 @@ inline const ChildCorners& child_corners_small() {
 
 // The grid of the depth-k split of (a, b, c) into G (cover_fits64 holds); returns whether some
 // index saturated. The lanes' arithmetic is split_grid_x8's.
+// z16, y16 (when not null; used for k <= 2, at most 16 grid vertices): the indices of grid vertices
+// 0..15 as sixteen int32 lanes, handed over in registers. Read back from G.NZ, G.NY by one 64-byte
+// load, they came from two 32-byte stores just made, which the store buffer cannot forward to a
+// wider load: perf put 15 % of split_triangle_lanes's samples on that stall (round 10).
 PTP_AVX512 inline bool grid_lanes_x8(const dp::VertexState& a, const dp::VertexState& b, const dp::VertexState& c,
-                                     int k, GridLanes& G) {
+                                     int k, GridLanes& G, __m512i* z16 = nullptr, __m512i* y16 = nullptr) {
   using namespace dp;
   const int32_t* ti = G.gc->i[k].data();
   const int32_t* tj = G.gc->j[k].data();
@@ -100,8 +104,18 @@ PTP_AVX512 inline bool grid_lanes_x8(const dp::VertexState& a, const dp::VertexS
       n_z = _mm512_load_si512(NZ);
       n_y = _mm512_load_si512(NY);
     }
-    _mm256_storeu_si256(reinterpret_cast<__m256i*>(G.NZ.data() + q0), _mm512_cvtepi64_epi32(n_z));
-    _mm256_storeu_si256(reinterpret_cast<__m256i*>(G.NY.data() + q0), _mm512_cvtepi64_epi32(n_y));
+    const __m256i z32 = _mm512_cvtepi64_epi32(n_z), y32 = _mm512_cvtepi64_epi32(n_y);
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(G.NZ.data() + q0), z32);
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(G.NY.data() + q0), y32);
+    if (z16 && q0 < 16) {
+      if (q0 == 0) {
+        *z16 = _mm512_zextsi256_si512(z32);
+        *y16 = _mm512_zextsi256_si512(y32);
+      } else {
+        *z16 = _mm512_inserti64x4(*z16, z32, 1);
+        *y16 = _mm512_inserti64x4(*y16, y32, 1);
+      }
+    }
     saturated |= live & (_mm512_cmpge_epi64_mask(_mm512_abs_epi64(n_z), sat) |
                          _mm512_cmpge_epi64_mask(_mm512_abs_epi64(n_y), sat));
   }
@@ -165,7 +179,8 @@ PTP_AVX512 __attribute__((noinline)) void split_triangle_lanes(const dp::FrameRe
   ++n.triangles_split;
   if (k > n.max_depth) n.max_depth = k;
   const int nn = 1 << k;
-  const bool grid_saturated = grid_lanes_x8(sa, sb, sc, k, G);
+  __m512i z16 = _mm512_setzero_si512(), y16 = _mm512_setzero_si512();
+  const bool grid_saturated = grid_lanes_x8(sa, sb, sc, k, G, k <= 2 ? &z16 : nullptr, k <= 2 ? &y16 : nullptr);
   const int count = grid_vertex_count(k);
   n.vertices_stage1 += uint64_t(count);
   n.split_vertices += uint64_t(count);
@@ -174,7 +189,7 @@ PTP_AVX512 __attribute__((noinline)) void split_triangle_lanes(const dp::FrameRe
   const int32_t* NY = G.NY.data();
   if (k <= 2) {
     const ChildCorners& t = child_corners_small();
-    const __m512i z = _mm512_loadu_si512(NZ), y = _mm512_loadu_si512(NY);
+    const __m512i z = z16, y = y16;  // (lanes past the grid's count are not read by a live child)
     const __m512i s0 = _mm512_load_si512(t.c[k][0]), s1 = _mm512_load_si512(t.c[k][1]),
                   s2 = _mm512_load_si512(t.c[k][2]);
     const uint32_t live = k == 1 ? 0xfu : 0xffffu;
